@@ -1,0 +1,177 @@
+# uwmp — real-time motion planner for an underwater manipulator.
+#
+#   make            build the libraries and programs under build/
+#   make test       install what is missing, build, run every test
+#   make demo       install what is missing, build, plan the paper's Table I problem
+#   make venv       the Python tools' venv at build/venv (pinned tools/requirements.txt)
+#   make install    PREFIX=/usr/local DESTDIR=
+#   make clean
+#
+# Knobs: DEBUG=1 (no optimisation), SANITIZE=address,undefined (objects go
+# to build/sanitize/), V=1 (echo commands).
+
+DEBUG ?= 0
+SANITIZE ?=
+PREFIX ?= /usr/local
+DESTDIR ?=
+PYTHON ?= python3
+
+ifeq ($(SANITIZE),)
+BUILD ?= build
+else
+BUILD ?= build/sanitize
+endif
+OBJ := $(BUILD)/obj
+BIN := $(BUILD)/bin
+LIB := $(BUILD)/lib
+VENV := build/venv
+
+ifeq ($(V),1)
+Q :=
+else
+Q := @
+endif
+
+# ---- libraries, found through pkg-config -----------------------------------
+PKGS := eigen3 ccd cmocka lcm
+deb_eigen3 := libeigen3-dev
+deb_ccd := libccd-dev
+deb_cmocka := libcmocka-dev
+deb_lcm := liblcm-dev libglib2.0-dev
+HAVE_PKG_CONFIG := $(shell command -v pkg-config >/dev/null 2>&1 && echo yes)
+MISSING := $(strip $(if $(HAVE_PKG_CONFIG),$(foreach p,$(PKGS),$(if $(shell pkg-config --exists $(p) && echo y),,$(p))),pkg-config))
+pkg_cflags = $(if $(HAVE_PKG_CONFIG),$(shell pkg-config --cflags $(1) 2>/dev/null))
+pkg_libs = $(if $(HAVE_PKG_CONFIG),$(shell pkg-config --libs $(1) 2>/dev/null))
+
+# ---- flags -------------------------------------------------------------------
+WARN := -Wall -Wextra -Wpedantic -Werror
+ifeq ($(DEBUG),1)
+OPT := -O0 -g3
+else
+OPT := -O2 -g
+endif
+ifneq ($(SANITIZE),)
+OPT += -fsanitize=$(SANITIZE) -fno-omit-frame-pointer -fno-sanitize-recover=all
+LDSAN := -fsanitize=$(SANITIZE)
+endif
+DEPFLAGS = -MMD -MP
+CPPFLAGS += -Iinclude
+CFLAGS += -std=c11 $(WARN) $(OPT)
+CXXFLAGS += -std=c++17 $(WARN) $(OPT) -fno-exceptions -fno-rtti
+# Programs and tests may use POSIX (clocks, getopt); the core may not.
+POSIX := -D_POSIX_C_SOURCE=200809L
+
+# ---- sources -------------------------------------------------------------------
+CORE_C := $(sort $(wildcard src/core/*.c))
+CORE_CXX := $(sort $(wildcard src/linalg/*.cpp))
+IO_C := $(sort $(wildcard src/io/*.c))
+CLI_UTIL_C := $(sort $(wildcard src/cli/util_*.c))
+BENCH_C := $(sort $(wildcard src/cli/bench_*.c))
+TEST_C := $(sort $(wildcard tests/test_*.c))
+TEST_SUPPORT_C := $(sort $(wildcard tests/support/*.c))
+
+PROGRAMS := uwmp-plan uwmp-bench
+PROGRAM_BINS := $(addprefix $(BIN)/,$(PROGRAMS))
+TEST_BINS := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_C))
+
+CORE_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(CORE_C)) $(patsubst %.cpp,$(OBJ)/%.o,$(CORE_CXX))
+IO_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(IO_C))
+CLI_UTIL_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(CLI_UTIL_C))
+BENCH_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(BENCH_C))
+TEST_SUPPORT_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(TEST_SUPPORT_C))
+
+LIBCORE := $(LIB)/libuwmp.a
+LIBIO := $(LIB)/libuwmp_io.a
+LDLIBS_CORE := $(call pkg_libs,ccd) -lm
+
+# ---- top-level targets ---------------------------------------------------------
+.PHONY: all test demo deps venv install clean check-libs run-tests check-nomalloc help
+all: $(LIBCORE) $(LIBIO) $(PROGRAM_BINS) $(TEST_BINS)
+
+help:
+	@sed -n '3,13p' Makefile
+
+# `make test` and `make demo` install what is missing first, then build in
+# a fresh make that sees the newly installed libraries.
+deps:
+	$(Q)tools/install-deps.sh
+
+test: deps
+	$(Q)$(MAKE) --no-print-directory run-tests
+
+demo: deps
+	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-plan
+	$(BIN)/uwmp-plan --summary tools/scenes/table1.problem
+
+run-tests: $(TEST_BINS) check-nomalloc
+	$(Q)tools/run-tests.sh $(TEST_BINS)
+
+# The core never allocates: no object of the core library may reference an
+# allocator (OSQP's embedded rule, made a check).
+ALLOCATORS := malloc calloc realloc free aligned_alloc posix_memalign strdup strndup \
+              _Znwm _Znam _ZdlPv _ZdaPv _ZdlPvm _ZdaPvm
+check-nomalloc: $(LIBCORE)
+	$(Q)bad=$$(nm -u $(LIBCORE) | awk '{print $$NF}' | grep -xE '$(subst $(eval) ,|,$(strip $(ALLOCATORS)))' | sort -u); \
+	if [ -n "$$bad" ]; then echo "check-nomalloc: the core references $$bad" >&2; exit 1; fi; \
+	echo "check-nomalloc: the core library references no allocator"
+
+check-libs:
+	$(Q)if [ -n "$(MISSING)" ]; then \
+	  echo "uwmp: missing $(foreach p,$(MISSING),$(p) (install $(or $(deb_$(p)),$(p)))) — run tools/install-deps.sh" >&2; exit 1; fi
+
+venv: $(VENV)/.stamp
+$(VENV)/.stamp: tools/requirements.txt
+	$(Q)test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(Q)$(VENV)/bin/pip install -q --disable-pip-version-check -r tools/requirements.txt
+	$(Q)touch $@
+
+install: $(PROGRAM_BINS)
+	install -d $(DESTDIR)$(PREFIX)/bin
+	install -m 755 $(PROGRAM_BINS) $(DESTDIR)$(PREFIX)/bin/
+
+clean:
+	rm -rf build
+
+# ---- rules -------------------------------------------------------------------------
+$(OBJ)/src/core/%.o: src/core/%.c | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) $(call pkg_cflags,ccd) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(OBJ)/src/linalg/%.o: src/linalg/%.cpp | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(CPPFLAGS) $(call pkg_cflags,eigen3) $(CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(OBJ)/src/io/%.o: src/io/%.c | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(OBJ)/src/cli/%.o: src/cli/%.c | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) $(POSIX) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(OBJ)/tests/%.o: tests/%.c | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) -Isrc/core $(POSIX) $(call pkg_cflags,cmocka) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(LIBCORE): $(CORE_OBJ)
+	@mkdir -p $(@D)
+	$(Q)rm -f $@ && ar rcs $@ $^
+
+$(LIBIO): $(IO_OBJ)
+	@mkdir -p $(@D)
+	$(Q)rm -f $@ && ar rcs $@ $^
+
+# Programs link with the C++ driver: the linalg shim is C++ (no exceptions).
+$(BIN)/uwmp-plan: $(OBJ)/src/cli/uwmp_plan.o $(CLI_UTIL_OBJ) $(LIBIO) $(LIBCORE)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDSAN) $^ $(LDLIBS_CORE) -o $@
+
+$(BIN)/uwmp-bench: $(OBJ)/src/cli/uwmp_bench.o $(BENCH_OBJ) $(CLI_UTIL_OBJ) $(LIBIO) $(LIBCORE)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDSAN) $^ $(LDLIBS_CORE) -o $@
+
+$(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LIBIO) $(LIBCORE)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LDLIBS_CORE) -o $@
+
+-include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

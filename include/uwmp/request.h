@@ -1,0 +1,65 @@
+/* A plan request and the planner settings (plan_request_t in
+ * ../shared/docs/protocol.md, and the request keys of a problem file). */
+#ifndef UWMP_REQUEST_H
+#define UWMP_REQUEST_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "uwmp/config.h"
+#include "uwmp/error.h"
+#include "uwmp/scene.h"
+
+/* Defaults, next to the validation that checks them (request.c). */
+#define UWMP_DEFAULT_POPULATION 60        /* Table I */
+#define UWMP_DEFAULT_GENERATIONS 60       /* Table I */
+#define UWMP_DEFAULT_CROSSOVER_P 0.8
+#define UWMP_DEFAULT_MUTATION_P 0.02
+#define UWMP_DEFAULT_ALPHA 1.0            /* each of alpha1..3, eq. (1) */
+#define UWMP_DEFAULT_FITNESS_STOP 0.0     /* 0: run every generation */
+#define UWMP_DEFAULT_THETA3_SAMPLES 36    /* N of §4 */
+#define UWMP_DEFAULT_K 1.0                /* each of k1..3, eq. (3) */
+#define UWMP_DEFAULT_CLEARANCE_MIN_MM 50.0 /* > the tool link's 40 mm radius */
+#define UWMP_DEFAULT_MAX_JOINT_STEP_RAD 0.5
+#define UWMP_DEFAULT_DEADLINE_US 50000    /* 50 ms */
+#define UWMP_MAX_DEADLINE_US 60000000     /* 60 s */
+#define UWMP_DEFAULT_SEED 1
+
+typedef struct {
+    int32_t population;        /* GA individuals per plane, P */
+    int32_t generations;       /* GA generation cap per plane */
+    double crossover_p;        /* two-point crossover probability, [0, 1] */
+    double mutation_p;         /* per-bit flip probability, [0, 1] */
+    double alpha[3];           /* weights of f1, f2, f3 in eq. (1), >= 0 */
+    double fitness_stop;       /* stop a plane when mean F < this (mm), >= 0 */
+    int32_t theta3_samples;    /* N values of the redundant joint theta3 */
+    double k[3];               /* weights of g1, g2, g3 in eq. (3), >= 0 */
+    double clearance_min_mm;   /* tip and links keep at least this, mm */
+    double max_joint_step_rad; /* largest joint change between waypoints */
+} uwmp_settings_t;
+
+typedef struct {
+    double start_mm[3];        /* tool tip at the start, W, mm */
+    double goal_mm[3];
+    double start_rpy[3];       /* tool posture, roll pitch yaw rad (URDF) */
+    double goal_rpy[3];
+    bool has_start_joints;
+    double start_joints[UWMP_MAX_JOINTS]; /* rad, when has_start_joints */
+    uint64_t seed;             /* same seed + scene + request => same bytes */
+    int64_t deadline_us;       /* wall-time budget of one plan, > 0 */
+    uwmp_settings_t settings;
+} uwmp_request_t;
+
+/* Every field of the settings at its documented default. */
+void uwmp_settings_default(uwmp_settings_t *settings);
+
+/* A request with default settings, start/goal at the origin, the tool
+ * pointing straight down (rpy 0 pi 0), seed 1 and the default deadline. */
+void uwmp_request_default(uwmp_request_t *request);
+
+/* The one validation of settings and of a request against its scene. */
+uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *settings, uwmp_fault_t *fault);
+uwmp_err_t uwmp_request_validate(const uwmp_request_t *request, const uwmp_scene_t *scene,
+                                 uwmp_fault_t *fault);
+
+#endif /* UWMP_REQUEST_H */

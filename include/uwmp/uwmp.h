@@ -1,0 +1,14 @@
+/* uwmp: the umbrella header. Each module has its own header; this one
+ * includes them all. */
+#ifndef UWMP_UWMP_H
+#define UWMP_UWMP_H
+
+#include "uwmp/config.h"
+#include "uwmp/error.h"
+#include "uwmp/rng.h"
+#include "uwmp/scene.h"
+#include "uwmp/request.h"
+#include "uwmp/workspace.h"
+#include "uwmp/problem_io.h"
+
+#endif /* UWMP_UWMP_H */

@@ -1,0 +1,167 @@
+/* The workspace of cubes (paper §2, Fig. 1-2): the grid over the scene's
+ * bounds, the obstacle cubes, the obstacle domains, and O(1) distance
+ * queries for the GA (§3) and the link checks (§4).
+ *
+ * Distances. Every distance here is measured from a point (for a cube: its
+ * centre, where the tip passes, §3) to the nearest point of the nearest
+ * obstacle cube, taken as the closed box it covers. So an obstacle cube is
+ * at 0, its face neighbour at cube_mm/2, its edge neighbour at
+ * cube_mm*sqrt(2)/2, and a cube n cubes away along an axis at
+ * (n - 1/2) * cube_mm.
+ *
+ * Storage. Per-cube data exist only in the field box: the box holding every
+ * obstacle cube, grown by range_mm on each side and clipped to the grid.
+ * Outside it every cube is free and at least range_mm from any obstacle.
+ * Distances are exact below range_mm and reported as range_mm (meaning "at
+ * least that") beyond it. So scene-load time grows with the obstacles'
+ * extent, not with the size of the workspace.
+ *
+ * Memory. One uwmp_workspace_t is about 14 bytes x UWMP_MAX_FIELD_CELLS;
+ * the caller owns it (a static instance in a program). Nothing allocates. */
+#ifndef UWMP_WORKSPACE_H
+#define UWMP_WORKSPACE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "uwmp/config.h"
+#include "uwmp/error.h"
+#include "uwmp/scene.h"
+
+#define UWMP_DEFAULT_RANGE_MM 300.0     /* distances are exact below this */
+#define UWMP_DEFAULT_INFLUENCE_MM 200.0 /* R of the f2 penalty, eq. (1) */
+
+/* Squared distances are kept in quarter-cube units: d2q = (2 d / cube_mm)^2,
+ * an exact integer for every cube centre. UWMP_WS_FAR marks "beyond". */
+#define UWMP_WS_FAR 0x3fffffffu
+
+/* Per-scene options of the distance data. */
+typedef struct {
+    double range_mm;     /* exact distances below this, mm; > 0 */
+    double influence_mm; /* the f2 penalty of a domain is 0 at and beyond this, mm; <= range_mm */
+} uwmp_ws_options_t;
+
+/* A 26-connected component of obstacle cubes (Fig. 2). */
+typedef struct {
+    int32_t lo[3], hi[3];  /* bounding box, grid indices, inclusive */
+    int32_t first_cube;    /* its cubes: ws->cubes[first_cube .. + num_cubes) */
+    int32_t num_cubes;
+    int32_t first_surface; /* its outer cubes: ws->surface[first_surface .. + num_surface) */
+    int32_t num_surface;
+} uwmp_domain_t;
+
+typedef struct {
+    /* The grid: cube (i, j, k) spans [i*c, (i+1)*c) x ... mm, c = cube_mm. */
+    double cube_mm;
+    int32_t grid_lo[3], grid_hi[3]; /* index range, inclusive */
+    uwmp_ws_options_t options;
+
+    /* The field box, in grid indices; dims may be 0 (no obstacles). */
+    int32_t field_lo[3];
+    int32_t field_dims[3];
+    int64_t field_cells;
+
+    int32_t num_boxes_outside; /* boxes that lie wholly outside the grid */
+    int32_t num_cubes;         /* distinct obstacle cubes */
+    int32_t num_surface;       /* outer cubes: a free face neighbour in the grid */
+    int32_t num_domains;
+    uwmp_domain_t domains[UWMP_MAX_DOMAINS];
+    int32_t cubes[UWMP_MAX_OBSTACLE_CUBES];   /* field indices, grouped by domain */
+    int32_t surface[UWMP_MAX_OBSTACLE_CUBES]; /* field indices, grouped by domain */
+
+    /* Per field cell (index (z * ny + y) * nx + x, local coordinates). */
+    uint16_t label[UWMP_MAX_FIELD_CELLS]; /* 0 free, d + 1 in domain d */
+    uint32_t d2q[UWMP_MAX_FIELD_CELLS];   /* squared distance to any obstacle, quarter units */
+    float penalty[UWMP_MAX_FIELD_CELLS];  /* f2 of eq. (1), mm (see uwmp_ws_penalty_mm) */
+
+    /* Scratch of the build, not meaningful between calls. */
+    uint32_t scratch[UWMP_MAX_FIELD_CELLS];
+    uint32_t line_in[16][UWMP_MAX_FIELD_AXIS];
+    int32_t env_pos[UWMP_MAX_FIELD_AXIS + 2];
+    uint32_t env_val[UWMP_MAX_FIELD_AXIS + 2];
+    double env_from[UWMP_MAX_FIELD_AXIS + 2];
+} uwmp_workspace_t;
+
+/* Defaults: range 300 mm, influence 200 mm. */
+void uwmp_ws_options_default(uwmp_ws_options_t *options);
+
+/* Build the workspace of a scene: validate it (uwmp_scene_validate), mark
+ * the obstacle cubes, find the domains and their outer cubes, compute the
+ * distance and penalty fields. options may be NULL for the defaults.
+ * Fails (UWMP_ERR_CAPACITY, naming the field) when the obstacles exceed a
+ * UWMP_MAX_* capacity; the workspace is then empty but usable. */
+uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+                         const uwmp_ws_options_t *options, uwmp_fault_t *fault);
+
+/* ---- cubes and points ---- */
+
+bool uwmp_ws_in_grid(const uwmp_workspace_t *ws, const int32_t cube[3]);
+void uwmp_ws_cube_centre_mm(const uwmp_workspace_t *ws, const int32_t cube[3], double p_mm[3]);
+/* The cube that holds p (half-open spans); false when outside the grid. */
+bool uwmp_ws_cube_of_point(const uwmp_workspace_t *ws, const double p_mm[3], int32_t cube[3]);
+
+/* ---- O(1) queries (the GA's hot path) ---- */
+
+/* Field index of a grid cube, or -1 outside the field box. */
+static inline int64_t uwmp_ws_field_index(const uwmp_workspace_t *ws, const int32_t cube[3])
+{
+    const uint32_t x = (uint32_t)(cube[0] - ws->field_lo[0]);
+    const uint32_t y = (uint32_t)(cube[1] - ws->field_lo[1]);
+    const uint32_t z = (uint32_t)(cube[2] - ws->field_lo[2]);
+    if (x >= (uint32_t)ws->field_dims[0] || y >= (uint32_t)ws->field_dims[1] ||
+        z >= (uint32_t)ws->field_dims[2])
+        return -1;
+    return ((int64_t)z * ws->field_dims[1] + y) * ws->field_dims[0] + x;
+}
+
+/* Squared distance from the cube's centre to the nearest obstacle, in
+ * quarter-cube units; UWMP_WS_FAR when at least range_mm away. */
+static inline uint32_t uwmp_ws_d2q(const uwmp_workspace_t *ws, const int32_t cube[3])
+{
+    const int64_t i = uwmp_ws_field_index(ws, cube);
+    return i < 0 ? UWMP_WS_FAR : ws->d2q[i];
+}
+
+/* The smallest d2q value at which a cube centre is at least mm from every
+ * obstacle: compare d2q >= this instead of taking square roots. */
+uint32_t uwmp_ws_d2q_threshold(const uwmp_workspace_t *ws, double mm);
+
+bool uwmp_ws_is_obstacle(const uwmp_workspace_t *ws, const int32_t cube[3]);
+/* Domain of an obstacle cube (0-based), or -1 for a free cube. */
+int32_t uwmp_ws_domain_of(const uwmp_workspace_t *ws, const int32_t cube[3]);
+
+/* Distance from the cube's centre to the nearest obstacle, mm, capped at
+ * range_mm. */
+double uwmp_ws_clearance_mm(const uwmp_workspace_t *ws, const int32_t cube[3]);
+
+/* The obstacle term f2 of eq. (1) at the cube's centre, summed over every
+ * domain d (the paper: "sum ... each obstacle domain"):
+ *     f2 = sum_d R * (1 - dist_d / R)^2   for dist_d < R, else 0,
+ * R = influence_mm, dist_d the distance to domain d. It is R at contact
+ * and falls smoothly to 0 at R, so minimising F keeps the tip away. mm. */
+static inline double uwmp_ws_penalty_mm(const uwmp_workspace_t *ws, const int32_t cube[3])
+{
+    const int64_t i = uwmp_ws_field_index(ws, cube);
+    return i < 0 ? 0.0 : (double)ws->penalty[i];
+}
+
+/* A lower bound of the distance from any point p to the nearest obstacle
+ * cube, mm, capped at range_mm: the distance at the centre of p's cube
+ * minus |p - centre| (distances are 1-Lipschitz). Exact at cube centres;
+ * never above the truth; low by at most cube_mm * sqrt(3). */
+double uwmp_ws_point_clearance_mm(const uwmp_workspace_t *ws, const double p_mm[3]);
+
+/* ---- exact references (O(outer cubes); for tests and checks) ---- */
+
+/* Distance from p to the nearest cube of domain d, mm, uncapped. */
+double uwmp_ws_point_domain_distance_mm(const uwmp_workspace_t *ws, const double p_mm[3], int32_t d);
+/* Distance from p to the nearest obstacle cube, mm, uncapped; a large
+ * value (1e300) when there are no obstacles. */
+double uwmp_ws_point_distance_mm(const uwmp_workspace_t *ws, const double p_mm[3]);
+/* The same from a cube's centre to domain d. */
+double uwmp_ws_domain_distance_mm(const uwmp_workspace_t *ws, const int32_t cube[3], int32_t d);
+
+/* Grid indices of field cell i. */
+void uwmp_ws_field_cube(const uwmp_workspace_t *ws, int32_t i, int32_t cube[3]);
+
+#endif /* UWMP_WORKSPACE_H */

@@ -1,0 +1,20 @@
+/* Helpers shared by the programs: a monotonic clock and run statistics. */
+#ifndef UWMP_CLI_UTIL_H
+#define UWMP_CLI_UTIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Monotonic time in nanoseconds (CLOCK_MONOTONIC). */
+int64_t uwmp_now_ns(void);
+
+/* Median, 99th percentile and maximum of n samples (sorts them in place). */
+typedef struct {
+    double median, p99, max, min;
+} uwmp_stats_t;
+uwmp_stats_t uwmp_stats(double *samples, size_t n);
+
+/* Peak resident set size of this process, KiB (getrusage). */
+long uwmp_peak_rss_kib(void);
+
+#endif

@@ -1,0 +1,31 @@
+/* uwmp-bench: benchmarks, not timed tests. Quote medians and ratios. */
+#include <stdio.h>
+#include <string.h>
+
+#include "bench.h"
+
+static const uwmp_bench_command_t commands[] = {
+    {"scene", "scene-load time: validation, domains, distance and penalty fields", uwmp_bench_scene},
+};
+
+static void usage(FILE *out)
+{
+    fputs("usage: uwmp-bench COMMAND [options]\n\ncommands:\n", out);
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(out, "  %-8s %s\n", commands[i].name, commands[i].summary);
+    fputs("\n`uwmp-bench COMMAND --help` describes each one.\n", out);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2 || !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help")) {
+        usage(argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (!strcmp(argv[1], commands[i].name))
+            return commands[i].run(argc - 1, argv + 1);
+    fprintf(stderr, "uwmp-bench: unknown command '%s'\n", argv[1]);
+    usage(stderr);
+    return 2;
+}

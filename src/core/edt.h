@@ -1,0 +1,44 @@
+/* Private: exact distance transform for the workspace's distance fields.
+ *
+ * The metric is the one of workspace.h: from a cube centre to the nearest
+ * point of an obstacle cube's box. Per axis that is h(n) = 0 for n = 0 and
+ * (|n| - 1/2)^2 cubes^2 otherwise. In quarter-cube units (x4) h is the
+ * integer (2|n| - 1)^2, and the squared 3-D distance is the sum over axes,
+ * so it is computed exactly, one axis at a time, as three 1-D passes
+ * (Felzenszwalb and Huttenlocher, "Distance Transforms of Sampled
+ * Functions", 2012).
+ *
+ * One pass must give out(p) = min_q f(q) + h(p - q). For q != p the nearest
+ * point of cube q's span is one of its faces, at positions 2q - 1 and
+ * 2q + 1 in half-cube units, so h(p - q) = (2p - face)^2 for the face
+ * between p and q. The pass therefore takes the lower envelope of the
+ * parabolas (x - e)^2 + F(e), one per face e between cubes k - 1 and k with
+ * F(e) = min(f(k-1), f(k)), evaluates it at x = 2p, and keeps f(p) itself
+ * where that is smaller (the n = 0 case). The extra values that a face
+ * offers the far side of its own cube are never below the true minimum,
+ * so the result is exact, in O(n) per line. */
+#ifndef UWMP_EDT_H
+#define UWMP_EDT_H
+
+#include <stdint.h>
+
+#include "uwmp/config.h"
+
+typedef struct {
+    uint32_t (*line)[UWMP_MAX_FIELD_AXIS]; /* 16 gather lines */
+    int32_t *pos;                          /* UWMP_MAX_FIELD_AXIS + 2 each */
+    uint32_t *val;
+    double *from;
+} uwmp_edt_buf_t;
+
+/* Transform, in place, the sub-box [lo, hi] (inclusive, local indices) of
+ * an nx*ny*nz array d: on entry 0 at sources and UWMP_WS_FAR elsewhere, on
+ * return the squared distance to the nearest source in the sub-box,
+ * quarter units (UWMP_WS_FAR if the sub-box has no source). */
+void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
+               const uwmp_edt_buf_t *buf);
+
+/* One 1-D pass over n contiguous values (exposed for tests). */
+void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf);
+
+#endif

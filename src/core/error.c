@@ -1,0 +1,84 @@
+#include "uwmp/error.h"
+
+static const char *const error_text[UWMP_ERR_COUNT_] = {
+    [UWMP_OK] = "no error",
+    [UWMP_ERR_BAD_ARG] = "invalid argument",
+    [UWMP_ERR_NOT_FINITE] = "value is not a finite number",
+    [UWMP_ERR_RANGE] = "value out of range",
+    [UWMP_ERR_CAPACITY] = "more entries than the compile-time capacity",
+    [UWMP_ERR_EMPTY_BOX] = "box has min > max",
+    [UWMP_ERR_OUTSIDE] = "outside the workspace bounds",
+};
+
+static const char *const status_name[UWMP_STATUS_COUNT_] = {
+    [UWMP_STATUS_OK] = "ok",
+    [UWMP_STATUS_BAD_REQUEST] = "bad_request",
+    [UWMP_STATUS_STALE_SCENE] = "stale_scene",
+    [UWMP_STATUS_START_BLOCKED] = "start_blocked",
+    [UWMP_STATUS_GOAL_BLOCKED] = "goal_blocked",
+    [UWMP_STATUS_UNREACHABLE] = "unreachable",
+    [UWMP_STATUS_NO_PATH] = "no_path",
+    [UWMP_STATUS_NO_POSTURE] = "no_posture",
+    [UWMP_STATUS_DEADLINE] = "deadline",
+    [UWMP_STATUS_INTERNAL] = "internal",
+};
+
+const char *uwmp_strerror(uwmp_err_t err)
+{
+    if ((unsigned)err >= UWMP_ERR_COUNT_ || !error_text[err])
+        return "unknown error";
+    return error_text[err];
+}
+
+const char *uwmp_status_name(uwmp_status_t status)
+{
+    if ((unsigned)status >= UWMP_STATUS_COUNT_ || !status_name[status])
+        return "internal";
+    return status_name[status];
+}
+
+/* ---- faults ---- */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "fault.h"
+
+uwmp_err_t uwmp_fault(uwmp_fault_t *fault, uwmp_err_t err, const char *field, long index,
+                      const char *fmt, ...)
+{
+    if (!fault)
+        return err;
+    fault->err = err;
+    fault->index = index;
+    snprintf(fault->field, sizeof fault->field, "%s", field ? field : "");
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(fault->message, sizeof fault->message, fmt, ap);
+    va_end(ap);
+    return err;
+}
+
+uwmp_err_t uwmp_check_finite(uwmp_fault_t *fault, const char *field, long index,
+                             const double *v, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return uwmp_fault(fault, UWMP_ERR_NOT_FINITE, field, index,
+                              "value %d of %d is %s, expected a finite number", i + 1, n,
+                              isnan(v[i]) ? "NaN" : "infinite");
+    return UWMP_OK;
+}
+
+uwmp_err_t uwmp_check_range(uwmp_fault_t *fault, const char *field, long index, double v,
+                            double lo, double hi)
+{
+    if (!isfinite(v))
+        return uwmp_fault(fault, UWMP_ERR_NOT_FINITE, field, index,
+                          "value is %s, expected a finite number", isnan(v) ? "NaN" : "infinite");
+    if (v < lo || v > hi)
+        return uwmp_fault(fault, UWMP_ERR_RANGE, field, index,
+                          "value %.17g is outside [%.17g, %.17g]", v, lo, hi);
+    return UWMP_OK;
+}
