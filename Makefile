@@ -151,7 +151,7 @@ $(OBJ)/src/cli/%.o: src/cli/%.c | check-libs
 
 $(OBJ)/tests/%.o: tests/%.c | check-libs
 	@mkdir -p $(@D)
-	$(Q)$(CC) $(CPPFLAGS) -Isrc/core $(POSIX) $(call pkg_cflags,cmocka) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+	$(Q)$(CC) $(CPPFLAGS) -Isrc/core -Itests $(POSIX) $(call pkg_cflags,cmocka) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
 
 $(LIBCORE): $(CORE_OBJ)
 	@mkdir -p $(@D)
@@ -173,5 +173,7 @@ $(BIN)/uwmp-bench: $(OBJ)/src/cli/uwmp_bench.o $(BENCH_OBJ) $(CLI_UTIL_OBJ) $(LI
 $(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LIBIO) $(LIBCORE)
 	@mkdir -p $(@D)
 	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LDLIBS_CORE) -o $@
+
+.SECONDARY:
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

@@ -1,0 +1,277 @@
+/* The problem file: Table I, the round trip, and every class of error. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "support/uwmp_test.h"
+#include "uwmp/problem_io.h"
+
+static uwmp_problem_t p, q;
+static uwmp_parse_error_t err;
+
+#define HEAD "uwmp-problem 1\ncube_mm 10\nbounds_mm -1000 -1000 -200 1000 1000 1200\n"
+#define ENDS "start_cube 40 -30 60\ngoal_cube 25 -80 15\n"
+
+static int parse(const char *text)
+{
+    FILE *f = fmemopen((void *)text, strlen(text), "r");
+    assert_non_null(f);
+    const int rc = uwmp_problem_read(f, "t.problem", &p, &err);
+    fclose(f);
+    return rc;
+}
+
+/* The error is on `line`, names `key`, and its message contains `words`. */
+static void expect_error(const char *text, long line, const char *key, const char *words)
+{
+    if (parse(text) == 0)
+        fail_msg("accepted, expected an error on line %ld about %s", line, key);
+    char msg[600];
+    uwmp_parse_error_format(&err, msg, sizeof msg);
+    if (err.line != line || strcmp(err.key, key) != 0 || !strstr(err.message, words))
+        fail_msg("got '%s', expected line %ld, key %s, words '%s'", msg, line, key, words);
+    char prefix[96];
+    if (line > 0)
+        snprintf(prefix, sizeof prefix, "t.problem:%ld: %s: ", line, key);
+    else
+        snprintf(prefix, sizeof prefix, "t.problem: %s: ", key);
+    assert_true(strncmp(msg, prefix, strlen(prefix)) == 0);
+}
+
+static void test_table1_loads(void **state)
+{
+    (void)state;
+    if (uwmp_problem_load("tools/scenes/table1.problem", &p, &err) != 0)
+        fail_msg("%s:%ld: %s: %s", err.file, err.line, err.key, err.message);
+    assert_double_equal(p.scene.cube_mm, 10.0, 0);
+    assert_int_equal(p.scene.num_boxes, 2);
+    assert_true(p.start_as_cube && p.goal_as_cube);
+    /* The paper's X/Y/Z as cube indices; the tip passes through centres. */
+    assert_double_equal(p.request.start_mm[0], 405.0, 1e-12);
+    assert_double_equal(p.request.start_mm[1], -295.0, 1e-12);
+    assert_double_equal(p.request.start_mm[2], 605.0, 1e-12);
+    assert_double_equal(p.request.goal_mm[1], -795.0, 1e-12);
+    assert_int_equal(p.request.settings.population, 60);
+    assert_int_equal(p.request.settings.generations, 60);
+    assert_int_equal(p.request.settings.theta3_samples, 36);
+    assert_int_equal(p.request.deadline_us, 50000);
+}
+
+static void assert_same_problem(const uwmp_problem_t *a, const uwmp_problem_t *b)
+{
+    const uwmp_scene_t *s = &a->scene, *t = &b->scene;
+    assert_memory_equal(&s->cube_mm, &t->cube_mm, sizeof s->cube_mm);
+    assert_memory_equal(s->bounds_min_mm, t->bounds_min_mm, sizeof s->bounds_min_mm);
+    assert_memory_equal(s->bounds_max_mm, t->bounds_max_mm, sizeof s->bounds_max_mm);
+    assert_memory_equal(s->base_pose, t->base_pose, sizeof s->base_pose);
+    assert_memory_equal(s->current_mps, t->current_mps, sizeof s->current_mps);
+    assert_memory_equal(&s->fluid_density, &t->fluid_density, sizeof s->fluid_density);
+    assert_int_equal(s->num_boxes, t->num_boxes);
+    assert_memory_equal(s->boxes, t->boxes, (size_t)s->num_boxes * sizeof s->boxes[0]);
+    assert_int_equal(s->num_cubes, t->num_cubes);
+    assert_memory_equal(s->cubes, t->cubes, (size_t)s->num_cubes * sizeof s->cubes[0]);
+    const uwmp_request_t *r = &a->request, *u = &b->request;
+    assert_memory_equal(r->start_mm, u->start_mm, sizeof r->start_mm);
+    assert_memory_equal(r->goal_mm, u->goal_mm, sizeof r->goal_mm);
+    assert_memory_equal(r->start_rpy, u->start_rpy, sizeof r->start_rpy);
+    assert_memory_equal(r->goal_rpy, u->goal_rpy, sizeof r->goal_rpy);
+    assert_int_equal(r->has_start_joints, u->has_start_joints);
+    assert_memory_equal(r->start_joints, u->start_joints, sizeof r->start_joints);
+    assert_int_equal(r->seed, u->seed);
+    assert_int_equal(r->deadline_us, u->deadline_us);
+    assert_memory_equal(&r->settings, &u->settings, sizeof r->settings);
+    assert_int_equal(a->start_as_cube, b->start_as_cube);
+    assert_int_equal(a->goal_as_cube, b->goal_as_cube);
+}
+
+static void round_trip(void)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *out = open_memstream(&text, &len);
+    assert_int_equal(uwmp_problem_write(out, &p), 0);
+    fclose(out);
+    FILE *in = fmemopen(text, len, "r");
+    const int rc = uwmp_problem_read(in, "written", &q, &err);
+    fclose(in);
+    if (rc != 0)
+        fail_msg("re-read failed: line %ld: %s: %s\n%s", err.line, err.key, err.message, text);
+    free(text);
+    assert_same_problem(&p, &q);
+}
+
+static void test_write_then_read_is_identical(void **state)
+{
+    (void)state;
+    assert_int_equal(uwmp_problem_load("tools/scenes/table1.problem", &p, &err), 0);
+    round_trip();
+    /* Awkward values: every form survives exactly. */
+    assert_int_equal(parse(HEAD "start_mm 0.1 -0.30000000000000004 1e-7\ngoal_mm 123.456 -999.999 1199.5\n"
+                                "box_mm -1 -2 -3 1 2 3\ncube -100 -100 -20\ncube 99 99 119\n"
+                                "start_joints 0 0.1 -0.2 0.3 -0.4 0.5 3.14159265358979\n"
+                                "base_pose 1 2 3 0.1 0.2 0.3\ncurrent_mps 0.5 -0.25 0\n"
+                                "seed 9223372036854775807\ndeadline_ms 12.345\nalpha 1 2.5 0\n"
+                                "k 0 0 1e-3\nfitness_stop 0.5\nmutation_p 0.001\n"),
+                     0);
+    round_trip();
+}
+
+static void test_keys_in_any_order_and_comments(void **state)
+{
+    (void)state;
+    assert_int_equal(parse("# comment first\n\nuwmp-problem 1   # version\n"
+                           "goal_cube 25 -80 15\r\n  start_cube 40 -30 60\n\t\n"
+                           "bounds_mm -1000 -1000 -200 1000 1000 1200\n"),
+                     0);
+    assert_double_equal(p.scene.cube_mm, 10.0, 0); /* default */
+    assert_double_equal(p.scene.fluid_density, 1025.0, 0);
+}
+
+static void test_version_line(void **state)
+{
+    (void)state;
+    expect_error("cube_mm 10\n", 1, "cube_mm", "first line must be 'uwmp-problem 1'");
+    expect_error("uwmp-problem 2\n", 1, "uwmp-problem", "unsupported version '2'");
+    expect_error("# nothing\n\n", 0, "uwmp-problem", "empty file");
+}
+
+static void test_unknown_and_duplicate_keys(void **state)
+{
+    (void)state;
+    expect_error(HEAD ENDS "populaton 60\n", 6, "populaton", "unknown key");
+    expect_error(HEAD ENDS "cube_mm 5\n", 6, "cube_mm", "given twice (first on line 2)");
+    expect_error(HEAD ENDS "start_mm 1 2 3\n", 6, "start_mm", "conflicts with start_cube on line 4");
+    /* Repeatable keys may repeat. */
+    assert_int_equal(parse(HEAD ENDS "cube 0 0 0\ncube 0 0 0\nbox_mm 0 0 0 1 1 1\nbox_mm 0 0 0 1 1 1\n"), 0);
+}
+
+static void test_counts_and_number_forms(void **state)
+{
+    (void)state;
+    expect_error(HEAD ENDS "box_mm 330 -480 440 370 -450\n", 6, "box_mm", "expected 6 numbers");
+    expect_error(HEAD ENDS "cube 1 2\n", 6, "cube", "expected 3 numbers");
+    expect_error(HEAD ENDS "cube 1 2 3.5\n", 6, "cube", "'3.5' is not an integer");
+    expect_error(HEAD ENDS "fluid_density\n", 6, "fluid_density", "expected 1 number");
+    expect_error(HEAD ENDS "fluid_density 10x25\n", 6, "fluid_density", "not a finite decimal");
+    expect_error(HEAD ENDS "fluid_density 0x400\n", 6, "fluid_density", "not a finite decimal");
+    expect_error(HEAD ENDS "population 60.0\n", 6, "population", "not an integer");
+    expect_error(HEAD ENDS "population 99999999999\n", 6, "population", "outside 0..2147483647");
+    expect_error(HEAD ENDS "seed -1\n", 6, "seed", "outside 0..9223372036854775807");
+}
+
+static void test_nan_and_infinity(void **state)
+{
+    (void)state;
+    expect_error(HEAD ENDS "fluid_density nan\n", 6, "fluid_density", "'nan' is not a finite decimal");
+    expect_error(HEAD ENDS "current_mps 0 inf 0\n", 6, "current_mps", "value 2: 'inf'");
+    expect_error(HEAD ENDS "current_mps 0 0 -Infinity\n", 6, "current_mps", "value 3");
+    expect_error(HEAD ENDS "box_mm 0 0 0 1 1 NAN\n", 6, "box_mm", "value 6");
+    expect_error(HEAD ENDS "fluid_density 1e999\n", 6, "fluid_density", "out of the range of a double");
+}
+
+static void test_capacities(void **state)
+{
+    (void)state;
+    static char text[UWMP_MAX_SCENE_BOXES * 32 + 1024];
+    size_t n = (size_t)snprintf(text, sizeof text, HEAD ENDS);
+    for (int i = 0; i <= UWMP_MAX_SCENE_BOXES; i++)
+        n += (size_t)snprintf(text + n, sizeof text - n, "box_mm 0 0 0 10 10 10\n");
+    char words[64];
+    snprintf(words, sizeof words, "more than %d boxes", UWMP_MAX_SCENE_BOXES);
+    expect_error(text, 5 + UWMP_MAX_SCENE_BOXES + 1, "box_mm", words);
+    expect_error(HEAD ENDS "population 5000\n", 6, "population", "UWMP_MAX_POPULATION");
+    expect_error(HEAD ENDS "theta3_samples 100000\n", 6, "theta3_samples", "UWMP_MAX_THETA3_SAMPLES");
+    /* A grid over UWMP_MAX_GRID_AXIS cubes on an axis. */
+    expect_error("uwmp-problem 1\ncube_mm 0.1\nbounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS, 2,
+                 "cube_mm", "UWMP_MAX_GRID_AXIS");
+}
+
+static void test_geometry_errors(void **state)
+{
+    (void)state;
+    expect_error(HEAD ENDS "box_mm 0 0 0 10 -10 10\n", 6, "box_mm", "min y (0) > max y (-10)");
+    expect_error(HEAD ENDS "cube 0 0 0\ncube 100 0 0\n", 7, "cube", "outside the bounds: x index must be in -100..99");
+    expect_error("uwmp-problem 1\nbounds_mm 0 0 0 100 -100 100\n" ENDS, 2, "bounds_mm", "min y (0) must be below max y (-100)");
+    expect_error("uwmp-problem 1\nbounds_mm 0 0 0 1000 1000 1000\nstart_mm -1 0 0\ngoal_mm 5 5 5\n", 3,
+                 "start_mm", "outside bounds_mm on x");
+    expect_error(HEAD "start_cube 40 -30 60\ngoal_cube 25 -80 150\n", 5, "goal_cube", "outside bounds_mm on z");
+}
+
+static void test_degenerate_cube_mm(void **state)
+{
+    (void)state;
+    expect_error("uwmp-problem 1\ncube_mm 0\nbounds_mm 0 0 0 100 100 100\nstart_mm 1 1 1\ngoal_mm 2 2 2\n", 2,
+                 "cube_mm", "outside [0.10000000000000001");
+    expect_error("uwmp-problem 1\ncube_mm -10\nbounds_mm 0 0 0 100 100 100\nstart_mm 1 1 1\ngoal_mm 2 2 2\n", 2,
+                 "cube_mm", "-10 is outside");
+}
+
+static void test_settings_errors(void **state)
+{
+    (void)state;
+    expect_error(HEAD ENDS "population 1\n", 6, "population", "1 is outside 2..");
+    expect_error(HEAD ENDS "crossover_p 1.5\n", 6, "crossover_p", "1.5 is outside [0, 1]");
+    expect_error(HEAD ENDS "alpha 1 -1 1\n", 6, "alpha", "-1 is outside");
+    expect_error(HEAD ENDS "max_joint_step_rad 0\n", 6, "max_joint_step_rad", "expected a value in (0, 2*pi]");
+    expect_error(HEAD ENDS "deadline_ms 0\n", 6, "deadline_ms", "expected a value in (0, 60000]");
+    expect_error(HEAD ENDS "start_rpy 0 100 0\n", 6, "start_rpy", "outside");
+}
+
+static void test_missing_required_keys(void **state)
+{
+    (void)state;
+    expect_error("uwmp-problem 1\n" ENDS, 0, "bounds_mm", "missing");
+    expect_error(HEAD "goal_cube 25 -80 15\n", 0, "start_cube", "give start_cube or start_mm");
+    expect_error(HEAD "start_cube 40 -30 60\n", 0, "goal_cube", "give goal_cube or goal_mm");
+}
+
+static void test_bad_lines(void **state)
+{
+    (void)state;
+    static char text[2048];
+    char longline[UWMP_MAX_LINE + 10];
+    memset(longline, ' ', sizeof longline);
+    memcpy(longline, "box_mm 0 0 0 1 1 1", 18);
+    longline[sizeof longline - 1] = '\0';
+    snprintf(text, sizeof text, HEAD ENDS "%s\n", longline);
+    char words[64];
+    snprintf(words, sizeof words, "line longer than %d characters", UWMP_MAX_LINE);
+    expect_error(text, 6, "box_mm", words);
+    /* A NUL byte: fmemopen with an explicit length keeps it. */
+    const char nul[] = "uwmp-problem 1\ncube_mm 1\0 0\n";
+    FILE *f = fmemopen((void *)nul, sizeof nul - 1, "r");
+    assert_int_equal(uwmp_problem_read(f, "t.problem", &p, &err), -1);
+    fclose(f);
+    assert_int_equal(err.line, 2);
+    assert_non_null(strstr(err.message, "NUL byte"));
+    expect_error(HEAD ENDS "k 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1\n", 6, "k", "more than 15 values");
+}
+
+static void test_missing_file(void **state)
+{
+    (void)state;
+    assert_int_equal(uwmp_problem_load("no/such/file.problem", &p, &err), -1);
+    assert_string_equal(err.key, "file");
+    assert_non_null(strstr(err.message, "cannot open"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_table1_loads),
+        cmocka_unit_test(test_write_then_read_is_identical),
+        cmocka_unit_test(test_keys_in_any_order_and_comments),
+        cmocka_unit_test(test_version_line),
+        cmocka_unit_test(test_unknown_and_duplicate_keys),
+        cmocka_unit_test(test_counts_and_number_forms),
+        cmocka_unit_test(test_nan_and_infinity),
+        cmocka_unit_test(test_capacities),
+        cmocka_unit_test(test_geometry_errors),
+        cmocka_unit_test(test_degenerate_cube_mm),
+        cmocka_unit_test(test_settings_errors),
+        cmocka_unit_test(test_missing_required_keys),
+        cmocka_unit_test(test_bad_lines),
+        cmocka_unit_test(test_missing_file),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

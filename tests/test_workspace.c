@@ -1,0 +1,313 @@
+/* Workspace: cube marking, domains, outer cubes, and every distance query
+ * against brute force over the obstacle cubes. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "support/uwmp_test.h"
+
+#include "uwmp/rng.h"
+#include "uwmp/workspace.h"
+
+#define MM_TOL 1e-9   /* distances computed two ways agree to this, mm */
+#define PEN_TOL 1e-3  /* the penalty field is float: relative tolerance */
+
+static uwmp_workspace_t ws;
+static uwmp_scene_t scene;
+
+static void small_scene(double c, double lo, double hi)
+{
+    uwmp_scene_default(&scene);
+    scene.cube_mm = c;
+    for (int a = 0; a < 3; a++) {
+        scene.bounds_min_mm[a] = lo;
+        scene.bounds_max_mm[a] = hi;
+    }
+}
+
+static void add_cube(int32_t i, int32_t j, int32_t k)
+{
+    scene.cubes[scene.num_cubes][0] = i;
+    scene.cubes[scene.num_cubes][1] = j;
+    scene.cubes[scene.num_cubes][2] = k;
+    scene.num_cubes++;
+}
+
+static void add_box(double x0, double y0, double z0, double x1, double y1, double z1)
+{
+    uwmp_box_t *b = &scene.boxes[scene.num_boxes++];
+    b->min_mm[0] = x0; b->min_mm[1] = y0; b->min_mm[2] = z0;
+    b->max_mm[0] = x1; b->max_mm[1] = y1; b->max_mm[2] = z1;
+}
+
+static void build(void)
+{
+    uwmp_fault_t f;
+    const uwmp_err_t e = uwmp_ws_build(&ws, &scene, NULL, &f);
+    if (e != UWMP_OK)
+        fail_msg("build failed: %s: %s", f.field, f.message);
+}
+
+/* Distance from the centre of cube p to the box of cube q, mm. */
+static double centre_to_cube_mm(const int32_t p[3], const int32_t q[3], double c)
+{
+    double s = 0.0;
+    for (int a = 0; a < 3; a++) {
+        const double g = fabs((double)p[a] - q[a]) - 0.5;
+        if (p[a] != q[a])
+            s += g * g;
+    }
+    return sqrt(s) * c;
+}
+
+static void test_empty_scene(void **state)
+{
+    (void)state;
+    small_scene(10, -100, 100);
+    build();
+    assert_int_equal(ws.num_domains, 0);
+    assert_int_equal(ws.num_cubes, 0);
+    const int32_t c[3] = {0, 0, 0};
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, c), ws.options.range_mm, 0);
+    assert_double_equal(uwmp_ws_penalty_mm(&ws, c), 0.0, 0);
+    assert_false(uwmp_ws_is_obstacle(&ws, c));
+}
+
+/* Both ends of the definition: 0 at an obstacle cube, c/2 at its face
+ * neighbour, c*sqrt(2)/2 at an edge neighbour, c*sqrt(3)/2 at a corner,
+ * (n - 1/2) c along an axis, and range_mm from there on. */
+static void test_distance_definition(void **state)
+{
+    (void)state;
+    small_scene(10, -1000, 1000);
+    add_cube(0, 0, 0);
+    build();
+    const double c = 10.0;
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, 0}), 0.0, MM_TOL);
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){1, 0, 0}), c / 2, MM_TOL);
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, -1, 0}), c / 2, MM_TOL);
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){1, 1, 0}), c * sqrt(2) / 2, MM_TOL);
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){-1, 1, -1}), c * sqrt(3) / 2, MM_TOL);
+    for (int n = 1; n < 30; n++)
+        assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, n}), (n - 0.5) * c, MM_TOL);
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, 31}), ws.options.range_mm, 0);
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){90, 90, 90}), ws.options.range_mm, 0);
+    /* Arbitrary points: exact reference and the O(1) lower bound. */
+    assert_double_equal(uwmp_ws_point_distance_mm(&ws, (double[3]){5, 5, 5}), 0.0, MM_TOL);
+    assert_double_equal(uwmp_ws_point_distance_mm(&ws, (double[3]){13, 5, 5}), 3.0, MM_TOL);
+    assert_double_equal(uwmp_ws_point_distance_mm(&ws, (double[3]){13, 14, 5}), 5.0, MM_TOL);
+}
+
+/* problem-format.md: a box marks every cube whose interior it overlaps. */
+static void test_box_marking_rules(void **state)
+{
+    (void)state;
+    small_scene(10, -1000, 1000);
+    add_box(330, -480, 440, 370, -450, 460); /* exactly cubes 33..36, -48..-46, 44..45 */
+    build();
+    assert_int_equal(ws.num_cubes, 24);
+    assert_true(uwmp_ws_is_obstacle(&ws, (int32_t[3]){33, -48, 44}));
+    assert_true(uwmp_ws_is_obstacle(&ws, (int32_t[3]){36, -46, 45}));
+    assert_false(uwmp_ws_is_obstacle(&ws, (int32_t[3]){37, -46, 45}));
+    assert_false(uwmp_ws_is_obstacle(&ws, (int32_t[3]){33, -45, 44}));
+
+    small_scene(10, -1000, 1000);
+    add_box(100, 100, 100, 100, 120, 120); /* zero thickness on the face x = 100 */
+    build();
+    assert_int_equal(ws.num_cubes, 0);
+
+    small_scene(10, -1000, 1000);
+    add_box(105, 100, 100, 105, 110, 110); /* a thin plate inside cube 10 */
+    build();
+    assert_int_equal(ws.num_cubes, 1);
+    assert_true(uwmp_ws_is_obstacle(&ws, (int32_t[3]){10, 10, 10}));
+
+    small_scene(10, -1000, 1000);
+    add_box(990, 0, 0, 1200, 10, 10);   /* half outside: clipped to the grid */
+    add_box(2000, 0, 0, 3000, 10, 10);  /* wholly outside: counted, marks nothing */
+    add_cube(99, 0, 0);                 /* the same cube again: counted once */
+    build();
+    assert_int_equal(ws.num_cubes, 1);
+    assert_int_equal(ws.num_boxes_outside, 1);
+}
+
+static void test_domains_are_26_connected(void **state)
+{
+    (void)state;
+    small_scene(10, -500, 500);
+    add_cube(0, 0, 0);
+    add_cube(1, 1, 1);   /* corner-touching: same domain */
+    add_cube(3, 1, 1);   /* one free cube between: a new domain */
+    add_cube(-5, -5, -5);
+    build();
+    assert_int_equal(ws.num_domains, 3);
+    assert_int_equal(uwmp_ws_domain_of(&ws, (int32_t[3]){0, 0, 0}),
+                     uwmp_ws_domain_of(&ws, (int32_t[3]){1, 1, 1}));
+    assert_int_not_equal(uwmp_ws_domain_of(&ws, (int32_t[3]){1, 1, 1}),
+                         uwmp_ws_domain_of(&ws, (int32_t[3]){3, 1, 1}));
+    assert_int_equal(uwmp_ws_domain_of(&ws, (int32_t[3]){2, 1, 1}), -1);
+    int32_t total = 0;
+    for (int32_t d = 0; d < ws.num_domains; d++)
+        total += ws.domains[d].num_cubes;
+    assert_int_equal(total, 4);
+}
+
+/* A 3x3x3 block has 26 outer cubes; its centre is not outer. */
+static void test_outer_cubes(void **state)
+{
+    (void)state;
+    small_scene(10, -500, 500);
+    add_box(0, 0, 0, 30, 30, 30);
+    build();
+    assert_int_equal(ws.num_domains, 1);
+    assert_int_equal(ws.domains[0].num_cubes, 27);
+    assert_int_equal(ws.domains[0].num_surface, 26);
+    for (int32_t k = 0; k < ws.num_surface; k++) {
+        int32_t c[3];
+        uwmp_ws_field_cube(&ws, ws.surface[k], c);
+        assert_false(c[0] == 1 && c[1] == 1 && c[2] == 1);
+    }
+}
+
+/* A random scene: every field cell's distance equals brute force over all
+ * obstacle cubes, and the penalty equals eq. (1)'s f2 from brute-force
+ * per-domain distances. */
+static void random_scene(uwmp_rng_t *rng, double c)
+{
+    small_scene(c, -300, 300);
+    scene.bounds_max_mm[2] = 200; /* not a cube: different axis lengths */
+    const int nbox = 1 + (int)uwmp_rng_below(rng, 4);
+    for (int b = 0; b < nbox; b++) {
+        double lo[3], hi[3];
+        for (int a = 0; a < 3; a++) {
+            lo[a] = -250 + 450 * uwmp_rng_uniform(rng);
+            hi[a] = lo[a] + 60 * uwmp_rng_uniform(rng);
+        }
+        add_box(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+    }
+    int32_t lo[3], hi[3];
+    assert_int_equal(uwmp_scene_grid_range(&scene, lo, hi), UWMP_OK);
+    const int ncube = (int)uwmp_rng_below(rng, 12);
+    for (int i = 0; i < ncube; i++) {
+        int32_t q[3];
+        for (int a = 0; a < 3; a++)
+            q[a] = lo[a] + (int32_t)uwmp_rng_below(rng, (uint64_t)(hi[a] - lo[a] + 1));
+        add_cube(q[0], q[1], q[2]);
+    }
+}
+
+static void test_fields_match_brute_force(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 2026);
+    long checked = 0;
+    for (int trial = 0; trial < 12; trial++) {
+        const double c = trial % 3 == 0 ? 10.0 : trial % 3 == 1 ? 7.5 : 20.0;
+        random_scene(&rng, c);
+        build();
+        assert_true(ws.num_cubes > 0);
+        const double R = ws.options.influence_mm, range = ws.options.range_mm;
+        for (int64_t i = 0; i < ws.field_cells; i += 7) { /* every 7th cell */
+            int32_t p[3];
+            uwmp_ws_field_cube(&ws, (int32_t)i, p);
+            double best = 1e300, f2 = 0.0;
+            for (int32_t d = 0; d < ws.num_domains; d++) {
+                double dd = 1e300;
+                const uwmp_domain_t *dom = &ws.domains[d];
+                for (int32_t k = 0; k < dom->num_cubes; k++) {
+                    int32_t q[3];
+                    uwmp_ws_field_cube(&ws, ws.cubes[dom->first_cube + k], q);
+                    const double v = centre_to_cube_mm(p, q, c);
+                    dd = v < dd ? v : dd;
+                }
+                assert_double_equal(uwmp_ws_domain_distance_mm(&ws, p, d), dd, MM_TOL);
+                best = dd < best ? dd : best;
+                if (dd < R)
+                    f2 += R * (1 - dd / R) * (1 - dd / R);
+            }
+            const double expect = best < range ? best : range;
+            assert_double_equal(uwmp_ws_clearance_mm(&ws, p), expect, MM_TOL);
+            assert_double_equal(uwmp_ws_penalty_mm(&ws, p), f2, PEN_TOL * (1 + f2));
+            checked++;
+        }
+    }
+    assert_true(checked > 10000);
+}
+
+/* The point query is a lower bound within cube_mm*sqrt(3) of the truth. */
+static void test_point_clearance_bound(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 99);
+    random_scene(&rng, 10.0);
+    build();
+    for (int i = 0; i < 5000; i++) {
+        double p[3];
+        for (int a = 0; a < 3; a++)
+            p[a] = -350 + 700 * uwmp_rng_uniform(&rng); /* some outside the grid */
+        const double exact = uwmp_ws_point_distance_mm(&ws, p);
+        const double bound = uwmp_ws_point_clearance_mm(&ws, p);
+        const double capped = exact < ws.options.range_mm ? exact : ws.options.range_mm;
+        assert_true(bound <= capped + MM_TOL);
+        if (exact < ws.options.range_mm - 20 && uwmp_ws_cube_of_point(&ws, p, (int32_t[3]){0}))
+            assert_true(bound >= exact - 10.0 * sqrt(3) - MM_TOL);
+    }
+}
+
+/* d2q >= threshold(mm) exactly when clearance_mm >= mm. */
+static void test_threshold_agrees_with_clearance(void **state)
+{
+    (void)state;
+    small_scene(10, -1000, 1000);
+    add_cube(0, 0, 0);
+    build();
+    const double mms[] = {0.0, 4.9, 5.0, 5.1, 49.999, 50.0, 50.001, 70.71, 120.0, 299.0};
+    for (size_t m = 0; m < sizeof mms / sizeof mms[0]; m++) {
+        const uint32_t t = uwmp_ws_d2q_threshold(&ws, mms[m]);
+        for (int32_t x = 0; x < 25; x++)
+            for (int32_t y = 0; y < 25; y += 3) {
+                const int32_t cube[3] = {x, y, 1};
+                assert_int_equal(uwmp_ws_d2q(&ws, cube) >= t,
+                                 uwmp_ws_clearance_mm(&ws, cube) >= mms[m]);
+            }
+    }
+}
+
+static void test_capacity_faults_name_the_field(void **state)
+{
+    (void)state;
+    /* Obstacles at opposite corners of a large grid: the field box exceeds
+     * UWMP_MAX_FIELD_AXIS cubes along x. */
+    small_scene(1, -400, 400);
+    add_cube(-400, 0, 0);
+    add_cube(399, 0, 0);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_ERR_CAPACITY);
+    assert_string_equal(f.field, "cube");
+    assert_int_equal(ws.num_cubes, 0); /* empty but usable */
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, 0}), ws.options.range_mm, 0);
+
+    /* An invalid scene is refused by the one validation. */
+    small_scene(10, -100, 100);
+    add_box(0, 0, 0, -10, 10, 10);
+    assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_ERR_EMPTY_BOX);
+    assert_string_equal(f.field, "box_mm");
+    assert_int_equal(f.index, 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_empty_scene),
+        cmocka_unit_test(test_distance_definition),
+        cmocka_unit_test(test_box_marking_rules),
+        cmocka_unit_test(test_domains_are_26_connected),
+        cmocka_unit_test(test_outer_cubes),
+        cmocka_unit_test(test_fields_match_brute_force),
+        cmocka_unit_test(test_point_clearance_bound),
+        cmocka_unit_test(test_threshold_agrees_with_clearance),
+        cmocka_unit_test(test_capacity_faults_name_the_field),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
