@@ -79,7 +79,8 @@ typedef struct {
     uint32_t line_in[16][UWMP_MAX_FIELD_AXIS];
     int32_t env_pos[UWMP_MAX_FIELD_AXIS + 2];
     uint32_t env_val[UWMP_MAX_FIELD_AXIS + 2];
-    double env_from[UWMP_MAX_FIELD_AXIS + 2];
+    int64_t env_from_num[UWMP_MAX_FIELD_AXIS + 2];
+    int64_t env_from_den[UWMP_MAX_FIELD_AXIS + 2];
 } uwmp_workspace_t;
 
 /* Defaults: range 300 mm, influence 200 mm. */

@@ -1,16 +1,18 @@
-#include <math.h>
-
 #include "uwmp/config.h"
 #include "uwmp/workspace.h"
 #include "edt.h"
 
 #define GATHER 16 /* lines transformed together: one 64-byte cache line of uint32 */
 
+/* The parabola of face e (position u = 2k - 1) with height h, and where it
+ * starts to be the lowest of the envelope: at the rational num / den
+ * (den > 0), kept exactly in integers so that no division is needed. */
 void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
 {
     int32_t *pos = buf->pos;
     uint32_t *val = buf->val;
-    double *from = buf->from; /* from[j]: where parabola j starts to be lowest */
+    int64_t *num = buf->from_num;
+    int64_t *den = buf->from_den;
     int32_t m = 0;
     for (int32_t k = 0; k <= n; k++) {
         const uint32_t left = k > 0 ? f[k - 1] : UWMP_WS_FAR;
@@ -18,44 +20,72 @@ void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
         const uint32_t h = left < right ? left : right;
         if (h >= UWMP_WS_FAR)
             continue;
-        const int32_t u = 2 * k - 1; /* the face between cubes k-1 and k */
-        double s = -INFINITY;
+        const int64_t u = 2 * k - 1;
+        int64_t sn = 0, sd = 1;
         while (m > 0) {
-            const double du = (double)u, dv = (double)pos[m - 1];
-            s = ((double)h + du * du - ((double)val[m - 1] + dv * dv)) / (2.0 * (du - dv));
-            if (s <= from[m - 1])
+            /* Intersection with the top parabola (position v, height g):
+             * s = ((h + u^2) - (g + v^2)) / (2 (u - v)). Pop it while s is
+             * at or left of where it starts (s <= num/den). */
+            const int64_t v = pos[m - 1];
+            sn = ((int64_t)h + u * u) - ((int64_t)val[m - 1] + v * v);
+            sd = 2 * (u - v);
+            if (m > 1 && sn * den[m - 1] <= num[m - 1] * sd)
                 m--;
             else
                 break;
         }
-        if (m == 0)
-            s = -INFINITY;
-        pos[m] = u;
+        pos[m] = (int32_t)u;
         val[m] = h;
-        from[m] = s;
+        num[m] = m == 0 ? INT64_MIN / 4 : sn; /* -infinity for the first */
+        den[m] = m == 0 ? 1 : sd;
         m++;
     }
     if (m == 0)
         return;
     int32_t j = 0;
     for (int32_t p = 0; p < n; p++) {
-        const int32_t x = 2 * p;
-        while (j + 1 < m && from[j + 1] < (double)x)
+        const int64_t x = 2 * p;
+        while (j + 1 < m && num[j + 1] < x * den[j + 1])
             j++;
-        const int64_t dx = (int64_t)x - pos[j];
+        const int64_t dx = x - pos[j];
         const uint64_t v = (uint64_t)(dx * dx) + val[j];
         if (v < f[p])
             f[p] = (uint32_t)v;
     }
 }
 
+/* The first pass sees only sources (0) and FAR, so it is the distance to
+ * the nearest source along the line: two sweeps, no envelope. */
+static void binary_line(uint32_t *f, int32_t n)
+{
+    int32_t last = -1;
+    for (int32_t p = 0; p < n; p++) {
+        if (f[p] == 0)
+            last = p;
+        else if (last >= 0) {
+            const uint32_t g = (uint32_t)(2 * (p - last) - 1);
+            f[p] = g * g;
+        }
+    }
+    last = -1;
+    for (int32_t p = n - 1; p >= 0; p--) {
+        if (f[p] == 0)
+            last = p;
+        else if (last >= 0) {
+            const uint32_t g = (uint32_t)(2 * (last - p) - 1);
+            if (g * g < f[p])
+                f[p] = g * g;
+        }
+    }
+}
+
 static void transform_rows_x(uint32_t *d, const int32_t dims[3], const int32_t lo[3],
-                             const int32_t hi[3], const uwmp_edt_buf_t *buf)
+                             const int32_t hi[3])
 {
     const int32_t n = hi[0] - lo[0] + 1;
     for (int32_t z = lo[2]; z <= hi[2]; z++)
         for (int32_t y = lo[1]; y <= hi[1]; y++)
-            uwmp_edt_line(d + ((int64_t)z * dims[1] + y) * dims[0] + lo[0], n, buf);
+            binary_line(d + ((int64_t)z * dims[1] + y) * dims[0] + lo[0], n);
 }
 
 /* Lines along y or z: gathered GATHER at a time over consecutive x, so that
@@ -92,7 +122,7 @@ void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const in
     for (int a = 0; a < 3; a++)
         if (hi[a] < lo[a])
             return;
-    transform_rows_x(d, dims, lo, hi, buf);
+    transform_rows_x(d, dims, lo, hi);
     transform_rows_yz(d, dims, lo, hi, 1, buf);
     transform_rows_yz(d, dims, lo, hi, 2, buf);
 }

@@ -28,11 +28,13 @@ typedef struct {
     uint32_t (*line)[UWMP_MAX_FIELD_AXIS]; /* 16 gather lines */
     int32_t *pos;                          /* UWMP_MAX_FIELD_AXIS + 2 each */
     uint32_t *val;
-    double *from;
+    int64_t *from_num; /* where each parabola starts to be lowest, num/den */
+    int64_t *from_den;
 } uwmp_edt_buf_t;
 
 /* Transform, in place, the sub-box [lo, hi] (inclusive, local indices) of
- * an nx*ny*nz array d: on entry 0 at sources and UWMP_WS_FAR elsewhere, on
+ * an nx*ny*nz array d: on entry exactly 0 at sources and UWMP_WS_FAR
+ * elsewhere (the first pass relies on it), on
  * return the squared distance to the nearest source in the sub-box,
  * quarter units (UWMP_WS_FAR if the sub-box has no source). */
 void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],

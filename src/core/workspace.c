@@ -270,7 +270,7 @@ static void find_surfaces(uwmp_workspace_t *ws)
 
 static uwmp_edt_buf_t edt_buffers(uwmp_workspace_t *ws)
 {
-    return (uwmp_edt_buf_t){ws->line_in, ws->env_pos, ws->env_val, ws->env_from};
+    return (uwmp_edt_buf_t){ws->line_in, ws->env_pos, ws->env_val, ws->env_from_num, ws->env_from_den};
 }
 
 static void distance_field(uwmp_workspace_t *ws)
@@ -291,6 +291,7 @@ static void penalty_field(uwmp_workspace_t *ws)
     const double R = ws->options.influence_mm;
     const double half_c = 0.5 * ws->cube_mm;
     const int32_t grow = (int32_t)ceil(R / ws->cube_mm) + 1;
+    const double reach_q = (R / half_c) * (R / half_c); /* d2q at distance R */
     const uwmp_edt_buf_t buf = edt_buffers(ws);
     for (int64_t i = 0; i < ws->field_cells; i++)
         ws->penalty[i] = 0.0f;
@@ -317,6 +318,8 @@ static void penalty_field(uwmp_workspace_t *ws)
             for (int32_t y = lo[1]; y <= hi[1]; y++) {
                 const int64_t row = field_index_local(dims, 0, y, z);
                 for (int32_t x = lo[0]; x <= hi[0]; x++) {
+                    if ((double)ws->scratch[row + x] >= reach_q)
+                        continue;
                     const double dist = sqrt((double)ws->scratch[row + x]) * half_c;
                     if (dist < R) {
                         const double t = 1.0 - dist / R;

@@ -1,0 +1,192 @@
+#!/usr/bin/env python3
+"""Seeded scene generator for uwmp's tests and benchmarks.
+
+Every figure the README quotes names the command that made its scenes, and
+the same command gives the same files on any machine: the generator uses
+its own splitmix64 stream (not Python's `random`, whose algorithms may
+change between versions) and writes numbers with repr().
+
+  gen_scenes.py blobs  --cubes 10000 --domains 50 --seed 1 > load.problem
+  gen_scenes.py family sparse|clutter|wall --count 200 --seed 1 --out DIR
+
+Families (start near y = -300 mm, goal near y = -800 mm, as in Table I):
+  sparse   2-5 boxes of 30-120 mm between start and goal
+  clutter  20-60 small boxes (10-40 mm) in the corridor
+  wall     a wall across the X-Z plane at one Y with one square window
+"""
+import argparse
+import os
+import sys
+
+MASK = (1 << 64) - 1
+
+
+class SplitMix64:
+    """splitmix64 (Vigna), the same mixer the C core seeds from."""
+
+    def __init__(self, seed):
+        self.state = seed & MASK
+
+    def next(self):
+        self.state = (self.state + 0x9E3779B97F4A7C15) & MASK
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK
+        return z ^ (z >> 31)
+
+    def uniform(self, lo=0.0, hi=1.0):
+        return lo + (hi - lo) * ((self.next() >> 11) * 2.0 ** -53)
+
+    def below(self, n):
+        # Rejection sampling: no modulo bias.
+        limit = (1 << 64) - ((1 << 64) % n)
+        while True:
+            v = self.next()
+            if v < limit:
+                return v % n
+
+
+HEADER = """uwmp-problem 1
+cube_mm 10
+bounds_mm -1000 -1000 -200  1000 1000 1200
+base_pose 0 0 0  0 0 0
+current_mps 0 0 0
+fluid_density 1025
+"""
+
+
+def fmt(v):
+    r = repr(round(v, 3))
+    return r[:-2] if r.endswith(".0") else r
+
+
+def box_distance(p, box):
+    s = 0.0
+    for a in range(3):
+        lo, hi = box[a], box[a + 3]
+        g = lo - p[a] if p[a] < lo else (p[a] - hi if p[a] > hi else 0.0)
+        s += g * g
+    return s ** 0.5
+
+
+def ends(rng):
+    start = (rng.uniform(250, 500), rng.uniform(-350, -250), rng.uniform(350, 650))
+    goal = (rng.uniform(150, 450), rng.uniform(-850, -750), rng.uniform(100, 400))
+    return start, goal
+
+
+def lerp(a, b, t):
+    return tuple(a[i] + (b[i] - a[i]) * t for i in range(3))
+
+
+def corridor_box(rng, start, goal, size_lo, size_hi, spread):
+    t = rng.uniform(0.15, 0.85)
+    c = lerp(start, goal, t)
+    c = tuple(c[i] + rng.uniform(-spread, spread) for i in range(3))
+    h = [rng.uniform(size_lo, size_hi) / 2 for _ in range(3)]
+    return (c[0] - h[0], c[1] - h[1], c[2] - h[2], c[0] + h[0], c[1] + h[1], c[2] + h[2])
+
+
+def keep_clear(boxes, start, goal, clearance=80.0):
+    return [b for b in boxes if box_distance(start, b) > clearance and box_distance(goal, b) > clearance]
+
+
+def family_scene(kind, rng):
+    start, goal = ends(rng)
+    if kind == "sparse":
+        boxes = [corridor_box(rng, start, goal, 30, 120, 60) for _ in range(2 + rng.below(4))]
+    elif kind == "clutter":
+        boxes = [corridor_box(rng, start, goal, 10, 40, 150) for _ in range(20 + rng.below(41))]
+    elif kind == "wall":
+        y = rng.uniform(-650, -450)
+        w = rng.uniform(100, 200)  # window edge, mm
+        cx, cz = rng.uniform(150, 550), rng.uniform(150, 650)
+        x0, x1, z0, z1, t = -1000, 1000, -200, 1200, 20
+        boxes = [
+            (x0, y, z0, cx - w / 2, y + t, z1),
+            (cx + w / 2, y, z0, x1, y + t, z1),
+            (cx - w / 2, y, z0, cx + w / 2, y + t, cz - w / 2),
+            (cx - w / 2, y, cz + w / 2, cx + w / 2, y + t, z1),
+        ]
+    else:
+        raise SystemExit(f"gen_scenes.py: unknown family '{kind}'")
+    return start, goal, keep_clear(boxes, start, goal)
+
+
+def write_problem(out, comment, start, goal, boxes=(), cubes=(), seed=1):
+    out.write(f"# {comment}\n")
+    out.write(HEADER)
+    for b in boxes:
+        out.write("box_mm " + " ".join(fmt(v) for v in b) + "\n")
+    for c in cubes:
+        out.write("cube %d %d %d\n" % c)
+    out.write("start_mm " + " ".join(fmt(v) for v in start) + "\n")
+    out.write("goal_mm " + " ".join(fmt(v) for v in goal) + "\n")
+    out.write("start_rpy 0 3.14159265358979 0\ngoal_rpy 0 3.14159265358979 0\n")
+    out.write(f"seed {seed}\ndeadline_ms 50\n")
+
+
+def blobs(rng, total, domains, dims=(200, 200, 140), origin=(-100, -100, -20)):
+    """`domains` random-walk blobs of total/domains cubes each, never
+    26-adjacent to one another, so the workspace finds exactly `domains`."""
+    per = total // domains
+    owner = {}
+    cubes = []
+    neighbours = [(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1) if dx or dy or dz]
+
+    def free_for(c, d):
+        if not all(origin[a] <= c[a] < origin[a] + dims[a] for a in range(3)) or c in owner:
+            return False
+        return all(owner.get((c[0] + n[0], c[1] + n[1], c[2] + n[2]), d) == d for n in neighbours)
+
+    for d in range(domains):
+        while True:
+            seed_cube = tuple(origin[a] + 2 + rng.below(dims[a] - 4) for a in range(3))
+            if free_for(seed_cube, d):
+                break
+        blob = [seed_cube]
+        owner[seed_cube] = d
+        tries = 0
+        while len(blob) < per and tries < per * 200:
+            tries += 1
+            base = blob[rng.below(len(blob))]
+            n = neighbours[rng.below(26)]
+            c = (base[0] + n[0], base[1] + n[1], base[2] + n[2])
+            if free_for(c, d):
+                owner[c] = d
+                blob.append(c)
+        cubes.extend(blob)
+    return cubes
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("blobs", help="one scene of N cubes in D separate domains over the Table I grid")
+    b.add_argument("--cubes", type=int, default=10000)
+    b.add_argument("--domains", type=int, default=50)
+    b.add_argument("--seed", type=int, default=1)
+    f = sub.add_parser("family", help="COUNT scenes of one family into DIR")
+    f.add_argument("kind", choices=["sparse", "clutter", "wall"])
+    f.add_argument("--count", type=int, default=200)
+    f.add_argument("--seed", type=int, default=1)
+    f.add_argument("--out", required=True)
+    args = ap.parse_args()
+    rng = SplitMix64(args.seed)
+    if args.cmd == "blobs":
+        cubes = blobs(rng, args.cubes, args.domains)
+        start, goal = (405.0, -295.0, 605.0), (255.0, -795.0, 155.0)
+        write_problem(sys.stdout, f"gen_scenes.py blobs --cubes {args.cubes} --domains {args.domains} --seed {args.seed}",
+                      start, goal, cubes=cubes)
+        return
+    os.makedirs(args.out, exist_ok=True)
+    for i in range(args.count):
+        start, goal, boxes = family_scene(args.kind, rng)
+        path = os.path.join(args.out, f"{args.kind}-{i:04d}.problem")
+        with open(path, "w") as out:
+            write_problem(out, f"gen_scenes.py family {args.kind} --seed {args.seed}, scene {i}", start, goal,
+                          boxes=boxes, seed=i + 1)
+
+
+if __name__ == "__main__":
+    main()
