@@ -111,9 +111,30 @@ static void test_write_then_read_is_identical(void **state)
                                 "start_joints 0 0.1 -0.2 0.3 -0.4 0.5 3.14159265358979\n"
                                 "base_pose 1 2 3 0.1 0.2 0.3\ncurrent_mps 0.5 -0.25 0\n"
                                 "seed 9223372036854775807\ndeadline_ms 12.345\nalpha 1 2.5 0\n"
-                                "k 0 0 1e-3\nfitness_stop 0.5\nmutation_p 0.001\n"),
+                                "k 0 0 1e-3\nfitness_stop 0.5\nmutation_p 0.001\n"
+                                "sweep_axis auto\npath_mode exact\nga_stall 0\nga_seed_near 0.125\n"
+                                "ga_refine 0\nmax_backtracks 7\n"),
                      0);
+    assert_int_equal(p.request.settings.sweep_axis, UWMP_SWEEP_AUTO);
+    assert_int_equal(p.request.settings.path_mode, UWMP_PATH_EXACT);
     round_trip();
+}
+
+/* ga_mode sets the preset; ga_* keys given explicitly win, in any order. */
+static void test_ga_mode_preset(void **state)
+{
+    (void)state;
+    assert_int_equal(parse(HEAD ENDS "ga_elitism 1\nga_mode paper\n"), 0);
+    assert_true(p.request.settings.ga.elitism);
+    assert_false(p.request.settings.ga.refine);
+    assert_int_equal(p.request.settings.ga.stall_generations, 0);
+    assert_double_equal(p.request.settings.ga.seed_near_fraction, 0.0, 0);
+    assert_int_equal(parse(HEAD ENDS), 0); /* default: tuned */
+    assert_true(p.request.settings.ga.refine);
+    expect_error(HEAD ENDS "ga_mode fast\n", 6, "ga_mode", "'fast', expected paper or tuned");
+    expect_error(HEAD ENDS "sweep_axis w\n", 6, "sweep_axis", "expected x, y, z or auto");
+    expect_error(HEAD ENDS "ga_refine yes\n", 6, "ga_refine", "expected 0 or 1");
+    expect_error(HEAD ENDS "ga_seed_near 2\n", 6, "ga_seed_near", "outside [0, 1]");
 }
 
 static void test_keys_in_any_order_and_comments(void **state)
@@ -261,6 +282,7 @@ int main(void)
         cmocka_unit_test(test_table1_loads),
         cmocka_unit_test(test_write_then_read_is_identical),
         cmocka_unit_test(test_keys_in_any_order_and_comments),
+        cmocka_unit_test(test_ga_mode_preset),
         cmocka_unit_test(test_version_line),
         cmocka_unit_test(test_unknown_and_duplicate_keys),
         cmocka_unit_test(test_counts_and_number_forms),

@@ -99,7 +99,7 @@ def family_scene(kind, rng):
         boxes = [corridor_box(rng, start, goal, 10, 40, 150) for _ in range(20 + rng.below(41))]
     elif kind == "wall":
         y = rng.uniform(-650, -450)
-        w = rng.uniform(100, 200)  # window edge, mm
+        w = rng.uniform(220, 320)  # window edge, mm: > 2 x clearance_min_mm + 100
         cx, cz = rng.uniform(150, 550), rng.uniform(150, 650)
         x0, x1, z0, z1, t = -1000, 1000, -200, 1200, 20
         boxes = [

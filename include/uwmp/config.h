@@ -62,6 +62,17 @@
 #define UWMP_MAX_THETA3_SAMPLES 720
 #endif
 
+/* Ranked alternatives kept per plane: the best cube and the next-best
+ * distinct feasible cubes (the paper's "second fitness value", §4). */
+#ifndef UWMP_MAX_ALTERNATIVES
+#define UWMP_MAX_ALTERNATIVES 8
+#endif
+
+/* Planes of one tip path (one per cube along the sweep axis). */
+#ifndef UWMP_MAX_PLANES
+#define UWMP_MAX_PLANES UWMP_MAX_GRID_AXIS
+#endif
+
 /* Longest line of a problem file, in bytes, newline excluded. */
 #ifndef UWMP_MAX_LINE
 #define UWMP_MAX_LINE 512
@@ -80,6 +91,9 @@ _Static_assert((long long)UWMP_MAX_GRID_AXIS * UWMP_MAX_GRID_AXIS * UWMP_MAX_GRI
 _Static_assert(UWMP_MAX_DOMAINS < 65535, "domain labels are uint16, 0 meaning free");
 _Static_assert(UWMP_MAX_OBSTACLE_CUBES <= UWMP_MAX_FIELD_CELLS, "obstacle cubes lie in the field box");
 _Static_assert(UWMP_MAX_SCENE_CUBES <= UWMP_MAX_OBSTACLE_CUBES, "every explicit cube is an obstacle cube");
+_Static_assert(UWMP_MAX_ALTERNATIVES >= 2, "the paper needs at least the second-best cube");
+_Static_assert(UWMP_MAX_PLANES >= 2 && UWMP_MAX_PLANES <= UWMP_MAX_GRID_AXIS, "planes lie in the grid");
+_Static_assert(UWMP_MAX_GRID_AXIS <= 4096, "GA genotypes hold two 12-bit plane indices");
 _Static_assert(UWMP_MAX_LINE >= 128, "problem lines need room");
 
 #endif /* UWMP_CONFIG_H */

@@ -24,6 +24,32 @@
 #define UWMP_DEFAULT_DEADLINE_US 50000    /* 50 ms */
 #define UWMP_MAX_DEADLINE_US 60000000     /* 60 s */
 #define UWMP_DEFAULT_SEED 1
+#define UWMP_DEFAULT_MAX_BACKTRACKS 256   /* re-choices in earlier planes before NO_PATH */
+#define UWMP_MAX_BACKTRACKS_LIMIT 100000
+
+/* The axis the planes are stacked along (paper: Y, planes X-Z). */
+typedef enum {
+    UWMP_SWEEP_X = 0,
+    UWMP_SWEEP_Y = 1,
+    UWMP_SWEEP_Z = 2,
+    UWMP_SWEEP_AUTO = 3 /* the axis with the largest start-to-goal span */
+} uwmp_sweep_t;
+
+/* How each plane's cube is chosen. */
+typedef enum {
+    UWMP_PATH_GA = 0,   /* the paper's GA (§3) */
+    UWMP_PATH_EXACT = 1 /* exhaustive minimum of the same F over the plane */
+} uwmp_path_mode_t;
+
+/* Improvements beyond the paper, each a named option (ga.h explains them).
+ * uwmp_ga_options_paper() turns them all off: the paper-faithful GA. */
+typedef struct {
+    bool elitism;              /* the best individual survives each generation */
+    double seed_near_fraction; /* share of the first population placed near the previous cube, [0, 1] */
+    bool refine;               /* hill-climb the best cube over its 8 in-plane neighbours at the end */
+    int32_t stall_generations; /* stop a plane after this many generations without a better best; 0 = off */
+    bool rescue_scan;          /* scan the plane exhaustively when the GA found no feasible cube */
+} uwmp_ga_options_t;
 
 typedef struct {
     int32_t population;        /* GA individuals per plane, P */
@@ -36,7 +62,15 @@ typedef struct {
     double k[3];               /* weights of g1, g2, g3 in eq. (3), >= 0 */
     double clearance_min_mm;   /* tip and links keep at least this, mm */
     double max_joint_step_rad; /* largest joint change between waypoints */
+    uwmp_sweep_t sweep_axis;   /* default Y, as in the paper */
+    uwmp_path_mode_t path_mode;
+    uwmp_ga_options_t ga;      /* default: every improvement on (uwmp_ga_options_tuned) */
+    int32_t max_backtracks;    /* path dead ends re-chosen before NO_PATH */
 } uwmp_settings_t;
+
+/* The two presets of the GA options. */
+void uwmp_ga_options_paper(uwmp_ga_options_t *ga);
+void uwmp_ga_options_tuned(uwmp_ga_options_t *ga);
 
 typedef struct {
     double start_mm[3];        /* tool tip at the start, W, mm */

@@ -17,11 +17,27 @@ void uwmp_rng_seed(uwmp_rng_t *rng, uint64_t seed);
 /* Set the raw state (for the reference test vectors). Not all zero. */
 void uwmp_rng_set_state(uwmp_rng_t *rng, const uint64_t state[4]);
 
-/* Next 64 random bits. */
-uint64_t uwmp_rng_next(uwmp_rng_t *rng);
+/* Next 64 random bits (inline: it sits in the GA's inner loops). */
+static inline uint64_t uwmp_rng_next(uwmp_rng_t *rng)
+{
+    uint64_t *s = rng->s;
+    const uint64_t x = s[1] * 5;
+    const uint64_t result = ((x << 7) | (x >> 57)) * 9;
+    const uint64_t t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = (s[3] << 45) | (s[3] >> 19);
+    return result;
+}
 
 /* Uniform double in [0, 1), with 53 random bits. */
-double uwmp_rng_uniform(uwmp_rng_t *rng);
+static inline double uwmp_rng_uniform(uwmp_rng_t *rng)
+{
+    return (double)(uwmp_rng_next(rng) >> 11) * 0x1.0p-53;
+}
 
 /* Uniform integer in [0, bound), 1 <= bound <= 2^32, without modulo bias
  * (Lemire's multiply-and-reject). The rejection loop is capped at

@@ -9,6 +9,9 @@
 #include "uwmp/scene.h"
 #include "uwmp/request.h"
 #include "uwmp/workspace.h"
+#include "uwmp/clock.h"
+#include "uwmp/ga.h"
+#include "uwmp/path.h"
 #include "uwmp/problem_io.h"
 
 #endif /* UWMP_UWMP_H */

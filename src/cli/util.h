@@ -5,8 +5,13 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "uwmp/clock.h"
+
 /* Monotonic time in nanoseconds (CLOCK_MONOTONIC). */
 int64_t uwmp_now_ns(void);
+
+/* The real monotonic clock, in the core's injected form. */
+uwmp_clock_t uwmp_monotonic_clock(void);
 
 /* Median, 99th percentile and maximum of n samples (sorts them in place). */
 typedef struct {

@@ -11,6 +11,17 @@ int64_t uwmp_now_ns(void)
     return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
 }
 
+static int64_t monotonic_now(void *ctx)
+{
+    (void)ctx;
+    return uwmp_now_ns();
+}
+
+uwmp_clock_t uwmp_monotonic_clock(void)
+{
+    return (uwmp_clock_t){monotonic_now, NULL};
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     const double x = *(const double *)a, y = *(const double *)b;

@@ -1,9 +1,11 @@
 /* uwmp-plan: plan one problem file.
  *
- * This session's build loads and validates the problem and builds the
- * workspace of cubes; the GA path (issue 3) and the postures (issue 5) come
+ * It loads and validates the problem, builds the workspace of cubes and
+ * plans the tip path (GA per plane, paper §3). The postures (issue 5) come
  * next, and --json will print the object of problem-format.md. */
+#include <errno.h>
 #include <getopt.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,21 +15,29 @@
 
 static uwmp_problem_t problem;   /* large: static, never on the stack */
 static uwmp_workspace_t workspace;
+static uwmp_path_t tip_path;
 
 static void usage(FILE *out)
 {
     fputs("usage: uwmp-plan [options] FILE.problem\n"
           "\n"
-          "Load a problem file (scene + plan request, see docs/problem-format.md),\n"
-          "validate it and build the workspace of cubes.\n"
+          "Load a problem file (scene + plan request, see ../shared/docs/problem-format.md),\n"
+          "build the workspace of cubes and plan the tip path: one GA per plane along\n"
+          "the sweep axis (paper section 3). Prints the path, one cube per line.\n"
           "\n"
-          "  --summary     print the workspace summary (the default for now)\n"
-          "  --check       validate only; print nothing on success\n"
-          "  --write       print the problem back in canonical form (every key)\n"
-          "  -h, --help    this text\n"
+          "  --seed N            override the problem's seed\n"
+          "  --deadline-ms MS    override the problem's deadline\n"
+          "  --ga-mode MODE      paper (the paper's GA, no extras) or tuned (default)\n"
+          "  --path-mode MODE    ga (default) or exact (exhaustive minimum per plane)\n"
+          "  --sweep-axis AXIS   x, y (default, as in the paper), z or auto\n"
+          "  --summary           print the workspace summary instead of planning\n"
+          "  --check             validate only; print nothing on success\n"
+          "  --write             print the problem back in canonical form (every key)\n"
+          "  -h, --help          this text\n"
           "\n"
           "Exit status: 0 ok, 2 bad input (the message names file:line: key),\n"
-          "3 any other failure. Planning itself (--json) arrives with issues 3-5.\n",
+          "3 any other failure (start_blocked, goal_blocked, no_path, deadline, ...).\n"
+          "Postures and --json arrive with issue 5.\n",
           out);
 }
 
@@ -74,20 +84,67 @@ static void print_summary(const char *path, const uwmp_problem_t *p, const uwmp_
     printf("scene load   %.3f ms\n", load_ms);
 }
 
+static void print_path(const uwmp_path_t *p, uwmp_status_t st, double plan_ms)
+{
+    const char *axis = "xyz" + p->axis;
+    printf("status       %s%s%s\n", uwmp_status_name(st), p->message[0] ? ": " : "", p->message);
+    printf("sweep axis   %c, %d points\n", *axis, p->depth);
+    printf("%5s %16s %22s %10s %5s\n", "point", "cube", "tip_mm", "F_mm", "rank");
+    for (int32_t i = 0; i < p->depth; i++) {
+        double mm[3];
+        char cube[48], tip[64];
+        uwmp_ws_cube_centre_mm(p->ws, p->cube[i], mm);
+        snprintf(cube, sizeof cube, "(%d, %d, %d)", p->cube[i][0], p->cube[i][1], p->cube[i][2]);
+        snprintf(tip, sizeof tip, "(%g, %g, %g)", mm[0], mm[1], mm[2]);
+        printf("%5d %16s %22s %10.1f %5d\n", i, cube, tip, p->cost[i], p->alt[i]);
+    }
+    printf("generations  %lld, cost evaluations %lld\n", (long long)p->generations_total,
+           (long long)p->evaluations_total);
+    printf("dead ends    %d backtracks, %d blocked segments, %d planes rescued by a scan\n",
+           p->backtracks, p->blocked_segments, p->planes_rescued);
+    printf("deadline     %d planes cut short%s\n", p->planes_cut,
+           p->planes_cut ? " (the path may differ from an uncut run with this seed)" : "");
+    printf("plan time    %.3f ms\n", plan_ms);
+}
+
+static int parse_word(const char *opt, const char *arg, const char *const *words)
+{
+    for (int i = 0; words[i]; i++)
+        if (!strcmp(arg, words[i]))
+            return i;
+    fprintf(stderr, "uwmp-plan: %s: unknown value '%s'\n", opt, arg);
+    exit(2);
+}
+
 int main(int argc, char **argv)
 {
-    enum { SUMMARY, CHECK, WRITE } mode = SUMMARY;
+    enum { PLAN, SUMMARY, CHECK, WRITE } mode = PLAN;
     static const struct option opts[] = {{"summary", no_argument, NULL, 's'},
                                          {"check", no_argument, NULL, 'c'},
                                          {"write", no_argument, NULL, 'w'},
+                                         {"seed", required_argument, NULL, 'S'},
+                                         {"deadline-ms", required_argument, NULL, 'D'},
+                                         {"ga-mode", required_argument, NULL, 'G'},
+                                         {"path-mode", required_argument, NULL, 'P'},
+                                         {"sweep-axis", required_argument, NULL, 'A'},
                                          {"help", no_argument, NULL, 'h'},
                                          {NULL, 0, NULL, 0}};
+    static const char *const ga_modes[] = {"paper", "tuned", NULL};
+    static const char *const path_modes[] = {"ga", "exact", NULL};
+    static const char *const axes[] = {"x", "y", "z", "auto", NULL};
+    const char *seed_arg = NULL, *deadline_arg = NULL;
+    int ga_mode = -1, path_mode = -1, sweep = -1;
     int c;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
         case 's': mode = SUMMARY; break;
         case 'c': mode = CHECK; break;
         case 'w': mode = WRITE; break;
+        case 'S': seed_arg = optarg; break;
+        case 'D': deadline_arg = optarg; break;
+        case 'G': ga_mode = parse_word("--ga-mode", optarg, ga_modes); break;
+        case 'P': path_mode = parse_word("--path-mode", optarg, path_modes); break;
+        case 'A': sweep = parse_word("--sweep-axis", optarg, axes); break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
         }
@@ -105,6 +162,35 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s\n", msg);
         return 2;
     }
+    uwmp_request_t *req = &problem.request;
+    if (seed_arg) {
+        char *end;
+        errno = 0;
+        const unsigned long long v = strtoull(seed_arg, &end, 10);
+        if (*end || errno || seed_arg[0] == '-' || v > INT64_MAX) {
+            fprintf(stderr, "uwmp-plan: --seed: expected an integer in 0..%lld\n", (long long)INT64_MAX);
+            return 2;
+        }
+        req->seed = v;
+    }
+    if (deadline_arg) {
+        char *end;
+        const double ms = strtod(deadline_arg, &end);
+        if (*end || !(ms > 0 && ms <= UWMP_MAX_DEADLINE_US / 1000)) {
+            fprintf(stderr, "uwmp-plan: --deadline-ms: expected a number in (0, %d]\n",
+                    UWMP_MAX_DEADLINE_US / 1000);
+            return 2;
+        }
+        req->deadline_us = (int64_t)(ms * 1000.0 + 0.5);
+    }
+    if (ga_mode == 0)
+        uwmp_ga_options_paper(&req->settings.ga);
+    else if (ga_mode == 1)
+        uwmp_ga_options_tuned(&req->settings.ga);
+    if (path_mode >= 0)
+        req->settings.path_mode = (uwmp_path_mode_t)path_mode;
+    if (sweep >= 0)
+        req->settings.sweep_axis = (uwmp_sweep_t)sweep;
     if (mode == WRITE)
         return uwmp_problem_write(stdout, &problem) == 0 ? 0 : 3;
     uwmp_fault_t fault;
@@ -117,5 +203,11 @@ int main(int argc, char **argv)
     }
     if (mode == SUMMARY)
         print_summary(path, &problem, &workspace, load_ms);
-    return 0;
+    if (mode != PLAN)
+        return 0;
+    const uwmp_clock_t clock = uwmp_monotonic_clock();
+    const int64_t t1 = uwmp_now_ns();
+    const uwmp_status_t st = uwmp_path_plan(&tip_path, &workspace, req, &clock);
+    print_path(&tip_path, st, (double)(uwmp_now_ns() - t1) / 1e6);
+    return st == UWMP_STATUS_OK ? 0 : st == UWMP_STATUS_BAD_REQUEST ? 2 : 3;
 }

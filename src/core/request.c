@@ -1,9 +1,28 @@
 #include <math.h>
+#include <stddef.h>
 
 #include "fault.h"
 #include "uwmp/request.h"
 
 #define PI 3.14159265358979323846
+
+void uwmp_ga_options_paper(uwmp_ga_options_t *ga)
+{
+    ga->elitism = false;
+    ga->seed_near_fraction = 0.0;
+    ga->refine = false;
+    ga->stall_generations = 0;
+    ga->rescue_scan = false;
+}
+
+void uwmp_ga_options_tuned(uwmp_ga_options_t *ga)
+{
+    ga->elitism = true;
+    ga->seed_near_fraction = 0.25;
+    ga->refine = true;
+    ga->stall_generations = 5;
+    ga->rescue_scan = true;
+}
 
 void uwmp_settings_default(uwmp_settings_t *s)
 {
@@ -19,6 +38,10 @@ void uwmp_settings_default(uwmp_settings_t *s)
     s->theta3_samples = UWMP_DEFAULT_THETA3_SAMPLES;
     s->clearance_min_mm = UWMP_DEFAULT_CLEARANCE_MIN_MM;
     s->max_joint_step_rad = UWMP_DEFAULT_MAX_JOINT_STEP_RAD;
+    s->sweep_axis = UWMP_SWEEP_Y;
+    s->path_mode = UWMP_PATH_GA;
+    uwmp_ga_options_tuned(&s->ga);
+    s->max_backtracks = UWMP_DEFAULT_MAX_BACKTRACKS;
 }
 
 void uwmp_request_default(uwmp_request_t *r)
@@ -77,6 +100,15 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
         return uwmp_fault(fault, isfinite(s->max_joint_step_rad) ? UWMP_ERR_RANGE : UWMP_ERR_NOT_FINITE,
                           "max_joint_step_rad", -1, "%.17g, expected a value in (0, 2*pi]",
                           s->max_joint_step_rad);
+    if ((unsigned)s->sweep_axis > UWMP_SWEEP_AUTO)
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "sweep_axis", -1, "expected x, y, z or auto");
+    if ((unsigned)s->path_mode > UWMP_PATH_EXACT)
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "path_mode", -1, "expected ga or exact");
+    if ((e = uwmp_check_range(fault, "ga_seed_near", -1, s->ga.seed_near_fraction, 0.0, 1.0)) ||
+        (e = check_count(fault, "ga_stall", s->ga.stall_generations, 0, UWMP_MAX_GENERATIONS,
+                         "(UWMP_MAX_GENERATIONS)")) ||
+        (e = check_count(fault, "max_backtracks", s->max_backtracks, 0, UWMP_MAX_BACKTRACKS_LIMIT, NULL)))
+        return e;
     return UWMP_OK;
 }
 

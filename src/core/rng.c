@@ -1,10 +1,5 @@
 #include "uwmp/rng.h"
 
-static inline uint64_t rotl(uint64_t x, int k)
-{
-    return (x << k) | (x >> (64 - k));
-}
-
 uint64_t uwmp_splitmix64(uint64_t *state)
 {
     uint64_t z = (*state += 0x9e3779b97f4a7c15ULL);
@@ -24,25 +19,6 @@ void uwmp_rng_set_state(uwmp_rng_t *rng, const uint64_t state[4])
 {
     for (int i = 0; i < 4; i++)
         rng->s[i] = state[i];
-}
-
-uint64_t uwmp_rng_next(uwmp_rng_t *rng)
-{
-    uint64_t *s = rng->s;
-    const uint64_t result = rotl(s[1] * 5, 7) * 9;
-    const uint64_t t = s[1] << 17;
-    s[2] ^= s[0];
-    s[3] ^= s[1];
-    s[1] ^= s[2];
-    s[0] ^= s[3];
-    s[2] ^= t;
-    s[3] = rotl(s[3], 45);
-    return result;
-}
-
-double uwmp_rng_uniform(uwmp_rng_t *rng)
-{
-    return (double)(uwmp_rng_next(rng) >> 11) * 0x1.0p-53;
 }
 
 uint32_t uwmp_rng_below(uwmp_rng_t *rng, uint64_t bound)

@@ -10,7 +10,7 @@
 
 #define MAX_TOKENS 16
 
-typedef enum { NUMBERS, INTEGERS, SEED } value_kind_t;
+typedef enum { NUMBERS, INTEGERS, SEED, WORD, FLAG } value_kind_t;
 
 /* Every key of the format: how many values, of what kind, and whether it
  * may repeat. The order is the order the writer uses. */
@@ -18,7 +18,8 @@ typedef enum {
     K_CUBE_MM, K_BOUNDS, K_BASE_POSE, K_CURRENT, K_DENSITY, K_BOX, K_CUBE,
     K_START_CUBE, K_START_MM, K_GOAL_CUBE, K_GOAL_MM, K_START_RPY, K_GOAL_RPY, K_START_JOINTS,
     K_SEED, K_DEADLINE, K_POPULATION, K_GENERATIONS, K_CROSSOVER, K_MUTATION, K_ALPHA,
-    K_FITNESS_STOP, K_THETA3, K_K, K_CLEARANCE, K_JOINT_STEP, K_COUNT
+    K_FITNESS_STOP, K_THETA3, K_K, K_CLEARANCE, K_JOINT_STEP, K_SWEEP, K_PATH_MODE, K_GA_MODE,
+    K_GA_ELITISM, K_GA_SEED_NEAR, K_GA_REFINE, K_GA_STALL, K_GA_RESCUE, K_MAX_BACKTRACKS, K_COUNT
 } key_id_t;
 
 typedef struct {
@@ -56,12 +57,27 @@ static const key_spec_t keys[K_COUNT] = {
     [K_K] = {"k", 3, NUMBERS, false, "the weights k1 k2 k3"},
     [K_CLEARANCE] = {"clearance_min_mm", 1, NUMBERS, false, "mm"},
     [K_JOINT_STEP] = {"max_joint_step_rad", 1, NUMBERS, false, "rad"},
+    [K_SWEEP] = {"sweep_axis", 1, WORD, false, "x, y, z or auto"},
+    [K_PATH_MODE] = {"path_mode", 1, WORD, false, "ga or exact"},
+    [K_GA_MODE] = {"ga_mode", 1, WORD, false, "paper or tuned (the preset of the ga_* options)"},
+    [K_GA_ELITISM] = {"ga_elitism", 1, FLAG, false, "0 or 1"},
+    [K_GA_SEED_NEAR] = {"ga_seed_near", 1, NUMBERS, false, "a fraction of the population"},
+    [K_GA_REFINE] = {"ga_refine", 1, FLAG, false, "0 or 1"},
+    [K_GA_STALL] = {"ga_stall", 1, INTEGERS, false, "generations, 0 = off"},
+    [K_GA_RESCUE] = {"ga_rescue", 1, FLAG, false, "0 or 1"},
+    [K_MAX_BACKTRACKS] = {"max_backtracks", 1, INTEGERS, false, "an integer"},
 };
+
+/* The words of the WORD keys, in enum order. */
+static const char *const sweep_words[] = {"x", "y", "z", "auto", NULL};
+static const char *const path_mode_words[] = {"ga", "exact", NULL};
+static const char *const ga_mode_words[] = {"paper", "tuned", NULL};
 
 typedef struct {
     const char *name;
     long line;
     long line_of[K_COUNT]; /* where each singular key was given */
+    int ga_mode;           /* -1 none, 0 paper, 1 tuned */
     uwmp_problem_t *p;
     uwmp_parse_error_t *err;
 } parser_t;
@@ -142,8 +158,23 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     if (ntok != spec->count)
         return fail(ps, ps->line, spec->name, "expected %d number%s (%s), got %d", spec->count,
                     spec->count == 1 ? "" : "s", spec->meaning, ntok);
-    for (int i = 0; i < ntok; i++) {
+    int word = -1;
+    if (spec->kind == WORD) {
+        const char *const *words = k == K_SWEEP ? sweep_words : k == K_PATH_MODE ? path_mode_words : ga_mode_words;
+        for (int w = 0; words[w]; w++)
+            if (strcmp(tok[0], words[w]) == 0)
+                word = w;
+        if (word < 0)
+            return fail(ps, ps->line, spec->name, "'%s', expected %s", tok[0], spec->meaning);
+    }
+    for (int i = 0; i < ntok && spec->kind != WORD; i++) {
         int rc = 0;
+        if (spec->kind == FLAG) {
+            if (strcmp(tok[i], "0") && strcmp(tok[i], "1"))
+                return fail(ps, ps->line, spec->name, "'%s', expected 0 or 1", tok[i]);
+            n[i] = tok[i][0] == '1';
+            continue;
+        }
         if (spec->kind == NUMBERS)
             rc = parse_number(ps, spec->name, tok[i], i, &v[i]);
         else if (spec->kind == SEED)
@@ -210,6 +241,15 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     case K_K: set3(st->k, v); break;
     case K_CLEARANCE: st->clearance_min_mm = v[0]; break;
     case K_JOINT_STEP: st->max_joint_step_rad = v[0]; break;
+    case K_SWEEP: st->sweep_axis = (uwmp_sweep_t)word; break;
+    case K_PATH_MODE: st->path_mode = (uwmp_path_mode_t)word; break;
+    case K_GA_MODE: ps->ga_mode = word; break;
+    case K_GA_ELITISM: st->ga.elitism = n[0] != 0; break;
+    case K_GA_SEED_NEAR: st->ga.seed_near_fraction = v[0]; break;
+    case K_GA_REFINE: st->ga.refine = n[0] != 0; break;
+    case K_GA_STALL: st->ga.stall_generations = (int32_t)n[0]; break;
+    case K_GA_RESCUE: st->ga.rescue_scan = n[0] != 0; break;
+    case K_MAX_BACKTRACKS: st->max_backtracks = (int32_t)n[0]; break;
     case K_COUNT: break;
     }
     return 0;
@@ -375,6 +415,23 @@ static int finish(parser_t *ps)
         (rc = require(ps, K_GOAL_CUBE, K_GOAL_MM)))
         return rc;
     uwmp_problem_t *p = ps->p;
+    if (ps->ga_mode >= 0) { /* the preset, under the ga_* keys given explicitly */
+        uwmp_ga_options_t preset, *ga = &p->request.settings.ga;
+        if (ps->ga_mode == 0)
+            uwmp_ga_options_paper(&preset);
+        else
+            uwmp_ga_options_tuned(&preset);
+        if (!ps->line_of[K_GA_ELITISM])
+            ga->elitism = preset.elitism;
+        if (!ps->line_of[K_GA_SEED_NEAR])
+            ga->seed_near_fraction = preset.seed_near_fraction;
+        if (!ps->line_of[K_GA_REFINE])
+            ga->refine = preset.refine;
+        if (!ps->line_of[K_GA_STALL])
+            ga->stall_generations = preset.stall_generations;
+        if (!ps->line_of[K_GA_RESCUE])
+            ga->rescue_scan = preset.rescue_scan;
+    }
     uwmp_fault_t fault;
     if (uwmp_scene_validate(&p->scene, &fault) != UWMP_OK)
         return fail_at_field(ps, &fault);
@@ -389,7 +446,7 @@ static int finish(parser_t *ps)
 
 int uwmp_problem_read(FILE *in, const char *name, uwmp_problem_t *problem, uwmp_parse_error_t *err)
 {
-    parser_t ps = {.name = name, .p = problem, .err = err};
+    parser_t ps = {.name = name, .p = problem, .err = err, .ga_mode = -1};
     memset(problem, 0, sizeof *problem);
     memset(err, 0, sizeof *err);
     uwmp_scene_default(&problem->scene);
@@ -487,5 +544,12 @@ int uwmp_problem_write(FILE *out, const uwmp_problem_t *p)
     put_numbers(out, "k", st->k, 3);
     put_numbers(out, "clearance_min_mm", &st->clearance_min_mm, 1);
     put_numbers(out, "max_joint_step_rad", &st->max_joint_step_rad, 1);
+    fprintf(out, "sweep_axis %s\npath_mode %s\n", sweep_words[st->sweep_axis],
+            path_mode_words[st->path_mode]);
+    fprintf(out, "ga_elitism %d\n", st->ga.elitism ? 1 : 0);
+    put_numbers(out, "ga_seed_near", &st->ga.seed_near_fraction, 1);
+    fprintf(out, "ga_refine %d\nga_stall %ld\nga_rescue %d\nmax_backtracks %ld\n",
+            st->ga.refine ? 1 : 0, (long)st->ga.stall_generations, st->ga.rescue_scan ? 1 : 0,
+            (long)st->max_backtracks);
     return ferror(out) ? -1 : 0;
 }

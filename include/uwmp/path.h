@@ -1,0 +1,100 @@
+/* The tip path (paper §3, Fig. 6): one GA per plane along the sweep axis,
+ * from the start plane to the goal plane; the chosen cubes, joined up, are
+ * the path, and the tip moves through their centres.
+ *
+ * Beyond the paper:
+ *  - every straight segment between consecutive cube centres keeps at
+ *    least clearance_min_mm from every obstacle cube, checked exactly
+ *    (a cube walk with O(1) lower bounds, then exact segment-to-box
+ *    distances where a bound is not enough);
+ *  - when a plane has no usable cube (none feasible, or every candidate's
+ *    segment blocked), the path steps back and re-chooses in earlier
+ *    planes, at most max_backtracks times, before it gives up (NO_PATH);
+ *  - time is bounded: each plane gets an equal share of what is left of
+ *    the deadline, the GA stops at its share, and if the path is not
+ *    complete by the deadline the result is DEADLINE.
+ *
+ * The path is built incrementally so that the posture stage (§4, Fig. 10)
+ * can reject the cube just chosen and take the plane's next-best one. */
+#ifndef UWMP_PATH_H
+#define UWMP_PATH_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "uwmp/clock.h"
+#include "uwmp/config.h"
+#include "uwmp/error.h"
+#include "uwmp/ga.h"
+#include "uwmp/request.h"
+#include "uwmp/workspace.h"
+
+typedef struct {
+    /* Set by uwmp_path_begin. */
+    const uwmp_workspace_t *ws;
+    const uwmp_request_t *request;
+    const uwmp_clock_t *clock;
+    int axis;                 /* the sweep axis used (auto resolved) */
+    int32_t first_plane, step; /* plane of point i = first_plane + i * step */
+    int32_t num_points;       /* start and goal included */
+    int32_t start_cube[3], goal_cube[3];
+    double clearance_mm;
+    int64_t deadline_ns;      /* absolute, on the injected clock */
+
+    /* The path so far: points [0, depth). */
+    int32_t depth;
+    int32_t cube[UWMP_MAX_PLANES][3];
+    double cost[UWMP_MAX_PLANES];   /* F of each chosen cube, eq. (1); 0 at the start */
+    int32_t alt[UWMP_MAX_PLANES];   /* rank of the chosen cube in its plane's list */
+    bool have_ranked[UWMP_MAX_PLANES];
+    int32_t ga_runs[UWMP_MAX_PLANES];
+    uwmp_plane_result_t ranked[UWMP_MAX_PLANES];
+    uwmp_ga_work_t ga;
+
+    /* Counters. */
+    int32_t backtracks;       /* re-choices in an earlier plane */
+    int32_t fallbacks;        /* rejected cubes replaced by their plane's next-best */
+    int32_t blocked_segments; /* candidates refused because their segment came too near */
+    int32_t planes_cut;       /* planes whose GA the deadline stopped early */
+    int32_t planes_rescued;   /* planes whose cube came from the rescue scan */
+    int64_t generations_total;
+    int64_t evaluations_total;
+    uwmp_status_t status;
+    char message[160];
+} uwmp_path_t;
+
+/* Check the ends, choose the axis, set up the planes. Returns OK,
+ * BAD_REQUEST, START_BLOCKED or GOAL_BLOCKED (with a message). The
+ * workspace, request and clock must outlive the path. */
+uwmp_status_t uwmp_path_begin(uwmp_path_t *path, const uwmp_workspace_t *ws,
+                              const uwmp_request_t *request, const uwmp_clock_t *clock);
+
+/* Choose the next point. OK when one more point was chosen (the path is
+ * complete when depth == num_points), else NO_PATH or DEADLINE. */
+uwmp_status_t uwmp_path_advance(uwmp_path_t *path);
+
+/* The last chosen point is unusable (the posture stage found no posture):
+ * drop it; the next advance takes its plane's next-best cube. Counts a
+ * fallback. The start cannot be rejected (NO_PATH). */
+uwmp_status_t uwmp_path_reject_last(uwmp_path_t *path);
+
+/* The whole path: begin, then advance until complete or failed. */
+uwmp_status_t uwmp_path_plan(uwmp_path_t *path, const uwmp_workspace_t *ws,
+                             const uwmp_request_t *request, const uwmp_clock_t *clock);
+
+static inline bool uwmp_path_complete(const uwmp_path_t *path)
+{
+    return path->status == UWMP_STATUS_OK && path->depth == path->num_points;
+}
+
+/* True when the segment between the centres of cubes a and b keeps at
+ * least clearance_mm from every obstacle cube (exact). */
+bool uwmp_segment_clear(const uwmp_workspace_t *ws, const int32_t a[3], const int32_t b[3],
+                        double clearance_mm);
+
+/* Squared distance from the segment p0 + t d, t in [0, 1], to the box
+ * [lo, hi], mm^2 (exact: piecewise quadratic, minimised piece by piece). */
+double uwmp_segment_box_distance2(const double p0[3], const double d[3], const double lo[3],
+                                  const double hi[3]);
+
+#endif /* UWMP_PATH_H */
