@@ -70,7 +70,7 @@ BENCH_C := $(sort $(wildcard src/cli/bench_*.c))
 TEST_C := $(sort $(wildcard tests/test_*.c))
 TEST_SUPPORT_C := $(sort $(wildcard tests/support/*.c))
 
-PROGRAMS := uwmp-plan uwmp-bench
+PROGRAMS := uwmp-plan uwmp-bench uwmp-arm
 PROGRAM_BINS := $(addprefix $(BIN)/,$(PROGRAMS))
 TEST_BINS := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_C))
 
@@ -109,7 +109,9 @@ run-tests: $(TEST_BINS) check-nomalloc
 # The core never allocates: no object of the core library may reference an
 # allocator (OSQP's embedded rule, made a check).
 ALLOCATORS := malloc calloc realloc free aligned_alloc posix_memalign strdup strndup \
-              _Znwm _Znam _ZdlPv _ZdaPv _ZdlPvm _ZdaPvm
+              _Znwm _Znam _ZdlPv _ZdaPv _ZdlPvm _ZdaPvm _ZnwmSt11align_val_t _ZnamSt11align_val_t \
+              _ZdlPvSt11align_val_t _ZdaPvSt11align_val_t _ZdlPvmSt11align_val_t _ZdaPvmSt11align_val_t \
+              _ZnwmRKSt9nothrow_t _ZnamRKSt9nothrow_t
 check-nomalloc: $(LIBCORE)
 	$(Q)bad=$$(nm -u $(LIBCORE) | awk '{print $$NF}' | grep -xE '$(subst $(eval) ,|,$(strip $(ALLOCATORS)))' | sort -u); \
 	if [ -n "$$bad" ]; then echo "check-nomalloc: the core references $$bad" >&2; exit 1; fi; \
@@ -166,6 +168,10 @@ $(BIN)/uwmp-plan: $(OBJ)/src/cli/uwmp_plan.o $(CLI_UTIL_OBJ) $(LIBIO) $(LIBCORE)
 	@mkdir -p $(@D)
 	$(Q)$(CXX) $(LDSAN) $^ $(LDLIBS_CORE) -o $@
 
+$(BIN)/uwmp-arm: $(OBJ)/src/cli/uwmp_arm.o $(CLI_UTIL_OBJ) $(LIBIO) $(LIBCORE)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDSAN) $^ $(LDLIBS_CORE) -o $@
+
 $(BIN)/uwmp-bench: $(OBJ)/src/cli/uwmp_bench.o $(BENCH_OBJ) $(CLI_UTIL_OBJ) $(LIBIO) $(LIBCORE)
 	@mkdir -p $(@D)
 	$(Q)$(CXX) $(LDSAN) $^ $(LDLIBS_CORE) -o $@
@@ -175,5 +181,18 @@ $(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LIBIO) $(LIBCORE)
 	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LDLIBS_CORE) -o $@
 
 .SECONDARY:
+
+# ---- benchmark peers (never needed by `make` or `make test`) -------------------
+# `make bench-ik` installs KDL (Debian liborocos-kdl-dev), builds its peer and
+# runs `uwmp-bench ik`, which finds the peer next to itself.
+.PHONY: bench-ik
+bench-ik:
+	$(Q)UWMP_EXTRA_PKGS="liborocos-kdl-dev" tools/install-deps.sh
+	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-bench $(BIN)/uwmp-kdl-ik
+	$(BIN)/uwmp-bench ik
+
+$(BIN)/uwmp-kdl-ik: tools/peers/kdl_ik.cpp
+	@mkdir -p $(@D)
+	$(Q)$(CXX) -std=c++17 -O2 -Wall $(call pkg_cflags,orocos-kdl eigen3) $< $(call pkg_libs,orocos-kdl) -o $@
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

@@ -12,6 +12,10 @@
 #include "uwmp/clock.h"
 #include "uwmp/ga.h"
 #include "uwmp/path.h"
+#include "uwmp/linalg.h"
+#include "uwmp/arm.h"
+#include "uwmp/ik.h"
+#include "uwmp/urdf.h"
 #include "uwmp/problem_io.h"
 
 #endif /* UWMP_UWMP_H */

@@ -10,6 +10,7 @@ typedef struct {
 } uwmp_bench_command_t;
 
 int uwmp_bench_scene(int argc, char **argv);
+int uwmp_bench_ik(int argc, char **argv);
 int uwmp_bench_path(int argc, char **argv);
 
 #endif

@@ -1,0 +1,503 @@
+/* IK with theta3 fixed: round trips, exactness, limits, branch tags, the
+ * singular poses, errors, and the DLS solver as a cross-check. */
+#include <string.h>
+
+#include "support/uwmp_test.h"
+
+#include "uwmp/arm.h"
+#include "uwmp/ik.h"
+#include "uwmp/rng.h"
+
+#define PI 3.14159265358979323846
+#define RECOVER_TOL_RAD 1e-9 /* the round-trip tolerance */
+#define EXACT_TOL_MM 1e-9    /* the pose tolerance */
+#define EXACT_TOL_RAD 1e-12  /* rotation of a reproduced pose */
+#define DLS_MATCH_RAD 1e-7   /* a converged DLS answer vs the closed form */
+#define ATAN2_TOL 1e-15
+#define ROUND_TRIPS 20000
+
+static uwmp_arm_t arm;
+
+static int setup(void **state)
+{
+    (void)state;
+    uwmp_arm_default_pa10(&arm);
+    return 0;
+}
+
+static void random_q(uwmp_rng_t *rng, const uwmp_arm_t *a, double q[7])
+{
+    for (int i = 0; i < 7; i++)
+        q[i] = a->lower_rad[i] + (a->upper_rad[i] - a->lower_rad[i]) * uwmp_rng_uniform(rng);
+}
+
+static double joint_distance(const double a[7], const double b[7])
+{
+    double d = 0.0;
+    for (int i = 0; i < 7; i++)
+        d = fmax(d, fabs(a[i] - b[i]));
+    return d;
+}
+
+/* The closest solution to q (index), its distance in *dist. */
+static int closest(const uwmp_ik_result_t *r, const double q[7], double *dist)
+{
+    int best = -1;
+    *dist = INFINITY;
+    for (int s = 0; s < r->count; s++) {
+        const double d = joint_distance(r->solution[s].joints_rad, q);
+        if (d < *dist)
+            *dist = d, best = s;
+    }
+    return best;
+}
+
+/* Every solution: within limits, joint 3 as asked, the pose reproduced,
+ * tagged as uwmp_ik_branch_of says, tags ascending. */
+static void assert_solutions_exact(const uwmp_arm_t *a, const uwmp_pose_t *pose, double theta3,
+                                   const uwmp_ik_result_t *r, int check_tags)
+{
+    for (int s = 0; s < r->count; s++) {
+        const double *q = r->solution[s].joints_rad;
+        assert_int_equal(uwmp_arm_first_outside_limits(a, q), -1);
+        assert_double_equal(q[2], theta3, 0);
+        uwmp_pose_t p;
+        uwmp_arm_fk_tool(a, q, &p);
+        double e_mm, e_rad;
+        uwmp_pose_error(&p, pose, &e_mm, &e_rad);
+        assert_double_equal(e_mm, 0.0, EXACT_TOL_MM);
+        assert_double_equal(e_rad, 0.0, EXACT_TOL_RAD);
+        if (check_tags)
+            assert_int_equal(uwmp_ik_branch_of(a, q), r->solution[s].branch);
+        if (s)
+            assert_true(r->solution[s - 1].branch <= r->solution[s].branch);
+        assert_true(r->solution[s].branch < UWMP_IK_NUM_BRANCHES);
+    }
+}
+
+static void test_round_trip_random(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 2024);
+    int recovered = 0;
+    for (int k = 0; k < ROUND_TRIPS; k++) {
+        double q[7];
+        random_q(&rng, &arm, q);
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(&arm, q, &pose);
+        uwmp_ik_result_t r;
+        assert_int_equal(uwmp_ik_solve(&arm, &pose, q[2], NULL, &r), UWMP_OK);
+        assert_true(r.count >= 1);
+        assert_solutions_exact(&arm, &pose, q[2], &r, 1);
+        double d;
+        const int s = closest(&r, q, &d);
+        if (d <= RECOVER_TOL_RAD) {
+            recovered++;
+            /* The original's own branch is the tag it comes back with. */
+            assert_int_equal(r.solution[s].branch, uwmp_ik_branch_of(&arm, q));
+        }
+    }
+    /* The issue's target is >= 99.99 %; random vectors miss exact
+     * singularities, so in practice every one comes back. */
+    assert_true(recovered >= ROUND_TRIPS - ROUND_TRIPS / 10000);
+}
+
+static void test_all_eight_branches(void **state)
+{
+    (void)state;
+    /* Limits of +-pi on every joint: one value per angle, so a generic pose
+     * has exactly the eight branches, each once. */
+    uwmp_arm_t wide = arm;
+    for (int i = 0; i < 7; i++)
+        wide.lower_rad[i] = -PI, wide.upper_rad[i] = PI;
+    const double q[7] = {0.3, 0.4, 0.2, 0.9, 0.5, 0.7, 0.1};
+    uwmp_pose_t pose;
+    uwmp_arm_fk_tool(&wide, q, &pose);
+    uwmp_ik_result_t r;
+    assert_int_equal(uwmp_ik_solve(&wide, &pose, q[2], NULL, &r), UWMP_OK);
+    assert_int_equal(r.count, 8);
+    assert_int_equal(r.flags, 0);
+    for (int s = 0; s < 8; s++)
+        assert_int_equal(r.solution[s].branch, (uint32_t)s);
+    assert_solutions_exact(&wide, &pose, q[2], &r, 1);
+    /* Branch 0 is this q (theta4 > 0, theta6 > 0, wrist in front). */
+    assert_int_equal(uwmp_ik_branch_of(&wide, q), 0);
+    assert_true(joint_distance(r.solution[0].joints_rad, q) <= RECOVER_TOL_RAD);
+    /* The wrist flip: theta5 + pi, -theta6, theta7 + pi. */
+    const double *w = r.solution[UWMP_IK_BRANCH_WRIST].joints_rad;
+    assert_double_equal(w[5], -q[5], RECOVER_TOL_RAD);
+    assert_double_equal(w[4], q[4] - PI, RECOVER_TOL_RAD);
+    assert_double_equal(w[6], q[6] - PI, RECOVER_TOL_RAD);
+    /* The elbow flip negates theta4. */
+    assert_double_equal(r.solution[UWMP_IK_BRANCH_ELBOW].joints_rad[3], -q[3], RECOVER_TOL_RAD);
+    /* The eight are distinct joint vectors. */
+    for (int a = 0; a < 8; a++)
+        for (int b = a + 1; b < 8; b++)
+            assert_true(joint_distance(r.solution[a].joints_rad, r.solution[b].joints_rad) > 1e-3);
+}
+
+static void test_branches_continuous_along_a_path(void **state)
+{
+    (void)state;
+    /* Along a short joint-space path, each tag's solution moves a little
+     * per step: posture selection can stay on a branch. */
+    uwmp_arm_t wide = arm;
+    for (int i = 0; i < 7; i++)
+        wide.lower_rad[i] = -PI, wide.upper_rad[i] = PI;
+    const double q0[7] = {0.3, 0.4, 0.2, 0.9, 0.5, 0.7, 0.1};
+    const double dq[7] = {0.01, -0.008, 0.0, 0.006, 0.01, -0.004, 0.01};
+    uwmp_ik_result_t prev, cur;
+    for (int step = 0; step <= 50; step++) {
+        double q[7];
+        for (int i = 0; i < 7; i++)
+            q[i] = q0[i] + step * dq[i];
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(&wide, q, &pose);
+        assert_int_equal(uwmp_ik_solve(&wide, &pose, q[2], NULL, &cur), UWMP_OK);
+        assert_int_equal(cur.count, 8);
+        if (step)
+            for (int s = 0; s < 8; s++)
+                assert_true(joint_distance(cur.solution[s].joints_rad,
+                                           prev.solution[s].joints_rad) < 0.2);
+        prev = cur;
+    }
+}
+
+static void test_joint_limits_drop_solutions(void **state)
+{
+    (void)state;
+    const double q[7] = {0.3, 0.4, 0.2, 0.9, 0.5, 0.7, 0.1};
+    uwmp_pose_t pose;
+    uwmp_arm_fk_tool(&arm, q, &pose);
+    uwmp_ik_result_t all, few;
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, q[2], NULL, &all), UWMP_OK);
+    /* Narrow joint 2 around this q's value: the other shoulder branch goes. */
+    uwmp_arm_t narrow = arm;
+    narrow.lower_rad[1] = 0.3, narrow.upper_rad[1] = 0.5;
+    assert_int_equal(uwmp_ik_solve(&narrow, &pose, q[2], NULL, &few), UWMP_OK);
+    assert_true(few.count >= 1);
+    assert_true(few.count < all.count);
+    assert_true(few.num_outside_limits > all.num_outside_limits);
+    assert_solutions_exact(&narrow, &pose, q[2], &few, 1);
+    for (int s = 0; s < few.count; s++)
+        assert_true(few.solution[s].joints_rad[1] >= 0.3 && few.solution[s].joints_rad[1] <= 0.5);
+    /* Turns: joint 5 at 200 deg has its twin at -160 deg, both within +-255. */
+    const double qt[7] = {0.3, 0.4, 0.2, 0.9, 200.0 * PI / 180.0, 0.7, 0.1};
+    uwmp_arm_fk_tool(&arm, qt, &pose);
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, qt[2], NULL, &all), UWMP_OK);
+    int twins = 0;
+    for (int s = 0; s < all.count; s++)
+        if (all.solution[s].branch == 0)
+            twins++;
+    assert_int_equal(twins, 2);
+    double d;
+    closest(&all, qt, &d);
+    assert_true(d <= RECOVER_TOL_RAD);
+}
+
+static void test_singular_wrist(void **state)
+{
+    (void)state;
+    /* theta6 = 0: joints 5 and 7 align; only theta5 + theta7 is defined. */
+    const double q[7] = {0.3, 0.4, 0.2, 0.9, 0.5, 0.0, 0.1};
+    uwmp_pose_t pose;
+    uwmp_arm_fk_tool(&arm, q, &pose);
+    uwmp_ik_result_t r;
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, q[2], q, &r), UWMP_OK);
+    assert_true(r.flags & UWMP_IK_SINGULAR_WRIST);
+    assert_true(r.count >= 1);
+    assert_solutions_exact(&arm, &pose, q[2], &r, 0);
+    /* The shoulder/elbow pair with theta6 = 0 has one wrist solution
+     * (merged, wrist bit 0); the other pairs have theta6 != 0 and both. */
+    int singular = 0;
+    for (int s = 0; s < r.count; s++) {
+        if (fabs(sin(r.solution[s].joints_rad[5])) > 1e-9)
+            continue;
+        singular++;
+        const uint32_t b = r.solution[s].branch;
+        assert_false(b & UWMP_IK_BRANCH_WRIST);
+        for (int t = 0; t < r.count; t++)
+            assert_true(r.solution[t].branch != (b | UWMP_IK_BRANCH_WRIST));
+    }
+    assert_true(singular >= 1);
+    /* With the hint, theta5 keeps the hint and the original comes back. */
+    double d;
+    closest(&r, q, &d);
+    assert_true(d <= RECOVER_TOL_RAD);
+    /* Another hint: theta5 follows it, theta7 absorbs the difference. */
+    double hint[7] = {0};
+    hint[4] = 1.0;
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, q[2], hint, &r), UWMP_OK);
+    assert_solutions_exact(&arm, &pose, q[2], &r, 0);
+    const int s = closest(&r, q, &d);
+    assert_double_equal(r.solution[s].joints_rad[4], 1.0, RECOVER_TOL_RAD);
+    assert_double_equal(r.solution[s].joints_rad[4] + r.solution[s].joints_rad[6], q[4] + q[6],
+                        RECOVER_TOL_RAD);
+}
+
+static void test_singular_elbow_full_extension(void **state)
+{
+    (void)state;
+    const double q[7] = {0.3, 0.4, 0.2, 0.0, 0.5, 0.7, 0.1};
+    uwmp_pose_t pose;
+    uwmp_arm_fk_tool(&arm, q, &pose);
+    uwmp_ik_result_t r;
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, q[2], NULL, &r), UWMP_OK);
+    assert_true(r.flags & UWMP_IK_SINGULAR_ELBOW);
+    assert_solutions_exact(&arm, &pose, q[2], &r, 0);
+    for (int s = 0; s < r.count; s++) {
+        assert_false(r.solution[s].branch & UWMP_IK_BRANCH_ELBOW);
+        assert_double_equal(r.solution[s].joints_rad[3], 0.0, 0); /* exactly 0 */
+    }
+    double d;
+    closest(&r, q, &d);
+    assert_true(d <= RECOVER_TOL_RAD);
+    /* Just beyond full reach: no solution, and a flag. */
+    uwmp_pose_t far = pose;
+    const double wx = far.t_mm[0], wy = far.t_mm[1], wz = far.t_mm[2] - 317.0;
+    const double n = sqrt(wx * wx + wy * wy + wz * wz);
+    for (int i = 0; i < 3; i++)
+        far.t_mm[i] += (i == 0 ? wx : i == 1 ? wy : wz) / n * 1e-3; /* 1 um further */
+    assert_int_equal(uwmp_ik_solve(&arm, &far, q[2], NULL, &r), UWMP_OK);
+    assert_int_equal(r.count, 0);
+}
+
+static void test_wrist_centre_on_shoulder_axis(void **state)
+{
+    (void)state;
+    /* theta3 = 0 and theta4 chosen so the wrist centre comes back to the
+     * axis of joint 1: 450 sin(a) + 480 sin(a + b) = 0. */
+    const double a = 0.5, b = -a - asin(450.0 * sin(a) / 480.0);
+    const double q[7] = {0.7, a, 0.0, b, 0.4, 0.9, -0.3};
+    uwmp_fk_t fk;
+    uwmp_arm_fk(&arm, q, NULL, &fk);
+    assert_double_equal(hypot(fk.point_mm[3][0], fk.point_mm[3][1]), 0.0, 1e-10);
+    uwmp_ik_result_t r;
+    assert_int_equal(uwmp_ik_solve(&arm, &fk.frame[8], q[2], q, &r), UWMP_OK);
+    assert_true(r.flags & UWMP_IK_SINGULAR_AXIS);
+    assert_true(r.count >= 1);
+    assert_solutions_exact(&arm, &fk.frame[8], q[2], &r, 0);
+    double d;
+    closest(&r, q, &d);
+    assert_true(d <= RECOVER_TOL_RAD); /* theta1 = the hint */
+    for (int s = 0; s < r.count; s++)
+        assert_double_equal(r.solution[s].joints_rad[0], 0.7, RECOVER_TOL_RAD);
+    /* No hint: theta1 = 0, and the pose is still reproduced. */
+    assert_int_equal(uwmp_ik_solve(&arm, &fk.frame[8], q[2], NULL, &r), UWMP_OK);
+    assert_true(r.count >= 1);
+    assert_solutions_exact(&arm, &fk.frame[8], q[2], &r, 0);
+    for (int s = 0; s < r.count; s++)
+        assert_double_equal(r.solution[s].joints_rad[0], 0.0, RECOVER_TOL_RAD);
+    /* With theta3 != 0 the upper arm and forearm leave a plane through the
+     * axis: this wrist centre is out of reach of that theta3. */
+    assert_int_equal(uwmp_ik_solve(&arm, &fk.frame[8], 0.5, NULL, &r), UWMP_OK);
+    assert_int_equal(r.count, 0);
+    assert_true(r.flags & UWMP_IK_THETA3_UNREACHABLE);
+}
+
+static void test_zero_pose_every_singularity(void **state)
+{
+    (void)state;
+    const double q[7] = {0};
+    uwmp_pose_t pose;
+    uwmp_arm_fk_tool(&arm, q, &pose);
+    uwmp_ik_result_t r;
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, 0.0, NULL, &r), UWMP_OK);
+    assert_true(r.flags & UWMP_IK_SINGULAR_WRIST);
+    assert_true(r.flags & UWMP_IK_SINGULAR_ELBOW);
+    assert_true(r.flags & UWMP_IK_SINGULAR_AXIS);
+    assert_int_equal(r.count, 1);
+    assert_true(joint_distance(r.solution[0].joints_rad, q) <= RECOVER_TOL_RAD);
+}
+
+static void test_out_of_reach_and_errors(void **state)
+{
+    (void)state;
+    uwmp_pose_t pose;
+    uwmp_pose_identity(&pose);
+    pose.t_mm[0] = 2000.0;
+    uwmp_ik_result_t r;
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, 0.0, NULL, &r), UWMP_OK);
+    assert_int_equal(r.count, 0);
+    assert_true(r.flags & UWMP_IK_OUT_OF_REACH);
+
+    assert_int_equal(uwmp_ik_solve(NULL, &pose, 0.0, NULL, &r), UWMP_ERR_BAD_ARG);
+    assert_int_equal(uwmp_ik_solve(&arm, NULL, 0.0, NULL, &r), UWMP_ERR_BAD_ARG);
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, 0.0, NULL, NULL), UWMP_ERR_BAD_ARG);
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, NAN, NULL, &r), UWMP_ERR_NOT_FINITE);
+    pose.t_mm[1] = INFINITY;
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, 0.0, NULL, &r), UWMP_ERR_NOT_FINITE);
+    pose.t_mm[1] = 0.0;
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, arm.upper_rad[2] + 1e-9, NULL, &r),
+                     UWMP_ERR_RANGE);
+
+    /* An arm that is not S-R-S has no closed form; the check names why. */
+    uwmp_arm_t off = arm;
+    off.dh[2].a_mm = 30.0;
+    uwmp_fault_t fault;
+    assert_int_equal(uwmp_ik_closed_form_check(&off, &fault), UWMP_ERR_RANGE);
+    assert_string_equal(fault.field, "dh");
+    assert_int_equal(fault.index, 2);
+    assert_int_equal(uwmp_ik_solve(&off, &pose, 0.0, NULL, &r), UWMP_ERR_BAD_ARG);
+    off = arm;
+    off.dh[3].alpha_rad = -PI / 2;
+    assert_int_equal(uwmp_ik_closed_form_check(&off, &fault), UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_ik_closed_form_check(&arm, &fault), UWMP_OK);
+}
+
+static void test_tool_offset_round_trip(void **state)
+{
+    (void)state;
+    uwmp_arm_t tooled = arm;
+    const double xyz[3] = {20, -10, 150}, rpy[3] = {0.3, -0.2, 0.5};
+    uwmp_pose_from_xyz_rpy(&tooled.tool, xyz, rpy);
+    tooled.dh[6].alpha_rad = 0.25; /* alpha7 is free too */
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 77);
+    for (int k = 0; k < 2000; k++) {
+        double q[7];
+        random_q(&rng, &tooled, q);
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(&tooled, q, &pose);
+        uwmp_ik_result_t r;
+        assert_int_equal(uwmp_ik_solve(&tooled, &pose, q[2], NULL, &r), UWMP_OK);
+        assert_solutions_exact(&tooled, &pose, q[2], &r, 1);
+        double d;
+        closest(&r, q, &d);
+        assert_true(d <= RECOVER_TOL_RAD);
+    }
+}
+
+static void test_dls_cross_checks_closed_form(void **state)
+{
+    (void)state;
+    uwmp_dls_options_t opt;
+    uwmp_dls_options_default(&opt, &arm);
+    assert_int_equal(opt.fixed_joint, 2);
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 31);
+    int converged_far = 0;
+    for (int k = 0; k < 200; k++) {
+        double q[7], seed[7], out[7];
+        random_q(&rng, &arm, q);
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(&arm, q, &pose);
+        uwmp_ik_result_t r;
+        assert_int_equal(uwmp_ik_solve(&arm, &pose, q[2], NULL, &r), UWMP_OK);
+        /* Near seed: DLS must land on the closed form's solution. */
+        for (int i = 0; i < 7; i++)
+            seed[i] = q[i] + (i == 2 ? 0.0 : 0.05 * (uwmp_rng_uniform(&rng) - 0.5));
+        uwmp_dls_info_t info;
+        assert_int_equal(uwmp_ik_dls(&arm, &pose, seed, &opt, out, &info), UWMP_OK);
+        if (uwmp_arm_first_outside_limits(&arm, seed) < 0 || info.converged) {
+            assert_true(info.converged);
+            assert_true(info.err_mm <= opt.tol_mm);
+            assert_double_equal(out[2], q[2], 0); /* held fixed */
+            double d;
+            closest(&r, out, &d);
+            assert_true(d <= DLS_MATCH_RAD);
+        }
+        /* Far seed (zero, theta3 fixed): whatever DLS converges to within
+         * the limits is one of the closed-form solutions. */
+        double zero[7] = {0};
+        zero[2] = q[2];
+        assert_int_equal(uwmp_ik_dls(&arm, &pose, zero, &opt, out, &info), UWMP_OK);
+        if (info.converged) {
+            converged_far++;
+            double d;
+            closest(&r, out, &d);
+            assert_true(d <= DLS_MATCH_RAD);
+        }
+    }
+    assert_true(converged_far > 0);
+}
+
+static void test_dls_on_an_arm_without_closed_form(void **state)
+{
+    (void)state;
+    uwmp_arm_t off = arm;
+    off.dh[2].a_mm = 30.0; /* an elbow offset: not S-R-S any more */
+    off.dh[4].a_mm = -15.0;
+    uwmp_fault_t fault;
+    assert_int_equal(uwmp_arm_validate(&off, &fault), UWMP_OK);
+    uwmp_dls_options_t opt;
+    uwmp_dls_options_default(&opt, &off);
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 41);
+    for (int k = 0; k < 50; k++) {
+        double q[7], seed[7], out[7];
+        random_q(&rng, &off, q);
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(&off, q, &pose);
+        for (int i = 0; i < 7; i++)
+            seed[i] = q[i] + (i == 2 ? 0.0 : 0.1 * (uwmp_rng_uniform(&rng) - 0.5));
+        for (int i = 0; i < 7; i++)
+            seed[i] = fmin(fmax(seed[i], off.lower_rad[i]), off.upper_rad[i]);
+        uwmp_dls_info_t info;
+        assert_int_equal(uwmp_ik_dls(&off, &pose, seed, &opt, out, &info), UWMP_OK);
+        assert_true(info.converged);
+        assert_true(info.iterations <= opt.max_iterations);
+        uwmp_pose_t p;
+        uwmp_arm_fk_tool(&off, out, &p);
+        double e_mm, e_rad;
+        uwmp_pose_error(&p, &pose, &e_mm, &e_rad);
+        assert_double_equal(e_mm, 0.0, EXACT_TOL_MM);
+        assert_int_equal(uwmp_arm_first_outside_limits(&off, out), -1);
+    }
+    /* Unreachable: does not converge, stays bounded and within limits. */
+    uwmp_pose_t far;
+    uwmp_pose_identity(&far);
+    far.t_mm[0] = 3000.0;
+    double out[7], seed[7] = {0};
+    uwmp_dls_info_t info;
+    assert_int_equal(uwmp_ik_dls(&off, &far, seed, &opt, out, &info), UWMP_OK);
+    assert_false(info.converged);
+    assert_true(info.iterations <= opt.max_iterations);
+    assert_int_equal(uwmp_arm_first_outside_limits(&off, out), -1);
+    /* Bad options. */
+    opt.fixed_joint = 9;
+    assert_int_equal(uwmp_ik_dls(&off, &far, seed, &opt, out, &info), UWMP_ERR_RANGE);
+}
+
+static void test_fast_atan2_matches_libm(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 99);
+    double worst = 0.0;
+    for (int k = 0; k < 1000000; k++) {
+        const double scale = pow(10.0, 12.0 * uwmp_rng_uniform(&rng) - 6.0);
+        const double x = (uwmp_rng_uniform(&rng) - 0.5) * scale;
+        const double y = (uwmp_rng_uniform(&rng) - 0.5) * (k % 3 ? 1.0 : scale * scale);
+        worst = fmax(worst, fabs(uwmp_ik_atan2(y, x) - atan2(y, x)));
+    }
+    assert_double_equal(worst, 0.0, ATAN2_TOL);
+    /* The special cases go to libm, signs included. */
+    assert_double_equal(uwmp_ik_atan2(0.0, 0.0), 0.0, 0);
+    assert_double_equal(uwmp_ik_atan2(0.0, -1.0), PI, 0);
+    assert_double_equal(uwmp_ik_atan2(1.0, 0.0), PI / 2, 0);
+    assert_double_equal(uwmp_ik_atan2(-1.0, -1.0), -0.75 * PI, ATAN2_TOL);
+    assert_double_equal(uwmp_ik_atan2(INFINITY, 1.0), PI / 2, 0);
+    assert_true(isnan(uwmp_ik_atan2(NAN, 1.0)));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_round_trip_random, setup),
+        cmocka_unit_test_setup(test_all_eight_branches, setup),
+        cmocka_unit_test_setup(test_branches_continuous_along_a_path, setup),
+        cmocka_unit_test_setup(test_joint_limits_drop_solutions, setup),
+        cmocka_unit_test_setup(test_singular_wrist, setup),
+        cmocka_unit_test_setup(test_singular_elbow_full_extension, setup),
+        cmocka_unit_test_setup(test_wrist_centre_on_shoulder_axis, setup),
+        cmocka_unit_test_setup(test_zero_pose_every_singularity, setup),
+        cmocka_unit_test_setup(test_out_of_reach_and_errors, setup),
+        cmocka_unit_test_setup(test_tool_offset_round_trip, setup),
+        cmocka_unit_test_setup(test_dls_cross_checks_closed_form, setup),
+        cmocka_unit_test_setup(test_dls_on_an_arm_without_closed_form, setup),
+        cmocka_unit_test_setup(test_fast_atan2_matches_libm, setup),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
