@@ -43,6 +43,7 @@ typedef struct {
 
     /* The path so far: points [0, depth). */
     int32_t depth;
+    int32_t lowest_changed; /* lowest point (re)chosen since the caller last reset it */
     int32_t cube[UWMP_MAX_PLANES][3];
     double cost[UWMP_MAX_PLANES];   /* F of each chosen cube, eq. (1); 0 at the start */
     int32_t alt[UWMP_MAX_PLANES];   /* rank of the chosen cube in its plane's list */
@@ -77,6 +78,15 @@ uwmp_status_t uwmp_path_advance(uwmp_path_t *path);
  * drop it; the next advance takes its plane's next-best cube. Counts a
  * fallback. The start cannot be rejected (NO_PATH). */
 uwmp_status_t uwmp_path_reject_last(uwmp_path_t *path);
+
+/* Back to the start point only, as after begin, to plan again from a
+ * different start posture: the backtrack and fallback budgets start over;
+ * the deadline and the search counters carry on. */
+void uwmp_path_restart(uwmp_path_t *path);
+
+/* Keep only points [0, depth) (depth >= 1); the next advance re-chooses
+ * point depth, from its current rank on. */
+void uwmp_path_truncate(uwmp_path_t *path, int32_t depth);
 
 /* The whole path: begin, then advance until complete or failed. */
 uwmp_status_t uwmp_path_plan(uwmp_path_t *path, const uwmp_workspace_t *ws,

@@ -35,6 +35,16 @@ typedef enum {
     UWMP_SWEEP_AUTO = 3 /* the axis with the largest start-to-goal span */
 } uwmp_sweep_t;
 
+/* The drag term g3 of eq. (3) (drag.h). */
+typedef enum {
+    UWMP_DRAG_PAPER = 0,  /* g3 = sum A_j, A_j = a_j sin(phi_j), eq. (8)-(9), m^2 */
+    UWMP_DRAG_MORISON = 1 /* cross-flow drag of each link, eq. (6)-(7) in full, N */
+} uwmp_drag_model_t;
+
+#define UWMP_DEFAULT_TIP_SPEED_MPS 0.05 /* the tip's constant speed along the path */
+#define UWMP_DEFAULT_K_LIMIT 1.0        /* joint-limit term of E (posture.h) */
+#define UWMP_DEFAULT_MAX_FALLBACKS 32   /* next-best cubes tried for want of a posture, per start posture */
+
 /* How each plane's cube is chosen. */
 typedef enum {
     UWMP_PATH_GA = 0,   /* the paper's GA (§3) */
@@ -66,6 +76,11 @@ typedef struct {
     uwmp_path_mode_t path_mode;
     uwmp_ga_options_t ga;      /* default: every improvement on (uwmp_ga_options_tuned) */
     int32_t max_backtracks;    /* path dead ends re-chosen before NO_PATH */
+    uwmp_drag_model_t drag_model;
+    double tip_speed_mps;      /* tip speed along the path (drag, segment times), > 0 */
+    double evaluation_max;     /* a posture needs E below this; 0 = no threshold (§4 end) */
+    int32_t max_fallbacks;     /* cubes rejected for want of a posture before NO_POSTURE */
+    double k_limit;            /* weight of the joint-limit term beyond eq. (3); 0 = the paper's E */
 } uwmp_settings_t;
 
 /* The two presets of the GA options. */

@@ -16,6 +16,11 @@
 #include "uwmp/arm.h"
 #include "uwmp/ik.h"
 #include "uwmp/urdf.h"
+#include "uwmp/collide.h"
+#include "uwmp/drag.h"
+#include "uwmp/posture.h"
+#include "uwmp/planner.h"
 #include "uwmp/problem_io.h"
+#include "uwmp/trajectory_json.h"
 
 #endif /* UWMP_UWMP_H */

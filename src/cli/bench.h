@@ -12,5 +12,6 @@ typedef struct {
 int uwmp_bench_scene(int argc, char **argv);
 int uwmp_bench_ik(int argc, char **argv);
 int uwmp_bench_path(int argc, char **argv);
+int uwmp_bench_plan(int argc, char **argv);
 
 #endif

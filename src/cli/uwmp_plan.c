@@ -1,10 +1,10 @@
-/* uwmp-plan: plan one problem file.
- *
- * It loads and validates the problem, builds the workspace of cubes and
- * plans the tip path (GA per plane, paper §3). The postures (issue 5) come
- * next, and --json will print the object of problem-format.md. */
+/* uwmp-plan: plan one problem file: the tip path (GA per plane, paper §3)
+ * and the posture at every point (§4), printed for a person or, with
+ * --json, as the object of ../shared/docs/problem-format.md. */
 #include <errno.h>
 #include <getopt.h>
+#include <math.h>
+#include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,18 +13,22 @@
 #include "uwmp/uwmp.h"
 #include "util.h"
 
-static uwmp_problem_t problem;   /* large: static, never on the stack */
-static uwmp_workspace_t workspace;
-static uwmp_path_t tip_path;
+static uwmp_problem_t problem; /* large: static, never on the stack */
+static uwmp_planner_t planner;
 
 static void usage(FILE *out)
 {
     fputs("usage: uwmp-plan [options] FILE.problem\n"
           "\n"
           "Load a problem file (scene + plan request, see ../shared/docs/problem-format.md),\n"
-          "build the workspace of cubes and plan the tip path: one GA per plane along\n"
-          "the sweep axis (paper section 3). Prints the path, one cube per line.\n"
+          "build the workspace of cubes, plan the tip path (one GA per plane along the\n"
+          "sweep axis, paper section 3) and the arm's posture at every point (theta3\n"
+          "sweep, E = k1 g1 + k2 g2 + k3 g3, section 4). Prints a summary and one line\n"
+          "per waypoint.\n"
           "\n"
+          "  --json              print the result as one JSON object instead\n"
+          "  --drag MODEL        paper (A = a sin phi, default) or morison (cross-flow force)\n"
+          "  --path-only         plan the tip path only (no postures) and print it\n"
           "  --seed N            override the problem's seed\n"
           "  --deadline-ms MS    override the problem's deadline\n"
           "  --ga-mode MODE      paper (the paper's GA, no extras) or tuned (default)\n"
@@ -35,9 +39,10 @@ static void usage(FILE *out)
           "  --write             print the problem back in canonical form (every key)\n"
           "  -h, --help          this text\n"
           "\n"
-          "Exit status: 0 ok, 2 bad input (the message names file:line: key),\n"
-          "3 any other failure (start_blocked, goal_blocked, no_path, deadline, ...).\n"
-          "Postures and --json arrive with issue 5.\n",
+          "Exit status: 0 ok, 2 bad input (the message names file:line: key) or\n"
+          "bad_request, 3 any other failure (start_blocked, goal_blocked, unreachable,\n"
+          "no_path, no_posture, deadline). With --json the object is printed in every\n"
+          "case where the file parsed.\n",
           out);
 }
 
@@ -107,6 +112,34 @@ static void print_path(const uwmp_path_t *p, uwmp_status_t st, double plan_ms)
     printf("plan time    %.3f ms\n", plan_ms);
 }
 
+static void print_plan(const uwmp_planner_t *pl, uwmp_status_t st)
+{
+    const uwmp_trajectory_t *t = &pl->traj;
+    printf("status       %s%s%s\n", uwmp_status_name(st), t->message[0] ? ": " : "", t->message);
+    printf("%5s %15s %24s %42s %8s %9s %7s\n", "point", "cube", "tip_mm", "joints_rad", "clear_mm",
+           "drag_m2", "E");
+    double min_clear = INFINITY;
+    for (int32_t i = 0; i < t->num_waypoints; i++) {
+        const uwmp_waypoint_t *w = &t->waypoint[i];
+        char cube[40], tip[48], q[96];
+        snprintf(cube, sizeof cube, "(%d, %d, %d)", w->cube[0], w->cube[1], w->cube[2]);
+        snprintf(tip, sizeof tip, "(%.1f, %.1f, %.1f)", w->tip_mm[0], w->tip_mm[1], w->tip_mm[2]);
+        snprintf(q, sizeof q, "%5.2f %5.2f %5.2f %5.2f %5.2f %5.2f %5.2f", w->joints_rad[0],
+                 w->joints_rad[1], w->joints_rad[2], w->joints_rad[3], w->joints_rad[4],
+                 w->joints_rad[5], w->joints_rad[6]);
+        printf("%5d %15s %24s %42s %8.1f %9.5f %7.3f\n", i, cube, tip, q, w->clearance_mm,
+               w->drag_area_m2, w->evaluation);
+        min_clear = fmin(min_clear, w->clearance_mm);
+    }
+    printf("waypoints    %d along %c; smallest link clearance %.1f mm\n", t->num_waypoints,
+           "xyz"[t->axis % 3], t->num_waypoints ? min_clear : 0.0);
+    printf("search       %lld generations, %lld IK calls, %lld link checks, %d fallbacks, "
+           "%d backtracks, %d planes cut by the deadline\n",
+           (long long)t->generations_total, (long long)t->ik_calls, (long long)t->collision_checks,
+           t->fallbacks, t->backtracks, t->planes_cut);
+    printf("plan time    %.3f ms\n", (double)t->plan_us / 1000.0);
+}
+
 static int parse_word(const char *opt, const char *arg, const char *const *words)
 {
     for (int i = 0; words[i]; i++)
@@ -118,8 +151,12 @@ static int parse_word(const char *opt, const char *arg, const char *const *words
 
 int main(int argc, char **argv)
 {
-    enum { PLAN, SUMMARY, CHECK, WRITE } mode = PLAN;
+    enum { PLAN, PATH, SUMMARY, CHECK, WRITE } mode = PLAN;
+    bool json = false;
     static const struct option opts[] = {{"summary", no_argument, NULL, 's'},
+                                         {"json", no_argument, NULL, 'j'},
+                                         {"path-only", no_argument, NULL, 'p'},
+                                         {"drag", required_argument, NULL, 'd'},
                                          {"check", no_argument, NULL, 'c'},
                                          {"write", no_argument, NULL, 'w'},
                                          {"seed", required_argument, NULL, 'S'},
@@ -132,12 +169,17 @@ int main(int argc, char **argv)
     static const char *const ga_modes[] = {"paper", "tuned", NULL};
     static const char *const path_modes[] = {"ga", "exact", NULL};
     static const char *const axes[] = {"x", "y", "z", "auto", NULL};
+    static const char *const drags[] = {"paper", "morison", NULL};
+    int drag = -1;
     const char *seed_arg = NULL, *deadline_arg = NULL;
     int ga_mode = -1, path_mode = -1, sweep = -1;
     int c;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
         switch (c) {
         case 's': mode = SUMMARY; break;
+        case 'j': json = true; break;
+        case 'p': mode = PATH; break;
+        case 'd': drag = parse_word("--drag", optarg, drags); break;
         case 'c': mode = CHECK; break;
         case 'w': mode = WRITE; break;
         case 'S': seed_arg = optarg; break;
@@ -191,23 +233,38 @@ int main(int argc, char **argv)
         req->settings.path_mode = (uwmp_path_mode_t)path_mode;
     if (sweep >= 0)
         req->settings.sweep_axis = (uwmp_sweep_t)sweep;
+    if (drag >= 0)
+        req->settings.drag_model = (uwmp_drag_model_t)drag;
     if (mode == WRITE)
         return uwmp_problem_write(stdout, &problem) == 0 ? 0 : 3;
     uwmp_fault_t fault;
+    if (uwmp_planner_init(&planner, NULL, &fault) != UWMP_OK) {
+        fprintf(stderr, "uwmp-plan: arm model: %s: %s\n", fault.field, fault.message);
+        return 3;
+    }
     const int64_t t0 = uwmp_now_ns();
-    const uwmp_err_t e = uwmp_ws_build(&workspace, &problem.scene, NULL, &fault);
+    const uwmp_err_t e = uwmp_planner_set_scene(&planner, &problem.scene, &fault);
     const double load_ms = (double)(uwmp_now_ns() - t0) / 1e6;
     if (e != UWMP_OK) {
         fprintf(stderr, "%s: %s: %s\n", path, fault.field, fault.message);
         return 2;
     }
     if (mode == SUMMARY)
-        print_summary(path, &problem, &workspace, load_ms);
-    if (mode != PLAN)
+        print_summary(path, &problem, &planner.ws, load_ms);
+    if (mode == SUMMARY || mode == CHECK)
         return 0;
     const uwmp_clock_t clock = uwmp_monotonic_clock();
-    const int64_t t1 = uwmp_now_ns();
-    const uwmp_status_t st = uwmp_path_plan(&tip_path, &workspace, req, &clock);
-    print_path(&tip_path, st, (double)(uwmp_now_ns() - t1) / 1e6);
+    uwmp_status_t st;
+    if (mode == PATH) {
+        const int64_t t1 = uwmp_now_ns();
+        st = uwmp_path_plan(&planner.path, &planner.ws, req, &clock);
+        print_path(&planner.path, st, (double)(uwmp_now_ns() - t1) / 1e6);
+    } else {
+        st = uwmp_planner_plan(&planner, req, &clock);
+        if (json)
+            uwmp_trajectory_write_json(stdout, &planner.traj, planner.arm.name, req->seed);
+        else
+            print_plan(&planner, st);
+    }
     return st == UWMP_STATUS_OK ? 0 : st == UWMP_STATUS_BAD_REQUEST ? 2 : 3;
 }

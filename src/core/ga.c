@@ -33,6 +33,8 @@ void uwmp_plane_init(uwmp_plane_t *pl, const uwmp_workspace_t *ws, int axis, int
     for (int i = 0; i < 3; i++)
         pl->alpha[i] = alpha[i];
     pl->d2q_min = uwmp_ws_d2q_threshold(ws, clearance_min_mm);
+    if (pl->d2q_min < 1)
+        pl->d2q_min = 1; /* an obstacle cube itself is never feasible */
     const double c = ws->cube_mm;
     pl->cube_mm = c;
     const double w = ((double)plane + 0.5) * c;

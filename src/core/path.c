@@ -196,6 +196,7 @@ uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws,
     p->cost[0] = 0.0;
     p->alt[0] = 0;
     p->depth = 1;
+    p->lowest_changed = 0;
     return UWMP_STATUS_OK;
 }
 
@@ -257,6 +258,7 @@ static bool take_candidate(uwmp_path_t *p, int32_t i)
         memcpy(p->cube[i], p->goal_cube, sizeof p->goal_cube);
         p->cost[i] = goal_cost(p, i);
         p->depth = i + 1;
+        p->lowest_changed = i < p->lowest_changed ? i : p->lowest_changed;
         return true;
     }
     if (!p->have_ranked[i])
@@ -272,6 +274,7 @@ static bool take_candidate(uwmp_path_t *p, int32_t i)
             memcpy(p->cube[i], cube, sizeof cube);
             p->cost[i] = res->ranked[p->alt[i]].cost;
             p->depth = i + 1;
+            p->lowest_changed = i < p->lowest_changed ? i : p->lowest_changed;
             return true;
         }
         p->blocked_segments++;
@@ -313,13 +316,35 @@ uwmp_status_t uwmp_path_advance(uwmp_path_t *p)
     return fail(p, UWMP_STATUS_NO_PATH, "no path within %d backtracks", max_backtracks);
 }
 
+void uwmp_path_restart(uwmp_path_t *p)
+{
+    memset(p->have_ranked, 0, sizeof p->have_ranked);
+    memset(p->alt, 0, sizeof p->alt);
+    p->depth = 1;
+    p->lowest_changed = 0;
+    p->status = UWMP_STATUS_OK;
+    p->message[0] = '\0';
+    p->backtracks = p->fallbacks = 0; /* each attempt has the whole budget */
+}
+
+void uwmp_path_truncate(uwmp_path_t *p, int32_t depth)
+{
+    if (depth < 1 || depth >= p->depth)
+        return;
+    /* Point depth's ranking (after point depth - 1) stays valid; those of
+     * later points were made after points that are now gone. */
+    for (int32_t i = depth + 1; i < p->num_points; i++)
+        p->have_ranked[i] = false;
+    p->depth = depth;
+}
+
 uwmp_status_t uwmp_path_reject_last(uwmp_path_t *p)
 {
     if (p->status != UWMP_STATUS_OK)
         return p->status;
     if (p->depth <= 1)
         return fail(p, UWMP_STATUS_NO_PATH, "the start point itself was rejected");
-    p->depth--;
+    uwmp_path_truncate(p, p->depth - 1);
     p->alt[p->depth]++;
     p->fallbacks++;
     return UWMP_STATUS_OK;

@@ -42,6 +42,11 @@ void uwmp_settings_default(uwmp_settings_t *s)
     s->path_mode = UWMP_PATH_GA;
     uwmp_ga_options_tuned(&s->ga);
     s->max_backtracks = UWMP_DEFAULT_MAX_BACKTRACKS;
+    s->drag_model = UWMP_DRAG_PAPER;
+    s->tip_speed_mps = UWMP_DEFAULT_TIP_SPEED_MPS;
+    s->evaluation_max = 0.0;
+    s->max_fallbacks = UWMP_DEFAULT_MAX_FALLBACKS;
+    s->k_limit = UWMP_DEFAULT_K_LIMIT;
 }
 
 void uwmp_request_default(uwmp_request_t *r)
@@ -107,8 +112,14 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
     if ((e = uwmp_check_range(fault, "ga_seed_near", -1, s->ga.seed_near_fraction, 0.0, 1.0)) ||
         (e = check_count(fault, "ga_stall", s->ga.stall_generations, 0, UWMP_MAX_GENERATIONS,
                          "(UWMP_MAX_GENERATIONS)")) ||
-        (e = check_count(fault, "max_backtracks", s->max_backtracks, 0, UWMP_MAX_BACKTRACKS_LIMIT, NULL)))
+        (e = check_count(fault, "max_backtracks", s->max_backtracks, 0, UWMP_MAX_BACKTRACKS_LIMIT, NULL)) ||
+        (e = check_count(fault, "max_fallbacks", s->max_fallbacks, 0, UWMP_MAX_BACKTRACKS_LIMIT, NULL)) ||
+        (e = uwmp_check_range(fault, "tip_speed_mps", -1, s->tip_speed_mps, 1e-4, 10.0)) ||
+        (e = uwmp_check_range(fault, "evaluation_max", -1, s->evaluation_max, 0.0, 1e9)) ||
+        (e = uwmp_check_range(fault, "k_limit", -1, s->k_limit, 0.0, 1e9)))
         return e;
+    if ((unsigned)s->drag_model > UWMP_DRAG_MORISON)
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "drag_model", -1, "expected paper or morison");
     return UWMP_OK;
 }
 

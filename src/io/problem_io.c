@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "uwmp/problem_io.h"
+#include "uwmp/text.h"
 
 #define MAX_TOKENS 16
 
@@ -19,7 +20,8 @@ typedef enum {
     K_START_CUBE, K_START_MM, K_GOAL_CUBE, K_GOAL_MM, K_START_RPY, K_GOAL_RPY, K_START_JOINTS,
     K_SEED, K_DEADLINE, K_POPULATION, K_GENERATIONS, K_CROSSOVER, K_MUTATION, K_ALPHA,
     K_FITNESS_STOP, K_THETA3, K_K, K_CLEARANCE, K_JOINT_STEP, K_SWEEP, K_PATH_MODE, K_GA_MODE,
-    K_GA_ELITISM, K_GA_SEED_NEAR, K_GA_REFINE, K_GA_STALL, K_GA_RESCUE, K_MAX_BACKTRACKS, K_COUNT
+    K_GA_ELITISM, K_GA_SEED_NEAR, K_GA_REFINE, K_GA_STALL, K_GA_RESCUE, K_MAX_BACKTRACKS,
+    K_DRAG_MODEL, K_TIP_SPEED, K_EVALUATION_MAX, K_MAX_FALLBACKS, K_K_LIMIT, K_COUNT
 } key_id_t;
 
 typedef struct {
@@ -66,12 +68,18 @@ static const key_spec_t keys[K_COUNT] = {
     [K_GA_STALL] = {"ga_stall", 1, INTEGERS, false, "generations, 0 = off"},
     [K_GA_RESCUE] = {"ga_rescue", 1, FLAG, false, "0 or 1"},
     [K_MAX_BACKTRACKS] = {"max_backtracks", 1, INTEGERS, false, "an integer"},
+    [K_DRAG_MODEL] = {"drag_model", 1, WORD, false, "paper or morison"},
+    [K_TIP_SPEED] = {"tip_speed_mps", 1, NUMBERS, false, "m/s"},
+    [K_EVALUATION_MAX] = {"evaluation_max", 1, NUMBERS, false, "the largest E accepted, 0 = any"},
+    [K_MAX_FALLBACKS] = {"max_fallbacks", 1, INTEGERS, false, "an integer"},
+    [K_K_LIMIT] = {"k_limit", 1, NUMBERS, false, "the weight of the joint-limit term"},
 };
 
 /* The words of the WORD keys, in enum order. */
 static const char *const sweep_words[] = {"x", "y", "z", "auto", NULL};
 static const char *const path_mode_words[] = {"ga", "exact", NULL};
 static const char *const ga_mode_words[] = {"paper", "tuned", NULL};
+static const char *const drag_words[] = {"paper", "morison", NULL};
 
 typedef struct {
     const char *name;
@@ -160,7 +168,10 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
                     spec->count == 1 ? "" : "s", spec->meaning, ntok);
     int word = -1;
     if (spec->kind == WORD) {
-        const char *const *words = k == K_SWEEP ? sweep_words : k == K_PATH_MODE ? path_mode_words : ga_mode_words;
+        const char *const *words = k == K_SWEEP       ? sweep_words
+                                 : k == K_PATH_MODE ? path_mode_words
+                                 : k == K_GA_MODE   ? ga_mode_words
+                                                    : drag_words;
         for (int w = 0; words[w]; w++)
             if (strcmp(tok[0], words[w]) == 0)
                 word = w;
@@ -250,6 +261,11 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     case K_GA_STALL: st->ga.stall_generations = (int32_t)n[0]; break;
     case K_GA_RESCUE: st->ga.rescue_scan = n[0] != 0; break;
     case K_MAX_BACKTRACKS: st->max_backtracks = (int32_t)n[0]; break;
+    case K_DRAG_MODEL: st->drag_model = (uwmp_drag_model_t)word; break;
+    case K_TIP_SPEED: st->tip_speed_mps = v[0]; break;
+    case K_EVALUATION_MAX: st->evaluation_max = v[0]; break;
+    case K_MAX_FALLBACKS: st->max_fallbacks = (int32_t)n[0]; break;
+    case K_K_LIMIT: st->k_limit = v[0]; break;
     case K_COUNT: break;
     }
     return 0;
@@ -473,16 +489,10 @@ int uwmp_problem_load(const char *path, uwmp_problem_t *problem, uwmp_parse_erro
 
 /* ---- writing ---- */
 
-/* The shortest decimal that reads back as exactly v. */
 static void put_number(FILE *out, double v)
 {
-    char buf[40];
-    for (int prec = 1; prec <= 17; prec++) {
-        snprintf(buf, sizeof buf, "%.*g", prec, v);
-        if (strtod(buf, NULL) == v)
-            break;
-    }
-    fprintf(out, " %s", buf);
+    char buf[UWMP_NUMBER_CHARS];
+    fprintf(out, " %s", uwmp_format_double(v, buf));
 }
 
 static void put_numbers(FILE *out, const char *key, const double *v, int n)
@@ -551,5 +561,10 @@ int uwmp_problem_write(FILE *out, const uwmp_problem_t *p)
     fprintf(out, "ga_refine %d\nga_stall %ld\nga_rescue %d\nmax_backtracks %ld\n",
             st->ga.refine ? 1 : 0, (long)st->ga.stall_generations, st->ga.rescue_scan ? 1 : 0,
             (long)st->max_backtracks);
+    fprintf(out, "drag_model %s\n", drag_words[st->drag_model]);
+    put_numbers(out, "tip_speed_mps", &st->tip_speed_mps, 1);
+    put_numbers(out, "evaluation_max", &st->evaluation_max, 1);
+    fprintf(out, "max_fallbacks %ld\n", (long)st->max_fallbacks);
+    put_numbers(out, "k_limit", &st->k_limit, 1);
     return ferror(out) ? -1 : 0;
 }

@@ -1,0 +1,206 @@
+/* Link clearance and contact (paper §4, eq. 5 and Fig. 9).
+ *
+ * Each of the arm's four link vectors (Fig. 8) is a capsule: the segment
+ * p0 -> p1 in W, mm, swept by a sphere of the link's radius. Obstacles are
+ * the workspace's obstacle cubes, each the closed box it covers. The
+ * clearance of a capsule is (distance from its segment to the nearest
+ * obstacle cube) - radius, mm; 0 or below means contact (Fig. 9 (iii)).
+ *
+ * Three tools, from cheap to exact:
+ *
+ * 1. uwmp_capsule_clearance_bound: sphere tracing along the segment on the
+ *    workspace's O(1) point bound (workspace.h). A sample at arc length s
+ *    with point bound l says no obstacle lies within l of p(s); two samples
+ *    Ds apart bound the whole span between them by
+ *        b = max((l0 + l1 - Ds) / 2, max(l0, l1) - Ds)
+ *    (the lower envelope of two 1-Lipschitz cones), and the next sample is
+ *    taken at Ds = max(eps, l - min(M, C)), M the smallest sample bound so
+ *    far, C the accuracy ceiling, eps = cube_mm. So:
+ *      - lower_mm <= the true clearance, always (also on early exit and
+ *        when the step budget runs out);
+ *      - lower_mm >= min(true, exact_below_mm, range_mm - radius)
+ *                    - (sqrt(3) + 1/2) * cube_mm
+ *        (sqrt(3) c from the point bound, c/2 from the step floor), when
+ *        the budget was not exhausted and the segment lies in the grid
+ *        (outside it, points are projected onto the grid box first: still
+ *        valid, but looser);
+ *      - upper_mm >= the true clearance (the point bound's partner:
+ *        centre distance + offset; INFINITY while every sample is capped);
+ *      - stop: as soon as upper_mm < stop_below_mm the clearance is proven
+ *        below it and the call returns (known_below);
+ *      - cost: one O(1) field lookup per sample (~35 ns, serial), at most
+ *        UWMP_COLLIDE_MAX_STEPS samples; about L / (l - C) + 2 samples far
+ *        from obstacles (a handful), up to L / cube_mm + 2 near them. If the
+ *        budget runs out, the rest of the segment is bounded from its last
+ *        sample and the end point (valid but loose; exhausted is set).
+ *      - shortcut: with at most UWMP_COLLIDE_BOX_DOMAINS domains, the
+ *        domains' bounding boxes are tried first (axis gaps, then exact
+ *        segment-to-box distances); if they alone put the segment at least
+ *        C away, that is the answer (steps = 0, upper_mm = INFINITY).
+ *      - measured on Table I (PA-10 links of random postures, 40000
+ *        capsules, stop 0, C = 100 mm): median 19 ns with the shortcut,
+ *        142 ns by sphere tracing alone (4.2 samples on average); links
+ *        within 100 mm of an obstacle: median 0.8 us (docs/collide-drag.md).
+ *
+ * 2. uwmp_capsule_contact: exact contact with libccd's GJK (ccdGJKIntersect
+ *    with support functions for a capsule and an axis-aligned box), capsule
+ *    against every candidate cube. Candidates come without scanning the
+ *    world: only domains whose box overlaps the capsule's box are visited,
+ *    and in each the cheaper of (its outer cubes) and (the grid cells of the
+ *    overlap) is scanned; a cube goes to GJK only if its centre is within
+ *    radius + cube_mm*sqrt(3)/2 of the segment. EPA is never called (it
+ *    allocates). MPR is not used either: libccd 2.1's MPR refinement loop
+ *    ignores max_iterations. GJK runs in cube units about the box centre
+ *    (so its absolute epsilons are scale-free), with max_iterations =
+ *    UWMP_COLLIDE_GJK_MAX_ITERATIONS. libccd reports "no intersection" when
+ *    GJK runs out of iterations; we count support calls and take an
+ *    exhausted run as contact (conservative, flagged gjk_exhausted).
+ *    Tolerance. libccd's GJK (DBL_EPSILON tests) is reliable when the
+ *    capsule is at least 1e-4 box edges from touching: measured over 10^6
+ *    random pairs per level, no wrong answer at |distance| >= 1e-4 edge, and
+ *    misses of real contact at penetrations of 3e-5 edge and below. So
+ *    uwmp_capsule_contact runs GJK on the capsule inflated by
+ *    tau = UWMP_COLLIDE_GJK_INFLATE * cube_mm (0.01 mm for 10 mm cubes):
+ *      exact clearance <= 0        => contact (never missed),
+ *      exact clearance >  2 tau    => no contact,
+ *      in (0, 2 tau]               => either (the safe side).
+ *    Iterations: median 12, 99.99th percentile 60, max 61 over those
+ *    pairs at 1e-4 edge; 44 at tau; the budget is 128.
+ *
+ * 3. uwmp_capsule_distance_mm: the exact clearance, by exact segment-to-box
+ *    distances (uwmp_segment_box_distance2) over the outer cubes of the
+ *    domains that can still beat the best so far (domain box distance
+ *    first), with the nearest cube and its Fig. 9 pattern. A segment that
+ *    starts inside an obstacle cube is at 0 (the domain's interior need not
+ *    be outer). Cost O(outer cubes of the near domains); for reports and
+ *    tests, not the hot path.
+ *
+ * uwmp_capsule_check chains them for the posture search: the bound; if it
+ * is below margin_mm, GJK; if no contact, the exact distance.
+ *
+ * No allocation, no I/O, no state: every function is pure in its inputs. */
+#ifndef UWMP_COLLIDE_H
+#define UWMP_COLLIDE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "uwmp/arm.h"
+#include "uwmp/workspace.h"
+
+/* Sphere-tracing samples per capsule (static loop bound). */
+#ifndef UWMP_COLLIDE_MAX_STEPS
+#define UWMP_COLLIDE_MAX_STEPS 128
+#endif
+/* GJK iterations per capsule-box pair (measured need: <= 61, see above). */
+#ifndef UWMP_COLLIDE_GJK_MAX_ITERATIONS
+#define UWMP_COLLIDE_GJK_MAX_ITERATIONS 128
+#endif
+/* The capsule goes to GJK inflated by this many cube edges (tau above). */
+#define UWMP_COLLIDE_GJK_INFLATE 1e-3
+
+/* With at most this many domains, the bound first tries the domains'
+ * bounding boxes (a few compares each). */
+#ifndef UWMP_COLLIDE_BOX_DOMAINS
+#define UWMP_COLLIDE_BOX_DOMAINS 8
+#endif
+_Static_assert(UWMP_COLLIDE_MAX_STEPS >= 2, "the bound needs both end points");
+_Static_assert(UWMP_COLLIDE_GJK_MAX_ITERATIONS >= 8, "GJK needs a few iterations");
+
+/* A link as a capsule, W, mm. */
+typedef struct {
+    double p0_mm[3];
+    double p1_mm[3];
+    double radius_mm; /* >= 0 */
+} uwmp_capsule_t;
+
+/* The paper's Fig. 9 patterns, for the nearest obstacle cube. */
+typedef enum {
+    UWMP_FIG9_NONE = 0,      /* not determined (no obstacle, or only bounded) */
+    UWMP_FIG9_PERPENDICULAR, /* (i) the perpendicular from the cube meets the segment inside */
+    UWMP_FIG9_END_POINT,     /* (ii) the nearest point is an end point (ties go here) */
+    UWMP_FIG9_CONTACT        /* (iii) the capsule touches or enters the cube */
+} uwmp_fig9_t;
+
+/* Link vector m (0-based) of a posture: link points m -> m+1 of fk, with
+ * the model's collision radius. */
+void uwmp_link_capsule(const uwmp_arm_t *arm, const uwmp_fk_t *fk, int link, uwmp_capsule_t *cap);
+
+/* ---- 1. the fast bound ---- */
+
+typedef struct {
+    double lower_mm;  /* <= the true clearance */
+    double upper_mm;  /* >= the true clearance; INFINITY when not known */
+    int32_t steps;    /* point-bound samples taken */
+    bool known_below; /* upper_mm < stop_below_mm: returned early */
+    bool exhausted;   /* UWMP_COLLIDE_MAX_STEPS ran out: lower_mm is the loose fallback */
+} uwmp_clearance_bound_t;
+
+/* Returns out->lower_mm. stop_below_mm: return as soon as the clearance is
+ * proven below it (-INFINITY: never). exact_below_mm: the accuracy ceiling C
+ * above (INFINITY: up to the field's range); a larger C costs more samples
+ * far from obstacles. */
+double uwmp_capsule_clearance_bound(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
+                                    double stop_below_mm, double exact_below_mm,
+                                    uwmp_clearance_bound_t *out);
+
+/* ---- 2. exact contact (libccd GJK) ---- */
+
+/* Plain GJK (no inflation), capsule against the box [lo, hi] (W, mm), at
+ * most max_iterations iterations. True on intersection, and when the budget
+ * ran out (*exhausted set, may be NULL). *iterations (may be NULL) gets the
+ * GJK iterations used. Reliable at >= 1e-4 box edges from touching. */
+bool uwmp_capsule_box_intersect(const uwmp_capsule_t *cap, const double lo_mm[3],
+                                const double hi_mm[3], unsigned long max_iterations,
+                                int32_t *iterations, bool *exhausted);
+
+typedef struct {
+    bool contact;
+    bool inside;           /* p0 lies in an obstacle cube (no GJK needed) */
+    bool gjk_exhausted;    /* a GJK run hit its budget and was counted as contact */
+    int32_t cube[3];       /* the cube in contact, when contact */
+    int32_t candidates;    /* cubes looked at */
+    int32_t gjk_calls;     /* cubes that went to GJK */
+    int32_t gjk_iterations_max; /* most iterations of one GJK run */
+} uwmp_contact_t;
+
+/* GJK (capsule inflated by tau) against every candidate cube; stops at
+ * the first cube in contact. */
+bool uwmp_capsule_contact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
+                          uwmp_contact_t *out);
+
+/* ---- 3. exact distance ---- */
+
+typedef struct {
+    double clearance_mm;  /* segment distance - radius; 1e300 without obstacles */
+    double segment_mm;    /* distance from the segment to the nearest cube */
+    int32_t cube[3];      /* the nearest obstacle cube (first found on ties) */
+    int32_t domain;       /* its domain, -1 without obstacles */
+    uwmp_fig9_t pattern;  /* (i), (ii) or (iii) for that cube */
+    int32_t cubes_tested; /* exact segment-box distances computed */
+} uwmp_link_distance_t;
+
+double uwmp_capsule_distance_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
+                                uwmp_link_distance_t *out);
+
+/* ---- the chain for the posture search ---- */
+
+typedef struct {
+    double clearance_mm;  /* exact when exact, else the bound's lower_mm (>= margin) */
+    bool exact;
+    bool contact;         /* Fig. 9 (iii): exclude the posture */
+    uwmp_fig9_t pattern;  /* NONE when the bound alone cleared the link */
+    uwmp_clearance_bound_t bound;
+    uwmp_contact_t gjk;   /* filled when the bound was below margin */
+    uwmp_link_distance_t distance; /* filled when exact */
+} uwmp_link_check_t;
+
+/* The bound (stop below 0, accuracy ceiling margin_mm); clear if its lower
+ * bound is >= margin_mm. Otherwise GJK; on no contact, the exact distance
+ * (and contact if that is <= 0 after all, the conservative side of GJK's
+ * tolerance). A bound proven below 0 is contact without GJK. Returns
+ * contact. */
+bool uwmp_capsule_check(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double margin_mm,
+                        uwmp_link_check_t *out);
+
+#endif /* UWMP_COLLIDE_H */

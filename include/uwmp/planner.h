@@ -1,0 +1,82 @@
+/* The whole plan (paper Fig. 10): the tip path plane by plane (path.h),
+ * and for each new point the posture (posture.h); when a point has no
+ * posture, its plane's next-best cube is tried and the path re-joined.
+ *
+ * One caller-owned struct holds everything (the daemon keeps one static
+ * instance): the arm model, the workspace of the current scene, the path
+ * and posture state, and the trajectory buffer. Nothing allocates; both
+ * stages share the request's deadline on the injected clock. */
+#ifndef UWMP_PLANNER_H
+#define UWMP_PLANNER_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "uwmp/arm.h"
+#include "uwmp/clock.h"
+#include "uwmp/path.h"
+#include "uwmp/posture.h"
+#include "uwmp/request.h"
+#include "uwmp/scene.h"
+#include "uwmp/workspace.h"
+
+#define UWMP_START_TOLERANCE_MM 1.0 /* start_joints must put the tip this near the start */
+#define UWMP_START_ALTERNATIVES 8   /* start postures tried when one leads to no posture */
+
+/* One point of the trajectory (waypoint_t of protocol.md). */
+typedef struct {
+    int32_t cube[3];
+    double tip_mm[3];      /* W */
+    double rpy[3];         /* tool posture, URDF roll pitch yaw, rad */
+    double joints_rad[UWMP_MAX_JOINTS];
+    uint32_t branch;       /* IK branch tag (ik.h) */
+    double link_points_mm[UWMP_ARM_POINTS][3];
+    double clearance_mm;   /* smallest link-surface clearance (exact below UWMP_LINK_INFLUENCE_MM) */
+    double drag_area_m2;   /* the paper's g3 */
+    double drag_n;         /* cross-flow drag of the motion into this posture */
+    double evaluation;     /* E, eq. (3) */
+} uwmp_waypoint_t;
+
+typedef struct {
+    uwmp_status_t status;
+    char message[192];
+    int axis;                /* sweep axis used: 0 x, 1 y, 2 z */
+    int32_t num_waypoints;
+    uwmp_waypoint_t waypoint[UWMP_MAX_PLANES];
+    int64_t plan_us, path_us, posture_us; /* on the injected clock */
+    int64_t generations_total;
+    int32_t fallbacks;       /* cubes replaced by their plane's next-best for want of a posture */
+    int32_t backtracks;      /* path dead ends */
+    int64_t ik_calls;
+    int64_t collision_checks;
+    int32_t planes_cut;      /* planes whose GA the deadline stopped early */
+    int32_t start_retries;   /* start postures abandoned because they led to no posture */
+} uwmp_trajectory_t;
+
+typedef struct {
+    uwmp_arm_t arm;
+    uwmp_scene_t scene;      /* the current scene (a copy) */
+    bool have_scene;
+    uwmp_workspace_t ws;
+    uwmp_request_t request;  /* the request being planned (a copy) */
+    uwmp_path_t path;
+    uwmp_posture_ctx_t posture;
+    uwmp_posture_t postures[UWMP_MAX_PLANES];
+    uwmp_posture_t starts[UWMP_START_ALTERNATIVES];
+    int32_t num_starts;
+    uwmp_trajectory_t traj;
+} uwmp_planner_t;
+
+/* Set the arm (NULL: the PA-10 7C default); no scene yet. */
+uwmp_err_t uwmp_planner_init(uwmp_planner_t *pl, const uwmp_arm_t *arm, uwmp_fault_t *fault);
+
+/* Replace the scene whole (protocol: a scene replaces the previous one). */
+uwmp_err_t uwmp_planner_set_scene(uwmp_planner_t *pl, const uwmp_scene_t *scene, uwmp_fault_t *fault);
+
+/* Plan one request against the current scene into pl->traj; returns its
+ * status. Deterministic: same scene, request and seed give the same
+ * trajectory, unless the deadline cut a GA short (traj.planes_cut). */
+uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *request,
+                                const uwmp_clock_t *clock);
+
+#endif /* UWMP_PLANNER_H */

@@ -1,0 +1,157 @@
+/* Posture selection (paper §4, eq. (2)-(9), Fig. 10): for one point of the
+ * tip path, the joint vector J that reaches the tool pose, avoids the
+ * obstacles, changes least from the previous posture and meets the least
+ * water drag.
+ *
+ * Candidates. The redundant joint theta3 is fixed at N = theta3_samples
+ * values, theta3_k = lo + (k + 1/2) (hi - lo) / N over its limits, and the
+ * closed-form IK gives every branch within the limits for each (ik.h).
+ * Since g1 >= sqrt(w_3) |theta3 - theta3_prev|, samples that cannot pass
+ * the g1 limit are skipped before any IK call: an exact pruning.
+ *
+ * Score, eq. (3), smaller is better: E = k1 g1' + k2 g2' + k3 g3', the
+ * terms made dimensionless so that the weights k mean what they say:
+ *   g1 (eq. 4) = sqrt(sum_j w_j dtheta_j^2), rad, w_j = how many of the four
+ *        link vectors joint j moves (computed from the model);
+ *        g1' = g1 / max_joint_step_rad.
+ *   g2 (eq. 5) = sum over the four links m of R (1 - c_m / R)^2 for
+ *        c_m < R, else 0, mm, where c_m is the clearance of link m's capsule
+ *        surface from the nearest obstacle cube and R = UWMP_LINK_INFLUENCE_MM.
+ *        Like f2 it falls with distance, so minimising E prefers clearance
+ *        (the paper's "sum of distances" would be maximised).
+ *        g2' = g2 / R: one link touching weighs 1, as much as the largest
+ *        allowed joint step or the worst drag.
+ *   g3 (eq. 6-9) by drag_model: paper, sum of A_m = a_m sin(phi_m), m^2,
+ *        g3' = g3 / sum(a_m); morison, the cross-flow drag force, N,
+ *        g3' = g3 / (the drag of every link broadside to the reference flow,
+ *        |current| + tip speed).
+ * Beyond the paper, E adds k_limit g4', g4' = sum_j (1 - m_j / mu)^2 over the
+ * joints whose distance m_j to the nearer limit is below mu =
+ * UWMP_LIMIT_MARGIN_RAD: one joint at its limit weighs 1. Without it the
+ * greedy choice walks into joint limits (the drag term favours postures at
+ * the edge of a +-255 degree wrist range, say) and the next point then has
+ * no posture within max_joint_step_rad. k_limit = 0 gives the paper's E.
+ * Exclusions (the paper's, plus one): contact (Fig. 9 (iii), exact with
+ * libccd), g1 > max_joint_step_rad, outside the joint limits (the IK returns
+ * none), E >= evaluation_max when that is set, and, beyond the paper, a
+ * collision anywhere on the joint-space interpolation from the previous
+ * posture (the motion the controller will execute). That check is
+ * continuous, not sampled: no point of the arm moves farther than
+ * sum_j |dq_j| R_j, R_j = the arm's extent beyond joint j, so one posture in
+ * the middle of an interval with its capsules grown by half that motion
+ * covers the whole interval's swept volume; intervals that do not clear are
+ * halved until the growth is below UWMP_MOTION_STEP_MM, and a contact then
+ * blocks the motion (conservative by at most that growth).
+ *
+ * Search. Candidates are taken in order of the lower bound k1 g1' + k3 g3'
+ * (g2' >= 0); the search stops when that bound reaches the best E found, so
+ * most candidates never need a collision check. */
+#ifndef UWMP_POSTURE_H
+#define UWMP_POSTURE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "uwmp/arm.h"
+#include "uwmp/ik.h"
+#include "uwmp/request.h"
+#include "uwmp/scene.h"
+#include "uwmp/workspace.h"
+
+#define UWMP_LINK_INFLUENCE_MM 100.0 /* R of g2 */
+#define UWMP_LIMIT_MARGIN_RAD 0.25   /* mu of the joint-limit term */
+#define UWMP_MOTION_STEP_MM 1.0      /* finest capsule growth of the motion check */
+#define UWMP_MOTION_MAX_DEPTH 24     /* static bound on the halvings */
+#define UWMP_MOTION_MAX_CHECKS 4096  /* and on the postures checked per motion */
+#define UWMP_POSTURE_MAX_CANDIDATES (UWMP_MAX_THETA3_SAMPLES * UWMP_IK_MAX_SOLUTIONS)
+
+typedef struct {
+    double joints_rad[UWMP_MAX_JOINTS];
+    uint32_t branch;
+    double g1_rad, g2_mm, g3;      /* raw terms; g3 in m^2 (paper) or N (morison) */
+    double evaluation;             /* E, eq. (3) */
+    double clearance_mm;           /* smallest link-surface clearance (exact below R) */
+    double drag_area_m2;           /* the paper's g3 for this posture */
+    double drag_n;                 /* the cross-flow drag force of this motion */
+    double link_points_mm[UWMP_ARM_POINTS][3]; /* base, shoulder, elbow, wrist, tip; W */
+} uwmp_posture_t;
+
+/* Why no posture was found (for the messages). */
+typedef struct {
+    int32_t ik_calls;
+    int32_t candidates;       /* IK solutions within the limits */
+    int32_t over_step;        /* excluded by g1 > max_joint_step_rad */
+    int32_t contact;          /* excluded by contact */
+    int32_t motion_blocked;   /* excluded by the interpolated motion */
+    int32_t over_threshold;   /* excluded by evaluation_max */
+    int32_t collision_checks; /* capsule checks made */
+} uwmp_posture_stats_t;
+
+typedef struct {
+    double joints_rad[UWMP_MAX_JOINTS];
+    uint32_t branch;
+    double g1_rad, g3, drag_area_m2, drag_n;
+    double bound;             /* k1 g1' + k3 g3' + k_limit g4' */
+    bool done;
+    double points_mm[UWMP_ARM_POINTS][3];
+} uwmp_posture_candidate_t;
+
+/* Everything one selection needs that does not change along a plan. */
+typedef struct {
+    const uwmp_arm_t *arm;
+    const uwmp_workspace_t *ws;
+    const uwmp_settings_t *settings;
+    uwmp_pose_t base_in_w, w_in_base;
+    double current_mps[3];
+    double fluid_density;     /* kg/m^3 */
+    double weight[UWMP_MAX_JOINTS]; /* w_j of eq. (4) */
+    double extent_mm[UWMP_MAX_JOINTS]; /* R_j: farthest any arm point lies from joint j's axis */
+    double drag_area_sum_m2;  /* sum a_m: the scale of the paper's g3 */
+    double drag_ref_n;        /* the scale of the Morison g3 */
+    int32_t num_candidates;
+    uwmp_posture_candidate_t candidate[UWMP_POSTURE_MAX_CANDIDATES];
+} uwmp_posture_ctx_t;
+
+/* w_j of eq. (4): how many of the four link vectors joint j moves, found by
+ * perturbing each joint at a generic posture of the model. */
+void uwmp_joint_weights(const uwmp_arm_t *arm, double weight[UWMP_MAX_JOINTS]);
+
+void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwmp_workspace_t *ws,
+                       const uwmp_scene_t *scene, const uwmp_settings_t *settings);
+
+/* eq. (4). */
+double uwmp_posture_g1(const uwmp_posture_ctx_t *ctx, const double q[], const double prev[]);
+
+/* The joint-limit term g4' (dimensionless, see above). */
+double uwmp_posture_limit_term(const uwmp_arm_t *arm, const double q[]);
+
+/* eq. (5) as shaped above, from the four link clearances, mm. */
+double uwmp_posture_g2(const double clearance_mm[UWMP_ARM_LINKS]);
+
+/* Choose the posture for tool pose tool_in_w. prev: the previous posture,
+ * or NULL for the start (then g1 = 0 and no motion check).
+ * tip_velocity_mps: the tip's velocity along the path (W); segment_s: the
+ * time of the motion from prev (Morison drag). False when no candidate is
+ * left; stats say why. */
+bool uwmp_posture_select(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                         const uwmp_posture_t *prev, const double tip_velocity_mps[3],
+                         double segment_s, uwmp_posture_t *out, uwmp_posture_stats_t *stats);
+
+/* The max best postures (fewer when fewer fit), best first: the start of a
+ * plan keeps alternatives in case its first choice leads nowhere. */
+int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                          const uwmp_posture_t *prev, const double tip_velocity_mps[3],
+                          double segment_s, uwmp_posture_t *out, int32_t max,
+                          uwmp_posture_stats_t *stats);
+
+/* Score a given posture (the start joints of a request) with g1 = 0:
+ * false on contact. */
+bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_posture_t *out,
+                           uwmp_posture_stats_t *stats);
+
+/* True when the joint-space interpolation q0 -> q1 is free of contact
+ * (continuous check, see above; the end postures are checked as well). */
+bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
+                       uwmp_posture_stats_t *stats);
+
+#endif /* UWMP_POSTURE_H */

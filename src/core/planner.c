@@ -1,0 +1,431 @@
+/* The whole plan: path and postures interleaved, Fig. 10 (planner.h). */
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "uwmp/drag.h"
+#include "uwmp/planner.h"
+
+#define PI 3.14159265358979323846
+
+uwmp_err_t uwmp_planner_init(uwmp_planner_t *pl, const uwmp_arm_t *arm, uwmp_fault_t *fault)
+{
+    if (arm)
+        pl->arm = *arm;
+    else
+        uwmp_arm_default_pa10(&pl->arm);
+    pl->have_scene = false;
+    pl->traj.status = UWMP_STATUS_STALE_SCENE;
+    pl->traj.num_waypoints = 0;
+    return uwmp_arm_validate(&pl->arm, fault);
+}
+
+uwmp_err_t uwmp_planner_set_scene(uwmp_planner_t *pl, const uwmp_scene_t *scene, uwmp_fault_t *fault)
+{
+    pl->have_scene = false;
+    const uwmp_err_t e = uwmp_ws_build(&pl->ws, scene, NULL, fault);
+    if (e != UWMP_OK)
+        return e;
+    pl->scene.cube_mm = scene->cube_mm; /* the non-array part is what the planner reads */
+    memcpy(pl->scene.bounds_min_mm, scene->bounds_min_mm, sizeof scene->bounds_min_mm);
+    memcpy(pl->scene.bounds_max_mm, scene->bounds_max_mm, sizeof scene->bounds_max_mm);
+    memcpy(pl->scene.base_pose, scene->base_pose, sizeof scene->base_pose);
+    memcpy(pl->scene.current_mps, scene->current_mps, sizeof scene->current_mps);
+    pl->scene.fluid_density = scene->fluid_density;
+    pl->scene.num_boxes = pl->scene.num_cubes = 0;
+    pl->have_scene = true;
+    return UWMP_OK;
+}
+
+/* ---- small pieces ---- */
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 3, 4)))
+#endif
+static uwmp_status_t finish(uwmp_planner_t *pl, uwmp_status_t st, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(pl->traj.message, sizeof pl->traj.message, fmt, ap);
+    va_end(ap);
+    return pl->traj.status = st;
+}
+
+/* Rotation matrix (row-major) to a unit quaternion (w, x, y, z). */
+static void quat_of(const double r[9], double q[4])
+{
+    const double tr = r[0] + r[4] + r[8];
+    if (tr > 0.0) {
+        const double s = 2.0 * sqrt(tr + 1.0);
+        q[0] = 0.25 * s;
+        q[1] = (r[7] - r[5]) / s;
+        q[2] = (r[2] - r[6]) / s;
+        q[3] = (r[3] - r[1]) / s;
+    } else if (r[0] > r[4] && r[0] > r[8]) {
+        const double s = 2.0 * sqrt(1.0 + r[0] - r[4] - r[8]);
+        q[0] = (r[7] - r[5]) / s;
+        q[1] = 0.25 * s;
+        q[2] = (r[1] + r[3]) / s;
+        q[3] = (r[2] + r[6]) / s;
+    } else if (r[4] > r[8]) {
+        const double s = 2.0 * sqrt(1.0 + r[4] - r[0] - r[8]);
+        q[0] = (r[2] - r[6]) / s;
+        q[1] = (r[1] + r[3]) / s;
+        q[2] = 0.25 * s;
+        q[3] = (r[5] + r[7]) / s;
+    } else {
+        const double s = 2.0 * sqrt(1.0 + r[8] - r[0] - r[4]);
+        q[0] = (r[3] - r[1]) / s;
+        q[1] = (r[2] + r[6]) / s;
+        q[2] = (r[5] + r[7]) / s;
+        q[3] = 0.25 * s;
+    }
+}
+
+static void rot_of(const double q[4], double r[9])
+{
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    r[0] = 1 - 2 * (y * y + z * z); r[1] = 2 * (x * y - w * z);     r[2] = 2 * (x * z + w * y);
+    r[3] = 2 * (x * y + w * z);     r[4] = 1 - 2 * (x * x + z * z); r[5] = 2 * (y * z - w * x);
+    r[6] = 2 * (x * z - w * y);     r[7] = 2 * (y * z + w * x);     r[8] = 1 - 2 * (x * x + y * y);
+}
+
+/* The tool posture at fraction s of the path: spherical linear
+ * interpolation from the start rotation to the goal rotation (the
+ * shortest way), so the tool turns at a constant rate per waypoint. */
+static void tool_rotation(const uwmp_request_t *r, double s, double rot[9])
+{
+    uwmp_pose_t a, b;
+    static const double origin[3] = {0, 0, 0};
+    uwmp_pose_from_xyz_rpy(&a, origin, r->start_rpy);
+    uwmp_pose_from_xyz_rpy(&b, origin, r->goal_rpy);
+    double qa[4], qb[4], q[4];
+    quat_of(a.r, qa);
+    quat_of(b.r, qb);
+    double dot = qa[0] * qb[0] + qa[1] * qb[1] + qa[2] * qb[2] + qa[3] * qb[3];
+    if (dot < 0.0) {
+        dot = -dot;
+        for (int k = 0; k < 4; k++)
+            qb[k] = -qb[k];
+    }
+    double wa = 1.0 - s, wb = s;
+    if (dot < 0.9995) {
+        const double th = acos(dot);
+        wa = sin((1.0 - s) * th) / sin(th);
+        wb = sin(s * th) / sin(th);
+    }
+    double n = 0.0;
+    for (int k = 0; k < 4; k++) {
+        q[k] = wa * qa[k] + wb * qb[k];
+        n += q[k] * q[k];
+    }
+    for (int k = 0; k < 4; k++)
+        q[k] /= sqrt(n);
+    rot_of(q, rot);
+}
+
+/* The tip of point i: the exact start and goal at the ends, cube centres
+ * between (the paper's path). */
+static void point_tip(const uwmp_planner_t *pl, int32_t i, double tip[3])
+{
+    const uwmp_path_t *p = &pl->path;
+    if (i == 0)
+        memcpy(tip, pl->request.start_mm, 3 * sizeof tip[0]);
+    else if (i == p->num_points - 1)
+        memcpy(tip, pl->request.goal_mm, 3 * sizeof tip[0]);
+    else
+        uwmp_ws_cube_centre_mm(&pl->ws, p->cube[i], tip);
+}
+
+static void point_pose(const uwmp_planner_t *pl, int32_t i, uwmp_pose_t *tool_in_w)
+{
+    const int32_t n = pl->path.num_points;
+    tool_rotation(&pl->request, n > 1 ? (double)i / (n - 1) : 0.0, tool_in_w->r);
+    point_tip(pl, i, tool_in_w->t_mm);
+}
+
+/* The tip's velocity arriving at point i (constant speed along the
+ * path), m/s; returns the time of that segment, s. */
+static double tip_motion(const uwmp_planner_t *pl, int32_t i, double v_mps[3])
+{
+    double a[3], b[3], dt_s;
+    point_tip(pl, i - 1, a);
+    point_tip(pl, i, b);
+    uwmp_drag_tip_motion(a, b, pl->request.settings.tip_speed_mps, v_mps, &dt_s);
+    return dt_s > 0.0 ? dt_s : 1e-3; /* a repeated point: no motion, any positive time */
+}
+
+static void accumulate(uwmp_trajectory_t *t, const uwmp_posture_stats_t *s)
+{
+    t->ik_calls += s->ik_calls;
+    t->collision_checks += s->collision_checks;
+}
+
+/* ---- the start posture ---- */
+
+/* A look ahead the paper does not make: the start posture fixes the IK
+ * branch and roughly theta3 for the whole path, and a posture from which
+ * the goal is far in joint space (or unreachable on the same branch) tends
+ * to run into a joint limit half way. So the start alternatives are tried
+ * in order of E plus k1 times the mean joint step that reaching the goal's
+ * nearest same-branch posture would take, relative to max_joint_step_rad. */
+static void order_starts_by_goal(uwmp_planner_t *pl, uwmp_posture_stats_t *stats)
+{
+    const uwmp_settings_t *s = &pl->request.settings;
+    const uwmp_arm_t *arm = &pl->arm;
+    uwmp_pose_t goal_w, goal_b;
+    point_pose(pl, pl->path.num_points - 1, &goal_w);
+    uwmp_pose_mul(&pl->posture.w_in_base, &goal_w, &goal_b);
+    double key[UWMP_START_ALTERNATIVES];
+    const double steps = pl->path.num_points > 1 ? (double)(pl->path.num_points - 1) : 1.0;
+    for (int32_t a = 0; a < pl->num_starts; a++) {
+        double nearest = INFINITY;
+        const int r = arm->redundant_joint;
+        for (int32_t k = 0; k < s->theta3_samples; k++) {
+            const double theta3 = arm->lower_rad[r] + (k + 0.5) * (arm->upper_rad[r] - arm->lower_rad[r]) / s->theta3_samples;
+            uwmp_ik_result_t ik;
+            stats->ik_calls++;
+            if (uwmp_ik_solve(arm, &goal_b, theta3, pl->starts[a].joints_rad, &ik) != UWMP_OK)
+                continue;
+            for (int i = 0; i < ik.count; i++)
+                if (ik.solution[i].branch == pl->starts[a].branch)
+                    nearest = fmin(nearest, uwmp_posture_g1(&pl->posture, ik.solution[i].joints_rad,
+                                                            pl->starts[a].joints_rad));
+        }
+        key[a] = pl->starts[a].evaluation + s->k[0] * nearest / (s->max_joint_step_rad * steps);
+    }
+    for (int32_t i = 1; i < pl->num_starts; i++) /* insertion sort, stable */
+        for (int32_t j = i; j > 0 && key[j - 1] > key[j]; j--) {
+            const double kt = key[j];
+            key[j] = key[j - 1];
+            key[j - 1] = kt;
+            const uwmp_posture_t pt = pl->starts[j];
+            pl->starts[j] = pl->starts[j - 1];
+            pl->starts[j - 1] = pt;
+        }
+}
+
+/* The start postures to try: the given start_joints, or the best few
+ * chosen by the same evaluation with g1 = 0, their drag taken in the
+ * motion to come (the tip's speed, heading for the goal). */
+static uwmp_status_t start_postures(uwmp_planner_t *pl)
+{
+    const uwmp_request_t *r = &pl->request;
+    uwmp_posture_stats_t stats = {0};
+    uwmp_status_t st = UWMP_STATUS_OK;
+    pl->num_starts = 0;
+    if (r->has_start_joints) {
+        const int bad = uwmp_arm_first_outside_limits(&pl->arm, r->start_joints);
+        if (bad >= 0)
+            return finish(pl, UWMP_STATUS_BAD_REQUEST, "start_joints: joint %d is outside its limits", bad + 1);
+        uwmp_fk_t fk;
+        uwmp_arm_fk(&pl->arm, r->start_joints, &pl->posture.base_in_w, &fk);
+        double d2 = 0.0;
+        for (int k = 0; k < 3; k++)
+            d2 += (fk.point_mm[UWMP_ARM_POINTS - 1][k] - r->start_mm[k]) *
+                  (fk.point_mm[UWMP_ARM_POINTS - 1][k] - r->start_mm[k]);
+        if (sqrt(d2) > UWMP_START_TOLERANCE_MM)
+            return finish(pl, UWMP_STATUS_BAD_REQUEST,
+                          "start_joints put the tip %.1f mm from start; expected within %.1f mm",
+                          sqrt(d2), UWMP_START_TOLERANCE_MM);
+        if (uwmp_posture_evaluate(&pl->posture, r->start_joints, &pl->starts[0], &stats))
+            pl->num_starts = 1;
+        else
+            st = finish(pl, UWMP_STATUS_START_BLOCKED, "the arm at start_joints touches an obstacle");
+    } else {
+        uwmp_pose_t pose;
+        double v[3], dt_s;
+        uwmp_drag_tip_motion(r->start_mm, r->goal_mm, r->settings.tip_speed_mps, v, &dt_s);
+        point_pose(pl, 0, &pose);
+        pl->num_starts = uwmp_posture_rank(&pl->posture, &pose, NULL, v, 1.0, pl->starts,
+                                           UWMP_START_ALTERNATIVES, &stats);
+        order_starts_by_goal(pl, &stats);
+        if (pl->num_starts == 0)
+            st = stats.candidates == 0
+                     ? finish(pl, UWMP_STATUS_UNREACHABLE, "the start pose is outside the arm's reach or joint limits")
+                     : finish(pl, UWMP_STATUS_START_BLOCKED,
+                              "no posture reaches the start without touching an obstacle (%d candidates)",
+                              stats.candidates);
+    }
+    accumulate(&pl->traj, &stats);
+    return st;
+}
+
+/* ---- Fig. 10 ---- */
+
+/* Postures for points [from, depth): false (with the point) when one has none. */
+static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwmp_posture_stats_t *why)
+{
+    for (int32_t i = from < 1 ? 1 : from; i < pl->path.depth; i++) {
+        uwmp_pose_t pose;
+        double v[3];
+        uwmp_posture_stats_t stats = {0};
+        point_pose(pl, i, &pose);
+        const double dt = tip_motion(pl, i, v);
+        const bool ok = uwmp_posture_select(&pl->posture, &pose, &pl->postures[i - 1], v, dt,
+                                            &pl->postures[i], &stats);
+        accumulate(&pl->traj, &stats);
+        if (!ok) {
+            *failed = i;
+            *why = stats;
+            return false;
+        }
+    }
+    return true;
+}
+
+static uwmp_status_t no_posture(uwmp_planner_t *pl, int32_t i, const uwmp_posture_stats_t *why)
+{
+    const int32_t plane = pl->path.first_plane + i * pl->path.step;
+    return finish(pl, UWMP_STATUS_NO_POSTURE,
+                  "no posture at plane %d (%c), after %d fallbacks: %d candidates, %d over "
+                  "max_joint_step_rad, %d in contact, %d with a blocked motion",
+                  plane, "xyz"[pl->path.axis], pl->path.fallbacks, why->candidates, why->over_step,
+                  why->contact, why->motion_blocked);
+}
+
+static uwmp_status_t plan_points(uwmp_planner_t *pl, const uwmp_clock_t *clock)
+{
+    uwmp_path_t *p = &pl->path;
+    const uwmp_settings_t *s = &pl->request.settings;
+    uwmp_posture_stats_t why = {0};
+    int32_t failed = -1;
+    /* Each pass adds a point, or rejects one (fallbacks are capped), or
+     * the path fails: bounded. */
+    const int64_t passes = 2 * ((int64_t)p->num_points + s->max_backtracks + s->max_fallbacks) + 2;
+    for (int64_t pass = 0; pass < passes && p->depth < p->num_points; pass++) {
+        p->lowest_changed = p->depth;
+        const uwmp_status_t st = uwmp_path_advance(p);
+        if (st != UWMP_STATUS_OK) {
+            if (st == UWMP_STATUS_NO_PATH && failed >= 0)
+                return no_posture(pl, failed, &why);
+            return finish(pl, st, "%s", p->message);
+        }
+        if (postures_from(pl, p->lowest_changed, &failed, &why))
+            continue;
+        /* Every candidate needed a larger joint step than allowed: the arm
+         * has run into a joint limit or a singularity on this branch, and a
+         * neighbouring cube needs the same jump. Give up on this start
+         * posture rather than spend the fallbacks. */
+        const bool continuity_lost = why.candidates > 0 && why.over_step == why.candidates;
+        if (p->fallbacks >= s->max_fallbacks || continuity_lost)
+            return no_posture(pl, failed, &why);
+        /* Drop the points from the failed one on; its plane's next-best follows. */
+        uwmp_path_truncate(p, failed + 1);
+        uwmp_path_reject_last(p);
+        if (clock && uwmp_clock_now(clock) >= p->deadline_ns)
+            return finish(pl, UWMP_STATUS_DEADLINE, "deadline reached with %d of %d postures",
+                          failed, p->num_points);
+    }
+    if (p->depth < p->num_points)
+        return finish(pl, UWMP_STATUS_NO_POSTURE, "no posture within the fallback budget");
+    return UWMP_STATUS_OK;
+}
+
+static double wrap_near(double a, double ref)
+{
+    while (a - ref > PI)
+        a -= 2.0 * PI;
+    while (a - ref < -PI)
+        a += 2.0 * PI;
+    return a;
+}
+
+/* The rpy of a rotation, as the one of its two equivalent triples, each
+ * angle wrapped, that lies nearest the straight blend of start_rpy and
+ * goal_rpy: a constant posture comes back exactly as it was given. */
+static void waypoint_rpy(const uwmp_request_t *r, const uwmp_pose_t *pose, double s, double rpy[3])
+{
+    double ref[3], a[3], b[3];
+    for (int k = 0; k < 3; k++)
+        ref[k] = r->start_rpy[k] + s * (r->goal_rpy[k] - r->start_rpy[k]);
+    uwmp_pose_rpy(pose, a);
+    b[0] = a[0] + PI;
+    b[1] = PI - a[1];
+    b[2] = a[2] + PI;
+    double da = 0.0, db = 0.0;
+    for (int k = 0; k < 3; k++) {
+        a[k] = wrap_near(a[k], ref[k]);
+        b[k] = wrap_near(b[k], ref[k]);
+        da += fabs(a[k] - ref[k]);
+        db += fabs(b[k] - ref[k]);
+    }
+    for (int k = 0; k < 3; k++) {
+        const double v = da <= db ? a[k] : b[k];
+        rpy[k] = fabs(v - ref[k]) < 1e-9 ? ref[k] : v;
+    }
+}
+
+static void write_trajectory(uwmp_planner_t *pl)
+{
+    uwmp_trajectory_t *t = &pl->traj;
+    t->num_waypoints = pl->path.depth;
+    for (int32_t i = 0; i < pl->path.depth; i++) {
+        uwmp_waypoint_t *w = &t->waypoint[i];
+        const uwmp_posture_t *q = &pl->postures[i];
+        uwmp_pose_t pose;
+        point_pose(pl, i, &pose);
+        memcpy(w->cube, pl->path.cube[i], sizeof w->cube);
+        memcpy(w->tip_mm, pose.t_mm, sizeof w->tip_mm);
+        const int32_t n = pl->path.depth;
+        waypoint_rpy(&pl->request, &pose, n > 1 ? (double)i / (n - 1) : 0.0, w->rpy);
+        memcpy(w->joints_rad, q->joints_rad, sizeof w->joints_rad);
+        w->branch = q->branch;
+        memcpy(w->link_points_mm, q->link_points_mm, sizeof w->link_points_mm);
+        w->clearance_mm = q->clearance_mm;
+        w->drag_area_m2 = q->drag_area_m2;
+        w->drag_n = q->drag_n;
+        w->evaluation = q->evaluation;
+    }
+}
+
+uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *request,
+                                const uwmp_clock_t *clock)
+{
+    uwmp_trajectory_t *t = &pl->traj;
+    const int64_t t0 = uwmp_clock_now(clock);
+    memset(t, 0, offsetof(uwmp_trajectory_t, waypoint));
+    t->num_waypoints = 0;
+    t->ik_calls = t->collision_checks = 0;
+    t->fallbacks = t->backtracks = t->planes_cut = t->start_retries = 0;
+    t->generations_total = 0;
+    t->plan_us = t->path_us = t->posture_us = 0;
+    if (!pl->have_scene)
+        return finish(pl, UWMP_STATUS_STALE_SCENE, "no scene yet");
+    uwmp_fault_t fault;
+    if (uwmp_request_validate(request, &pl->scene, &fault) != UWMP_OK)
+        return finish(pl, UWMP_STATUS_BAD_REQUEST, "%s: %s", fault.field, fault.message);
+    pl->request = *request;
+    uwmp_posture_init(&pl->posture, &pl->arm, &pl->ws, &pl->scene, &pl->request.settings);
+    uwmp_status_t st = uwmp_path_begin(&pl->path, &pl->ws, &pl->request, clock);
+    if (st == UWMP_STATUS_OK)
+        st = start_postures(pl);
+    else
+        finish(pl, st, "%s", pl->path.message);
+    /* Fig. 10 from each start posture in turn, until one leads through. */
+    for (int32_t a = 0; st == UWMP_STATUS_OK && a < pl->num_starts; a++) {
+        if (a > 0) {
+            t->start_retries++;
+            uwmp_path_restart(&pl->path);
+        }
+        pl->postures[0] = pl->starts[a];
+        st = plan_points(pl, clock);
+        t->fallbacks += pl->path.fallbacks;
+        t->backtracks += pl->path.backtracks;
+        if (st != UWMP_STATUS_NO_POSTURE || a + 1 == pl->num_starts)
+            break;
+        st = UWMP_STATUS_OK;
+    }
+    t->status = st;
+    t->axis = pl->path.axis;
+    t->generations_total = pl->path.generations_total;
+    t->planes_cut = pl->path.planes_cut;
+    if (st == UWMP_STATUS_OK) {
+        write_trajectory(pl);
+        t->message[0] = '\0';
+    }
+    t->plan_us = (uwmp_clock_now(clock) - t0) / 1000;
+    return st;
+}

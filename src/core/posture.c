@@ -1,0 +1,385 @@
+/* Posture selection, paper §4 (see posture.h for the exact terms). */
+#include <math.h>
+#include <string.h>
+
+#include "uwmp/collide.h"
+#include "uwmp/drag.h"
+#include "uwmp/posture.h"
+
+/* ---- setup ---- */
+
+static double link_change(const uwmp_fk_t *a, const uwmp_fk_t *b, int m)
+{
+    double s = 0.0;
+    for (int k = 0; k < 3; k++) {
+        const double va = a->point_mm[m + 1][k] - a->point_mm[m][k];
+        const double vb = b->point_mm[m + 1][k] - b->point_mm[m][k];
+        s += (va - vb) * (va - vb);
+    }
+    return sqrt(s);
+}
+
+void uwmp_joint_weights(const uwmp_arm_t *arm, double weight[UWMP_MAX_JOINTS])
+{
+    /* A generic posture (no joint at a special angle), within any limits
+     * of at least +-0.9 rad. */
+    double q[UWMP_MAX_JOINTS];
+    for (int j = 0; j < UWMP_MAX_JOINTS; j++)
+        q[j] = 0.3 + 0.1 * j;
+    uwmp_fk_t ref, moved;
+    uwmp_arm_fk(arm, q, NULL, &ref);
+    for (int j = 0; j < UWMP_MAX_JOINTS; j++) {
+        weight[j] = 0.0;
+        if (j >= arm->num_joints)
+            continue;
+        double p[UWMP_MAX_JOINTS];
+        memcpy(p, q, sizeof p);
+        p[j] += 1e-3;
+        uwmp_arm_fk(arm, p, NULL, &moved);
+        for (int m = 0; m < UWMP_ARM_LINKS; m++)
+            if (link_change(&ref, &moved, m) > 1e-9)
+                weight[j] += 1.0;
+    }
+}
+
+/* R_j: a bound on the distance of any arm point from joint j's axis, the
+ * sum of every DH offset and length beyond joint j, the tool's offset, and
+ * the largest link radius (capsule surfaces move too). */
+static void joint_extents(const uwmp_arm_t *arm, double extent_mm[UWMP_MAX_JOINTS])
+{
+    double radius = 0.0;
+    for (int m = 0; m < UWMP_ARM_LINKS; m++)
+        radius = fmax(radius, arm->link_radius_mm[m]);
+    const double tool = sqrt(arm->tool.t_mm[0] * arm->tool.t_mm[0] + arm->tool.t_mm[1] * arm->tool.t_mm[1] +
+                             arm->tool.t_mm[2] * arm->tool.t_mm[2]);
+    for (int j = 0; j < UWMP_MAX_JOINTS; j++) {
+        double reach = tool + radius;
+        for (int k = j; k < arm->num_joints; k++)
+            reach += fabs(arm->dh[k].a_mm) + fabs(arm->dh[k].d_mm);
+        extent_mm[j] = j < arm->num_joints ? reach : 0.0;
+    }
+}
+
+void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwmp_workspace_t *ws,
+                       const uwmp_scene_t *scene, const uwmp_settings_t *settings)
+{
+    ctx->arm = arm;
+    ctx->ws = ws;
+    ctx->settings = settings;
+    uwmp_pose_from_xyz_rpy(&ctx->base_in_w, scene->base_pose, scene->base_pose + 3);
+    uwmp_pose_inverse(&ctx->base_in_w, &ctx->w_in_base);
+    memcpy(ctx->current_mps, scene->current_mps, sizeof ctx->current_mps);
+    ctx->fluid_density = scene->fluid_density;
+    uwmp_joint_weights(arm, ctx->weight);
+    joint_extents(arm, ctx->extent_mm);
+    ctx->drag_area_sum_m2 = 0.0;
+    double broadside_n = 0.0;
+    const double v_ref = sqrt(scene->current_mps[0] * scene->current_mps[0] +
+                              scene->current_mps[1] * scene->current_mps[1] +
+                              scene->current_mps[2] * scene->current_mps[2]) +
+                         settings->tip_speed_mps;
+    for (int m = 0; m < UWMP_ARM_LINKS; m++) {
+        ctx->drag_area_sum_m2 += uwmp_arm_drag_area_mm2(arm, m) * 1e-6;
+        /* rho/2 C_D d L v^2, eq. (6) with the link broadside to the flow */
+        broadside_n += 0.5 * scene->fluid_density * arm->drag_cd[m] * arm->drag_diameter_mm[m] *
+                       1e-3 * arm->drag_length_mm[m] * 1e-3 * v_ref * v_ref;
+    }
+    ctx->drag_ref_n = broadside_n > 0.0 ? broadside_n : 1.0;
+    ctx->num_candidates = 0;
+}
+
+/* ---- the terms ---- */
+
+double uwmp_posture_g1(const uwmp_posture_ctx_t *ctx, const double q[], const double prev[])
+{
+    double s = 0.0;
+    for (int j = 0; j < ctx->arm->num_joints; j++) {
+        const double d = q[j] - prev[j];
+        s += ctx->weight[j] * d * d;
+    }
+    return sqrt(s);
+}
+
+double uwmp_posture_limit_term(const uwmp_arm_t *arm, const double q[])
+{
+    double g4 = 0.0;
+    for (int j = 0; j < arm->num_joints; j++) {
+        const double m = fmin(q[j] - arm->lower_rad[j], arm->upper_rad[j] - q[j]);
+        if (m < UWMP_LIMIT_MARGIN_RAD) {
+            const double t = 1.0 - (m > 0.0 ? m : 0.0) / UWMP_LIMIT_MARGIN_RAD;
+            g4 += t * t;
+        }
+    }
+    return g4;
+}
+
+double uwmp_posture_g2(const double clearance_mm[UWMP_ARM_LINKS])
+{
+    const double R = UWMP_LINK_INFLUENCE_MM;
+    double g2 = 0.0;
+    for (int m = 0; m < UWMP_ARM_LINKS; m++)
+        if (clearance_mm[m] < R) {
+            const double t = 1.0 - (clearance_mm[m] > 0.0 ? clearance_mm[m] : 0.0) / R;
+            g2 += R * t * t;
+        }
+    return g2;
+}
+
+/* g3 and both drag figures of a candidate whose link points are known. */
+static void drag_terms(const uwmp_posture_ctx_t *ctx, const double points[UWMP_ARM_POINTS][3],
+                       const uwmp_posture_t *prev, const double tip_velocity_mps[3],
+                       double segment_s, double *g3, double *area_m2, double *force_n)
+{
+    double flow[3];
+    for (int k = 0; k < 3; k++) /* the water relative to a tip moving along the path */
+        flow[k] = ctx->current_mps[k] - tip_velocity_mps[k];
+    *area_m2 = uwmp_drag_paper_area_m2(ctx->arm, points, flow, NULL);
+    const double (*before)[3] = prev ? (const double (*)[3])prev->link_points_mm : points;
+    *force_n = uwmp_drag_morison_n(ctx->arm, before, points, prev ? segment_s : 1.0,
+                                   ctx->current_mps, ctx->fluid_density, NULL);
+    *g3 = ctx->settings->drag_model == UWMP_DRAG_MORISON ? *force_n : *area_m2;
+}
+
+static double g3_scale(const uwmp_posture_ctx_t *ctx)
+{
+    return ctx->settings->drag_model == UWMP_DRAG_MORISON ? ctx->drag_ref_n : ctx->drag_area_sum_m2;
+}
+
+/* Clearances of the four links, capsules grown by grow_mm; false on contact. */
+static bool link_clearances(const uwmp_posture_ctx_t *ctx, const uwmp_fk_t *fk, double grow_mm,
+                            double margin_mm, double clearance_mm[UWMP_ARM_LINKS],
+                            uwmp_posture_stats_t *stats)
+{
+    for (int m = 0; m < UWMP_ARM_LINKS; m++) {
+        uwmp_capsule_t cap;
+        uwmp_link_check_t check;
+        uwmp_link_capsule(ctx->arm, fk, m, &cap);
+        cap.radius_mm += grow_mm;
+        stats->collision_checks++;
+        if (uwmp_capsule_check(ctx->ws, &cap, margin_mm, &check))
+            return false;
+        clearance_mm[m] = check.clearance_mm;
+    }
+    return true;
+}
+
+/* Is every configuration of q0 + t (q1 - q0), t in [t0, t1], clear? One
+ * sample at the middle, capsules grown by the farthest any point can move
+ * in half the interval, answers for the whole interval; where it cannot,
+ * the interval is halved, down to UWMP_MOTION_STEP_MM of growth. */
+bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
+                       uwmp_posture_stats_t *stats)
+{
+    const int n = ctx->arm->num_joints;
+    double sweep_mm = 0.0; /* no arm point moves farther than this, q0 -> q1 */
+    for (int j = 0; j < n; j++)
+        sweep_mm += fabs(q1[j] - q0[j]) * ctx->extent_mm[j];
+    double stack[2 * UWMP_MOTION_MAX_DEPTH + 2][2];
+    int top = 0;
+    stack[top][0] = 0.0;
+    stack[top++][1] = 1.0;
+    /* Depth-first: at most one pending sibling per level. */
+    for (int32_t visit = 0; top > 0 && visit < UWMP_MOTION_MAX_CHECKS; visit++) {
+        const double t0 = stack[top - 1][0], t1 = stack[top - 1][1];
+        top--;
+        const double t = 0.5 * (t0 + t1), grow_mm = 0.5 * (t1 - t0) * sweep_mm;
+        double q[UWMP_MAX_JOINTS] = {0};
+        for (int j = 0; j < n; j++)
+            q[j] = q0[j] + t * (q1[j] - q0[j]);
+        uwmp_fk_t fk;
+        double c[UWMP_ARM_LINKS];
+        uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
+        if (link_clearances(ctx, &fk, grow_mm, 0.0, c, stats))
+            continue;
+        if (grow_mm <= UWMP_MOTION_STEP_MM || top + 2 > 2 * UWMP_MOTION_MAX_DEPTH + 2)
+            return false; /* contact within the finest step: blocked */
+        stack[top][0] = t;
+        stack[top++][1] = t1;
+        stack[top][0] = t0;
+        stack[top++][1] = t;
+    }
+    return top == 0;
+}
+
+/* ---- candidates ---- */
+
+static void add_solutions(uwmp_posture_ctx_t *ctx, const uwmp_ik_result_t *ik,
+                          const uwmp_posture_t *prev, uwmp_posture_stats_t *stats)
+{
+    const double max_step = ctx->settings->max_joint_step_rad;
+    for (int s = 0; s < ik->count && ctx->num_candidates < UWMP_POSTURE_MAX_CANDIDATES; s++) {
+        const double *q = ik->solution[s].joints_rad;
+        const double g1 = prev ? uwmp_posture_g1(ctx, q, prev->joints_rad) : 0.0;
+        stats->candidates++;
+        if (g1 > max_step) {
+            stats->over_step++;
+            continue;
+        }
+        uwmp_posture_candidate_t *c = &ctx->candidate[ctx->num_candidates++];
+        memcpy(c->joints_rad, q, sizeof c->joints_rad);
+        c->branch = ik->solution[s].branch;
+        c->g1_rad = g1;
+        c->done = false;
+    }
+}
+
+/* Every IK solution of every useful theta3 sample, with g1 within the limit. */
+static void gather(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const uwmp_posture_t *prev,
+                   uwmp_posture_stats_t *stats)
+{
+    const uwmp_arm_t *arm = ctx->arm;
+    const int r = arm->redundant_joint;
+    const int32_t N = ctx->settings->theta3_samples;
+    const double lo = arm->lower_rad[r], hi = arm->upper_rad[r];
+    const double reach = ctx->weight[r] > 0.0 ? ctx->settings->max_joint_step_rad / sqrt(ctx->weight[r])
+                                              : INFINITY;
+    static const double zero[UWMP_MAX_JOINTS] = {0};
+    ctx->num_candidates = 0;
+    for (int32_t k = 0; k < N; k++) {
+        const double theta3 = lo + (k + 0.5) * (hi - lo) / N;
+        if (prev && fabs(theta3 - prev->joints_rad[r]) > reach)
+            continue; /* g1 >= sqrt(w_3) |d theta3| > max_joint_step_rad */
+        uwmp_ik_result_t ik;
+        stats->ik_calls++;
+        if (uwmp_ik_solve(arm, tool_in_b, theta3, prev ? prev->joints_rad : zero, &ik) != UWMP_OK)
+            continue;
+        add_solutions(ctx, &ik, prev, stats);
+    }
+}
+
+/* Fill each candidate's link points, drag and lower bound of E. */
+static void bound_candidates(uwmp_posture_ctx_t *ctx, const uwmp_posture_t *prev,
+                             const double tip_velocity_mps[3], double segment_s)
+{
+    const uwmp_settings_t *s = ctx->settings;
+    for (int32_t i = 0; i < ctx->num_candidates; i++) {
+        uwmp_posture_candidate_t *c = &ctx->candidate[i];
+        uwmp_fk_t fk;
+        uwmp_arm_fk(ctx->arm, c->joints_rad, &ctx->base_in_w, &fk);
+        memcpy(c->points_mm, fk.point_mm, sizeof c->points_mm);
+        drag_terms(ctx, (const double (*)[3])c->points_mm, prev, tip_velocity_mps, segment_s, &c->g3,
+                   &c->drag_area_m2, &c->drag_n);
+        c->bound = s->k[0] * c->g1_rad / s->max_joint_step_rad + s->k[2] * c->g3 / g3_scale(ctx) +
+                   s->k_limit * uwmp_posture_limit_term(ctx->arm, c->joints_rad);
+    }
+}
+
+static int32_t lowest_bound(const uwmp_posture_ctx_t *ctx)
+{
+    int32_t best = -1;
+    for (int32_t i = 0; i < ctx->num_candidates; i++)
+        if (!ctx->candidate[i].done && (best < 0 || ctx->candidate[i].bound < ctx->candidate[best].bound))
+            best = i;
+    return best;
+}
+
+static void fill_posture(const uwmp_posture_candidate_t *c, double g2, double evaluation,
+                         double clearance_mm, uwmp_posture_t *out)
+{
+    memcpy(out->joints_rad, c->joints_rad, sizeof out->joints_rad);
+    out->branch = c->branch;
+    out->g1_rad = c->g1_rad;
+    out->g2_mm = g2;
+    out->g3 = c->g3;
+    out->evaluation = evaluation;
+    out->clearance_mm = clearance_mm;
+    out->drag_area_m2 = c->drag_area_m2;
+    out->drag_n = c->drag_n;
+    memcpy(out->link_points_mm, c->points_mm, sizeof out->link_points_mm);
+}
+
+/* Score candidate c completely; false when excluded. */
+static bool score(uwmp_posture_ctx_t *ctx, const uwmp_posture_candidate_t *c, double *g2,
+                  double *evaluation, double *clearance_mm, uwmp_posture_stats_t *stats)
+{
+    uwmp_fk_t fk;
+    memcpy(fk.point_mm, c->points_mm, sizeof fk.point_mm);
+    double cl[UWMP_ARM_LINKS];
+    if (!link_clearances(ctx, &fk, 0.0, UWMP_LINK_INFLUENCE_MM, cl, stats)) {
+        stats->contact++;
+        return false;
+    }
+    *g2 = uwmp_posture_g2(cl);
+    *evaluation = c->bound + ctx->settings->k[1] * *g2 / UWMP_LINK_INFLUENCE_MM;
+    *clearance_mm = cl[0];
+    for (int m = 1; m < UWMP_ARM_LINKS; m++)
+        *clearance_mm = fmin(*clearance_mm, cl[m]);
+    return true;
+}
+
+/* Insert (e, posture of c) into the sorted list out[0..*n) of at most max. */
+static void keep_best(uwmp_posture_t *out, int32_t *n, int32_t max, const uwmp_posture_candidate_t *c,
+                      double g2, double e, double clearance)
+{
+    int32_t at = *n < max ? *n : max;
+    while (at > 0 && out[at - 1].evaluation > e)
+        at--;
+    if (at >= max)
+        return;
+    for (int32_t k = (*n < max ? *n : max - 1); k > at; k--)
+        out[k] = out[k - 1];
+    fill_posture(c, g2, e, clearance, &out[at]);
+    if (*n < max)
+        (*n)++;
+}
+
+int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                          const uwmp_posture_t *prev, const double tip_velocity_mps[3],
+                          double segment_s, uwmp_posture_t *out, int32_t max,
+                          uwmp_posture_stats_t *stats)
+{
+    uwmp_pose_t tool_in_b;
+    uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
+    gather(ctx, &tool_in_b, prev, stats);
+    bound_candidates(ctx, prev, tip_velocity_mps, segment_s);
+    const double threshold = ctx->settings->evaluation_max > 0.0 ? ctx->settings->evaluation_max : INFINITY;
+    int32_t n = 0;
+    /* Branch and bound: each pass retires one candidate; stop when the
+     * lowest bound left cannot beat the max-th best. */
+    for (int32_t pass = 0; pass < ctx->num_candidates && max > 0; pass++) {
+        const int32_t i = lowest_bound(ctx);
+        const double worst = n == max ? out[n - 1].evaluation : INFINITY;
+        if (i < 0 || ctx->candidate[i].bound >= worst)
+            break;
+        uwmp_posture_candidate_t *c = &ctx->candidate[i];
+        c->done = true;
+        double g2, e, clearance;
+        if (!score(ctx, c, &g2, &e, &clearance, stats) || e >= worst)
+            continue;
+        if (e >= threshold) {
+            stats->over_threshold++;
+            continue;
+        }
+        if (prev && !uwmp_motion_clear(ctx, prev->joints_rad, c->joints_rad, stats)) {
+            stats->motion_blocked++;
+            continue;
+        }
+        keep_best(out, &n, max, c, g2, e, clearance);
+    }
+    return n;
+}
+
+bool uwmp_posture_select(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                         const uwmp_posture_t *prev, const double tip_velocity_mps[3],
+                         double segment_s, uwmp_posture_t *out, uwmp_posture_stats_t *stats)
+{
+    return uwmp_posture_rank(ctx, tool_in_w, prev, tip_velocity_mps, segment_s, out, 1, stats) == 1;
+}
+
+bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_posture_t *out,
+                           uwmp_posture_stats_t *stats)
+{
+    static const double still[3] = {0, 0, 0};
+    uwmp_posture_candidate_t *c = &ctx->candidate[0];
+    ctx->num_candidates = 1;
+    memcpy(c->joints_rad, q, sizeof c->joints_rad);
+    c->branch = uwmp_ik_branch_of(ctx->arm, q);
+    c->g1_rad = 0.0;
+    c->done = false;
+    bound_candidates(ctx, NULL, still, 1.0);
+    double g2, e, clearance;
+    if (!score(ctx, c, &g2, &e, &clearance, stats))
+        return false;
+    fill_posture(c, g2, e, clearance, out);
+    return true;
+}

@@ -1,0 +1,63 @@
+#include "uwmp/trajectory_json.h"
+#include "uwmp/text.h"
+
+static void numbers(FILE *out, const double *v, int n)
+{
+    char buf[UWMP_NUMBER_CHARS];
+    fputc('[', out);
+    for (int i = 0; i < n; i++)
+        fprintf(out, "%s%s", i ? ", " : "", uwmp_format_double(v[i], buf));
+    fputc(']', out);
+}
+
+static void field(FILE *out, const char *name, double v)
+{
+    char buf[UWMP_NUMBER_CHARS];
+    fprintf(out, ", \"%s\": %s", name, uwmp_format_double(v, buf));
+}
+
+static void waypoint(FILE *out, const uwmp_waypoint_t *w)
+{
+    fprintf(out, "    { \"cube\": [%ld, %ld, %ld], \"tip_mm\": ", (long)w->cube[0], (long)w->cube[1],
+            (long)w->cube[2]);
+    numbers(out, w->tip_mm, 3);
+    fputs(", \"rpy\": ", out);
+    numbers(out, w->rpy, 3);
+    fputs(", \"joints_rad\": ", out);
+    numbers(out, w->joints_rad, UWMP_MAX_JOINTS);
+    fprintf(out, ", \"branch\": %lu,\n      \"link_points_mm\": [", (unsigned long)w->branch);
+    for (int k = 0; k < UWMP_ARM_POINTS; k++) {
+        fputs(k ? ", " : "", out);
+        numbers(out, w->link_points_mm[k], 3);
+    }
+    fputc(']', out);
+    field(out, "clearance_mm", w->clearance_mm);
+    field(out, "drag_area_m2", w->drag_area_m2);
+    field(out, "drag_n", w->drag_n);
+    field(out, "evaluation", w->evaluation);
+    fputs(" }", out);
+}
+
+int uwmp_trajectory_write_json(FILE *out, const uwmp_trajectory_t *t, const char *arm_name,
+                               uint64_t seed)
+{
+    fputs("{\n  \"status\": ", out);
+    uwmp_json_string(out, uwmp_status_name(t->status));
+    fputs(",\n  \"message\": ", out);
+    uwmp_json_string(out, t->message);
+    fputs(",\n  \"arm\": ", out);
+    uwmp_json_string(out, arm_name);
+    fprintf(out, ",\n  \"seed\": %llu,\n  \"plan_us\": %lld,\n  \"sweep_axis\": \"%c\",\n",
+            (unsigned long long)seed, (long long)t->plan_us, "xyz"[t->axis % 3]);
+    fprintf(out, "  \"fallbacks\": %ld,\n  \"generations_total\": %lld,\n", (long)t->fallbacks,
+            (long long)t->generations_total);
+    fprintf(out, "  \"backtracks\": %ld,\n  \"ik_calls\": %lld,\n  \"planes_cut\": %ld,\n",
+            (long)t->backtracks, (long long)t->ik_calls, (long)t->planes_cut);
+    fputs("  \"waypoints\": [", out);
+    for (int32_t i = 0; i < t->num_waypoints; i++) {
+        fputs(i ? ",\n" : "\n", out);
+        waypoint(out, &t->waypoint[i]);
+    }
+    fputs(t->num_waypoints ? "\n  ]\n}\n" : "]\n}\n", out);
+    return ferror(out) ? -1 : 0;
+}

@@ -1,0 +1,341 @@
+/* The coarse geodesic guide: free space against the straight line, a wall
+ * with a window, a closed wall, the goal's cell, capacity, bad arguments,
+ * the field-box shortcut, determinism. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "support/uwmp_test.h"
+
+#include "uwmp/guide.h"
+#include "uwmp/problem_io.h"
+#include "uwmp/workspace.h"
+
+#define EXACT_TOL 1e-9      /* mm: the guide is the straight line here */
+#define LATTICE_RATIO 1.128 /* a 26-connected path over the straight line, at most (guide.h) */
+#define CLEARANCE 50.0     /* mm, the default clearance_min_mm */
+
+static uwmp_scene_t scene;
+static uwmp_workspace_t ws;
+static uwmp_guide_t guide;
+static float excess_copy[UWMP_MAX_GUIDE_CELLS];
+static uwmp_problem_t problem;
+
+/* 10 mm cubes; x and z 0..800 mm (80 cubes), y 0..600 mm (60 cubes). */
+static void box_scene(void)
+{
+    uwmp_scene_default(&scene);
+    scene.cube_mm = 10.0;
+    const double hi[3] = {800, 600, 800};
+    for (int a = 0; a < 3; a++) {
+        scene.bounds_min_mm[a] = 0;
+        scene.bounds_max_mm[a] = hi[a];
+    }
+}
+
+static void add_box(double x0, double y0, double z0, double x1, double y1, double z1)
+{
+    uwmp_box_t *b = &scene.boxes[scene.num_boxes++];
+    b->min_mm[0] = x0; b->min_mm[1] = y0; b->min_mm[2] = z0;
+    b->max_mm[0] = x1; b->max_mm[1] = y1; b->max_mm[2] = z1;
+}
+
+/* A 20 mm wall across the X-Z plane at y 300..320 mm, with a square
+ * window of edge w mm centred at (cx, cz) (w = 0: closed). */
+static void add_wall(double cx, double cz, double w)
+{
+    const double y0 = 300, y1 = 320;
+    if (w <= 0) {
+        add_box(0, y0, 0, 800, y1, 800);
+        return;
+    }
+    add_box(0, y0, 0, cx - w / 2, y1, 800);
+    add_box(cx + w / 2, y0, 0, 800, y1, 800);
+    add_box(cx - w / 2, y0, 0, cx + w / 2, y1, cz - w / 2);
+    add_box(cx - w / 2, y0, cz + w / 2, cx + w / 2, y1, 800);
+}
+
+static void build_ws(void)
+{
+    uwmp_fault_t f;
+    const uwmp_err_t e = uwmp_ws_build(&ws, &scene, NULL, &f);
+    if (e != UWMP_OK)
+        fail_msg("workspace: %s: %s", f.field, f.message);
+}
+
+static void build_guide(const int32_t s[3], const int32_t t[3], const uwmp_guide_options_t *o)
+{
+    uwmp_fault_t f;
+    const uwmp_err_t e = uwmp_guide_build(&guide, &ws, 1, s, t, CLEARANCE, o, &f);
+    if (e != UWMP_OK)
+        fail_msg("guide: %s: %s", f.field, f.message);
+}
+
+static double euclid_mm(const int32_t a[3], const int32_t b[3])
+{
+    const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    return sqrt(dx * dx + dy * dy + dz * dz) * ws.cube_mm;
+}
+
+/* Every cube of the slab: the guide is the straight line (the lattice's
+ * own error is taken out, guide.h). */
+static void test_free_space_is_straight(void **state)
+{
+    (void)state;
+    box_scene();
+    build_ws();
+    const int32_t s[3] = {60, 3, 70}, t[3] = {17, 55, 9};
+    build_guide(s, t, NULL);
+    assert_int_equal(guide.factor, UWMP_GUIDE_DEFAULT_FACTOR);
+    assert_int_equal(guide.num_free, guide.cells);
+    assert_int_equal(guide.num_reached, guide.cells);
+    for (int32_t i = 0; i < guide.cells; i++)
+        assert_true(guide.excess_mm[i] == 0.0f);
+    int32_t c[3];
+    for (c[1] = s[1]; c[1] <= t[1]; c[1]++)
+        for (c[2] = 0; c[2] < 80; c[2]++)
+            for (c[0] = 0; c[0] < 80; c[0]++)
+                assert_double_equal(uwmp_guide_distance_mm(&guide, c), euclid_mm(c, t), EXACT_TOL);
+}
+
+/* Obstacles away from every straight line to the goal change nothing:
+ * a box in the corner beyond the goal. */
+static void test_unused_obstacle_changes_nothing(void **state)
+{
+    (void)state;
+    box_scene();
+    add_box(700, 0, 700, 800, 600, 800);
+    build_ws();
+    const int32_t s[3] = {10, 3, 10}, t[3] = {30, 55, 30};
+    build_guide(s, t, NULL);
+    assert_true(guide.num_free < guide.cells);
+    const int32_t c[3] = {12, 10, 15};
+    assert_double_equal(uwmp_guide_distance_mm(&guide, c), euclid_mm(c, t), EXACT_TOL);
+}
+
+/* In the goal's coarse cell (and its neighbours) the guide is the
+ * straight line exactly. */
+static void test_goal_cell_is_euclidean(void **state)
+{
+    (void)state;
+    box_scene();
+    add_box(200, 400, 200, 300, 500, 300); /* something in the scene */
+    build_ws();
+    const int32_t s[3] = {10, 5, 10}, t[3] = {41, 50, 38};
+    build_guide(s, t, NULL);
+    const int32_t f = guide.factor;
+    int32_t c[3], lo[3];
+    for (int a = 0; a < 3; a++)
+        lo[a] = guide.lo[a] + (t[a] - guide.lo[a]) / f * f;
+    for (c[2] = lo[2]; c[2] < lo[2] + f; c[2]++)
+        for (c[1] = lo[1]; c[1] < lo[1] + f; c[1]++)
+            for (c[0] = lo[0]; c[0] < lo[0] + f; c[0]++)
+                assert_double_equal(uwmp_guide_distance_mm(&guide, c), euclid_mm(c, t), EXACT_TOL);
+    assert_double_equal(uwmp_guide_distance_mm(&guide, t), 0.0, 0.0);
+}
+
+/* Goal behind the solid part of the wall, at x = 10 cubes; the window at
+ * x 300..500 mm. A start-side cube straight in front of the goal is
+ * nearer in a straight line but farther around the wall than a cube
+ * lined up with the window. */
+static void test_wall_window_leads_through_the_window(void **state)
+{
+    (void)state;
+    box_scene();
+    add_wall(400, 400, 200);
+    build_ws();
+    const int32_t s[3] = {40, 5, 40}, t[3] = {10, 55, 40};
+    build_guide(s, t, NULL);
+    const int32_t in_front[3] = {10, 10, 40}, lined_up[3] = {40, 10, 40};
+    const double e_front = euclid_mm(in_front, t), e_lined = euclid_mm(lined_up, t);
+    const double g_front = uwmp_guide_distance_mm(&guide, in_front);
+    const double g_lined = uwmp_guide_distance_mm(&guide, lined_up);
+    assert_true(e_front < e_lined);
+    assert_true(g_front > g_lined);
+    assert_true(g_front >= e_front && g_lined >= e_lined);
+    /* Around the wall: at least the way through the window's nearest
+     * feasible cube (x 35..44, z 35..44 at 50 mm clearance; the coarse
+     * cells open it by at most a cell more on each side). */
+    const int32_t edge[3] = {35 - guide.factor, 31, 40};
+    assert_true(g_front >= euclid_mm(in_front, edge) + euclid_mm(edge, t) - guide.cell_mm);
+    /* The start's cell is reached; so is every start-side cube in line
+     * with the window. */
+    assert_true(isfinite(uwmp_guide_distance_mm(&guide, s)));
+    assert_true(guide.num_reached == guide.num_free);
+    /* The lattice may misjudge the detour, by at most its ratio. */
+    const double around = euclid_mm(in_front, edge) + euclid_mm(edge, t);
+    assert_true(g_front <= LATTICE_RATIO * around + guide.cell_mm);
+}
+
+/* A closed wall: nothing on the start side reaches the goal. */
+static void test_closed_wall_is_infinite(void **state)
+{
+    (void)state;
+    box_scene();
+    add_wall(0, 0, 0);
+    build_ws();
+    const int32_t s[3] = {40, 5, 40}, t[3] = {10, 55, 40};
+    build_guide(s, t, NULL);
+    assert_true(isinf(uwmp_guide_distance_mm(&guide, s)));
+    const int32_t before[3] = {70, 20, 3}, after[3] = {70, 40, 3};
+    assert_true(isinf(uwmp_guide_distance_mm(&guide, before)));
+    assert_true(isfinite(uwmp_guide_distance_mm(&guide, after)));
+    assert_true(guide.num_reached < guide.num_free);
+}
+
+/* At clearance 0 an obstacle cube is still infeasible: a solid box that
+ * fills one coarse cell blocks it. */
+static void test_obstacle_cell_blocked_at_zero_clearance(void **state)
+{
+    (void)state;
+    box_scene();
+    add_box(200, 200, 200, 240, 240, 240); /* cubes 20..23: coarse cell (5, 5, 5) at factor 4 */
+    build_ws();
+    const int32_t s[3] = {40, 5, 40}, t[3] = {10, 55, 40}, inside[3] = {21, 22, 23};
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, 0.0, NULL, &f), UWMP_OK);
+    assert_int_equal(guide.factor, 4);
+    assert_int_equal(guide.num_free, guide.cells - 1);
+    assert_true(isinf(uwmp_guide_distance_mm(&guide, inside)));
+}
+
+/* A box hanging just above the goal: arriving from above costs a detour,
+ * arriving from the side does not. */
+static void test_box_over_goal_costs_a_detour(void **state)
+{
+    (void)state;
+    box_scene();
+    /* goal cube (40, 50, 20): centre (405, 505, 205); the box covers
+     * x 300..500, y 400..600 (the goal's planes), z 290..400 */
+    add_box(300, 400, 290, 500, 600, 400);
+    build_ws();
+    const int32_t s[3] = {40, 5, 60}, t[3] = {40, 50, 20};
+    build_guide(s, t, NULL);
+    const int32_t above[3] = {40, 45, 50}, side[3] = {60, 45, 20};
+    const double excess_above = uwmp_guide_distance_mm(&guide, above) - euclid_mm(above, t);
+    const double excess_side = uwmp_guide_distance_mm(&guide, side) - euclid_mm(side, t);
+    assert_true(excess_above > 100.0);
+    assert_double_equal(excess_side, 0.0, EXACT_TOL);
+}
+
+/* A wide grid: the default factor's slab exceeds the capacity, the
+ * automatic factor grows, a fixed one fails naming guide_factor. */
+static void test_capacity_grows_factor_or_fails(void **state)
+{
+    (void)state;
+    uwmp_scene_default(&scene);
+    scene.cube_mm = 10.0;
+    const double hi[3] = {40960, 400, 8200}; /* 4096 x 40 x 820 cubes */
+    for (int a = 0; a < 3; a++) {
+        scene.bounds_min_mm[a] = 0;
+        scene.bounds_max_mm[a] = hi[a];
+    }
+    build_ws();
+    const int32_t s[3] = {100, 2, 100}, t[3] = {3000, 37, 700};
+    /* factor 4: 1024 x 10 x 205 = 2,099,200 cells > 2^21 */
+    uwmp_guide_options_t o;
+    uwmp_guide_options_default(&o);
+    o.factor = 4;
+    uwmp_fault_t f;
+    memset(&f, 0, sizeof f);
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, CLEARANCE, &o, &f), UWMP_ERR_CAPACITY);
+    assert_string_equal(f.field, "guide_factor");
+    assert_non_null(strstr(f.message, "UWMP_MAX_GUIDE_CELLS"));
+    assert_true(isinf(uwmp_guide_distance_mm(&guide, s)));
+    o.factor = 0;
+    build_guide(s, t, &o);
+    assert_true(guide.factor > 4);
+    assert_true(guide.cells <= UWMP_MAX_GUIDE_CELLS);
+    assert_double_equal(uwmp_guide_distance_mm(&guide, s), euclid_mm(s, t), EXACT_TOL);
+}
+
+static void test_bad_arguments(void **state)
+{
+    (void)state;
+    box_scene();
+    build_ws();
+    const int32_t s[3] = {40, 5, 40}, t[3] = {10, 55, 40}, out[3] = {40, 60, 40};
+    uwmp_guide_options_t o;
+    uwmp_guide_options_default(&o);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 3, s, t, CLEARANCE, NULL, &f), UWMP_ERR_BAD_ARG);
+    assert_string_equal(f.field, "sweep_axis");
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, out, CLEARANCE, NULL, &f), UWMP_ERR_BAD_ARG);
+    assert_string_equal(f.field, "goal");
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, 295.0, NULL, &f), UWMP_ERR_RANGE);
+    assert_string_equal(f.field, "clearance_min_mm");
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, NAN, NULL, &f), UWMP_ERR_RANGE);
+    o.factor = 1;
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, CLEARANCE, &o, &f), UWMP_ERR_RANGE);
+    assert_string_equal(f.field, "guide_factor");
+    o.factor = 0;
+    o.margin_cells = -1;
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, CLEARANCE, &o, &f), UWMP_ERR_RANGE);
+    assert_string_equal(f.field, "guide_margin");
+    assert_true(isinf(uwmp_guide_distance_mm(&guide, s)));
+    /* Outside the slab and outside the grid. */
+    const int32_t near[3] = {10, 30, 40}; /* layers 1..7, margin 1: cubes y 0..35 */
+    build_guide(s, near, NULL);
+    const int32_t beyond[3] = {40, 36, 40}, inside[3] = {40, 35, 40}, off_grid[3] = {-1, 20, 40};
+    assert_true(isfinite(uwmp_guide_distance_mm(&guide, inside)));
+    assert_true(isinf(uwmp_guide_distance_mm(&guide, beyond)));
+    assert_true(isinf(uwmp_guide_distance_mm(&guide, off_grid)));
+}
+
+/* Table I: only cells wholly inside the field box are read, and the
+ * start is reached. */
+static void test_table1_reads_only_the_field_box(void **state)
+{
+    (void)state;
+    uwmp_parse_error_t err;
+    assert_int_equal(uwmp_problem_load("tools/scenes/table1.problem", &problem, &err), 0);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_ws_build(&ws, &problem.scene, NULL, &f), UWMP_OK);
+    int32_t s[3], t[3];
+    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.start_mm, s));
+    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.goal_mm, t));
+    build_guide(s, t, NULL);
+    assert_true(guide.fine_checked < ws.field_cells);
+    assert_true(guide.fine_checked < (int64_t)guide.cells * 8); /* most cells: one read or none */
+    /* The two boxes lie on the start-goal line: the start pays a detour. */
+    const double d = uwmp_guide_distance_mm(&guide, s), e = euclid_mm(s, t);
+    assert_true(d > e && d <= LATTICE_RATIO * e);
+}
+
+/* Same inputs, same bytes. */
+static void test_deterministic(void **state)
+{
+    (void)state;
+    box_scene();
+    add_wall(400, 400, 200);
+    add_box(100, 100, 100, 250, 200, 300);
+    build_ws();
+    const int32_t s[3] = {60, 3, 70}, t[3] = {17, 55, 9};
+    build_guide(s, t, NULL);
+    const int32_t cells = guide.cells;
+    memcpy(excess_copy, guide.excess_mm, (size_t)cells * sizeof excess_copy[0]);
+    const double d0 = uwmp_guide_distance_mm(&guide, s);
+    memset(guide.excess_mm, 0x5a, (size_t)cells * sizeof guide.excess_mm[0]);
+    build_guide(s, t, NULL);
+    assert_int_equal(guide.cells, cells);
+    assert_memory_equal(guide.excess_mm, excess_copy, (size_t)cells * sizeof excess_copy[0]);
+    const double d1 = uwmp_guide_distance_mm(&guide, s);
+    assert_memory_equal(&d0, &d1, sizeof d0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_free_space_is_straight),
+        cmocka_unit_test(test_unused_obstacle_changes_nothing),
+        cmocka_unit_test(test_goal_cell_is_euclidean),
+        cmocka_unit_test(test_wall_window_leads_through_the_window),
+        cmocka_unit_test(test_closed_wall_is_infinite),
+        cmocka_unit_test(test_obstacle_cell_blocked_at_zero_clearance),
+        cmocka_unit_test(test_box_over_goal_costs_a_detour),
+        cmocka_unit_test(test_capacity_grows_factor_or_fails),
+        cmocka_unit_test(test_bad_arguments),
+        cmocka_unit_test(test_table1_reads_only_the_field_box),
+        cmocka_unit_test(test_deterministic),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,221 @@
+/* The whole plan: Table I end to end, checked independently of the
+ * planner's own collision code (brute-force capsule-versus-cube distances
+ * over every posture and the interpolated motion between them), the
+ * fallback to the next-best cube, determinism, the failure statuses. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "support/uwmp_test.h"
+#include "uwmp/planner.h"
+#include "uwmp/problem_io.h"
+
+static uwmp_problem_t problem;
+static uwmp_planner_t planner;
+static uwmp_trajectory_t first;
+
+static void load(const char *path)
+{
+    uwmp_parse_error_t err;
+    if (uwmp_problem_load(path, &problem, &err) != 0)
+        fail_msg("%s:%ld: %s: %s", err.file, err.line, err.key, err.message);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_planner_init(&planner, NULL, &f), UWMP_OK);
+    assert_int_equal(uwmp_planner_set_scene(&planner, &problem.scene, &f), UWMP_OK);
+}
+
+static void load_text(const char *text)
+{
+    FILE *in = fmemopen((void *)text, strlen(text), "r");
+    uwmp_parse_error_t err;
+    if (uwmp_problem_read(in, "test", &problem, &err) != 0)
+        fail_msg("line %ld: %s: %s", err.line, err.key, err.message);
+    fclose(in);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_planner_init(&planner, NULL, &f), UWMP_OK);
+    assert_int_equal(uwmp_planner_set_scene(&planner, &problem.scene, &f), UWMP_OK);
+}
+
+/* Independent: squared distance from segment p0-p1 to a box, ternary
+ * search on the convex function of t. */
+static double seg_box_d2(const double p0[3], const double p1[3], const double lo[3], const double hi[3])
+{
+    double a = 0, b = 1;
+    double best = 1e300;
+    for (int it = 0; it < 100; it++) {
+        double f[2];
+        const double m[2] = {a + (b - a) / 3, b - (b - a) / 3};
+        for (int k = 0; k < 2; k++) {
+            double s = 0;
+            for (int ax = 0; ax < 3; ax++) {
+                const double x = p0[ax] + m[k] * (p1[ax] - p0[ax]);
+                const double g = x < lo[ax] ? lo[ax] - x : (x > hi[ax] ? x - hi[ax] : 0);
+                s += g * g;
+            }
+            f[k] = s;
+            best = s < best ? s : best;
+        }
+        if (f[0] < f[1])
+            b = m[1];
+        else
+            a = m[0];
+    }
+    return best;
+}
+
+/* Smallest surface clearance of the arm at q over every obstacle cube. */
+static double arm_clearance(const double q[7])
+{
+    uwmp_fk_t fk;
+    uwmp_pose_t base;
+    uwmp_pose_from_xyz_rpy(&base, problem.scene.base_pose, problem.scene.base_pose + 3);
+    uwmp_arm_fk(&planner.arm, q, &base, &fk);
+    const uwmp_workspace_t *ws = &planner.ws;
+    double worst = 1e300;
+    for (int m = 0; m < UWMP_ARM_LINKS; m++)
+        for (int32_t k = 0; k < ws->num_cubes; k++) {
+            int32_t o[3];
+            uwmp_ws_field_cube(ws, ws->cubes[k], o);
+            const double lo[3] = {o[0] * ws->cube_mm, o[1] * ws->cube_mm, o[2] * ws->cube_mm};
+            const double hi[3] = {lo[0] + ws->cube_mm, lo[1] + ws->cube_mm, lo[2] + ws->cube_mm};
+            const double c = sqrt(seg_box_d2(fk.point_mm[m], fk.point_mm[m + 1], lo, hi)) -
+                             planner.arm.link_radius_mm[m];
+            worst = c < worst ? c : worst;
+        }
+    return worst;
+}
+
+static void check_trajectory(const uwmp_trajectory_t *t)
+{
+    const double max_step = problem.request.settings.max_joint_step_rad;
+    for (int32_t i = 0; i < t->num_waypoints; i++) {
+        const uwmp_waypoint_t *w = &t->waypoint[i];
+        assert_int_equal(uwmp_arm_first_outside_limits(&planner.arm, w->joints_rad), -1);
+        /* The tip is where the waypoint says, the link points are FK's. */
+        uwmp_fk_t fk;
+        uwmp_arm_fk(&planner.arm, w->joints_rad, NULL, &fk);
+        for (int k = 0; k < 3; k++) {
+            assert_double_equal(fk.point_mm[4][k], w->tip_mm[k], 1e-6);
+            assert_double_equal(w->link_points_mm[2][k], fk.point_mm[2][k], 1e-9);
+        }
+        const double c = arm_clearance(w->joints_rad);
+        if (c <= 0.0)
+            fail_msg("waypoint %d touches an obstacle (%.3f mm)", i, c);
+        if (w->clearance_mm < 99.0)
+            assert_double_equal(w->clearance_mm, c, 1e-3);
+        if (i == 0)
+            continue;
+        /* The motion from the previous posture: 50 interpolated postures. */
+        const double *q0 = t->waypoint[i - 1].joints_rad, *q1 = w->joints_rad;
+        double g1 = 0;
+        for (int s = 1; s < 50; s++) {
+            double q[7];
+            for (int j = 0; j < 7; j++)
+                q[j] = q0[j] + (q1[j] - q0[j]) * s / 50.0;
+            const double cs = arm_clearance(q);
+            if (cs <= 0.0)
+                fail_msg("motion %d -> %d touches an obstacle at step %d (%.3f mm)", i - 1, i, s, cs);
+        }
+        for (int j = 0; j < 7; j++)
+            g1 += fabs(q1[j] - q0[j]);
+        assert_true(g1 < 7 * max_step);
+    }
+}
+
+static void test_table1_end_to_end(void **state)
+{
+    (void)state;
+    load("tools/scenes/table1.problem");
+    problem.request.deadline_us = 10000000;
+    const uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
+    if (st != UWMP_STATUS_OK)
+        fail_msg("%s: %s", uwmp_status_name(st), planner.traj.message);
+    const uwmp_trajectory_t *t = &planner.traj;
+    assert_int_equal(t->num_waypoints, 51);
+    assert_double_equal(t->waypoint[0].tip_mm[0], 405, 1e-9);
+    assert_double_equal(t->waypoint[50].tip_mm[2], 155, 1e-9);
+    assert_double_equal(t->waypoint[25].rpy[1], 3.14159265358979, 1e-12);
+    check_trajectory(t);
+}
+
+static void test_deterministic(void **state)
+{
+    (void)state;
+    load("tools/scenes/table1.problem");
+    problem.request.deadline_us = 10000000;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    first = planner.traj;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    assert_int_equal(first.num_waypoints, planner.traj.num_waypoints);
+    assert_memory_equal(first.waypoint, planner.traj.waypoint,
+                        (size_t)first.num_waypoints * sizeof first.waypoint[0]);
+    assert_int_equal(first.fallbacks, planner.traj.fallbacks);
+    assert_int_equal(first.ik_calls, planner.traj.ik_calls);
+}
+
+/* A cube 40 mm above the straight path at plane -45: the tool link (70 mm
+ * up from the tip, radius 40 mm) meets it at the straight-line cube and
+ * its neighbours, though the tip itself keeps clear; alpha2 = 0 so that
+ * the GA does not steer around it. The plane's best cube has no posture. */
+static void test_fallback_to_next_best_cube(void **state)
+{
+    (void)state;
+    load_text("uwmp-problem 1\ncube_mm 10\nbounds_mm -1000 -1000 -200 1000 1000 1200\n"
+              "start_cube 40 -30 50\ngoal_cube 40 -60 50\nalpha 1 0 1\nclearance_min_mm 30\n"
+              "cube 40 -45 54\ndeadline_ms 10000\nmax_fallbacks 256\n");
+    const uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
+    if (st != UWMP_STATUS_OK)
+        fail_msg("%s: %s", uwmp_status_name(st), planner.traj.message);
+    assert_true(planner.traj.fallbacks >= 1);
+    const uwmp_waypoint_t *w = &planner.traj.waypoint[15]; /* plane -45 */
+    assert_int_equal(w->cube[1], -45);
+    assert_false(w->cube[0] == 40 && w->cube[2] == 50);
+    check_trajectory(&planner.traj);
+}
+
+static void test_failure_statuses(void **state)
+{
+    (void)state;
+    /* Outside the arm's reach. */
+    load_text("uwmp-problem 1\nbounds_mm -1000 -1000 -200 1000 1000 1200\n"
+              "start_mm 995 -995 -150\ngoal_mm 405 -295 605\n");
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_UNREACHABLE);
+    assert_true(strlen(planner.traj.message) > 0);
+    assert_int_equal(planner.traj.num_waypoints, 0);
+    /* start_joints that do not put the tip at the start. */
+    load_text("uwmp-problem 1\nbounds_mm -1000 -1000 -200 1000 1000 1200\n"
+              "start_cube 40 -30 60\ngoal_cube 25 -80 15\nstart_joints 0 0 0 0 0 0 0\n");
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_BAD_REQUEST);
+    assert_non_null(strstr(planner.traj.message, "start_joints"));
+    /* No scene. */
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_planner_init(&planner, NULL, &f), UWMP_OK);
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_STALE_SCENE);
+}
+
+/* The start posture given as start_joints is kept as waypoint 0. */
+static void test_start_joints_are_kept(void **state)
+{
+    (void)state;
+    load("tools/scenes/table1.problem");
+    problem.request.deadline_us = 10000000;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    double q[7];
+    memcpy(q, planner.traj.waypoint[0].joints_rad, sizeof q);
+    problem.request.has_start_joints = true;
+    memcpy(problem.request.start_joints, q, sizeof q);
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    assert_memory_equal(planner.traj.waypoint[0].joints_rad, q, sizeof q);
+    assert_int_equal(planner.traj.start_retries, 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_table1_end_to_end),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_fallback_to_next_best_cube),
+        cmocka_unit_test(test_failure_statuses),
+        cmocka_unit_test(test_start_joints_are_kept),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,233 @@
+/* Posture selection: the g terms against hand-computed values, each
+ * exclusion rule, and the continuous motion check. */
+#include <string.h>
+
+#include "support/uwmp_test.h"
+#include "uwmp/collide.h"
+#include "uwmp/posture.h"
+
+#define PI 3.14159265358979323846
+
+static uwmp_arm_t arm;
+static uwmp_scene_t scene;
+static uwmp_workspace_t ws;
+static uwmp_settings_t settings;
+static uwmp_posture_ctx_t ctx;
+
+static void world(int with_cube, int32_t ci, int32_t cj, int32_t ck)
+{
+    uwmp_arm_default_pa10(&arm);
+    uwmp_scene_default(&scene);
+    const double lo[3] = {-1000, -1000, -200}, hi[3] = {1000, 1000, 1200};
+    memcpy(scene.bounds_min_mm, lo, sizeof lo);
+    memcpy(scene.bounds_max_mm, hi, sizeof hi);
+    scene.num_cubes = with_cube ? 1 : 0;
+    scene.cubes[0][0] = ci;
+    scene.cubes[0][1] = cj;
+    scene.cubes[0][2] = ck;
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
+    uwmp_settings_default(&settings);
+    uwmp_posture_init(&ctx, &arm, &ws, &scene, &settings);
+}
+
+static void tool_down_at(double x, double y, double z, uwmp_pose_t *pose)
+{
+    const double p[3] = {x, y, z}, rpy[3] = {0, PI, 0};
+    uwmp_pose_from_xyz_rpy(pose, p, rpy);
+}
+
+/* eq. (4): w_j counts the link vectors joint j moves: joints 1-2 move the
+ * last three, 3-4 the last two, 5-6 the tool link, 7 (a roll about the
+ * tool axis) none. */
+static void test_joint_weights(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    const double expect[7] = {3, 3, 2, 2, 1, 1, 0};
+    for (int j = 0; j < 7; j++)
+        assert_double_equal(ctx.weight[j], expect[j], 0);
+}
+
+static void test_g1_by_hand(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    const double prev[7] = {0, 0, 0, 0, 0, 0, 0};
+    const double q[7] = {0.1, -0.2, 0.3, 0, 0.5, 0, 1.0};
+    /* sqrt(3*0.01 + 3*0.04 + 2*0.09 + 0 + 1*0.25 + 0 + 0*1) */
+    assert_double_equal(uwmp_posture_g1(&ctx, q, prev), sqrt(0.03 + 0.12 + 0.18 + 0.25), 1e-15);
+}
+
+static void test_limit_term_by_hand(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    double q[7] = {0, 0, 0, 0, 0, 0, 0};
+    assert_double_equal(uwmp_posture_limit_term(&arm, q), 0.0, 0);
+    q[0] = arm.upper_rad[0];                                  /* at the limit: 1 */
+    q[4] = arm.lower_rad[4] + 0.5 * UWMP_LIMIT_MARGIN_RAD;    /* half the margin: 1/4 */
+    assert_double_equal(uwmp_posture_limit_term(&arm, q), 1.25, 1e-12);
+}
+
+static void test_g2_by_hand(void **state)
+{
+    (void)state;
+    const double R = UWMP_LINK_INFLUENCE_MM;
+    const double c[4] = {0, 50, 100, 250};
+    assert_double_equal(uwmp_posture_g2(c), R + R * 0.25, 1e-12);
+    const double far[4] = {300, 200, 150, 100};
+    assert_double_equal(uwmp_posture_g2(far), 0.0, 0);
+    const double neg[4] = {-5, 1e9, 1e9, 1e9}; /* below contact counts as contact */
+    assert_double_equal(uwmp_posture_g2(neg), R, 1e-12);
+}
+
+/* The chosen posture reaches the pose, and its E is eq. (3) of its terms. */
+static void test_select_reaches_the_pose(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    uwmp_pose_t pose;
+    tool_down_at(405, -295, 605, &pose);
+    const double v[3] = {0, -0.05, 0};
+    uwmp_posture_t out;
+    uwmp_posture_stats_t st = {0};
+    assert_true(uwmp_posture_select(&ctx, &pose, NULL, v, 1.0, &out, &st));
+    assert_int_equal(st.ik_calls, settings.theta3_samples); /* no previous posture: every sample */
+    uwmp_fk_t fk;
+    uwmp_arm_fk(&arm, out.joints_rad, &ctx.base_in_w, &fk);
+    for (int k = 0; k < 3; k++)
+        assert_double_equal(fk.point_mm[4][k], pose.t_mm[k], 1e-6);
+    assert_double_equal(out.g1_rad, 0.0, 0);
+    assert_double_equal(out.g2_mm, 0.0, 0); /* no obstacles */
+    assert_double_equal(out.evaluation,
+                        settings.k[2] * out.g3 / ctx.drag_area_sum_m2 +
+                            settings.k_limit * uwmp_posture_limit_term(&arm, out.joints_rad),
+                        1e-12);
+    /* A next point: g1 within the step, E = the three normalised terms. */
+    uwmp_posture_t next;
+    tool_down_at(405, -305, 605, &pose);
+    memset(&st, 0, sizeof st);
+    assert_true(uwmp_posture_select(&ctx, &pose, &out, v, 0.2, &next, &st));
+    assert_true(st.ik_calls < settings.theta3_samples); /* pruned by g1 >= sqrt(w3) |d theta3| */
+    assert_true(next.g1_rad <= settings.max_joint_step_rad);
+    assert_double_equal(next.g1_rad, uwmp_posture_g1(&ctx, next.joints_rad, out.joints_rad), 1e-15);
+    const double e = settings.k[0] * next.g1_rad / settings.max_joint_step_rad +
+                     settings.k[1] * next.g2_mm / UWMP_LINK_INFLUENCE_MM +
+                     settings.k[2] * next.g3 / ctx.drag_area_sum_m2 +
+                     settings.k_limit * uwmp_posture_limit_term(&arm, next.joints_rad);
+    assert_double_equal(next.evaluation, e, 1e-12);
+}
+
+/* Exclusion by g1: a previous posture far from every solution. */
+static void test_excluded_over_step(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    uwmp_pose_t pose;
+    tool_down_at(405, -295, 605, &pose);
+    const double v[3] = {0, 0, 0};
+    uwmp_posture_t prev, out;
+    memset(&prev, 0, sizeof prev);
+    prev.joints_rad[0] = 3.0; /* theta1 far from the pose's */
+    /* theta3 at a sample, so that the sweep does reach the IK */
+    prev.joints_rad[2] = arm.lower_rad[2] + 18.5 * (arm.upper_rad[2] - arm.lower_rad[2]) / settings.theta3_samples;
+    uwmp_posture_stats_t st = {0};
+    settings.max_joint_step_rad = 0.05;
+    assert_false(uwmp_posture_select(&ctx, &pose, &prev, v, 1.0, &out, &st));
+    assert_true(st.over_step > 0);
+    assert_int_equal(st.contact, 0);
+}
+
+/* Exclusion by contact: a cube 20 mm above the tip meets the tool link
+ * (70 mm long, 40 mm radius) whatever theta3 is. */
+static void test_excluded_by_contact(void **state)
+{
+    (void)state;
+    world(1, 40, -30, 62); /* the tip is at the centre of cube (40, -30, 60) */
+    uwmp_pose_t pose;
+    tool_down_at(405, -295, 605, &pose);
+    const double v[3] = {0, 0, 0};
+    uwmp_posture_t out;
+    uwmp_posture_stats_t st = {0};
+    assert_false(uwmp_posture_select(&ctx, &pose, NULL, v, 1.0, &out, &st));
+    assert_true(st.contact > 0);
+    assert_int_equal(st.contact, st.candidates - st.over_step);
+}
+
+/* Exclusion by the threshold on E (the paper's "all E can't exceed some
+ * threshold"). */
+static void test_excluded_by_threshold(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    uwmp_pose_t pose;
+    tool_down_at(405, -295, 605, &pose);
+    const double v[3] = {0, -0.05, 0};
+    uwmp_posture_t out;
+    uwmp_posture_stats_t st = {0};
+    assert_true(uwmp_posture_select(&ctx, &pose, NULL, v, 1.0, &out, &st));
+    settings.evaluation_max = out.evaluation * 0.999;
+    memset(&st, 0, sizeof st);
+    assert_false(uwmp_posture_select(&ctx, &pose, NULL, v, 1.0, &out, &st));
+    assert_true(st.over_threshold > 0);
+}
+
+/* Outside the reach: no IK solution, no candidate. */
+static void test_out_of_reach(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    uwmp_pose_t pose;
+    tool_down_at(990, -990, 100, &pose);
+    const double v[3] = {0, 0, 0};
+    uwmp_posture_t out;
+    uwmp_posture_stats_t st = {0};
+    assert_false(uwmp_posture_select(&ctx, &pose, NULL, v, 1.0, &out, &st));
+    assert_int_equal(st.candidates, 0);
+}
+
+/* Both end postures are free, but the joint-space motion between them
+ * sweeps through an obstacle placed at the middle posture's elbow. */
+static void test_motion_collision(void **state)
+{
+    (void)state;
+    const double q0[7] = {-0.6, 0.6, 0, 1.0, 0, 0.5, 0};
+    const double q1[7] = {0.6, 0.6, 0, 1.0, 0, 0.5, 0};
+    const double qm[7] = {0.0, 0.6, 0, 1.0, 0, 0.5, 0};
+    uwmp_arm_default_pa10(&arm);
+    uwmp_fk_t fk;
+    uwmp_arm_fk(&arm, qm, NULL, &fk);
+    const int32_t c[3] = {(int32_t)floor(fk.point_mm[2][0] / 10), (int32_t)floor(fk.point_mm[2][1] / 10),
+                          (int32_t)floor(fk.point_mm[2][2] / 10)};
+    world(1, c[0], c[1], c[2]);
+    uwmp_posture_t a, b;
+    uwmp_posture_stats_t st = {0};
+    assert_true(uwmp_posture_evaluate(&ctx, q0, &a, &st));
+    assert_true(uwmp_posture_evaluate(&ctx, q1, &b, &st));
+    assert_false(uwmp_motion_clear(&ctx, q0, q1, &st));
+    /* Without the obstacle the same motion is clear. */
+    world(0, 0, 0, 0);
+    assert_true(uwmp_motion_clear(&ctx, q0, q1, &st));
+    /* A short motion far from the cube is clear with it too. */
+    world(1, c[0], c[1], c[2]);
+    const double q2[7] = {-0.5, 0.6, 0, 1.0, 0, 0.5, 0};
+    assert_true(uwmp_motion_clear(&ctx, q0, q2, &st));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_joint_weights),
+        cmocka_unit_test(test_g1_by_hand),
+        cmocka_unit_test(test_limit_term_by_hand),
+        cmocka_unit_test(test_g2_by_hand),
+        cmocka_unit_test(test_select_reaches_the_pose),
+        cmocka_unit_test(test_excluded_over_step),
+        cmocka_unit_test(test_excluded_by_contact),
+        cmocka_unit_test(test_excluded_by_threshold),
+        cmocka_unit_test(test_out_of_reach),
+        cmocka_unit_test(test_motion_collision),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
