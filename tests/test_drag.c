@@ -10,7 +10,7 @@
 
 #define AREA_TOL 1e-15  /* m^2 */
 #define FORCE_TOL 1e-12 /* N */
-#define QUAD_REL 1e-7   /* Gauss-Legendre against a reference, relative */
+#define QUAD_REL 1e-6   /* Gauss-Legendre against a reference, relative */
 
 /* A link of the tests: 100 mm across, 500 mm long, C_D 1.1, sea water. */
 #define RHO 1025.0

@@ -56,16 +56,18 @@
  *    GJK runs out of iterations; we count support calls and take an
  *    exhausted run as contact (conservative, flagged gjk_exhausted).
  *    Tolerance. libccd's GJK (DBL_EPSILON tests) is reliable when the
- *    capsule is at least 1e-4 box edges from touching: measured over 10^6
- *    random pairs per level, no wrong answer at |distance| >= 1e-4 edge, and
- *    misses of real contact at penetrations of 3e-5 edge and below. So
+ *    capsule is at least 1e-4 box edges from touching: measured over 5e5
+ *    random capsules per level, each set to +-level from touching, no wrong
+ *    answer at |distance| >= 1e-4 edge, and misses of real contact
+ *    (36 in 5e5) at penetrations of 3e-5 edge and below. So
  *    uwmp_capsule_contact runs GJK on the capsule inflated by
  *    tau = UWMP_COLLIDE_GJK_INFLATE * cube_mm (0.01 mm for 10 mm cubes):
  *      exact clearance <= 0        => contact (never missed),
  *      exact clearance >  2 tau    => no contact,
  *      in (0, 2 tau]               => either (the safe side).
- *    Iterations: median 12, 99.99th percentile 60, max 61 over those
- *    pairs at 1e-4 edge; 44 at tau; the budget is 128.
+ *    Iterations: median about 12, 99.99th percentile 60 (pooled over
+ *    levels 1e-2..1e-5 edge); max 61 at 1e-4 edge, 44 at tau; the budget
+ *    is 128.
  *
  * 3. uwmp_capsule_distance_mm: the exact clearance, by exact segment-to-box
  *    distances (uwmp_segment_box_distance2) over the outer cubes of the

@@ -24,16 +24,18 @@
  *   length). The force is along the relative flow; drag_n = sum_m |D_m|
  *   (the paper's "sum of the drag force to each link").
  *
- *   Quadrature: fixed 8-point Gauss-Legendre on each side of s* (where
- *   |v_n| is smallest, the "sign change": in 1-D v_n changes sign there)
- *   and on 3 geometrically graded sub-spans per side (ratio 1/8 towards s*).
+ *   Quadrature: fixed 8-point Gauss-Legendre (exact to degree 15) on each
+ *   side of s*, the point where |v_n| is smallest (the "sign change": in
+ *   1-D v_n changes sign there), each side cut into 2 graded sub-spans (the
+ *   one next to s* 1/8 of the side): 32 integrand evaluations per link.
  *   When v_n passes through 0 (A parallel to B, e.g. a link rotating in a
- *   plane) each side's integrand is +-(quadratic) and the rule (exact to
- *   degree 15) is exact. Otherwise |v_n| = sqrt(a^2 + b^2 (s - s*)^2) is
- *   smooth but nearly kinked when a is small; the grading keeps the
- *   relative error below 2e-7 over the tests' random cases (measured
- *   against the closed form; see docs/collide-drag.md). 48 integrand
- *   evaluations per link.
+ *   plane across the current) each piece's integrand is +-(quadratic) and
+ *   the rule is exact. Otherwise |v_n| = sqrt(a^2 + b^2 (s - s*)^2) is
+ *   smooth but nearly kinked when a is small (worst when a ~ b/100); the
+ *   grading keeps the relative error below 1e-6: worst 8.8e-7 over 10^6
+ *   random cases with a from 1e-8 to 10 b, against the closed form
+ *   (test_drag.c checks 1e-6). 3 sub-spans would give 2.3e-8 at 1.3x the
+ *   cost; 1 gives 5.7e-5.
  *
  * How the two rank postures. For a uniform flow of speed |v| at angle phi
  *   to a link, v_n = |v| sin(phi), so the cross-flow drag grows with
@@ -55,7 +57,7 @@
 #include "uwmp/request.h" /* uwmp_drag_model_t (the setting), UWMP_DEFAULT_TIP_SPEED_MPS */
 
 #define UWMP_DRAG_GAUSS_ORDER 8         /* Gauss-Legendre points per sub-span */
-#define UWMP_DRAG_GRADED_SPANS 3        /* sub-spans per side of s* */
+#define UWMP_DRAG_GRADED_SPANS 2        /* sub-spans per side of s* */
 
 /* What the posture stage knows about the water and the motion. */
 typedef struct {

@@ -8,7 +8,9 @@
  *
  * Cost, eq. (1), in mm, smaller is better:
  *     F = a1 f1 + a2 f2 + a3 f3
- *   f1 = distance from the cube centre to the goal point;
+ *   f1 = distance from the cube centre to the goal point (straight, or,
+ *        with a guide, the obstacle-aware estimate of guide.h; a cube the
+ *        guide cannot reach gets the straight distance + 1e6 mm);
  *   f2 = sum over every obstacle domain d of R (1 - dist_d / R)^2 for
  *        dist_d < R, else 0 (R = influence_mm; uwmp_ws_penalty_mm), which
  *        falls with distance, so minimising F keeps the tip away;
@@ -47,6 +49,7 @@
 
 #include "uwmp/clock.h"
 #include "uwmp/config.h"
+#include "uwmp/guide.h"
 #include "uwmp/request.h"
 #include "uwmp/rng.h"
 #include "uwmp/workspace.h"
@@ -71,6 +74,7 @@ typedef struct {
     double prev_w, prev_u0, prev_v0;
     double cube_mm;
     int32_t prev_local_u, prev_local_v;
+    const uwmp_guide_t *guide; /* set after init for a geodesic f1; NULL: straight line */
 } uwmp_plane_t;
 
 typedef struct {

@@ -29,6 +29,8 @@
 #include "uwmp/request.h"
 #include "uwmp/workspace.h"
 
+#define UWMP_AUTO_GUIDE_BACKTRACKS 16
+
 typedef struct {
     /* Set by uwmp_path_begin. */
     const uwmp_workspace_t *ws;
@@ -51,6 +53,9 @@ typedef struct {
     int32_t ga_runs[UWMP_MAX_PLANES];
     uwmp_plane_result_t ranked[UWMP_MAX_PLANES];
     uwmp_ga_work_t ga;
+    bool use_guide;           /* f1 from the guide below */
+    int32_t backtrack_limit;  /* max_backtracks, or fewer before an automatic guide */
+    uwmp_guide_t guide;
 
     /* Counters. */
     int32_t backtracks;       /* re-choices in an earlier plane */
@@ -83,6 +88,13 @@ uwmp_status_t uwmp_path_reject_last(uwmp_path_t *path);
  * different start posture: the backtrack and fallback budgets start over;
  * the deadline and the search counters carry on. */
 void uwmp_path_restart(uwmp_path_t *path);
+
+/* Build the geodesic guide for this path's planes and restart with it
+ * (the request's guide = auto does this after a NO_PATH; until then the
+ * path gives up after UWMP_AUTO_GUIDE_BACKTRACKS backtracks, so that the
+ * deadline is not spent on a dead end the straight f1 cannot leave). OK, or the
+ * guide's capacity fault as BAD_REQUEST. */
+uwmp_status_t uwmp_path_use_guide(uwmp_path_t *path);
 
 /* Keep only points [0, depth) (depth >= 1); the next advance re-chooses
  * point depth, from its current rank on. */

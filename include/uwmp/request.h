@@ -45,6 +45,11 @@ typedef enum {
 #define UWMP_DEFAULT_K_LIMIT 1.0        /* joint-limit term of E (posture.h) */
 #define UWMP_DEFAULT_MAX_FALLBACKS 32   /* next-best cubes tried for want of a posture, per start posture */
 
+/* f1 of eq. (1): the straight-line distance to the goal (the paper), or an
+ * obstacle-aware (geodesic) one on a coarse grid (guide.h), always or only
+ * when the straight-line planner finds no path. */
+typedef enum { UWMP_GUIDE_OFF = 0, UWMP_GUIDE_ON = 1, UWMP_GUIDE_AUTO = 2 } uwmp_guide_mode_t;
+
 /* How each plane's cube is chosen. */
 typedef enum {
     UWMP_PATH_GA = 0,   /* the paper's GA (§3) */
@@ -76,6 +81,7 @@ typedef struct {
     uwmp_path_mode_t path_mode;
     uwmp_ga_options_t ga;      /* default: every improvement on (uwmp_ga_options_tuned) */
     int32_t max_backtracks;    /* path dead ends re-chosen before NO_PATH */
+    uwmp_guide_mode_t guide;   /* default auto */
     uwmp_drag_model_t drag_model;
     double tip_speed_mps;      /* tip speed along the path (drag, segment times), > 0 */
     double evaluation_max;     /* a posture needs E below this; 0 = no threshold (§4 end) */

@@ -88,6 +88,7 @@ static void compare_planes(tally_t *t)
         uwmp_plane_result_t exact;
         uwmp_plane_init(&pl, &workspace, path.axis, path.first_plane + i * path.step, path.cube[i - 1],
                         problem.request.goal_mm, problem.request.settings.alpha, path.clearance_mm);
+        pl.guide = path.use_guide ? &path.guide : NULL; /* the same F the GA minimised */
         uwmp_plane_exact(&pl, &exact);
         if (exact.num == 0 || path.ranked[i].num == 0)
             continue;

@@ -75,7 +75,14 @@ double uwmp_plane_cost(const uwmp_plane_t *pl, int32_t u, int32_t v)
     const double c = pl->cube_mm;
     const double gu = pl->goal_u0 + u * c, gv = pl->goal_v0 + v * c;
     const double pu = pl->prev_u0 + u * c, pv = pl->prev_v0 + v * c;
-    const double f1 = sqrt(pl->goal_w * pl->goal_w + gu * gu + gv * gv);
+    double f1;
+    if (pl->guide) {
+        f1 = uwmp_guide_distance_mm(pl->guide, cube);
+        if (!(f1 < INFINITY))
+            f1 = sqrt(pl->goal_w * pl->goal_w + gu * gu + gv * gv) + 1e6;
+    } else {
+        f1 = sqrt(pl->goal_w * pl->goal_w + gu * gu + gv * gv);
+    }
     const double f3 = sqrt(pl->prev_w * pl->prev_w + pu * pu + pv * pv);
     return pl->alpha[0] * f1 + pl->alpha[1] * f2 + pl->alpha[2] * f3;
 }

@@ -197,6 +197,12 @@ uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws,
     p->alt[0] = 0;
     p->depth = 1;
     p->lowest_changed = 0;
+    p->use_guide = false;
+    p->backtrack_limit = s->guide == UWMP_GUIDE_AUTO && s->max_backtracks > UWMP_AUTO_GUIDE_BACKTRACKS
+                             ? UWMP_AUTO_GUIDE_BACKTRACKS
+                             : s->max_backtracks;
+    if (s->guide == UWMP_GUIDE_ON)
+        return uwmp_path_use_guide(p);
     return UWMP_STATUS_OK;
 }
 
@@ -214,6 +220,7 @@ static void rank_plane(uwmp_path_t *p, int32_t i)
     const int32_t plane = p->first_plane + i * p->step;
     uwmp_plane_init(&pl, p->ws, p->axis, plane, p->cube[i - 1], p->request->goal_mm, s->alpha,
                     p->clearance_mm);
+    pl.guide = p->use_guide ? &p->guide : NULL;
     uwmp_plane_result_t *res = &p->ranked[i];
     if (s->path_mode == UWMP_PATH_EXACT) {
         uwmp_plane_exact(&pl, res);
@@ -240,6 +247,7 @@ static double goal_cost(const uwmp_path_t *p, int32_t i)
     uwmp_plane_t pl;
     uwmp_plane_init(&pl, p->ws, p->axis, p->goal_cube[p->axis], p->cube[i - 1],
                     p->request->goal_mm, p->request->settings.alpha, p->clearance_mm);
+    pl.guide = p->use_guide ? &p->guide : NULL;
     return uwmp_plane_cost(&pl, p->goal_cube[pl.au] - pl.lo_u, p->goal_cube[pl.av] - pl.lo_v);
 }
 
@@ -286,7 +294,7 @@ uwmp_status_t uwmp_path_advance(uwmp_path_t *p)
 {
     if (p->status != UWMP_STATUS_OK || p->depth >= p->num_points)
         return p->status;
-    const int32_t max_backtracks = p->request->settings.max_backtracks;
+    const int32_t max_backtracks = p->backtrack_limit;
     /* Each pass either takes a candidate or steps back once, and steps
      * back are capped: the loop is bounded. */
     for (int32_t pass = 0; pass <= max_backtracks + 1; pass++) {
@@ -327,6 +335,18 @@ void uwmp_path_restart(uwmp_path_t *p)
     p->backtracks = p->fallbacks = 0; /* each attempt has the whole budget */
 }
 
+uwmp_status_t uwmp_path_use_guide(uwmp_path_t *p)
+{
+    uwmp_fault_t fault;
+    if (uwmp_guide_build(&p->guide, p->ws, p->axis, p->start_cube, p->goal_cube, p->clearance_mm,
+                         NULL, &fault) != UWMP_OK)
+        return fail(p, UWMP_STATUS_BAD_REQUEST, "guide: %s", fault.message);
+    p->use_guide = true;
+    p->backtrack_limit = p->request->settings.max_backtracks;
+    uwmp_path_restart(p);
+    return UWMP_STATUS_OK;
+}
+
 void uwmp_path_truncate(uwmp_path_t *p, int32_t depth)
 {
     if (depth < 1 || depth >= p->depth)
@@ -355,9 +375,15 @@ uwmp_status_t uwmp_path_plan(uwmp_path_t *p, const uwmp_workspace_t *ws,
 {
     uwmp_status_t st = uwmp_path_begin(p, ws, request, clock);
     /* Each advance nets one point minus the backtracks it made, and those
-     * are capped, so this many calls always suffice. */
+     * are capped, so this many calls always suffice; with guide = auto a
+     * NO_PATH is tried once more with the geodesic f1. */
     const int64_t calls = (int64_t)p->num_points + request->settings.max_backtracks + 1;
-    for (int64_t k = 0; st == UWMP_STATUS_OK && k < calls && p->depth < p->num_points; k++)
-        st = uwmp_path_advance(p);
+    for (int attempt = 0; attempt < 2 && st == UWMP_STATUS_OK; attempt++) {
+        for (int64_t k = 0; st == UWMP_STATUS_OK && k < calls && p->depth < p->num_points; k++)
+            st = uwmp_path_advance(p);
+        if (st != UWMP_STATUS_NO_PATH || p->use_guide || request->settings.guide != UWMP_GUIDE_AUTO)
+            break;
+        st = uwmp_path_use_guide(p);
+    }
     return st;
 }

@@ -414,6 +414,16 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
         st = plan_points(pl, clock);
         t->fallbacks += pl->path.fallbacks;
         t->backtracks += pl->path.backtracks;
+        if (st == UWMP_STATUS_NO_PATH && !pl->path.use_guide &&
+            pl->request.settings.guide == UWMP_GUIDE_AUTO) {
+            /* The straight-line f1 walked into a dead end: once more with
+             * the obstacle-aware one, from the same start posture. */
+            st = uwmp_path_use_guide(&pl->path);
+            if (st == UWMP_STATUS_OK)
+                st = plan_points(pl, clock);
+            t->fallbacks += pl->path.fallbacks;
+            t->backtracks += pl->path.backtracks;
+        }
         if (st != UWMP_STATUS_NO_POSTURE || a + 1 == pl->num_starts)
             break;
         st = UWMP_STATUS_OK;

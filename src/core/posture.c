@@ -125,19 +125,50 @@ double uwmp_posture_g2(const double clearance_mm[UWMP_ARM_LINKS])
     return g2;
 }
 
-/* g3 and both drag figures of a candidate whose link points are known. */
-static void drag_terms(const uwmp_posture_ctx_t *ctx, const double points[UWMP_ARM_POINTS][3],
-                       const uwmp_posture_t *prev, const double tip_velocity_mps[3],
-                       double segment_s, double *g3, double *area_m2, double *force_n)
+/* The drag figures of a posture with link points `points`: the paper's
+ * area in the flow relative to the moving tip, and the Morison force of
+ * the motion from prev (or of the current alone at the start). */
+static double paper_area(const uwmp_posture_ctx_t *ctx, const double points[UWMP_ARM_POINTS][3],
+                         const double tip_velocity_mps[3])
 {
     double flow[3];
     for (int k = 0; k < 3; k++) /* the water relative to a tip moving along the path */
         flow[k] = ctx->current_mps[k] - tip_velocity_mps[k];
-    *area_m2 = uwmp_drag_paper_area_m2(ctx->arm, points, flow, NULL);
+    return uwmp_drag_paper_area_m2(ctx->arm, points, flow, NULL);
+}
+
+static double morison_force(const uwmp_posture_ctx_t *ctx, const double points[UWMP_ARM_POINTS][3],
+                            const uwmp_posture_t *prev, double segment_s)
+{
     const double (*before)[3] = prev ? (const double (*)[3])prev->link_points_mm : points;
-    *force_n = uwmp_drag_morison_n(ctx->arm, before, points, prev ? segment_s : 1.0,
-                                   ctx->current_mps, ctx->fluid_density, NULL);
-    *g3 = ctx->settings->drag_model == UWMP_DRAG_MORISON ? *force_n : *area_m2;
+    return uwmp_drag_morison_n(ctx->arm, before, points, prev ? segment_s : 1.0, ctx->current_mps,
+                               ctx->fluid_density, NULL);
+}
+
+/* g3 of a candidate by the chosen model only (the other figure is worked
+ * out for the chosen posture alone: Morison costs ~25 times the paper's). */
+static void drag_terms(const uwmp_posture_ctx_t *ctx, const double points[UWMP_ARM_POINTS][3],
+                       const uwmp_posture_t *prev, const double tip_velocity_mps[3],
+                       double segment_s, double *g3, double *area_m2, double *force_n)
+{
+    if (ctx->settings->drag_model == UWMP_DRAG_MORISON) {
+        *g3 = *force_n = morison_force(ctx, points, prev, segment_s);
+        *area_m2 = NAN;
+    } else {
+        *g3 = *area_m2 = paper_area(ctx, points, tip_velocity_mps);
+        *force_n = NAN;
+    }
+}
+
+/* Fill in the drag figure the model did not need. */
+static void complete_drag(const uwmp_posture_ctx_t *ctx, const uwmp_posture_t *prev,
+                          const double tip_velocity_mps[3], double segment_s, uwmp_posture_t *out)
+{
+    const double (*points)[3] = (const double (*)[3])out->link_points_mm;
+    if (isnan(out->drag_area_m2))
+        out->drag_area_m2 = paper_area(ctx, points, tip_velocity_mps);
+    if (isnan(out->drag_n))
+        out->drag_n = morison_force(ctx, points, prev, segment_s);
 }
 
 static double g3_scale(const uwmp_posture_ctx_t *ctx)
@@ -356,6 +387,8 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
         }
         keep_best(out, &n, max, c, g2, e, clearance);
     }
+    for (int32_t k = 0; k < n; k++)
+        complete_drag(ctx, prev, tip_velocity_mps, segment_s, &out[k]);
     return n;
 }
 
@@ -381,5 +414,6 @@ bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_postu
     if (!score(ctx, c, &g2, &e, &clearance, stats))
         return false;
     fill_posture(c, g2, e, clearance, out);
+    complete_drag(ctx, NULL, still, 1.0, out);
     return true;
 }

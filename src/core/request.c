@@ -42,6 +42,7 @@ void uwmp_settings_default(uwmp_settings_t *s)
     s->path_mode = UWMP_PATH_GA;
     uwmp_ga_options_tuned(&s->ga);
     s->max_backtracks = UWMP_DEFAULT_MAX_BACKTRACKS;
+    s->guide = UWMP_GUIDE_AUTO;
     s->drag_model = UWMP_DRAG_PAPER;
     s->tip_speed_mps = UWMP_DEFAULT_TIP_SPEED_MPS;
     s->evaluation_max = 0.0;
@@ -118,6 +119,8 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
         (e = uwmp_check_range(fault, "evaluation_max", -1, s->evaluation_max, 0.0, 1e9)) ||
         (e = uwmp_check_range(fault, "k_limit", -1, s->k_limit, 0.0, 1e9)))
         return e;
+    if ((unsigned)s->guide > UWMP_GUIDE_AUTO)
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "guide", -1, "expected off, on or auto");
     if ((unsigned)s->drag_model > UWMP_DRAG_MORISON)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "drag_model", -1, "expected paper or morison");
     return UWMP_OK;

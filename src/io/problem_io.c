@@ -21,7 +21,7 @@ typedef enum {
     K_SEED, K_DEADLINE, K_POPULATION, K_GENERATIONS, K_CROSSOVER, K_MUTATION, K_ALPHA,
     K_FITNESS_STOP, K_THETA3, K_K, K_CLEARANCE, K_JOINT_STEP, K_SWEEP, K_PATH_MODE, K_GA_MODE,
     K_GA_ELITISM, K_GA_SEED_NEAR, K_GA_REFINE, K_GA_STALL, K_GA_RESCUE, K_MAX_BACKTRACKS,
-    K_DRAG_MODEL, K_TIP_SPEED, K_EVALUATION_MAX, K_MAX_FALLBACKS, K_K_LIMIT, K_COUNT
+    K_DRAG_MODEL, K_TIP_SPEED, K_EVALUATION_MAX, K_MAX_FALLBACKS, K_K_LIMIT, K_GUIDE, K_COUNT
 } key_id_t;
 
 typedef struct {
@@ -73,6 +73,7 @@ static const key_spec_t keys[K_COUNT] = {
     [K_EVALUATION_MAX] = {"evaluation_max", 1, NUMBERS, false, "the largest E accepted, 0 = any"},
     [K_MAX_FALLBACKS] = {"max_fallbacks", 1, INTEGERS, false, "an integer"},
     [K_K_LIMIT] = {"k_limit", 1, NUMBERS, false, "the weight of the joint-limit term"},
+    [K_GUIDE] = {"guide", 1, WORD, false, "off, on or auto"},
 };
 
 /* The words of the WORD keys, in enum order. */
@@ -80,6 +81,7 @@ static const char *const sweep_words[] = {"x", "y", "z", "auto", NULL};
 static const char *const path_mode_words[] = {"ga", "exact", NULL};
 static const char *const ga_mode_words[] = {"paper", "tuned", NULL};
 static const char *const drag_words[] = {"paper", "morison", NULL};
+static const char *const guide_words[] = {"off", "on", "auto", NULL};
 
 typedef struct {
     const char *name;
@@ -171,6 +173,7 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
         const char *const *words = k == K_SWEEP       ? sweep_words
                                  : k == K_PATH_MODE ? path_mode_words
                                  : k == K_GA_MODE   ? ga_mode_words
+                                 : k == K_GUIDE     ? guide_words
                                                     : drag_words;
         for (int w = 0; words[w]; w++)
             if (strcmp(tok[0], words[w]) == 0)
@@ -266,6 +269,7 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     case K_EVALUATION_MAX: st->evaluation_max = v[0]; break;
     case K_MAX_FALLBACKS: st->max_fallbacks = (int32_t)n[0]; break;
     case K_K_LIMIT: st->k_limit = v[0]; break;
+    case K_GUIDE: st->guide = (uwmp_guide_mode_t)word; break;
     case K_COUNT: break;
     }
     return 0;
@@ -566,5 +570,6 @@ int uwmp_problem_write(FILE *out, const uwmp_problem_t *p)
     put_numbers(out, "evaluation_max", &st->evaluation_max, 1);
     fprintf(out, "max_fallbacks %ld\n", (long)st->max_fallbacks);
     put_numbers(out, "k_limit", &st->k_limit, 1);
+    fprintf(out, "guide %s\n", guide_words[st->guide]);
     return ferror(out) ? -1 : 0;
 }
