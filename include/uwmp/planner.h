@@ -22,6 +22,7 @@
 
 #define UWMP_START_TOLERANCE_MM 1.0 /* start_joints must put the tip this near the start */
 #define UWMP_START_ALTERNATIVES 8   /* start postures tried when one leads to no posture */
+#define UWMP_START_PROBES 16        /* steps of the look-ahead that orders them */
 
 /* One point of the trajectory (waypoint_t of protocol.md). */
 typedef struct {

@@ -166,50 +166,72 @@ static void accumulate(uwmp_trajectory_t *t, const uwmp_posture_stats_t *s)
 /* ---- the start posture ---- */
 
 /* A look ahead the paper does not make: the start posture fixes the IK
- * branch and roughly theta3 for the whole path, and a posture from which
- * the goal is far in joint space (or unreachable on the same branch) tends
- * to run into a joint limit half way. So the start alternatives are tried
- * in order of E plus k1 times the mean joint step that reaching the goal's
- * nearest same-branch posture would take, relative to max_joint_step_rad. */
-static void order_starts_by_goal(uwmp_planner_t *pl, uwmp_posture_stats_t *stats)
+ * branch and roughly theta3 for the whole path, and on some branches the
+ * path runs into a joint limit half way (the arm would have to swing
+ * round, a step far beyond max_joint_step_rad). So each start alternative
+ * is followed along the straight start-goal line in UWMP_START_PROBES
+ * steps, each taking the IK solution nearest the last (theta3 samples
+ * pruned as in the posture search); the alternatives that get furthest
+ * before a step exceeds the allowance (max_joint_step_rad times the path
+ * points per probe step) are tried first, ties in order of E. Obstacles
+ * are ignored here: this only orders the attempts. */
+static int32_t probe_reach(uwmp_planner_t *pl, const uwmp_posture_t *start, uwmp_posture_stats_t *stats)
 {
     const uwmp_settings_t *s = &pl->request.settings;
     const uwmp_arm_t *arm = &pl->arm;
-    uwmp_pose_t goal_w, goal_b;
-    point_pose(pl, pl->path.num_points - 1, &goal_w);
-    uwmp_pose_mul(&pl->posture.w_in_base, &goal_w, &goal_b);
-    double key[UWMP_START_ALTERNATIVES];
-    const double steps = pl->path.num_points > 1 ? (double)(pl->path.num_points - 1) : 1.0;
-    for (int32_t a = 0; a < pl->num_starts; a++) {
-        double nearest = INFINITY;
-        const int r = arm->redundant_joint;
+    const int r = arm->redundant_joint;
+    const int32_t n = pl->path.num_points > 1 ? pl->path.num_points - 1 : 1;
+    const double allowance = s->max_joint_step_rad * n / UWMP_START_PROBES;
+    const double reach = pl->posture.weight[r] > 0.0 ? allowance / sqrt(pl->posture.weight[r]) : INFINITY;
+    double q[UWMP_MAX_JOINTS];
+    memcpy(q, start->joints_rad, sizeof q);
+    for (int32_t step = 1; step <= UWMP_START_PROBES; step++) {
+        const double f = (double)step / UWMP_START_PROBES;
+        uwmp_pose_t w, b;
+        tool_rotation(&pl->request, f, w.r);
+        for (int k = 0; k < 3; k++)
+            w.t_mm[k] = pl->request.start_mm[k] + f * (pl->request.goal_mm[k] - pl->request.start_mm[k]);
+        uwmp_pose_mul(&pl->posture.w_in_base, &w, &b);
+        double best = INFINITY, best_q[UWMP_MAX_JOINTS];
         for (int32_t k = 0; k < s->theta3_samples; k++) {
             const double theta3 = arm->lower_rad[r] + (k + 0.5) * (arm->upper_rad[r] - arm->lower_rad[r]) / s->theta3_samples;
+            if (fabs(theta3 - q[r]) > reach)
+                continue;
             uwmp_ik_result_t ik;
             stats->ik_calls++;
-            if (uwmp_ik_solve(arm, &goal_b, theta3, pl->starts[a].joints_rad, &ik) != UWMP_OK)
+            if (uwmp_ik_solve(arm, &b, theta3, q, &ik) != UWMP_OK)
                 continue;
-            for (int i = 0; i < ik.count; i++)
-                if (ik.solution[i].branch == pl->starts[a].branch)
-                    nearest = fmin(nearest, uwmp_posture_g1(&pl->posture, ik.solution[i].joints_rad,
-                                                            pl->starts[a].joints_rad));
+            for (int i = 0; i < ik.count; i++) {
+                const double g1 = uwmp_posture_g1(&pl->posture, ik.solution[i].joints_rad, q);
+                if (g1 < best) {
+                    best = g1;
+                    memcpy(best_q, ik.solution[i].joints_rad, sizeof best_q);
+                }
+            }
         }
-        key[a] = pl->starts[a].evaluation + s->k[0] * nearest / (s->max_joint_step_rad * steps);
+        if (!(best <= allowance))
+            return step - 1;
+        memcpy(q, best_q, sizeof q);
     }
-    for (int32_t i = 1; i < pl->num_starts; i++) /* insertion sort, stable */
-        for (int32_t j = i; j > 0 && key[j - 1] > key[j]; j--) {
-            const double kt = key[j];
-            key[j] = key[j - 1];
-            key[j - 1] = kt;
+    return UWMP_START_PROBES;
+}
+
+static void order_starts(uwmp_planner_t *pl, uwmp_posture_stats_t *stats)
+{
+    int32_t reach[UWMP_START_ALTERNATIVES];
+    for (int32_t a = 0; a < pl->num_starts; a++)
+        reach[a] = probe_reach(pl, &pl->starts[a], stats);
+    for (int32_t i = 1; i < pl->num_starts; i++) /* insertion sort, stable: E order within a reach */
+        for (int32_t j = i; j > 0 && reach[j - 1] < reach[j]; j--) {
+            const int32_t rt = reach[j];
+            reach[j] = reach[j - 1];
+            reach[j - 1] = rt;
             const uwmp_posture_t pt = pl->starts[j];
             pl->starts[j] = pl->starts[j - 1];
             pl->starts[j - 1] = pt;
         }
 }
 
-/* The start postures to try: the given start_joints, or the best few
- * chosen by the same evaluation with g1 = 0, their drag taken in the
- * motion to come (the tip's speed, heading for the goal). */
 static uwmp_status_t start_postures(uwmp_planner_t *pl)
 {
     const uwmp_request_t *r = &pl->request;
@@ -241,7 +263,7 @@ static uwmp_status_t start_postures(uwmp_planner_t *pl)
         point_pose(pl, 0, &pose);
         pl->num_starts = uwmp_posture_rank(&pl->posture, &pose, NULL, v, 1.0, pl->starts,
                                            UWMP_START_ALTERNATIVES, &stats);
-        order_starts_by_goal(pl, &stats);
+        order_starts(pl, &stats);
         if (pl->num_starts == 0)
             st = stats.candidates == 0
                      ? finish(pl, UWMP_STATUS_UNREACHABLE, "the start pose is outside the arm's reach or joint limits")
@@ -256,9 +278,15 @@ static uwmp_status_t start_postures(uwmp_planner_t *pl)
 /* ---- Fig. 10 ---- */
 
 /* Postures for points [from, depth): false (with the point) when one has none. */
-static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwmp_posture_stats_t *why)
+static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwmp_posture_stats_t *why,
+                          const uwmp_clock_t *clock, bool *late)
 {
     for (int32_t i = from < 1 ? 1 : from; i < pl->path.depth; i++) {
+        if (clock && uwmp_clock_now(clock) >= pl->path.deadline_ns) {
+            *late = true;
+            *failed = i;
+            return false;
+        }
         uwmp_pose_t pose;
         double v[3];
         uwmp_posture_stats_t stats = {0};
@@ -303,8 +331,12 @@ static uwmp_status_t plan_points(uwmp_planner_t *pl, const uwmp_clock_t *clock)
                 return no_posture(pl, failed, &why);
             return finish(pl, st, "%s", p->message);
         }
-        if (postures_from(pl, p->lowest_changed, &failed, &why))
+        bool late = false;
+        if (postures_from(pl, p->lowest_changed, &failed, &why, clock, &late))
             continue;
+        if (late)
+            return finish(pl, UWMP_STATUS_DEADLINE, "deadline reached with %d of %d postures",
+                          failed, p->num_points);
         /* Every candidate needed a larger joint step than allowed: the arm
          * has run into a joint limit or a singularity on this branch, and a
          * neighbouring cube needs the same jump. Give up on this start
@@ -406,6 +438,10 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
         finish(pl, st, "%s", pl->path.message);
     /* Fig. 10 from each start posture in turn, until one leads through. */
     for (int32_t a = 0; st == UWMP_STATUS_OK && a < pl->num_starts; a++) {
+        if (clock && uwmp_clock_now(clock) >= pl->path.deadline_ns) {
+            st = finish(pl, UWMP_STATUS_DEADLINE, "deadline reached after %d start postures", a);
+            break;
+        }
         if (a > 0) {
             t->start_retries++;
             uwmp_path_restart(&pl->path);

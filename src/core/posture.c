@@ -332,7 +332,7 @@ static bool score(uwmp_posture_ctx_t *ctx, const uwmp_posture_candidate_t *c, do
     }
     *g2 = uwmp_posture_g2(cl);
     *evaluation = c->bound + ctx->settings->k[1] * *g2 / UWMP_LINK_INFLUENCE_MM;
-    *clearance_mm = cl[0];
+    *clearance_mm = fmin(cl[0], ctx->ws->options.range_mm); /* "at least" beyond the range */
     for (int m = 1; m < UWMP_ARM_LINKS; m++)
         *clearance_mm = fmin(*clearance_mm, cl[m]);
     return true;
