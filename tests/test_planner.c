@@ -100,8 +100,14 @@ static void check_trajectory(const uwmp_trajectory_t *t)
         const double c = arm_clearance(w->joints_rad);
         if (c <= 0.0)
             fail_msg("waypoint %d touches an obstacle (%.3f mm)", i, c);
-        if (w->clearance_mm < 99.0)
+        /* Reported: exact within two cubes, else a lower bound at most
+         * (sqrt 3 + 1/2) cubes below min(exact, R of g2). */
+        assert_true(w->clearance_mm <= c + 1e-6);
+        if (w->clearance_mm < 2 * planner.ws.cube_mm)
             assert_double_equal(w->clearance_mm, c, 1e-3);
+        else
+            assert_true(w->clearance_mm >= fmin(c, UWMP_LINK_INFLUENCE_MM) -
+                                               (sqrt(3.0) + 0.5) * planner.ws.cube_mm - 1e-6);
         if (i == 0)
             continue;
         /* The motion from the previous posture: 50 interpolated postures. */

@@ -32,7 +32,7 @@ typedef struct {
     double joints_rad[UWMP_MAX_JOINTS];
     uint32_t branch;       /* IK branch tag (ik.h) */
     double link_points_mm[UWMP_ARM_POINTS][3];
-    double clearance_mm;   /* smallest link-surface clearance (exact below UWMP_LINK_INFLUENCE_MM) */
+    double clearance_mm;   /* smallest link-surface clearance (posture.h: exact near contact) */
     double drag_area_m2;   /* the paper's g3 */
     double drag_n;         /* cross-flow drag of the motion into this posture */
     double evaluation;     /* E, eq. (3) */

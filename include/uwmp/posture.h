@@ -16,7 +16,8 @@
  *        g1' = g1 / max_joint_step_rad.
  *   g2 (eq. 5) = sum over the four links m of R (1 - c_m / R)^2 for
  *        c_m < R, else 0, mm, where c_m is the clearance of link m's capsule
- *        surface from the nearest obstacle cube and R = UWMP_LINK_INFLUENCE_MM.
+ *        surface from the nearest obstacle cube (collide.h: exact below two
+ *        cubes, above that its O(1) lower bound) and R = UWMP_LINK_INFLUENCE_MM.
  *        Like f2 it falls with distance, so minimising E prefers clearance
  *        (the paper's "sum of distances" would be maximised).
  *        g2' = g2 / R: one link touching weighs 1, as much as the largest
@@ -60,6 +61,7 @@
 
 #define UWMP_LINK_INFLUENCE_MM 100.0 /* R of g2 */
 #define UWMP_LIMIT_MARGIN_RAD 0.25   /* mu of the joint-limit term */
+#define UWMP_EXACT_BELOW_CUBES 2.0   /* link clearances are exact below this many cubes */
 #define UWMP_MOTION_STEP_MM 1.0      /* finest capsule growth of the motion check */
 #define UWMP_MOTION_MAX_DEPTH 24     /* static bound on the halvings */
 #define UWMP_MOTION_MAX_CHECKS 4096  /* and on the postures checked per motion */
@@ -70,7 +72,9 @@ typedef struct {
     uint32_t branch;
     double g1_rad, g2_mm, g3;      /* raw terms; g3 in m^2 (paper) or N (morison) */
     double evaluation;             /* E, eq. (3) */
-    double clearance_mm;           /* smallest link-surface clearance (exact below R) */
+    double clearance_mm;           /* smallest link-surface clearance: exact below
+                                      UWMP_EXACT_BELOW_CUBES cubes, else a lower bound at most
+                                      (sqrt 3 + 1/2) cubes low, capped at the field range */
     double drag_area_m2;           /* the paper's g3 for this posture */
     double drag_n;                 /* the cross-flow drag force of this motion */
     double link_points_mm[UWMP_ARM_POINTS][3]; /* base, shoulder, elbow, wrist, tip; W */

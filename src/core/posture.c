@@ -176,20 +176,40 @@ static double g3_scale(const uwmp_posture_ctx_t *ctx)
     return ctx->settings->drag_model == UWMP_DRAG_MORISON ? ctx->drag_ref_n : ctx->drag_area_sum_m2;
 }
 
+/* Clearance of one capsule; false on contact. The O(1) bound answers,
+ * accurate up to accuracy_mm; below exact_mm it is confirmed and made
+ * exact (libccd GJK, then the exact distance). */
+static bool capsule_clearance(const uwmp_posture_ctx_t *ctx, const uwmp_capsule_t *cap,
+                              double accuracy_mm, double exact_mm, double *clearance_mm)
+{
+    uwmp_clearance_bound_t bound;
+    uwmp_capsule_clearance_bound(ctx->ws, cap, 0.0, accuracy_mm, &bound);
+    if (bound.known_below)
+        return false; /* proven below 0 */
+    if (bound.lower_mm >= exact_mm) {
+        *clearance_mm = bound.lower_mm;
+        return true;
+    }
+    uwmp_link_check_t check;
+    if (uwmp_capsule_check(ctx->ws, cap, exact_mm, &check))
+        return false;
+    *clearance_mm = check.clearance_mm;
+    return true;
+}
+
 /* Clearances of the four links, capsules grown by grow_mm; false on contact. */
 static bool link_clearances(const uwmp_posture_ctx_t *ctx, const uwmp_fk_t *fk, double grow_mm,
-                            double margin_mm, double clearance_mm[UWMP_ARM_LINKS],
+                            double accuracy_mm, double clearance_mm[UWMP_ARM_LINKS],
                             uwmp_posture_stats_t *stats)
 {
+    const double exact_mm = accuracy_mm > 0.0 ? UWMP_EXACT_BELOW_CUBES * ctx->ws->cube_mm : 0.0;
     for (int m = 0; m < UWMP_ARM_LINKS; m++) {
         uwmp_capsule_t cap;
-        uwmp_link_check_t check;
         uwmp_link_capsule(ctx->arm, fk, m, &cap);
         cap.radius_mm += grow_mm;
         stats->collision_checks++;
-        if (uwmp_capsule_check(ctx->ws, &cap, margin_mm, &check))
+        if (!capsule_clearance(ctx, &cap, accuracy_mm, exact_mm, &clearance_mm[m]))
             return false;
-        clearance_mm[m] = check.clearance_mm;
     }
     return true;
 }
@@ -326,6 +346,10 @@ static bool score(uwmp_posture_ctx_t *ctx, const uwmp_posture_candidate_t *c, do
     uwmp_fk_t fk;
     memcpy(fk.point_mm, c->points_mm, sizeof fk.point_mm);
     double cl[UWMP_ARM_LINKS];
+    /* Exact distances only near contact: above two cubes the bound serves
+     * g2 (accurate up to R: never above the truth, at most (sqrt 3 + 1/2)
+     * cubes below it), since an exact scan of a large domain's outer cubes
+     * would cost more than the whole search. */
     if (!link_clearances(ctx, &fk, 0.0, UWMP_LINK_INFLUENCE_MM, cl, stats)) {
         stats->contact++;
         return false;
