@@ -185,10 +185,16 @@ typedef struct {
 double uwmp_capsule_distance_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
                                 uwmp_link_distance_t *out);
 
+/* The same, exact only below limit_mm: only the cubes within limit_mm of
+ * the capsule are looked at; when there are none, limit_mm is returned
+ * (the clearance is at least that). */
+double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
+                                       double limit_mm, uwmp_link_distance_t *out);
+
 /* ---- the chain for the posture search ---- */
 
 typedef struct {
-    double clearance_mm;  /* exact when exact, else the bound's lower_mm (>= margin) */
+    double clearance_mm;  /* exact when exact (below margin), else a lower bound >= margin */
     bool exact;
     bool contact;         /* Fig. 9 (iii): exclude the posture */
     uwmp_fig9_t pattern;  /* NONE when the bound alone cleared the link */

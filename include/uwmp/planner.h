@@ -23,6 +23,8 @@
 #define UWMP_START_TOLERANCE_MM 1.0 /* start_joints must put the tip this near the start */
 #define UWMP_START_ALTERNATIVES 8   /* start postures tried when one leads to no posture */
 #define UWMP_START_PROBES 16        /* steps of the look-ahead that orders them */
+#define UWMP_START_POOL 64          /* ranked start postures they are picked from */
+#define UWMP_START_PER_THETA3 2     /* at most this many alternatives share a theta3 value */
 
 /* One point of the trajectory (waypoint_t of protocol.md). */
 typedef struct {
@@ -64,6 +66,7 @@ typedef struct {
     uwmp_posture_ctx_t posture;
     uwmp_posture_t postures[UWMP_MAX_PLANES];
     uwmp_posture_t starts[UWMP_START_ALTERNATIVES];
+    uwmp_posture_t start_pool[UWMP_START_POOL];
     int32_t num_starts;
     uwmp_trajectory_t traj;
 } uwmp_planner_t;

@@ -547,6 +547,80 @@ double uwmp_capsule_distance_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t
     return out->clearance_mm;
 }
 
+/* The exact distance when it is below limit_mm, looking only at the cubes
+ * within limit_mm of the capsule (window cells or outer cubes, whichever
+ * list is shorter, as for contact); otherwise clearance_mm >= limit_mm is
+ * all that is known and limit_mm is returned. Cost grows with the window,
+ * not with the size of the domains. */
+double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
+                                       double limit_mm, uwmp_link_distance_t *out)
+{
+    memset(out, 0, sizeof *out);
+    out->clearance_mm = limit_mm;
+    out->segment_mm = limit_mm + cap->radius_mm;
+    out->domain = -1;
+    int32_t q[3];
+    if (point_in_obstacle(ws, cap->p0_mm, q)) {
+        memcpy(out->cube, q, sizeof out->cube);
+        out->domain = uwmp_ws_domain_of(ws, q);
+        out->segment_mm = 0.0;
+        out->pattern = UWMP_FIG9_CONTACT;
+        return out->clearance_mm = -cap->radius_mm;
+    }
+    uwmp_capsule_t grown = *cap;
+    grown.radius_mm += limit_mm;
+    double d[3];
+    sub3(cap->p1_mm, cap->p0_mm, d);
+    const double reach = limit_mm + cap->radius_mm;
+    const double half_diagonal = 0.5 * sqrt(3.0) * ws->cube_mm;
+    double best2 = reach * reach;
+    bool found = false;
+    for (int32_t dn = 0; dn < ws->num_domains; dn++) {
+        const uwmp_domain_t *dom = &ws->domains[dn];
+        int32_t lo[3], hi[3];
+        if (!capsule_cube_range(ws, &grown, dom->lo, dom->hi, lo, hi))
+            continue;
+        const int64_t volume = (int64_t)(hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (int64_t)(hi[2] - lo[2] + 1);
+        const bool by_window = volume <= dom->num_surface;
+        const int64_t count = by_window ? volume : dom->num_surface;
+        for (int64_t k = 0; k < count; k++) {
+            if (by_window) {
+                const int32_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1;
+                q[0] = lo[0] + (int32_t)(k % nx);
+                q[1] = lo[1] + (int32_t)((k / nx) % ny);
+                q[2] = lo[2] + (int32_t)(k / ((int64_t)nx * ny));
+                if (uwmp_ws_domain_of(ws, q) != dn)
+                    continue;
+            } else {
+                uwmp_ws_field_cube(ws, ws->surface[dom->first_surface + k], q);
+                if (!in_range(q, lo, hi))
+                    continue;
+            }
+            /* The box is at least (centre distance - half diagonal) away. */
+            double centre[3], blo[3], bhi[3];
+            uwmp_ws_cube_centre_mm(ws, q, centre);
+            const double dc = sqrt(point_segment_distance2(centre, cap->p0_mm, d)) - half_diagonal;
+            if (dc > 0.0 && dc * dc >= best2)
+                continue;
+            cube_box_mm(ws, q, blo, bhi);
+            const double d2 = uwmp_segment_box_distance2(cap->p0_mm, d, blo, bhi);
+            out->cubes_tested++;
+            if (d2 < best2) {
+                best2 = d2;
+                found = true;
+                memcpy(out->cube, q, sizeof out->cube);
+                out->domain = dn;
+            }
+        }
+    }
+    if (!found)
+        return out->clearance_mm;
+    out->segment_mm = sqrt(best2);
+    out->clearance_mm = out->segment_mm - cap->radius_mm;
+    out->pattern = out->clearance_mm <= 0.0 ? UWMP_FIG9_CONTACT : pattern_of(ws, cap, out->cube, best2);
+    return out->clearance_mm;
+}
+
 /* ---- the chain ---- */
 
 bool uwmp_capsule_check(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double margin_mm,
@@ -565,8 +639,8 @@ bool uwmp_capsule_check(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, d
         out->pattern = UWMP_FIG9_CONTACT;
         return out->contact = true;
     }
-    out->clearance_mm = uwmp_capsule_distance_mm(ws, cap, &out->distance);
-    out->exact = true;
+    out->clearance_mm = uwmp_capsule_distance_within_mm(ws, cap, margin_mm, &out->distance);
+    out->exact = out->clearance_mm < margin_mm;
     out->pattern = out->distance.pattern;
     out->contact = out->clearance_mm <= 0.0;
     return out->contact;

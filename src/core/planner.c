@@ -216,6 +216,23 @@ static int32_t probe_reach(uwmp_planner_t *pl, const uwmp_posture_t *start, uwmp
     return UWMP_START_PROBES;
 }
 
+/* The alternatives, in order of E, at most UWMP_START_PER_THETA3 for any
+ * theta3 value: the IK branches of one theta3 give the same arm shape
+ * (and the same E), and a shape that meets a singularity or a joint limit
+ * on the way meets it on every branch. */
+static void pick_starts(uwmp_planner_t *pl, int32_t pool)
+{
+    const int r = pl->arm.redundant_joint;
+    pl->num_starts = 0;
+    for (int32_t i = 0; i < pool && pl->num_starts < UWMP_START_ALTERNATIVES; i++) {
+        int32_t same = 0;
+        for (int32_t k = 0; k < pl->num_starts; k++)
+            same += fabs(pl->starts[k].joints_rad[r] - pl->start_pool[i].joints_rad[r]) < 1e-9;
+        if (same < UWMP_START_PER_THETA3)
+            pl->starts[pl->num_starts++] = pl->start_pool[i];
+    }
+}
+
 static void order_starts(uwmp_planner_t *pl, uwmp_posture_stats_t *stats)
 {
     int32_t reach[UWMP_START_ALTERNATIVES];
@@ -261,8 +278,9 @@ static uwmp_status_t start_postures(uwmp_planner_t *pl)
         double v[3], dt_s;
         uwmp_drag_tip_motion(r->start_mm, r->goal_mm, r->settings.tip_speed_mps, v, &dt_s);
         point_pose(pl, 0, &pose);
-        pl->num_starts = uwmp_posture_rank(&pl->posture, &pose, NULL, v, 1.0, pl->starts,
-                                           UWMP_START_ALTERNATIVES, &stats);
+        const int32_t pool = uwmp_posture_rank(&pl->posture, &pose, NULL, v, 1.0, pl->start_pool,
+                                               UWMP_START_POOL, &stats);
+        pick_starts(pl, pool);
         order_starts(pl, &stats);
         if (pl->num_starts == 0)
             st = stats.candidates == 0
