@@ -2,6 +2,15 @@
  * and for each new point the posture (posture.h); when a point has no
  * posture, its plane's next-best cube is tried and the path re-joined.
  *
+ * Postures (beyond the paper's greedy choice, posture_beam > 1): a beam
+ * search keeps, at every point, the posture_beam best posture chains
+ * (distinct theta3 and branch), each extended by the best postures that
+ * follow it; the start alternatives all enter the beam at point 0. A chain
+ * that runs into a joint limit or a singularity is then replaced by
+ * another instead of stopping the plan; the plan takes the chain of least
+ * total E. posture_beam = 1 is the paper's greedy choice, with the start
+ * alternatives tried one after the other.
+ *
  * One caller-owned struct holds everything (the daemon keeps one static
  * instance): the arm model, the workspace of the current scene, the path
  * and posture state, and the trajectory buffer. Nothing allocates; both
@@ -64,7 +73,15 @@ typedef struct {
     uwmp_request_t request;  /* the request being planned (a copy) */
     uwmp_path_t path;
     uwmp_posture_ctx_t posture;
-    uwmp_posture_t postures[UWMP_MAX_PLANES];
+    uwmp_posture_t postures[UWMP_MAX_PLANES]; /* the chosen chain, once complete */
+    /* The beam: per point, up to posture_beam postures (the starts at point
+     * 0), each with the total E of its chain and its parent at the point
+     * before. */
+    uwmp_posture_t beam[UWMP_MAX_PLANES][UWMP_MAX_POSTURE_BEAM];
+    int32_t beam_parent[UWMP_MAX_PLANES][UWMP_MAX_POSTURE_BEAM];
+    double beam_total[UWMP_MAX_PLANES][UWMP_MAX_POSTURE_BEAM];
+    int32_t beam_count[UWMP_MAX_PLANES];
+    uwmp_posture_t ranked[UWMP_MAX_POSTURE_BEAM]; /* scratch of one expansion */
     uwmp_posture_t starts[UWMP_START_ALTERNATIVES];
     uwmp_posture_t start_pool[UWMP_START_POOL];
     int32_t num_starts;

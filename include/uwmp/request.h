@@ -43,6 +43,8 @@ typedef enum {
 
 #define UWMP_DEFAULT_TIP_SPEED_MPS 0.05 /* the tip's constant speed along the path */
 #define UWMP_DEFAULT_K_LIMIT 1.0        /* joint-limit term of E (posture.h) */
+#define UWMP_DEFAULT_POSTURE_BEAM 1      /* posture chains kept per point (planner.h); 1 = greedy */
+#define UWMP_MAX_POSTURE_BEAM 8
 #define UWMP_DEFAULT_MAX_FALLBACKS 32   /* next-best cubes tried for want of a posture, per start posture */
 
 /* f1 of eq. (1): the straight-line distance to the goal (the paper), or an
@@ -87,6 +89,7 @@ typedef struct {
     double evaluation_max;     /* a posture needs E below this; 0 = no threshold (§4 end) */
     int32_t max_fallbacks;     /* cubes rejected for want of a posture before NO_POSTURE */
     double k_limit;            /* weight of the joint-limit term beyond eq. (3); 0 = the paper's E */
+    int32_t posture_beam;      /* posture chains kept per point; 1 = the paper's greedy choice */
 } uwmp_settings_t;
 
 /* The two presets of the GA options. */

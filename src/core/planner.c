@@ -295,6 +295,76 @@ static uwmp_status_t start_postures(uwmp_planner_t *pl)
 
 /* ---- Fig. 10 ---- */
 
+/* Same theta3 and branch: one arm shape, kept once in the beam. */
+static bool same_state(const uwmp_planner_t *pl, const uwmp_posture_t *a, const uwmp_posture_t *b)
+{
+    const int r = pl->arm.redundant_joint;
+    return a->branch == b->branch && fabs(a->joints_rad[r] - b->joints_rad[r]) < 1e-9;
+}
+
+/* Offer chain (parent, posture, total) to the beam of point i. */
+static void beam_offer(uwmp_planner_t *pl, int32_t i, int32_t width, int32_t parent,
+                       const uwmp_posture_t *q, double total)
+{
+    int32_t *n = &pl->beam_count[i];
+    for (int32_t k = 0; k < *n; k++)
+        if (same_state(pl, &pl->beam[i][k], q)) {
+            if (total < pl->beam_total[i][k]) {
+                pl->beam[i][k] = *q;
+                pl->beam_total[i][k] = total;
+                pl->beam_parent[i][k] = parent;
+            }
+            return;
+        }
+    int32_t at = *n;
+    if (*n == width) { /* replace the worst, if this is better */
+        at = 0;
+        for (int32_t k = 1; k < *n; k++)
+            if (pl->beam_total[i][k] > pl->beam_total[i][at])
+                at = k;
+        if (total >= pl->beam_total[i][at])
+            return;
+    } else {
+        (*n)++;
+    }
+    pl->beam[i][at] = *q;
+    pl->beam_total[i][at] = total;
+    pl->beam_parent[i][at] = parent;
+}
+
+/* The beam of point i from the beam of point i - 1; false when empty. */
+static bool beam_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
+{
+    const int32_t width = pl->request.settings.posture_beam;
+    uwmp_pose_t pose;
+    double v[3];
+    point_pose(pl, i, &pose);
+    const double dt = tip_motion(pl, i, v);
+    pl->beam_count[i] = 0;
+    for (int32_t b = 0; b < pl->beam_count[i - 1]; b++) {
+        const int32_t n = uwmp_posture_rank(&pl->posture, &pose, &pl->beam[i - 1][b], v, dt,
+                                            pl->ranked, width, stats);
+        for (int32_t k = 0; k < n; k++)
+            beam_offer(pl, i, width, b, &pl->ranked[k],
+                       pl->beam_total[i - 1][b] + pl->ranked[k].evaluation);
+    }
+    return pl->beam_count[i] > 0;
+}
+
+/* The chain of least total E through the beams, into postures[]. */
+static void take_best_chain(uwmp_planner_t *pl)
+{
+    const int32_t last = pl->path.depth - 1;
+    int32_t b = 0;
+    for (int32_t k = 1; k < pl->beam_count[last]; k++)
+        if (pl->beam_total[last][k] < pl->beam_total[last][b])
+            b = k;
+    for (int32_t i = last; i >= 0; i--) {
+        pl->postures[i] = pl->beam[i][b];
+        b = i > 0 ? pl->beam_parent[i][b] : 0;
+    }
+}
+
 /* Postures for points [from, depth): false (with the point) when one has none. */
 static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwmp_posture_stats_t *why,
                           const uwmp_clock_t *clock, bool *late)
@@ -305,13 +375,8 @@ static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwm
             *failed = i;
             return false;
         }
-        uwmp_pose_t pose;
-        double v[3];
         uwmp_posture_stats_t stats = {0};
-        point_pose(pl, i, &pose);
-        const double dt = tip_motion(pl, i, v);
-        const bool ok = uwmp_posture_select(&pl->posture, &pose, &pl->postures[i - 1], v, dt,
-                                            &pl->postures[i], &stats);
+        const bool ok = beam_step(pl, i, &stats);
         accumulate(&pl->traj, &stats);
         if (!ok) {
             *failed = i;
@@ -454,7 +519,9 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
         st = start_postures(pl);
     else
         finish(pl, st, "%s", pl->path.message);
-    /* Fig. 10 from each start posture in turn, until one leads through. */
+    /* Fig. 10 from each start posture in turn, until one leads through;
+     * with a beam, from all of them at once. */
+    const bool beam = pl->request.settings.posture_beam > 1;
     for (int32_t a = 0; st == UWMP_STATUS_OK && a < pl->num_starts; a++) {
         if (clock && uwmp_clock_now(clock) >= pl->path.deadline_ns) {
             st = finish(pl, UWMP_STATUS_DEADLINE, "deadline reached after %d start postures", a);
@@ -464,7 +531,13 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
             t->start_retries++;
             uwmp_path_restart(&pl->path);
         }
-        pl->postures[0] = pl->starts[a];
+        const int32_t first = beam ? 0 : a, count = beam ? pl->num_starts : 1;
+        pl->beam_count[0] = count;
+        for (int32_t k = 0; k < count; k++) {
+            pl->beam[0][k] = pl->starts[first + k];
+            pl->beam_total[0][k] = pl->starts[first + k].evaluation;
+            pl->beam_parent[0][k] = 0;
+        }
         st = plan_points(pl, clock);
         t->fallbacks += pl->path.fallbacks;
         t->backtracks += pl->path.backtracks;
@@ -478,7 +551,7 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
             t->fallbacks += pl->path.fallbacks;
             t->backtracks += pl->path.backtracks;
         }
-        if (st != UWMP_STATUS_NO_POSTURE || a + 1 == pl->num_starts)
+        if (st != UWMP_STATUS_NO_POSTURE || a + 1 == pl->num_starts || beam)
             break;
         st = UWMP_STATUS_OK;
     }
@@ -487,6 +560,7 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
     t->generations_total = pl->path.generations_total;
     t->planes_cut = pl->path.planes_cut;
     if (st == UWMP_STATUS_OK) {
+        take_best_chain(pl);
         write_trajectory(pl);
         t->message[0] = '\0';
     }

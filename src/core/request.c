@@ -48,6 +48,7 @@ void uwmp_settings_default(uwmp_settings_t *s)
     s->evaluation_max = 0.0;
     s->max_fallbacks = UWMP_DEFAULT_MAX_FALLBACKS;
     s->k_limit = UWMP_DEFAULT_K_LIMIT;
+    s->posture_beam = UWMP_DEFAULT_POSTURE_BEAM;
 }
 
 void uwmp_request_default(uwmp_request_t *r)
@@ -117,7 +118,9 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
         (e = check_count(fault, "max_fallbacks", s->max_fallbacks, 0, UWMP_MAX_BACKTRACKS_LIMIT, NULL)) ||
         (e = uwmp_check_range(fault, "tip_speed_mps", -1, s->tip_speed_mps, 1e-4, 10.0)) ||
         (e = uwmp_check_range(fault, "evaluation_max", -1, s->evaluation_max, 0.0, 1e9)) ||
-        (e = uwmp_check_range(fault, "k_limit", -1, s->k_limit, 0.0, 1e9)))
+        (e = uwmp_check_range(fault, "k_limit", -1, s->k_limit, 0.0, 1e9)) ||
+        (e = check_count(fault, "posture_beam", s->posture_beam, 1, UWMP_MAX_POSTURE_BEAM,
+                         "(UWMP_MAX_POSTURE_BEAM)")))
         return e;
     if ((unsigned)s->guide > UWMP_GUIDE_AUTO)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "guide", -1, "expected off, on or auto");
