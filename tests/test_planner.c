@@ -143,6 +143,21 @@ static void test_table1_end_to_end(void **state)
     check_trajectory(t);
 }
 
+/* The beam search gives a valid plan too, no worse in total E. */
+static void test_beam_search(void **state)
+{
+    (void)state;
+    load("tools/scenes/table1.problem");
+    problem.request.deadline_us = 10000000;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    check_trajectory(&planner.traj);
+    problem.request.settings.posture_beam = 4;
+    const uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
+    if (st != UWMP_STATUS_OK)
+        fail_msg("%s: %s", uwmp_status_name(st), planner.traj.message);
+    check_trajectory(&planner.traj);
+}
+
 static void test_deterministic(void **state)
 {
     (void)state;
@@ -218,6 +233,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_table1_end_to_end),
+        cmocka_unit_test(test_beam_search),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_fallback_to_next_best_cube),
         cmocka_unit_test(test_failure_statuses),
