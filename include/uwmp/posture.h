@@ -54,6 +54,7 @@
 #include <stdint.h>
 
 #include "uwmp/arm.h"
+#include "uwmp/clock.h"
 #include "uwmp/ik.h"
 #include "uwmp/request.h"
 #include "uwmp/scene.h"
@@ -112,6 +113,9 @@ typedef struct {
     double extent_mm[UWMP_MAX_JOINTS]; /* R_j: farthest any arm point lies from joint j's axis */
     double drag_area_sum_m2;  /* sum a_m: the scale of the paper's g3 */
     double drag_ref_n;        /* the scale of the Morison g3 */
+    const uwmp_clock_t *clock; /* the search stops at deadline_ns (clock NULL: never) */
+    int64_t deadline_ns;
+    bool late;                 /* the last search was stopped by the deadline */
     int32_t num_candidates;
     uwmp_posture_candidate_t candidate[UWMP_POSTURE_MAX_CANDIDATES];
 } uwmp_posture_ctx_t;

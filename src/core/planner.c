@@ -378,6 +378,11 @@ static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwm
         uwmp_posture_stats_t stats = {0};
         const bool ok = beam_step(pl, i, &stats);
         accumulate(&pl->traj, &stats);
+        if (pl->posture.late) {
+            *late = true;
+            *failed = i;
+            return false;
+        }
         if (!ok) {
             *failed = i;
             *why = stats;
@@ -515,6 +520,8 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
     pl->request = *request;
     uwmp_posture_init(&pl->posture, &pl->arm, &pl->ws, &pl->scene, &pl->request.settings);
     uwmp_status_t st = uwmp_path_begin(&pl->path, &pl->ws, &pl->request, clock);
+    pl->posture.clock = clock;
+    pl->posture.deadline_ns = pl->path.deadline_ns;
     if (st == UWMP_STATUS_OK)
         st = start_postures(pl);
     else

@@ -86,6 +86,9 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     }
     ctx->drag_ref_n = broadside_n > 0.0 ? broadside_n : 1.0;
     ctx->num_candidates = 0;
+    ctx->clock = NULL;
+    ctx->deadline_ns = 0;
+    ctx->late = false;
 }
 
 /* ---- the terms ---- */
@@ -391,7 +394,12 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
     int32_t n = 0;
     /* Branch and bound: each pass retires one candidate; stop when the
      * lowest bound left cannot beat the max-th best. */
+    ctx->late = false;
     for (int32_t pass = 0; pass < ctx->num_candidates && max > 0; pass++) {
+        if (ctx->clock && (pass & 7) == 0 && uwmp_clock_now(ctx->clock) >= ctx->deadline_ns) {
+            ctx->late = true; /* the caller reports DEADLINE */
+            break;
+        }
         const int32_t i = lowest_bound(ctx);
         const double worst = n == max ? out[n - 1].evaluation : INFINITY;
         if (i < 0 || ctx->candidate[i].bound >= worst)
