@@ -152,10 +152,22 @@ static void test_beam_search(void **state)
     assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
     check_trajectory(&planner.traj);
     problem.request.settings.posture_beam = 4;
-    const uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
+    uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
     if (st != UWMP_STATUS_OK)
         fail_msg("%s: %s", uwmp_status_name(st), planner.traj.message);
     check_trajectory(&planner.traj);
+    /* And the dynamic programme over every posture. */
+    problem.request.settings.posture_beam = 1;
+    problem.request.settings.posture_search = UWMP_SEARCH_DP;
+    st = uwmp_planner_plan(&planner, &problem.request, NULL);
+    if (st != UWMP_STATUS_OK)
+        fail_msg("dp: %s: %s", uwmp_status_name(st), planner.traj.message);
+    check_trajectory(&planner.traj);
+    for (int32_t i = 1; i < planner.traj.num_waypoints; i++) {
+        const double g1 = uwmp_posture_g1(&planner.posture, planner.traj.waypoint[i].joints_rad,
+                                          planner.traj.waypoint[i - 1].joints_rad);
+        assert_true(g1 <= problem.request.settings.max_joint_step_rad + 1e-12);
+    }
 }
 
 static void test_deterministic(void **state)

@@ -11,6 +11,14 @@
  * total E. posture_beam = 1 is the paper's greedy choice, with the start
  * alternatives tried one after the other.
  *
+ * posture_search dp (beyond the paper): a dynamic programme over every
+ * contact-free posture of every point (all theta3 samples and branches, at
+ * most UWMP_DP_STATES per point): each keeps the chain of least total E
+ * that reaches it within max_joint_step_rad and with a clear motion, so a
+ * family of postures that runs into a joint limit simply ends while the
+ * others go on. posture_search auto (the default) runs the greedy choice
+ * first and the programme only when the greedy choice finds no posture.
+ *
  * One caller-owned struct holds everything (the daemon keeps one static
  * instance): the arm model, the workspace of the current scene, the path
  * and posture state, and the trajectory buffer. Nothing allocates; both
@@ -34,6 +42,18 @@
 #define UWMP_START_PROBES 16        /* steps of the look-ahead that orders them */
 #define UWMP_START_POOL 64          /* ranked start postures they are picked from */
 #define UWMP_START_PER_THETA3 2     /* at most this many alternatives share a theta3 value */
+#define UWMP_DP_STATES 64           /* postures kept per point by the dynamic programme */
+#define UWMP_DP_PARENT_TRIES 4      /* parents tried per state when a motion is blocked */
+
+/* One state of the dynamic programme: a posture of one point and the best
+ * chain that ends in it. */
+typedef struct {
+    double joints_rad[UWMP_MAX_JOINTS];
+    uint32_t branch;
+    double node;    /* its own terms: k2 g2' + k3 g3' + k_limit g4' */
+    double value;   /* least total E of a chain from the start to here */
+    int32_t parent; /* in the states of the point before */
+} uwmp_dp_state_t;
 
 /* One point of the trajectory (waypoint_t of protocol.md). */
 typedef struct {
@@ -82,6 +102,10 @@ typedef struct {
     double beam_total[UWMP_MAX_PLANES][UWMP_MAX_POSTURE_BEAM];
     int32_t beam_count[UWMP_MAX_PLANES];
     uwmp_posture_t ranked[UWMP_MAX_POSTURE_BEAM]; /* scratch of one expansion */
+    bool dp;                 /* this attempt runs the dynamic programme */
+    uwmp_dp_state_t dp_state[UWMP_MAX_PLANES][UWMP_DP_STATES];
+    int32_t dp_count[UWMP_MAX_PLANES];
+    uwmp_posture_t dp_scratch[UWMP_DP_STATES];
     uwmp_posture_t starts[UWMP_START_ALTERNATIVES];
     uwmp_posture_t start_pool[UWMP_START_POOL];
     int32_t num_starts;

@@ -152,6 +152,14 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
                           double segment_s, uwmp_posture_t *out, int32_t max,
                           uwmp_posture_stats_t *stats);
 
+/* Every contact-free posture of the tool pose (all theta3 samples, all
+ * branches), up to max, best first by their own terms (k2 g2' + k3 g3' +
+ * k_limit g4'; no g1, no motion): the states of a dynamic programme over
+ * the path (planner.h). */
+int32_t uwmp_posture_states(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                            const double tip_velocity_mps[3], uwmp_posture_t *out, int32_t max,
+                            uwmp_posture_stats_t *stats);
+
 /* Score a given posture (the start joints of a request) with g1 = 0:
  * false on contact. */
 bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_posture_t *out,

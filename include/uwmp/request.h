@@ -52,6 +52,13 @@ typedef enum {
  * when the straight-line planner finds no path. */
 typedef enum { UWMP_GUIDE_OFF = 0, UWMP_GUIDE_ON = 1, UWMP_GUIDE_AUTO = 2 } uwmp_guide_mode_t;
 
+/* How the postures along the path are chosen (planner.h). */
+typedef enum {
+    UWMP_SEARCH_GREEDY = 0, /* point by point (the paper), or a beam of posture_beam chains */
+    UWMP_SEARCH_DP = 1,     /* a dynamic programme over every posture of every point */
+    UWMP_SEARCH_AUTO = 2    /* greedy, then the programme when greedy finds no posture */
+} uwmp_posture_search_t;
+
 /* How each plane's cube is chosen. */
 typedef enum {
     UWMP_PATH_GA = 0,   /* the paper's GA (§3) */
@@ -90,6 +97,7 @@ typedef struct {
     int32_t max_fallbacks;     /* cubes rejected for want of a posture before NO_POSTURE */
     double k_limit;            /* weight of the joint-limit term beyond eq. (3); 0 = the paper's E */
     int32_t posture_beam;      /* posture chains kept per point; 1 = the paper's greedy choice */
+    uwmp_posture_search_t posture_search;
 } uwmp_settings_t;
 
 /* The two presets of the GA options. */

@@ -365,6 +365,115 @@ static void take_best_chain(uwmp_planner_t *pl)
     }
 }
 
+/* ---- the dynamic programme ---- */
+
+static void dp_from_starts(uwmp_planner_t *pl)
+{
+    pl->dp_count[0] = pl->num_starts;
+    for (int32_t k = 0; k < pl->num_starts; k++) {
+        uwmp_dp_state_t *d = &pl->dp_state[0][k];
+        memcpy(d->joints_rad, pl->starts[k].joints_rad, sizeof d->joints_rad);
+        d->branch = pl->starts[k].branch;
+        d->node = d->value = pl->starts[k].evaluation;
+        d->parent = 0;
+    }
+}
+
+/* The best parent of q at point i - 1 whose motion to q is clear; -1 if none. */
+static int32_t dp_parent(uwmp_planner_t *pl, int32_t i, const double q[], double *value,
+                         uwmp_posture_stats_t *stats)
+{
+    const uwmp_settings_t *s = &pl->request.settings;
+    bool tried[UWMP_DP_STATES] = {false};
+    for (int32_t attempt = 0; attempt < UWMP_DP_PARENT_TRIES; attempt++) {
+        int32_t best = -1;
+        double best_v = INFINITY;
+        for (int32_t a = 0; a < pl->dp_count[i - 1]; a++) {
+            if (tried[a])
+                continue;
+            const uwmp_dp_state_t *p = &pl->dp_state[i - 1][a];
+            const double g1 = uwmp_posture_g1(&pl->posture, q, p->joints_rad);
+            if (g1 > s->max_joint_step_rad)
+                continue;
+            const double v = p->value + s->k[0] * g1 / s->max_joint_step_rad;
+            if (v < best_v) {
+                best_v = v;
+                best = a;
+            }
+        }
+        if (best < 0)
+            return -1;
+        if (uwmp_motion_clear(&pl->posture, pl->dp_state[i - 1][best].joints_rad, q, stats)) {
+            *value = best_v;
+            return best;
+        }
+        stats->motion_blocked++;
+        tried[best] = true;
+    }
+    return -1;
+}
+
+/* The states of point i; false when none can be reached. */
+static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
+{
+    uwmp_pose_t pose;
+    double v[3];
+    point_pose(pl, i, &pose);
+    tip_motion(pl, i, v);
+    const int32_t n = uwmp_posture_states(&pl->posture, &pose, v, pl->dp_scratch, UWMP_DP_STATES, stats);
+    pl->dp_count[i] = 0;
+    for (int32_t k = 0; k < n; k++) {
+        double value;
+        const int32_t parent = dp_parent(pl, i, pl->dp_scratch[k].joints_rad, &value, stats);
+        if (parent < 0) {
+            stats->over_step++;
+            continue;
+        }
+        uwmp_dp_state_t *d = &pl->dp_state[i][pl->dp_count[i]++];
+        memcpy(d->joints_rad, pl->dp_scratch[k].joints_rad, sizeof d->joints_rad);
+        d->branch = pl->dp_scratch[k].branch;
+        d->node = pl->dp_scratch[k].evaluation;
+        d->value = value + d->node;
+        d->parent = parent;
+    }
+    stats->candidates += n;
+    return pl->dp_count[i] > 0;
+}
+
+/* The chain of least total E, scored as the greedy choice scores one. */
+static void take_dp_chain(uwmp_planner_t *pl)
+{
+    const int32_t last = pl->path.depth - 1;
+    int32_t b = 0;
+    for (int32_t k = 1; k < pl->dp_count[last]; k++)
+        if (pl->dp_state[last][k].value < pl->dp_state[last][b].value)
+            b = k;
+    int32_t chain[UWMP_MAX_PLANES];
+    for (int32_t i = last; i >= 0; i--) {
+        chain[i] = b;
+        b = pl->dp_state[i][b].parent;
+    }
+    const uwmp_settings_t *s = &pl->request.settings;
+    for (int32_t i = 0; i <= last; i++) {
+        const uwmp_dp_state_t *d = &pl->dp_state[i][chain[i]];
+        uwmp_posture_stats_t stats = {0};
+        uwmp_posture_t *q = &pl->postures[i];
+        uwmp_posture_evaluate(&pl->posture, d->joints_rad, q, &stats);
+        q->branch = d->branch;
+        if (i > 0) {
+            double v[3];
+            const double dt = tip_motion(pl, i, v);
+            q->g1_rad = uwmp_posture_g1(&pl->posture, d->joints_rad, pl->postures[i - 1].joints_rad);
+            q->evaluation = d->node + s->k[0] * q->g1_rad / s->max_joint_step_rad;
+            q->drag_n = uwmp_drag_morison_n(&pl->arm, (const double (*)[3])pl->postures[i - 1].link_points_mm,
+                                            (const double (*)[3])q->link_points_mm, dt,
+                                            pl->posture.current_mps, pl->posture.fluid_density, NULL);
+        } else {
+            q->evaluation = d->node;
+        }
+    }
+}
+
 /* Postures for points [from, depth): false (with the point) when one has none. */
 static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwmp_posture_stats_t *why,
                           const uwmp_clock_t *clock, bool *late)
@@ -376,7 +485,7 @@ static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwm
             return false;
         }
         uwmp_posture_stats_t stats = {0};
-        const bool ok = beam_step(pl, i, &stats);
+        const bool ok = pl->dp ? dp_step(pl, i, &stats) : beam_step(pl, i, &stats);
         accumulate(&pl->traj, &stats);
         if (pl->posture.late) {
             *late = true;
@@ -528,7 +637,8 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
         finish(pl, st, "%s", pl->path.message);
     /* Fig. 10 from each start posture in turn, until one leads through;
      * with a beam, from all of them at once. */
-    const bool beam = pl->request.settings.posture_beam > 1;
+    pl->dp = pl->request.settings.posture_search == UWMP_SEARCH_DP;
+    const bool beam = pl->request.settings.posture_beam > 1 || pl->dp;
     for (int32_t a = 0; st == UWMP_STATUS_OK && a < pl->num_starts; a++) {
         if (clock && uwmp_clock_now(clock) >= pl->path.deadline_ns) {
             st = finish(pl, UWMP_STATUS_DEADLINE, "deadline reached after %d start postures", a);
@@ -538,6 +648,8 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
             t->start_retries++;
             uwmp_path_restart(&pl->path);
         }
+        if (pl->dp)
+            dp_from_starts(pl);
         const int32_t first = beam ? 0 : a, count = beam ? pl->num_starts : 1;
         pl->beam_count[0] = count;
         for (int32_t k = 0; k < count; k++) {
@@ -558,6 +670,19 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
             t->fallbacks += pl->path.fallbacks;
             t->backtracks += pl->path.backtracks;
         }
+        if (st == UWMP_STATUS_NO_POSTURE && !pl->dp &&
+            pl->request.settings.posture_search == UWMP_SEARCH_AUTO) {
+            /* The greedy choice found no posture: the programme, from every
+             * start posture at once. */
+            pl->dp = true;
+            t->start_retries++;
+            uwmp_path_restart(&pl->path);
+            dp_from_starts(pl);
+            st = plan_points(pl, clock);
+            t->fallbacks += pl->path.fallbacks;
+            t->backtracks += pl->path.backtracks;
+            break;
+        }
         if (st != UWMP_STATUS_NO_POSTURE || a + 1 == pl->num_starts || beam)
             break;
         st = UWMP_STATUS_OK;
@@ -567,7 +692,10 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
     t->generations_total = pl->path.generations_total;
     t->planes_cut = pl->path.planes_cut;
     if (st == UWMP_STATUS_OK) {
-        take_best_chain(pl);
+        if (pl->dp)
+            take_dp_chain(pl);
+        else
+            take_best_chain(pl);
         write_trajectory(pl);
         t->message[0] = '\0';
     }

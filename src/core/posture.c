@@ -424,6 +424,27 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
     return n;
 }
 
+int32_t uwmp_posture_states(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                            const double tip_velocity_mps[3], uwmp_posture_t *out, int32_t max,
+                            uwmp_posture_stats_t *stats)
+{
+    uwmp_pose_t tool_in_b;
+    uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
+    gather(ctx, &tool_in_b, NULL, stats);
+    bound_candidates(ctx, NULL, tip_velocity_mps, 1.0);
+    int32_t n = 0;
+    for (int32_t i = 0; i < ctx->num_candidates && max > 0; i++) {
+        const uwmp_posture_candidate_t *c = &ctx->candidate[i];
+        if (n == max && c->bound >= out[n - 1].evaluation)
+            continue; /* g2' >= 0: cannot enter the list */
+        double g2, e, clearance;
+        if (!score(ctx, c, &g2, &e, &clearance, stats))
+            continue;
+        keep_best(out, &n, max, c, g2, e, clearance);
+    }
+    return n;
+}
+
 bool uwmp_posture_select(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
                          const uwmp_posture_t *prev, const double tip_velocity_mps[3],
                          double segment_s, uwmp_posture_t *out, uwmp_posture_stats_t *stats)

@@ -49,6 +49,7 @@ void uwmp_settings_default(uwmp_settings_t *s)
     s->max_fallbacks = UWMP_DEFAULT_MAX_FALLBACKS;
     s->k_limit = UWMP_DEFAULT_K_LIMIT;
     s->posture_beam = UWMP_DEFAULT_POSTURE_BEAM;
+    s->posture_search = UWMP_SEARCH_AUTO;
 }
 
 void uwmp_request_default(uwmp_request_t *r)
@@ -122,6 +123,8 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
         (e = check_count(fault, "posture_beam", s->posture_beam, 1, UWMP_MAX_POSTURE_BEAM,
                          "(UWMP_MAX_POSTURE_BEAM)")))
         return e;
+    if ((unsigned)s->posture_search > UWMP_SEARCH_AUTO)
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "posture_search", -1, "expected greedy, dp or auto");
     if ((unsigned)s->guide > UWMP_GUIDE_AUTO)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "guide", -1, "expected off, on or auto");
     if ((unsigned)s->drag_model > UWMP_DRAG_MORISON)

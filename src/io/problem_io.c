@@ -21,7 +21,7 @@ typedef enum {
     K_SEED, K_DEADLINE, K_POPULATION, K_GENERATIONS, K_CROSSOVER, K_MUTATION, K_ALPHA,
     K_FITNESS_STOP, K_THETA3, K_K, K_CLEARANCE, K_JOINT_STEP, K_SWEEP, K_PATH_MODE, K_GA_MODE,
     K_GA_ELITISM, K_GA_SEED_NEAR, K_GA_REFINE, K_GA_STALL, K_GA_RESCUE, K_MAX_BACKTRACKS,
-    K_DRAG_MODEL, K_TIP_SPEED, K_EVALUATION_MAX, K_MAX_FALLBACKS, K_K_LIMIT, K_GUIDE, K_BEAM, K_COUNT
+    K_DRAG_MODEL, K_TIP_SPEED, K_EVALUATION_MAX, K_MAX_FALLBACKS, K_K_LIMIT, K_GUIDE, K_BEAM, K_SEARCH, K_COUNT
 } key_id_t;
 
 typedef struct {
@@ -75,6 +75,7 @@ static const key_spec_t keys[K_COUNT] = {
     [K_K_LIMIT] = {"k_limit", 1, NUMBERS, false, "the weight of the joint-limit term"},
     [K_GUIDE] = {"guide", 1, WORD, false, "off, on or auto"},
     [K_BEAM] = {"posture_beam", 1, INTEGERS, false, "an integer, 1 = greedy"},
+    [K_SEARCH] = {"posture_search", 1, WORD, false, "greedy, dp or auto"},
 };
 
 /* The words of the WORD keys, in enum order. */
@@ -83,6 +84,7 @@ static const char *const path_mode_words[] = {"ga", "exact", NULL};
 static const char *const ga_mode_words[] = {"paper", "tuned", NULL};
 static const char *const drag_words[] = {"paper", "morison", NULL};
 static const char *const guide_words[] = {"off", "on", "auto", NULL};
+static const char *const search_words[] = {"greedy", "dp", "auto", NULL};
 
 typedef struct {
     const char *name;
@@ -175,6 +177,7 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
                                  : k == K_PATH_MODE ? path_mode_words
                                  : k == K_GA_MODE   ? ga_mode_words
                                  : k == K_GUIDE     ? guide_words
+                                 : k == K_SEARCH    ? search_words
                                                     : drag_words;
         for (int w = 0; words[w]; w++)
             if (strcmp(tok[0], words[w]) == 0)
@@ -272,6 +275,7 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     case K_K_LIMIT: st->k_limit = v[0]; break;
     case K_GUIDE: st->guide = (uwmp_guide_mode_t)word; break;
     case K_BEAM: st->posture_beam = (int32_t)n[0]; break;
+    case K_SEARCH: st->posture_search = (uwmp_posture_search_t)word; break;
     case K_COUNT: break;
     }
     return 0;
@@ -573,6 +577,7 @@ int uwmp_problem_write(FILE *out, const uwmp_problem_t *p)
     fprintf(out, "max_fallbacks %ld\n", (long)st->max_fallbacks);
     put_numbers(out, "k_limit", &st->k_limit, 1);
     fprintf(out, "guide %s\n", guide_words[st->guide]);
-    fprintf(out, "posture_beam %ld\n", (long)st->posture_beam);
+    fprintf(out, "posture_beam %ld\nposture_search %s\n", (long)st->posture_beam,
+            search_words[st->posture_search]);
     return ferror(out) ? -1 : 0;
 }
