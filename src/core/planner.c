@@ -413,22 +413,50 @@ static int32_t dp_parent(uwmp_planner_t *pl, int32_t i, const double q[], double
     return -1;
 }
 
-/* The states of point i; false when none can be reached. */
+/* Least value of a chain reaching q from point i - 1 within the step limit
+ * (motions not checked); INFINITY when none. */
+static double dp_reach(const uwmp_planner_t *pl, int32_t i, const double q[])
+{
+    const uwmp_settings_t *s = &pl->request.settings;
+    double best = INFINITY;
+    for (int32_t a = 0; a < pl->dp_count[i - 1]; a++) {
+        const uwmp_dp_state_t *p = &pl->dp_state[i - 1][a];
+        const double g1 = uwmp_posture_g1(&pl->posture, q, p->joints_rad);
+        if (g1 <= s->max_joint_step_rad)
+            best = fmin(best, p->value + s->k[0] * g1 / s->max_joint_step_rad);
+    }
+    return best;
+}
+
+/* The states of point i: of every contact-free posture, the
+ * UWMP_DP_STATES that end the cheapest chains, each with a clear motion
+ * from its parent; false when none can be reached. */
 static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
 {
     uwmp_pose_t pose;
     double v[3];
     point_pose(pl, i, &pose);
     tip_motion(pl, i, v);
-    const int32_t n = uwmp_posture_states(&pl->posture, &pose, v, pl->dp_scratch, UWMP_DP_STATES, stats);
-    pl->dp_count[i] = 0;
+    const int32_t n = uwmp_posture_states(&pl->posture, &pose, v, pl->dp_scratch, UWMP_DP_SCRATCH, stats);
     for (int32_t k = 0; k < n; k++) {
+        pl->dp_reach[k] = dp_reach(pl, i, pl->dp_scratch[k].joints_rad) + pl->dp_scratch[k].evaluation;
+        stats->over_step += !(pl->dp_reach[k] < INFINITY);
+    }
+    stats->candidates += n;
+    pl->dp_count[i] = 0;
+    /* Cheapest first; each pass retires one posture. */
+    for (int32_t pass = 0; pass < n && pl->dp_count[i] < UWMP_DP_STATES; pass++) {
+        int32_t k = -1;
+        for (int32_t j = 0; j < n; j++)
+            if (pl->dp_reach[j] < INFINITY && (k < 0 || pl->dp_reach[j] < pl->dp_reach[k]))
+                k = j;
+        if (k < 0)
+            break;
+        pl->dp_reach[k] = INFINITY;
         double value;
         const int32_t parent = dp_parent(pl, i, pl->dp_scratch[k].joints_rad, &value, stats);
-        if (parent < 0) {
-            stats->over_step++;
+        if (parent < 0)
             continue;
-        }
         uwmp_dp_state_t *d = &pl->dp_state[i][pl->dp_count[i]++];
         memcpy(d->joints_rad, pl->dp_scratch[k].joints_rad, sizeof d->joints_rad);
         d->branch = pl->dp_scratch[k].branch;
@@ -436,7 +464,6 @@ static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
         d->value = value + d->node;
         d->parent = parent;
     }
-    stats->candidates += n;
     return pl->dp_count[i] > 0;
 }
 
