@@ -433,7 +433,12 @@ int32_t uwmp_posture_states(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_
     gather(ctx, &tool_in_b, NULL, stats);
     bound_candidates(ctx, NULL, tip_velocity_mps, 1.0);
     int32_t n = 0;
+    ctx->late = false;
     for (int32_t i = 0; i < ctx->num_candidates && max > 0; i++) {
+        if (ctx->clock && (i & 7) == 0 && uwmp_clock_now(ctx->clock) >= ctx->deadline_ns) {
+            ctx->late = true;
+            break;
+        }
         const uwmp_posture_candidate_t *c = &ctx->candidate[i];
         if (n == max && c->bound >= out[n - 1].evaluation)
             continue; /* g2' >= 0: cannot enter the list */
