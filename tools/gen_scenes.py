@@ -8,6 +8,16 @@ change between versions) and writes numbers with repr().
 
   gen_scenes.py blobs  --cubes 10000 --domains 50 --seed 1 > load.problem
   gen_scenes.py family sparse|clutter|wall --count 200 --seed 1 --out DIR
+  gen_scenes.py solvable sparse|clutter|wall --count 200 --seed 1 --out DIR \
+                [--planner build/bin/uwmp-plan]
+
+"solvable" scenes are known to have a solution: the start and goal are
+planned first without obstacles (uwmp-plan --json), and obstacles are then
+placed only where they keep at least MARGIN_MM from every link capsule of
+that reference trajectory (and, for a wall, the window is cut around where
+the reference arm crosses the wall's plane). The reference stays valid in
+the scene, so a plan exists; whether the planner finds it is what the
+benchmark measures.
 
 Families (start near y = -300 mm, goal near y = -800 mm, as in Table I):
   sparse   2-5 boxes of 30-120 mm between start and goal
@@ -15,8 +25,11 @@ Families (start near y = -300 mm, goal near y = -800 mm, as in Table I):
   wall     a wall across the X-Z plane at one Y with one square window
 """
 import argparse
+import json
 import os
+import subprocess
 import sys
+import tempfile
 
 MASK = (1 << 64) - 1
 
@@ -113,7 +126,7 @@ def family_scene(kind, rng):
     return start, goal, keep_clear(boxes, start, goal)
 
 
-def write_problem(out, comment, start, goal, boxes=(), cubes=(), seed=1):
+def write_problem(out, comment, start, goal, boxes=(), cubes=(), seed=1, deadline_ms=50):
     out.write(f"# {comment}\n")
     out.write(HEADER)
     for b in boxes:
@@ -123,7 +136,7 @@ def write_problem(out, comment, start, goal, boxes=(), cubes=(), seed=1):
     out.write("start_mm " + " ".join(fmt(v) for v in start) + "\n")
     out.write("goal_mm " + " ".join(fmt(v) for v in goal) + "\n")
     out.write("start_rpy 0 3.14159265358979 0\ngoal_rpy 0 3.14159265358979 0\n")
-    out.write(f"seed {seed}\ndeadline_ms 50\n")
+    out.write(f"seed {seed}\ndeadline_ms {deadline_ms}\n")
 
 
 def blobs(rng, total, domains, dims=(200, 200, 140), origin=(-100, -100, -20)):
@@ -159,6 +172,94 @@ def blobs(rng, total, domains, dims=(200, 200, 140), origin=(-100, -100, -20)):
     return cubes
 
 
+MARGIN_MM = 30.0
+LINK_RADII = (60.0, 50.0, 45.0, 40.0)
+
+
+def seg_box_distance(p0, p1, box, steps=24):
+    """Distance from segment p0-p1 to a box, sampled finely (for placing
+    obstacles with a margin; the planner's checks are exact)."""
+    best = 1e300
+    for k in range(steps + 1):
+        t = k / steps
+        p = tuple(p0[a] + (p1[a] - p0[a]) * t for a in range(3))
+        best = min(best, box_distance(p, box))
+    return best
+
+
+def reference(planner, start, goal):
+    with tempfile.NamedTemporaryFile("w", suffix=".problem", delete=False) as f:
+        write_problem(f, "reference", start, goal, deadline_ms=5000)
+        path = f.name
+    try:
+        out = subprocess.run([planner, "--json", path], capture_output=True, text=True)
+        if out.returncode != 0:
+            return None
+        return json.loads(out.stdout)
+    finally:
+        os.unlink(path)
+
+
+def capsules(traj):
+    caps = []
+    for w in traj["waypoints"]:
+        pts = w["link_points_mm"]
+        for m in range(4):
+            caps.append((pts[m], pts[m + 1], LINK_RADII[m]))
+    return caps
+
+
+def clear_of(box, caps):
+    return all(seg_box_distance(p0, p1, box) > r + MARGIN_MM for p0, p1, r in caps)
+
+
+def wall_window(traj, y):
+    """The (x, z) extent where the reference arm crosses the plane at y."""
+    xs, zs = [], []
+    for w in traj["waypoints"]:
+        pts = w["link_points_mm"]
+        for m in range(4):
+            a, b, r = pts[m], pts[m + 1], LINK_RADII[m]
+            if (a[1] - y) * (b[1] - y) <= 0 and a[1] != b[1]:
+                t = (y - a[1]) / (b[1] - a[1])
+                x, z = a[0] + t * (b[0] - a[0]), a[2] + t * (b[2] - a[2])
+                xs += [x - r, x + r]
+                zs += [z - r, z + r]
+    if not xs:
+        return None
+    g = MARGIN_MM + 60.0  # room for the wall's thickness and the slope of the links
+    return min(xs) - g, max(xs) + g, min(zs) - g, max(zs) + g
+
+
+def solvable_scene(kind, rng, planner):
+    for _ in range(50):
+        start, goal = ends(rng)
+        traj = reference(planner, start, goal)
+        if traj and traj["status"] == "ok":
+            break
+    else:
+        raise SystemExit("gen_scenes.py: no reachable start/goal pair in 50 tries")
+    caps = capsules(traj)
+    if kind == "wall":
+        y = rng.uniform(-650, -450)
+        win = wall_window(traj, y) or wall_window(traj, -550.0)
+        x0w, x1w, z0w, z1w = win
+        x0, x1, z0, z1, t = -1000, 1000, -200, 1200, 20
+        boxes = [(x0, y, z0, x0w, y + t, z1), (x1w, y, z0, x1, y + t, z1),
+                 (x0w, y, z0, x1w, y + t, z0w), (x0w, y, z1w, x1w, y + t, z1)]
+        return start, goal, [b for b in boxes if b[0] < b[3] and b[2] < b[5]]
+    want = 2 + rng.below(4) if kind == "sparse" else 20 + rng.below(41)
+    size, spread = ((30, 120), 120) if kind == "sparse" else ((10, 40), 200)
+    boxes = []
+    for _ in range(want * 30):
+        if len(boxes) == want:
+            break
+        b = corridor_box(rng, start, goal, size[0], size[1], spread)
+        if clear_of(b, caps) and box_distance(start, b) > 80 and box_distance(goal, b) > 80:
+            boxes.append(b)
+    return start, goal, boxes
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -171,6 +272,12 @@ def main():
     f.add_argument("--count", type=int, default=200)
     f.add_argument("--seed", type=int, default=1)
     f.add_argument("--out", required=True)
+    v = sub.add_parser("solvable", help="COUNT scenes of one family, each with a known solution, into DIR")
+    v.add_argument("kind", choices=["sparse", "clutter", "wall"])
+    v.add_argument("--count", type=int, default=200)
+    v.add_argument("--seed", type=int, default=1)
+    v.add_argument("--out", required=True)
+    v.add_argument("--planner", default="build/bin/uwmp-plan")
     args = ap.parse_args()
     rng = SplitMix64(args.seed)
     if args.cmd == "blobs":
@@ -180,12 +287,20 @@ def main():
                       start, goal, cubes=cubes)
         return
     os.makedirs(args.out, exist_ok=True)
+    tty = sys.stderr.isatty()
     for i in range(args.count):
-        start, goal, boxes = family_scene(args.kind, rng)
+        if args.cmd == "solvable":
+            start, goal, boxes = solvable_scene(args.kind, rng, args.planner)
+            if tty:
+                print(f"\r{i + 1}/{args.count}", end="", file=sys.stderr)
+        else:
+            start, goal, boxes = family_scene(args.kind, rng)
         path = os.path.join(args.out, f"{args.kind}-{i:04d}.problem")
         with open(path, "w") as out:
-            write_problem(out, f"gen_scenes.py family {args.kind} --seed {args.seed}, scene {i}", start, goal,
-                          boxes=boxes, seed=i + 1)
+            write_problem(out, f"gen_scenes.py {args.cmd} {args.kind} --seed {args.seed}, scene {i}", start,
+                          goal, boxes=boxes, seed=i + 1)
+    if tty and args.cmd == "solvable":
+        print(file=sys.stderr)
 
 
 if __name__ == "__main__":
