@@ -2,7 +2,7 @@
 #
 #   make            build the libraries and programs under build/
 #   make test       install what is missing, build, run every test
-#   make demo       install what is missing, build, plan the paper's Table I problem
+#   make demo       install what is missing, build, plan the paper's Table I problem, draw it (build/demo/)
 #   make venv       the Python tools' venv at build/venv (pinned tools/requirements.txt)
 #   make install    PREFIX=/usr/local DESTDIR=
 #   make clean
@@ -85,7 +85,7 @@ LIBIO := $(LIB)/libuwmp_io.a
 LDLIBS_CORE := $(call pkg_libs,ccd) -lm
 
 # ---- top-level targets ---------------------------------------------------------
-.PHONY: all test demo deps venv install clean check-libs run-tests check-nomalloc help
+.PHONY: all test demo deps venv test-venv install clean check-libs run-tests check-nomalloc help
 all: $(LIBCORE) $(LIBIO) $(PROGRAM_BINS) $(TEST_BINS)
 
 help:
@@ -99,12 +99,27 @@ deps:
 test: deps
 	$(Q)$(MAKE) --no-print-directory run-tests
 
+# The demo plans Table I and draws the paper's Fig. 11 and 12 for it (and
+# the motion as a GIF) under build/demo/ with tools/plot_plan.py; a failed
+# plan is still drawn (Fig. 11 shows what the planner saw), then fails.
+DEMO := build/demo
 demo: deps
-	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-plan
-	$(BIN)/uwmp-plan --summary tools/scenes/table1.problem
+	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-plan venv
+	$(Q)$(BIN)/uwmp-plan --summary tools/scenes/table1.problem
+	$(Q)mkdir -p $(DEMO)
+	$(Q)rc=0; $(BIN)/uwmp-plan --json tools/scenes/table1.problem > $(DEMO)/table1.json || rc=$$?; \
+	$(VENV)/bin/python tools/plot_plan.py tools/scenes/table1.problem $(DEMO)/table1.json --out $(DEMO) --gif \
+	  && exit $$rc
 
-run-tests: $(TEST_BINS) check-nomalloc
-	$(Q)tools/run-tests.sh $(TEST_BINS)
+# The C tests, then tools/plot_plan.py's test, which needs build/venv. When
+# the venv cannot be built the C tests still run, and the plot test fails
+# saying why (it does not skip).
+run-tests: $(TEST_BINS) check-nomalloc $(BIN)/uwmp-plan $(BIN)/uwmp-arm test-venv
+	$(Q)tools/run-tests.sh $(TEST_BINS) tests/test_plot_plan.sh
+
+test-venv:
+	$(Q)$(MAKE) --no-print-directory venv || \
+	  echo "run-tests: could not build $(VENV) (\`make venv\` failed above); tests/test_plot_plan.sh will fail" >&2
 
 # The core never allocates: no object of the core library may reference an
 # allocator (OSQP's embedded rule, made a check).
@@ -181,6 +196,7 @@ $(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LIBIO) $(LIBCORE)
 	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LDLIBS_CORE) -o $@
 
 .SECONDARY:
+
 
 # ---- benchmark peers (never needed by `make` or `make test`) -------------------
 # `make bench-ik` installs KDL (Debian liborocos-kdl-dev), builds its peer and
