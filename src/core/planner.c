@@ -446,6 +446,10 @@ static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
     pl->dp_count[i] = 0;
     /* Cheapest first; each pass retires one posture. */
     for (int32_t pass = 0; pass < n && pl->dp_count[i] < UWMP_DP_STATES; pass++) {
+        if (pl->posture.clock && (pass & 3) == 0 && uwmp_clock_now(pl->posture.clock) >= pl->posture.deadline_ns) {
+            pl->posture.late = true;
+            break;
+        }
         int32_t k = -1;
         for (int32_t j = 0; j < n; j++)
             if (pl->dp_reach[j] < INFINITY && (k < 0 || pl->dp_reach[j] < pl->dp_reach[k]))
