@@ -70,7 +70,7 @@ BENCH_C := $(sort $(wildcard src/cli/bench_*.c))
 TEST_C := $(sort $(wildcard tests/test_*.c))
 TEST_SUPPORT_C := $(sort $(wildcard tests/support/*.c))
 
-PROGRAMS := uwmp-plan uwmp-bench uwmp-arm
+PROGRAMS := uwmp-plan uwmp-bench uwmp-arm uwmpd
 PROGRAM_BINS := $(addprefix $(BIN)/,$(PROGRAMS))
 TEST_BINS := $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_C))
 
@@ -197,6 +197,101 @@ $(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LIBIO) $(LIBCORE)
 
 .SECONDARY:
 
+# ==== LCM: message types, bridge, daemon (issue 6) =============================
+# Owned by the daemon work; keep LCM rules inside this block.
+#   lcm_types/uwmp/*.lcm  -> C in build/lcmgen/c (at build time, automatic), under
+#                            the package name uwmp_lcm so the generated
+#                            uwmp_lcm_scene_t does not collide with the core's
+#                            uwmp_scene_t (LCM fingerprints ignore names: the
+#                            bytes are those of package uwmp; src/lcm/bridge.h)
+#   make lcm-python       -> build/lcmgen/python/uwmp/ (tools/mock_controller.py)
+#   make lcm-java         -> build/lcmgen/uwmp_types.jar (lcm-spy)
+#   make spy              lcm-spy with the uwmp types (needs a display)
+#   make record | replay LOG=FILE   lcm-logger / lcm-logplayer on the uwmp channels
+LCM_GEN ?= lcm-gen
+UWMP_PREFIX ?= UWMP_
+LCM_DEFS := $(sort $(wildcard lcm_types/uwmp/*.lcm))
+LCM_NAMES := $(basename $(notdir $(LCM_DEFS)))
+LCMGEN := build/lcmgen
+LCMGEN_STAMP := $(LCMGEN)/c/.stamp
+LCMGEN_C := $(patsubst %,$(LCMGEN)/c/uwmp_lcm_%.c,$(LCM_NAMES))
+LCMGEN_H := $(LCMGEN_C:.c=.h)
+LCMGEN_OBJ := $(patsubst $(LCMGEN)/c/%.c,$(OBJ)/lcmgen/%.o,$(LCMGEN_C))
+BRIDGE_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(sort $(wildcard src/lcm/*.c)))
+LIBLCMBRIDGE := $(LIB)/libuwmp_lcm.a
+LCM_TEST_C := $(sort $(wildcard tests/test_lcm_*.c))
+LCM_TEST_OBJ := $(patsubst tests/%.c,$(OBJ)/tests/%.o,$(LCM_TEST_C))
+LCM_TEST_BINS := $(patsubst tests/%.c,$(BUILD)/tests/%,$(LCM_TEST_C))
+LCM_INC = -isystem $(LCMGEN)/c $(call pkg_cflags,lcm)
+LCM_LDLIBS = $(call pkg_libs,lcm)
+
+$(LCMGEN_STAMP): $(LCM_DEFS)
+	@mkdir -p $(LCMGEN)/c/defs
+	$(Q)for f in $(LCM_DEFS); do \
+	  grep -qx 'package uwmp;' $$f || { echo "$$f: expected the line 'package uwmp;'" >&2; exit 1; }; \
+	  sed 's/^package uwmp;$$/package uwmp_lcm;/' $$f > $(LCMGEN)/c/defs/$$(basename $$f); done
+	$(Q)$(LCM_GEN) -c --c-cpath $(LCMGEN)/c --c-hpath $(LCMGEN)/c $(addprefix $(LCMGEN)/c/defs/,$(notdir $(LCM_DEFS)))
+	@touch $@
+$(LCMGEN_C) $(LCMGEN_H): $(LCMGEN_STAMP) ;
+
+# Generated code is LCM's, not ours: built without our warning flags.
+$(OBJ)/lcmgen/%.o: $(LCMGEN)/c/%.c | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) -I$(LCMGEN)/c $(call pkg_cflags,lcm) -std=c11 $(OPT) -w -c $< -o $@
+
+$(OBJ)/src/lcm/%.o: src/lcm/%.c $(LCMGEN_STAMP) | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) $(LCM_INC) $(POSIX) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(LIBLCMBRIDGE): $(BRIDGE_OBJ) $(LCMGEN_OBJ)
+	@mkdir -p $(@D)
+	$(Q)rm -f $@ && ar rcs $@ $^
+
+$(OBJ)/src/daemon/%.o: src/daemon/%.c $(LCMGEN_STAMP) | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) -Isrc/lcm -Isrc/cli $(LCM_INC) $(POSIX) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(BIN)/uwmpd: $(OBJ)/src/daemon/uwmpd.o $(CLI_UTIL_OBJ) $(LIBLCMBRIDGE) $(LIBIO) $(LIBCORE)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDSAN) $^ $(LCM_LDLIBS) $(LDLIBS_CORE) -o $@
+
+# tests/test_lcm_*.c: the bridge over memq://, and uwmpd end to end over udpm://.
+$(LCM_TEST_OBJ): $(OBJ)/tests/%.o: tests/%.c $(LCMGEN_STAMP) | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) -Isrc/core -Isrc/lcm -Itests $(LCM_INC) $(POSIX) $(call pkg_cflags,cmocka) \
+	  -DUWMP_TEST_UWMPD='"$(BIN)/uwmpd"' $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(LCM_TEST_BINS): $(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LIBLCMBRIDGE) $(LIBIO) $(LIBCORE) | $(BIN)/uwmpd
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LCM_LDLIBS) $(LDLIBS_CORE) -o $@
+
+.PHONY: lcm-python lcm-java spy record replay
+lcm-python: $(LCMGEN)/python/.stamp
+$(LCMGEN)/python/.stamp: $(LCM_DEFS)
+	@mkdir -p $(LCMGEN)/python
+	$(Q)$(LCM_GEN) -p --ppath $(LCMGEN)/python $(LCM_DEFS)
+	@touch $@
+
+# javac needs lcm.jar: Debian's liblcm-java, or the one in the venv's lcm wheel.
+lcm-java: $(LCMGEN)/uwmp_types.jar
+$(LCMGEN)/uwmp_types.jar: $(LCM_DEFS) $(VENV)/.stamp
+	@rm -rf $(LCMGEN)/java && mkdir -p $(LCMGEN)/java/src $(LCMGEN)/java/classes
+	$(Q)$(LCM_GEN) -j --jpath $(LCMGEN)/java/src $(LCM_DEFS)
+	$(Q)jar=$$(tools/lcm-spy.sh --lcm-jar) && \
+	  javac -nowarn -cp "$$jar" -d $(LCMGEN)/java/classes $$(find $(LCMGEN)/java/src -name '*.java') && \
+	  (cd $(LCMGEN)/java/classes && jar cf ../../uwmp_types.jar .)
+
+spy: $(LCMGEN)/uwmp_types.jar
+	tools/lcm-spy.sh
+
+record:
+	@mkdir -p build/logs
+	lcm-logger -c '$(UWMP_PREFIX).*' -s build/logs/uwmp-%Y%m%d-%H%M%S.lcmlog
+
+replay:
+	@test -n "$(LOG)" || { echo "usage: make replay LOG=build/logs/FILE.lcmlog" >&2; exit 2; }
+	lcm-logplayer $(LOG)
+# ==== end of the LCM block ==========================================================
 
 # ---- benchmark peers (never needed by `make` or `make test`) -------------------
 # `make bench-ik` installs KDL (Debian liborocos-kdl-dev), builds its peer and

@@ -1,0 +1,706 @@
+/* The LCM bridge (bridge.h): wire <-> core, the protocol's rules, replies. */
+#include <math.h>
+#include <stdarg.h>
+#include <string.h>
+#include <time.h>
+
+#include "bridge.h"
+
+/* The wire and the core must agree on every capacity and on the joints. */
+_Static_assert(UWMP_LCM_SCENE_T_MAX_BOXES == UWMP_MAX_SCENE_BOXES, "scene_t.MAX_BOXES != UWMP_MAX_SCENE_BOXES");
+_Static_assert(UWMP_LCM_SCENE_T_MAX_CUBES == UWMP_MAX_SCENE_CUBES, "scene_t.MAX_CUBES != UWMP_MAX_SCENE_CUBES");
+_Static_assert(UWMP_LCM_TRAJECTORY_T_MAX_WAYPOINTS == UWMP_MAX_PLANES, "trajectory_t.MAX_WAYPOINTS != UWMP_MAX_PLANES");
+_Static_assert(UWMP_MAX_JOINTS == 7, "the wire carries 7 joints (protocol.md)");
+_Static_assert(UWMP_LCM_TRAJECTORY_T_OK == UWMP_STATUS_OK && UWMP_LCM_TRAJECTORY_T_BAD_REQUEST == UWMP_STATUS_BAD_REQUEST &&
+                   UWMP_LCM_TRAJECTORY_T_STALE_SCENE == UWMP_STATUS_STALE_SCENE &&
+                   UWMP_LCM_TRAJECTORY_T_START_BLOCKED == UWMP_STATUS_START_BLOCKED &&
+                   UWMP_LCM_TRAJECTORY_T_GOAL_BLOCKED == UWMP_STATUS_GOAL_BLOCKED &&
+                   UWMP_LCM_TRAJECTORY_T_UNREACHABLE == UWMP_STATUS_UNREACHABLE &&
+                   UWMP_LCM_TRAJECTORY_T_NO_PATH == UWMP_STATUS_NO_PATH &&
+                   UWMP_LCM_TRAJECTORY_T_NO_POSTURE == UWMP_STATUS_NO_POSTURE &&
+                   UWMP_LCM_TRAJECTORY_T_DEADLINE == UWMP_STATUS_DEADLINE &&
+                   UWMP_LCM_TRAJECTORY_T_INTERNAL == UWMP_STATUS_INTERNAL,
+               "trajectory_t status constants != uwmp_status_t");
+_Static_assert(sizeof(((uwmp_trajectory_t *)0)->message) <= UWMP_BRIDGE_MESSAGE_BYTES, "reply message room");
+
+#define PI 3.14159265358979323846
+
+/* Encoded layout of scene_t (LCM: big-endian, fields in order, nested
+ * structs without their own fingerprint): 8 fingerprint, then utime 8,
+ * scene_id 4, cube_mm 8, bounds 2 x 24, base_pose 48, current 24,
+ * density 8 = offset 156 of num_boxes; boxes of 48 bytes; num_cubes;
+ * cubes of 12 bytes. tests/test_lcm_bridge.c checks it against the
+ * generated encoder. */
+#define SCENE_NUM_BOXES_AT 156
+#define SCENE_BOX_BYTES 48
+#define SCENE_CUBE_BYTES 12
+/* plan_request_t: fingerprint 8, utime 8, request_id 8, scene_id 4. */
+#define REQUEST_ID_AT 16
+#define REQUEST_SCENE_ID_AT 24
+
+static const char *const suffixes[UWMP_CH_COUNT_] = {
+    [UWMP_CH_SCENE] = "SCENE",
+    [UWMP_CH_PLAN_REQUEST] = "PLAN_REQUEST",
+    [UWMP_CH_TRAJECTORY] = "TRAJECTORY",
+    [UWMP_CH_JOINT_STATE] = "JOINT_STATE",
+    [UWMP_CH_STATUS] = "STATUS",
+};
+
+const char *uwmp_bridge_channel_suffix(uwmp_channel_t ch)
+{
+    return (unsigned)ch < UWMP_CH_COUNT_ ? suffixes[ch] : "?";
+}
+
+int uwmp_bridge_channel_name(char *out, size_t size, const char *prefix, uwmp_channel_t ch)
+{
+    if (!prefix || (unsigned)ch >= UWMP_CH_COUNT_)
+        return -1;
+    /* lcm_subscribe takes a regular expression: keep the prefix literal. */
+    for (const char *p = prefix; *p; p++)
+        if (!((*p >= 'A' && *p <= 'Z') || (*p >= 'a' && *p <= 'z') || (*p >= '0' && *p <= '9') ||
+              *p == '_' || *p == '-'))
+            return -1;
+    const int n = snprintf(out, size, "%s%s", prefix, suffixes[ch]);
+    return n > 0 && (size_t)n < size ? 0 : -1;
+}
+
+int64_t uwmp_bridge_wall_us(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 5, 6)))
+#endif
+static uwmp_err_t fail(uwmp_fault_t *fault, uwmp_err_t err, const char *field, long index, const char *fmt, ...)
+{
+    if (fault) {
+        fault->err = err;
+        snprintf(fault->field, sizeof fault->field, "%s", field);
+        fault->index = index;
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(fault->message, sizeof fault->message, fmt, ap);
+        va_end(ap);
+    }
+    return err;
+}
+
+void uwmp_bridge_fault_format(const uwmp_fault_t *f, char *buf, size_t size)
+{
+    if (f->index >= 0)
+        snprintf(buf, size, "%s[%ld]: %s", f->field, f->index, f->message);
+    else
+        snprintf(buf, size, "%s: %s", f->field, f->message);
+}
+
+static int32_t get_i32(const uint8_t *p)
+{
+    return (int32_t)(((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | p[3]);
+}
+
+static int64_t get_i64(const uint8_t *p)
+{
+    return (int64_t)(((uint64_t)(uint32_t)get_i32(p) << 32) | (uint32_t)get_i32(p + 4));
+}
+
+/* ---- wire names ------------------------------------------------------------ */
+
+static bool any_bad(const double *v, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(v[i]) || fabs(v[i]) > UWMP_MAX_COORD_MM)
+            return true;
+    return false;
+}
+
+/* The core names fields as the problem file does; the reply names them as
+ * the message does. */
+static void to_wire_names(uwmp_fault_t *f, const uwmp_scene_t *scene)
+{
+    static const struct {
+        const char *core, *wire;
+    } names[] = {
+        {"box_mm", "boxes"}, {"cube", "cubes"}, {"start", "start_mm"},
+        {"goal", "goal_mm"}, {"deadline_ms", "deadline_us"},
+    };
+    if (!f)
+        return;
+    if (!strcmp(f->field, "bounds_mm") && scene) {
+        const char *w = any_bad(scene->bounds_min_mm, 3) ? "bounds_min_mm" : "bounds_max_mm";
+        snprintf(f->field, sizeof f->field, "%s", w);
+        return;
+    }
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if (!strcmp(f->field, names[i].core)) {
+            snprintf(f->field, sizeof f->field, "%s", names[i].wire);
+            break;
+        }
+    if (f->err == UWMP_ERR_CAPACITY && f->index < 0) {
+        if (!strcmp(f->field, "boxes"))
+            snprintf(f->field, sizeof f->field, "num_boxes");
+        else if (!strcmp(f->field, "cubes"))
+            snprintf(f->field, sizeof f->field, "num_cubes");
+    }
+}
+
+/* ---- scene ----------------------------------------------------------------------- */
+
+uwmp_err_t uwmp_bridge_scene_precheck(const void *data, size_t size, uwmp_fault_t *fault)
+{
+    const uint8_t *p = data;
+    if (!p || size < 8 || get_i64(p) != __uwmp_lcm_scene_t_get_hash())
+        return fail(fault, UWMP_ERR_BAD_ARG, "scene_t", -1, "%zu bytes that are not a scene_t (fingerprint)", size);
+    if (size < SCENE_NUM_BOXES_AT + 4)
+        return fail(fault, UWMP_ERR_BAD_ARG, "scene_t", -1, "truncated: %zu bytes", size);
+    const int32_t nb = get_i32(p + SCENE_NUM_BOXES_AT);
+    if (nb < 0 || nb > UWMP_MAX_SCENE_BOXES)
+        return fail(fault, nb < 0 ? UWMP_ERR_RANGE : UWMP_ERR_CAPACITY, "num_boxes", -1,
+                    "%ld boxes, expected 0..%d (UWMP_MAX_SCENE_BOXES)", (long)nb, UWMP_MAX_SCENE_BOXES);
+    const size_t at_cubes = SCENE_NUM_BOXES_AT + 4 + (size_t)nb * SCENE_BOX_BYTES;
+    if (size < at_cubes + 4)
+        return fail(fault, UWMP_ERR_BAD_ARG, "boxes", -1, "truncated: %zu bytes for %ld boxes", size, (long)nb);
+    const int32_t nc = get_i32(p + at_cubes);
+    if (nc < 0 || nc > UWMP_MAX_SCENE_CUBES)
+        return fail(fault, nc < 0 ? UWMP_ERR_RANGE : UWMP_ERR_CAPACITY, "num_cubes", -1,
+                    "%ld cubes, expected 0..%ld (UWMP_MAX_SCENE_CUBES)", (long)nc, (long)UWMP_MAX_SCENE_CUBES);
+    const size_t want = at_cubes + 4 + (size_t)nc * SCENE_CUBE_BYTES;
+    if (size != want)
+        return fail(fault, UWMP_ERR_BAD_ARG, "cubes", -1, "%zu bytes, expected %zu for %ld boxes and %ld cubes",
+                    size, want, (long)nb, (long)nc);
+    return UWMP_OK;
+}
+
+uwmp_err_t uwmp_bridge_scene_from_msg(const uwmp_lcm_scene_t *m, uwmp_scene_t *s, uwmp_fault_t *fault)
+{
+    if (m->num_boxes < 0 || m->num_boxes > UWMP_MAX_SCENE_BOXES || (m->num_boxes && !m->boxes))
+        return fail(fault, UWMP_ERR_CAPACITY, "num_boxes", -1, "%ld boxes, expected 0..%d (UWMP_MAX_SCENE_BOXES)",
+                    (long)m->num_boxes, UWMP_MAX_SCENE_BOXES);
+    if (m->num_cubes < 0 || m->num_cubes > UWMP_MAX_SCENE_CUBES || (m->num_cubes && !m->cubes))
+        return fail(fault, UWMP_ERR_CAPACITY, "num_cubes", -1, "%ld cubes, expected 0..%ld (UWMP_MAX_SCENE_CUBES)",
+                    (long)m->num_cubes, (long)UWMP_MAX_SCENE_CUBES);
+    /* Scene fields have no defaults on the wire: a zero cube_mm is a zero-size cube (protocol.md). */
+    s->cube_mm = m->cube_mm;
+    memcpy(s->bounds_min_mm, m->bounds_min_mm, sizeof s->bounds_min_mm);
+    memcpy(s->bounds_max_mm, m->bounds_max_mm, sizeof s->bounds_max_mm);
+    memcpy(s->base_pose, m->base_pose, sizeof s->base_pose);
+    memcpy(s->current_mps, m->current_mps, sizeof s->current_mps);
+    s->fluid_density = m->fluid_density;
+    s->num_boxes = m->num_boxes;
+    for (int32_t i = 0; i < m->num_boxes; i++) {
+        memcpy(s->boxes[i].min_mm, m->boxes[i].min_mm, sizeof s->boxes[i].min_mm);
+        memcpy(s->boxes[i].max_mm, m->boxes[i].max_mm, sizeof s->boxes[i].max_mm);
+    }
+    s->num_cubes = m->num_cubes;
+    for (int32_t i = 0; i < m->num_cubes; i++)
+        memcpy(s->cubes[i], m->cubes[i], sizeof s->cubes[i]);
+    const uwmp_err_t e = uwmp_scene_validate(s, fault);
+    if (e)
+        to_wire_names(fault, s);
+    return e;
+}
+
+uwmp_err_t uwmp_bridge_scene_decode(const void *data, size_t size, uwmp_scene_t *out, int32_t *scene_id,
+                                    uwmp_fault_t *fault)
+{
+    uwmp_err_t e = uwmp_bridge_scene_precheck(data, size, fault);
+    if (e)
+        return e;
+    uwmp_lcm_scene_t msg;
+    if (size > INT32_MAX || uwmp_lcm_scene_t_decode(data, 0, (int)size, &msg) != (int)size)
+        return fail(fault, UWMP_ERR_BAD_ARG, "scene_t", -1, "LCM could not decode %zu bytes", size);
+    if (scene_id)
+        *scene_id = msg.scene_id;
+    e = uwmp_bridge_scene_from_msg(&msg, out, fault);
+    uwmp_lcm_scene_t_decode_cleanup(&msg);
+    return e;
+}
+
+void uwmp_bridge_scene_to_msg(const uwmp_scene_t *s, int32_t scene_id, int64_t utime, uwmp_lcm_box_t *boxes,
+                              int32_t **cube_rows, uwmp_lcm_scene_t *m)
+{
+    memset(m, 0, sizeof *m);
+    m->utime = utime;
+    m->scene_id = scene_id;
+    m->cube_mm = s->cube_mm;
+    memcpy(m->bounds_min_mm, s->bounds_min_mm, sizeof m->bounds_min_mm);
+    memcpy(m->bounds_max_mm, s->bounds_max_mm, sizeof m->bounds_max_mm);
+    memcpy(m->base_pose, s->base_pose, sizeof m->base_pose);
+    memcpy(m->current_mps, s->current_mps, sizeof m->current_mps);
+    m->fluid_density = s->fluid_density;
+    m->num_boxes = s->num_boxes;
+    m->boxes = boxes;
+    for (int32_t i = 0; i < s->num_boxes; i++) {
+        memcpy(boxes[i].min_mm, s->boxes[i].min_mm, sizeof boxes[i].min_mm);
+        memcpy(boxes[i].max_mm, s->boxes[i].max_mm, sizeof boxes[i].max_mm);
+    }
+    m->num_cubes = s->num_cubes;
+    m->cubes = cube_rows;
+    for (int32_t i = 0; i < s->num_cubes; i++)
+        cube_rows[i] = (int32_t *)s->cubes[i];
+}
+
+/* ---- request ------------------------------------------------------------------ */
+
+/* A scene without bounds, for the checks of uwmp_request_validate that do
+ * not depend on the scene. Static (1.6 MB of untouched BSS), written once. */
+static uwmp_scene_t unbounded;
+static pthread_once_t unbounded_once = PTHREAD_ONCE_INIT;
+
+static void unbounded_init(void)
+{
+    uwmp_scene_default(&unbounded);
+    for (int a = 0; a < 3; a++) {
+        unbounded.bounds_min_mm[a] = -INFINITY;
+        unbounded.bounds_max_mm[a] = INFINITY;
+    }
+}
+
+static bool any_nonzero(const double v[3])
+{
+    return v[0] != 0.0 || v[1] != 0.0 || v[2] != 0.0; /* NaN counts as given, and fails validation */
+}
+
+uwmp_err_t uwmp_bridge_request_from_msg(const uwmp_lcm_plan_request_t *m, int64_t default_deadline_us,
+                                        uwmp_request_t *r, uwmp_fault_t *fault)
+{
+    uwmp_request_default(r);
+    memcpy(r->start_mm, m->start_mm, sizeof r->start_mm);
+    memcpy(r->goal_mm, m->goal_mm, sizeof r->goal_mm);
+    memcpy(r->start_rpy, m->start_rpy, sizeof r->start_rpy);
+    memcpy(r->goal_rpy, m->goal_rpy, sizeof r->goal_rpy);
+    r->has_start_joints = m->has_start_joints != 0;
+    if (r->has_start_joints)
+        memcpy(r->start_joints, m->start_joints, sizeof r->start_joints);
+    r->seed = (uint64_t)m->seed; /* the 64 bits as they are */
+    r->deadline_us = m->deadline_us ? m->deadline_us : default_deadline_us;
+    /* protocol.md: a zero setting means "use the default". */
+    uwmp_settings_t *s = &r->settings;
+    if (m->population)
+        s->population = m->population;
+    if (m->generations)
+        s->generations = m->generations;
+    if (m->crossover_p != 0.0)
+        s->crossover_p = m->crossover_p;
+    if (m->mutation_p != 0.0)
+        s->mutation_p = m->mutation_p;
+    if (any_nonzero(m->alpha))
+        memcpy(s->alpha, m->alpha, sizeof s->alpha);
+    if (m->fitness_stop != 0.0)
+        s->fitness_stop = m->fitness_stop;
+    if (m->theta3_samples)
+        s->theta3_samples = m->theta3_samples;
+    if (any_nonzero(m->k))
+        memcpy(s->k, m->k, sizeof s->k);
+    if (m->clearance_min_mm != 0.0)
+        s->clearance_min_mm = m->clearance_min_mm;
+    if (m->max_joint_step_rad != 0.0)
+        s->max_joint_step_rad = m->max_joint_step_rad;
+    pthread_once(&unbounded_once, unbounded_init);
+    const uwmp_err_t e = uwmp_request_validate(r, &unbounded, fault);
+    if (e)
+        to_wire_names(fault, NULL);
+    return e;
+}
+
+bool uwmp_bridge_request_peek(const void *data, size_t size, uwmp_bridge_ids_t *ids)
+{
+    const uint8_t *p = data;
+    if (!p || size < REQUEST_SCENE_ID_AT + 4 || get_i64(p) != __uwmp_lcm_plan_request_t_get_hash())
+        return false;
+    ids->utime = get_i64(p + 8);
+    ids->request_id = get_i64(p + REQUEST_ID_AT);
+    ids->scene_id = get_i32(p + REQUEST_SCENE_ID_AT);
+    return true;
+}
+
+uwmp_err_t uwmp_bridge_request_decode(const void *data, size_t size, int64_t default_deadline_us,
+                                      uwmp_request_t *out, uwmp_bridge_ids_t *ids, bool *have_ids,
+                                      uwmp_fault_t *fault)
+{
+    *have_ids = uwmp_bridge_request_peek(data, size, ids);
+    if (!*have_ids)
+        return fail(fault, UWMP_ERR_BAD_ARG, "plan_request_t", -1, "%zu bytes that are not a plan_request_t", size);
+    uwmp_lcm_plan_request_t msg; /* fixed size: LCM's decode allocates nothing */
+    const int n = size > INT32_MAX ? -1 : uwmp_lcm_plan_request_t_decode(data, 0, (int)size, &msg);
+    if (n < 0 || (size_t)n != size)
+        return fail(fault, UWMP_ERR_BAD_ARG, "plan_request_t", -1, "%zu bytes, expected %d",
+                    size, uwmp_lcm_plan_request_t_encoded_size(&msg));
+    return uwmp_bridge_request_from_msg(&msg, default_deadline_us, out, fault);
+}
+
+uwmp_err_t uwmp_bridge_request_check_scene(const uwmp_request_t *r, const uwmp_scene_t *scene, uwmp_fault_t *fault)
+{
+    const uwmp_err_t e = uwmp_request_validate(r, scene, fault);
+    if (e)
+        to_wire_names(fault, NULL);
+    return e;
+}
+
+void uwmp_bridge_request_to_msg(const uwmp_request_t *r, const uwmp_bridge_ids_t *ids, uwmp_lcm_plan_request_t *m)
+{
+    memset(m, 0, sizeof *m);
+    m->utime = ids->utime;
+    m->request_id = ids->request_id;
+    m->scene_id = ids->scene_id;
+    memcpy(m->start_mm, r->start_mm, sizeof m->start_mm);
+    memcpy(m->goal_mm, r->goal_mm, sizeof m->goal_mm);
+    memcpy(m->start_rpy, r->start_rpy, sizeof m->start_rpy);
+    memcpy(m->goal_rpy, r->goal_rpy, sizeof m->goal_rpy);
+    m->has_start_joints = r->has_start_joints;
+    memcpy(m->start_joints, r->start_joints, sizeof m->start_joints);
+    m->seed = (int64_t)r->seed;
+    m->deadline_us = (int32_t)(r->deadline_us > INT32_MAX ? INT32_MAX : r->deadline_us);
+    const uwmp_settings_t *s = &r->settings;
+    m->population = s->population;
+    m->generations = s->generations;
+    m->crossover_p = s->crossover_p;
+    m->mutation_p = s->mutation_p;
+    memcpy(m->alpha, s->alpha, sizeof m->alpha);
+    m->fitness_stop = s->fitness_stop;
+    m->theta3_samples = s->theta3_samples;
+    memcpy(m->k, s->k, sizeof m->k);
+    m->clearance_min_mm = s->clearance_min_mm;
+    m->max_joint_step_rad = s->max_joint_step_rad;
+}
+
+/* ---- trajectory, joint state ----------------------------------------------------- */
+
+static int32_t clamp_i32(int64_t v)
+{
+    return v > INT32_MAX ? INT32_MAX : v < INT32_MIN ? INT32_MIN : (int32_t)v;
+}
+
+void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *t, const uwmp_bridge_ids_t *ids, int64_t utime,
+                                   uwmp_lcm_waypoint_t *w, uwmp_lcm_trajectory_t *m)
+{
+    memset(m, 0, sizeof *m);
+    m->utime = utime;
+    m->request_id = ids->request_id;
+    m->scene_id = ids->scene_id;
+    m->status = (int8_t)t->status;
+    m->message = (char *)t->message;
+    int32_t n = t->num_waypoints;
+    if (n < 0)
+        n = 0;
+    if (n > UWMP_MAX_PLANES)
+        n = UWMP_MAX_PLANES;
+    m->num_waypoints = n;
+    m->waypoints = w;
+    for (int32_t i = 0; i < n; i++) {
+        const uwmp_waypoint_t *c = &t->waypoint[i];
+        memcpy(w[i].cube, c->cube, sizeof w[i].cube);
+        memcpy(w[i].tip_mm, c->tip_mm, sizeof w[i].tip_mm);
+        memcpy(w[i].rpy, c->rpy, sizeof w[i].rpy);
+        memcpy(w[i].joints, c->joints_rad, sizeof w[i].joints);
+        w[i].clearance_mm = c->clearance_mm;
+        w[i].drag_area_m2 = c->drag_area_m2;
+        w[i].drag_n = c->drag_n;
+        w[i].evaluation = c->evaluation;
+    }
+    m->plan_us = clamp_i32(t->plan_us);
+    m->generations_total = t->generations_total;
+    m->fallbacks = t->fallbacks;
+}
+
+uwmp_err_t uwmp_bridge_joint_state_decode(const void *data, size_t size, uwmp_lcm_joint_state_t *m,
+                                          uwmp_fault_t *fault)
+{
+    const int n = size > INT32_MAX ? -1 : uwmp_lcm_joint_state_t_decode(data, 0, (int)size, m);
+    if (n < 0 || (size_t)n != size)
+        return fail(fault, UWMP_ERR_BAD_ARG, "joint_state_t", -1, "%zu bytes that are not a joint_state_t", size);
+    for (int j = 0; j < 7; j++)
+        if (!isfinite(m->joints[j]) || fabs(m->joints[j]) > 4.0 * PI)
+            return fail(fault, isfinite(m->joints[j]) ? UWMP_ERR_RANGE : UWMP_ERR_NOT_FINITE, "joints", j,
+                        "%.17g rad, expected a finite value within +-4 pi", m->joints[j]);
+    return UWMP_OK;
+}
+
+/* ---- the endpoint ------------------------------------------------------------------ */
+
+static int8_t state_of(const uwmp_bridge_stats_t *s)
+{
+    if (s->state == UWMP_LCM_PLANNER_STATUS_T_PLANNING)
+        return s->state;
+    if (s->fault)
+        return UWMP_LCM_PLANNER_STATUS_T_FAULT;
+    return s->have_scene ? UWMP_LCM_PLANNER_STATUS_T_IDLE : UWMP_LCM_PLANNER_STATUS_T_NO_SCENE;
+}
+
+/* Caller holds b->lock. */
+static int publish_status_locked(uwmp_bridge_t *b)
+{
+    const uwmp_bridge_stats_t *s = &b->stats;
+    uwmp_lcm_planner_status_t m = {
+        .utime = uwmp_bridge_wall_us(),
+        .state = state_of(s),
+        .scene_id = s->have_scene ? s->scene_id : -1,
+        .last_request_id = s->last_request_id,
+        .requests = s->requests,
+        .replies_ok = s->replies_ok,
+        .replies_failed = s->replies_failed,
+        .bad_messages = s->bad_messages,
+        .deadline_misses = s->deadline_misses,
+        .last_plan_us = s->last_plan_us,
+        .max_plan_us = s->max_plan_us,
+    };
+    uint8_t buf[128];
+    const int n = uwmp_lcm_planner_status_t_encode(buf, 0, (int)sizeof buf, &m);
+    return n < 0 ? -1 : lcm_publish(b->lcm, b->channel[UWMP_CH_STATUS], buf, (unsigned)n);
+}
+
+int uwmp_bridge_publish_status(uwmp_bridge_t *b)
+{
+    pthread_mutex_lock(&b->lock);
+    const int r = publish_status_locked(b);
+    pthread_mutex_unlock(&b->lock);
+    return r;
+}
+
+void uwmp_bridge_stats(uwmp_bridge_t *b, uwmp_bridge_stats_t *out)
+{
+    pthread_mutex_lock(&b->lock);
+    *out = b->stats;
+    out->state = state_of(&b->stats);
+    pthread_mutex_unlock(&b->lock);
+}
+
+static void count_bad(uwmp_bridge_t *b)
+{
+    pthread_mutex_lock(&b->lock);
+    b->stats.bad_messages++;
+    pthread_mutex_unlock(&b->lock);
+}
+
+/* Publish the one reply to a request, update the counters, publish the
+ * status, log one line. */
+static void reply(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, const uwmp_trajectory_t *t, int64_t recv_utime,
+                  int64_t deadline_us)
+{
+    uwmp_lcm_trajectory_t m;
+    const int64_t now = uwmp_bridge_wall_us();
+    uwmp_bridge_trajectory_to_msg(t, ids, now, b->waypoints, &m);
+    const int n = uwmp_lcm_trajectory_t_encode(b->tx, 0, (int)sizeof b->tx, &m);
+    pthread_mutex_lock(&b->lock);
+    if (n < 0 || lcm_publish(b->lcm, b->channel[UWMP_CH_TRAJECTORY], b->tx, (unsigned)n) < 0)
+        b->stats.fault = true;
+    uwmp_bridge_stats_t *s = &b->stats;
+    s->state = UWMP_LCM_PLANNER_STATUS_T_IDLE;
+    if (t->status == UWMP_STATUS_OK)
+        s->replies_ok++;
+    else
+        s->replies_failed++;
+    s->fault = t->status == UWMP_STATUS_INTERNAL || n < 0;
+    const int64_t reply_us = now - recv_utime;
+    if (t->status == UWMP_STATUS_DEADLINE || (deadline_us > 0 && reply_us > deadline_us))
+        s->deadline_misses++;
+    s->last_request_id = ids->request_id;
+    s->last_plan_us = clamp_i32(t->plan_us);
+    if (s->last_plan_us > s->max_plan_us)
+        s->max_plan_us = s->last_plan_us;
+    const int32_t plan_us = s->last_plan_us;
+    b->last_reply = (uwmp_bridge_reply_t){*ids, t->status, plan_us, m.num_waypoints, reply_us, t->message};
+    publish_status_locked(b);
+    pthread_mutex_unlock(&b->lock);
+    if (b->log)
+        fprintf(b->log, "uwmpd: request %lld scene %ld: %s plan_us %ld reply_us %lld waypoints %ld%s%s\n",
+                (long long)ids->request_id, (long)ids->scene_id, uwmp_status_name(t->status),
+                (long)plan_us, (long long)reply_us, (long)m.num_waypoints, t->message[0] ? ": " : "",
+                t->message);
+}
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 6, 7)))
+#endif
+static void answer(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, uwmp_status_t st, int64_t recv_utime,
+                   int64_t deadline_us, const char *fmt, ...)
+{
+    uwmp_trajectory_t *t = &b->reply;
+    t->status = st;
+    t->num_waypoints = 0;
+    t->plan_us = 0;
+    t->generations_total = 0;
+    t->fallbacks = 0;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(t->message, sizeof t->message, fmt, ap);
+    va_end(ap);
+    reply(b, ids, t, recv_utime, deadline_us);
+}
+
+static void on_scene(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    uwmp_bridge_t *b = user;
+    uwmp_fault_t fault;
+    int32_t id = -1;
+    bool decoded = false;
+    uwmp_err_t e = uwmp_bridge_scene_precheck(rbuf->data, rbuf->data_size, &fault);
+    if (!e) {
+        decoded = true;
+        e = uwmp_bridge_scene_decode(rbuf->data, rbuf->data_size, &b->scene, &id, &fault);
+    }
+    if (!e && b->planner.set_scene)
+        e = b->planner.set_scene(b->planner.ctx, &b->scene, &fault);
+    pthread_mutex_lock(&b->lock);
+    if (e) {
+        b->stats.bad_messages++;
+        /* Bytes that are not a scene_t leave the current scene alone; a scene_t
+         * that does not validate replaces it by nothing: the controller's
+         * picture changed, and the old one is no longer it. */
+        if (decoded) {
+            b->stats.have_scene = false;
+            b->stats.scene_id = -1;
+            b->scene_rejected = true;
+            b->rejected_scene_id = id;
+            uwmp_bridge_fault_format(&fault, b->rejected_why, sizeof b->rejected_why);
+        }
+    } else {
+        b->stats.have_scene = true;
+        b->stats.scene_id = id;
+        b->stats.scenes++;
+        b->scene_rejected = false;
+    }
+    pthread_mutex_unlock(&b->lock);
+    if (b->log && e) {
+        char why[UWMP_BRIDGE_MESSAGE_BYTES];
+        uwmp_bridge_fault_format(&fault, why, sizeof why);
+        fprintf(b->log, "uwmpd: scene %ld rejected: %s\n", (long)id, why);
+    } else if (b->log) {
+        fprintf(b->log, "uwmpd: scene %ld: %ld boxes, %ld cubes\n", (long)id, (long)b->scene.num_boxes,
+                (long)b->scene.num_cubes);
+    }
+}
+
+static void on_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    uwmp_bridge_t *b = user;
+    const int64_t recv = rbuf->recv_utime;
+    uwmp_bridge_ids_t ids = {0, -1, -1};
+    bool have_ids = false;
+    uwmp_fault_t fault;
+    pthread_mutex_lock(&b->lock);
+    b->stats.requests++;
+    const bool have_scene = b->stats.have_scene;
+    const int32_t scene_id = b->stats.scene_id;
+    const bool rejected = b->scene_rejected;
+    pthread_mutex_unlock(&b->lock);
+
+    uwmp_request_t *r = &b->request;
+    uwmp_err_t e = uwmp_bridge_request_decode(rbuf->data, rbuf->data_size, b->default_deadline_us, r, &ids,
+                                              &have_ids, &fault);
+    if (e) {
+        count_bad(b);
+        if (!have_ids) { /* not a plan_request_t: nobody to answer */
+            if (b->log)
+                fprintf(b->log, "uwmpd: %u bytes on %s are not a plan_request_t; counted, not answered\n",
+                        (unsigned)rbuf->data_size, channel);
+            return;
+        }
+        char why[UWMP_BRIDGE_MESSAGE_BYTES];
+        uwmp_bridge_fault_format(&fault, why, sizeof why);
+        answer(b, &ids, UWMP_STATUS_BAD_REQUEST, recv, 0, "%s", why);
+        return;
+    }
+    const int64_t deadline_us = r->deadline_us;
+    if (!have_scene) {
+        if (rejected)
+            answer(b, &ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
+                   "the last scene (scene_id %ld) was rejected: %s", (long)b->rejected_scene_id, b->rejected_why);
+        else
+            answer(b, &ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
+                   "no scene yet: publish a scene_t on %s first", b->channel[UWMP_CH_SCENE]);
+        return;
+    }
+    if (ids.scene_id != scene_id) {
+        answer(b, &ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
+               "made for scene_id %ld, the current scene is %ld: ask again for it", (long)ids.scene_id,
+               (long)scene_id);
+        return;
+    }
+    if ((e = uwmp_bridge_request_check_scene(r, &b->scene, &fault))) {
+        count_bad(b);
+        char why[UWMP_BRIDGE_MESSAGE_BYTES];
+        uwmp_bridge_fault_format(&fault, why, sizeof why);
+        answer(b, &ids, UWMP_STATUS_BAD_REQUEST, recv, deadline_us, "%s", why);
+        return;
+    }
+    const int64_t now = uwmp_bridge_wall_us();
+    int64_t waited = now - recv;
+    if (waited < 0)
+        waited = 0; /* a wall-clock step */
+    if (b->stop && *b->stop) {
+        answer(b, &ids, UWMP_STATUS_DEADLINE, recv, deadline_us, "the daemon is shutting down");
+        return;
+    }
+    if (waited >= deadline_us) {
+        answer(b, &ids, UWMP_STATUS_DEADLINE, recv, deadline_us,
+               "waited %.1f ms in the queue, past its deadline of %.1f ms", (double)waited / 1000.0,
+               (double)deadline_us / 1000.0);
+        return;
+    }
+    r->deadline_us = deadline_us - waited;
+    const bool fresh = b->have_joints && now - b->joints_recv_utime <= UWMP_BRIDGE_JOINT_STATE_MAX_AGE_US;
+    pthread_mutex_lock(&b->lock);
+    b->stats.state = UWMP_LCM_PLANNER_STATUS_T_PLANNING;
+    pthread_mutex_unlock(&b->lock);
+    const uwmp_trajectory_t *t = b->planner.plan ? b->planner.plan(b->planner.ctx, r, fresh ? b->joints : NULL) : NULL;
+    if (!t) {
+        answer(b, &ids, UWMP_STATUS_INTERNAL, recv, deadline_us, "no planner");
+        return;
+    }
+    reply(b, &ids, t, recv, deadline_us);
+}
+
+static void on_joint_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    uwmp_bridge_t *b = user;
+    uwmp_lcm_joint_state_t m;
+    uwmp_fault_t fault;
+    if (uwmp_bridge_joint_state_decode(rbuf->data, rbuf->data_size, &m, &fault)) {
+        count_bad(b);
+        return;
+    }
+    memcpy(b->joints, m.joints, sizeof b->joints);
+    b->joints_recv_utime = rbuf->recv_utime;
+    b->have_joints = true;
+}
+
+int uwmp_bridge_init(uwmp_bridge_t *b, lcm_t *lcm, const char *prefix, int64_t default_deadline_us,
+                     const uwmp_bridge_planner_t *planner)
+{
+    b->lcm = lcm;
+    for (int c = 0; c < UWMP_CH_COUNT_; c++)
+        if (uwmp_bridge_channel_name(b->channel[c], sizeof b->channel[c], prefix, (uwmp_channel_t)c))
+            return -1;
+    b->default_deadline_us = default_deadline_us;
+    b->planner = *planner;
+    pthread_mutex_init(&b->lock, NULL);
+    memset(&b->stats, 0, sizeof b->stats);
+    b->stats.scene_id = -1;
+    b->stats.last_request_id = -1;
+    b->stats.state = UWMP_LCM_PLANNER_STATUS_T_NO_SCENE;
+    b->have_joints = false;
+    b->scene_rejected = false;
+    b->rejected_why[0] = '\0';
+    lcm_subscription_t *sub;
+    if (!(sub = lcm_subscribe(lcm, b->channel[UWMP_CH_SCENE], on_scene, b)))
+        return -1;
+    lcm_subscription_set_queue_capacity(sub, UWMP_BRIDGE_SCENE_QUEUE);
+    if (!(sub = lcm_subscribe(lcm, b->channel[UWMP_CH_PLAN_REQUEST], on_request, b)))
+        return -1;
+    lcm_subscription_set_queue_capacity(sub, UWMP_BRIDGE_REQUEST_QUEUE);
+    if (!(sub = lcm_subscribe(lcm, b->channel[UWMP_CH_JOINT_STATE], on_joint_state, b)))
+        return -1;
+    lcm_subscription_set_queue_capacity(sub, UWMP_BRIDGE_SCENE_QUEUE);
+    return 0;
+}
+
+void uwmp_bridge_fini(uwmp_bridge_t *b)
+{
+    pthread_mutex_destroy(&b->lock);
+}

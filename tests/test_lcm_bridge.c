@@ -1,0 +1,603 @@
+/* The LCM bridge: conversions both ways, the encoded layout its pre-decode
+ * check relies on, and the protocol's rules over memq:// (in process): every
+ * request answered once, BAD_REQUEST naming the field, STALE_SCENE, bad
+ * messages counted. The planner is a fake: the bridge holds no planning. */
+#include <string.h>
+
+#include "support/uwmp_test.h"
+#include "bridge.h"
+
+#define TOL 0.0 /* conversions copy doubles: exact */
+
+static uwmp_bridge_t bridge; /* large: static */
+static lcm_t *lcm;
+static uwmp_lcm_trajectory_t_subscription_t *traj_sub;
+static uwmp_lcm_planner_status_t_subscription_t *status_sub;
+static uwmp_scene_t scene, back;
+static uwmp_request_t req, req_back;
+static uwmp_trajectory_t canned;
+static uint8_t buf[UWMP_BRIDGE_TX_BYTES + 2000000];
+static uwmp_lcm_box_t boxes[UWMP_MAX_SCENE_BOXES];
+static int32_t *rows[UWMP_MAX_SCENE_CUBES];
+
+/* ---- the fake planner ---------------------------------------------------- */
+static int scenes_set, plans;
+static uwmp_err_t scene_result = UWMP_OK;
+static uwmp_request_t planned;
+static bool planned_with_joints;
+
+static uwmp_err_t fake_set_scene(void *ctx, const uwmp_scene_t *s, uwmp_fault_t *fault)
+{
+    (void)ctx;
+    (void)s;
+    scenes_set++;
+    if (scene_result != UWMP_OK) {
+        fault->err = scene_result;
+        snprintf(fault->field, sizeof fault->field, "workspace");
+        fault->index = -1;
+        snprintf(fault->message, sizeof fault->message, "too many obstacle cubes");
+    }
+    return scene_result;
+}
+
+static const uwmp_trajectory_t *fake_plan(void *ctx, uwmp_request_t *r, const double *joints)
+{
+    (void)ctx;
+    plans++;
+    planned = *r;
+    planned_with_joints = joints != NULL;
+    return &canned;
+}
+
+/* ---- what the bridge publishes --------------------------------------------- */
+typedef struct {
+    int count;
+    int64_t request_id;
+    int32_t scene_id;
+    int8_t status;
+    char message[256];
+    int32_t num_waypoints;
+    uwmp_lcm_waypoint_t first;
+} replies_t;
+static replies_t replies;
+static uwmp_lcm_planner_status_t last_status;
+static int statuses;
+
+static void on_traj(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_trajectory_t *m, void *u)
+{
+    (void)rb;
+    (void)ch;
+    (void)u;
+    replies.count++;
+    replies.request_id = m->request_id;
+    replies.scene_id = m->scene_id;
+    replies.status = m->status;
+    snprintf(replies.message, sizeof replies.message, "%s", m->message);
+    replies.num_waypoints = m->num_waypoints;
+    if (m->num_waypoints)
+        replies.first = m->waypoints[0];
+}
+
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_planner_status_t *m, void *u)
+{
+    (void)rb;
+    (void)ch;
+    (void)u;
+    last_status = *m;
+    statuses++;
+}
+
+static void pump(void)
+{
+    while (lcm_handle_timeout(lcm, 0) > 0)
+        ;
+}
+
+static void table_scene(uwmp_scene_t *s)
+{
+    uwmp_scene_default(s);
+    for (int a = 0; a < 3; a++) {
+        s->bounds_min_mm[a] = -1000;
+        s->bounds_max_mm[a] = 1000;
+    }
+    s->base_pose[5] = 0.25;
+    s->current_mps[0] = 0.3;
+    s->num_boxes = 2;
+    s->boxes[0] = (uwmp_box_t){{330, -480, 440}, {370, -450, 460}};
+    s->boxes[1] = (uwmp_box_t){{280, -650, 290}, {320, -620, 310}};
+    s->num_cubes = 3;
+    for (int i = 0; i < 3; i++)
+        for (int a = 0; a < 3; a++)
+            s->cubes[i][a] = 10 * i - a;
+}
+
+static void table_request(uwmp_request_t *r)
+{
+    uwmp_request_default(r);
+    r->start_mm[0] = 405, r->start_mm[1] = -295, r->start_mm[2] = 605;
+    r->goal_mm[0] = 255, r->goal_mm[1] = -795, r->goal_mm[2] = 155;
+    r->seed = 7;
+    r->deadline_us = 40000;
+}
+
+static int encode_scene(const uwmp_scene_t *s, int32_t id)
+{
+    uwmp_lcm_scene_t m;
+    uwmp_bridge_scene_to_msg(s, id, 123, boxes, rows, &m);
+    const int n = uwmp_lcm_scene_t_encode(buf, 0, (int)sizeof buf, &m);
+    assert_true(n > 0);
+    assert_int_equal(n, uwmp_lcm_scene_t_encoded_size(&m));
+    return n;
+}
+
+static void publish_scene(const uwmp_scene_t *s, int32_t id)
+{
+    const int n = encode_scene(s, id);
+    lcm_publish(lcm, bridge.channel[UWMP_CH_SCENE], buf, (unsigned)n);
+    pump();
+}
+
+static void publish_request_msg(const uwmp_lcm_plan_request_t *m)
+{
+    const int n = uwmp_lcm_plan_request_t_encode(buf, 0, (int)sizeof buf, m);
+    assert_true(n > 0);
+    lcm_publish(lcm, bridge.channel[UWMP_CH_PLAN_REQUEST], buf, (unsigned)n);
+    pump();
+}
+
+static void publish_request(const uwmp_request_t *r, int64_t id, int32_t scene_id)
+{
+    uwmp_lcm_plan_request_t m;
+    const uwmp_bridge_ids_t ids = {1, id, scene_id};
+    uwmp_bridge_request_to_msg(r, &ids, &m);
+    publish_request_msg(&m);
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    lcm = lcm_create("memq://");
+    assert_non_null(lcm);
+    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL};
+    assert_int_equal(uwmp_bridge_init(&bridge, lcm, "T_", 25000, &p), 0);
+    traj_sub = uwmp_lcm_trajectory_t_subscribe(lcm, bridge.channel[UWMP_CH_TRAJECTORY], on_traj, NULL);
+    status_sub = uwmp_lcm_planner_status_t_subscribe(lcm, bridge.channel[UWMP_CH_STATUS], on_status, NULL);
+    memset(&replies, 0, sizeof replies);
+    scenes_set = plans = statuses = 0;
+    scene_result = UWMP_OK;
+    memset(&canned, 0, sizeof canned);
+    canned.status = UWMP_STATUS_OK;
+    canned.num_waypoints = 3;
+    for (int i = 0; i < 3; i++) {
+        canned.waypoint[i].cube[1] = -30 - i;
+        canned.waypoint[i].tip_mm[2] = 600.5 - i;
+        canned.waypoint[i].joints_rad[6] = 0.125 * i;
+        canned.waypoint[i].evaluation = 1.5;
+    }
+    canned.plan_us = 4321;
+    canned.generations_total = 99;
+    canned.fallbacks = 2;
+    table_scene(&scene);
+    table_request(&req);
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    uwmp_lcm_trajectory_t_unsubscribe(lcm, traj_sub);
+    uwmp_lcm_planner_status_t_unsubscribe(lcm, status_sub);
+    uwmp_bridge_fini(&bridge);
+    lcm_destroy(lcm);
+    return 0;
+}
+
+/* ---- conversions -------------------------------------------------------------- */
+
+static void test_channels(void **state)
+{
+    (void)state;
+    char ch[UWMP_BRIDGE_MAX_CHANNEL];
+    assert_int_equal(uwmp_bridge_channel_name(ch, sizeof ch, "UWMP_", UWMP_CH_PLAN_REQUEST), 0);
+    assert_string_equal(ch, "UWMP_PLAN_REQUEST");
+    assert_int_equal(uwmp_bridge_channel_name(ch, sizeof ch, "", UWMP_CH_STATUS), 0);
+    assert_string_equal(ch, "STATUS");
+    assert_int_equal(uwmp_bridge_channel_name(ch, sizeof ch, "A.*", UWMP_CH_STATUS), -1); /* a regex */
+    char longp[80];
+    memset(longp, 'A', sizeof longp - 1);
+    longp[sizeof longp - 1] = '\0';
+    assert_int_equal(uwmp_bridge_channel_name(ch, sizeof ch, longp, UWMP_CH_STATUS), -1);
+}
+
+/* The pre-decode check reads counts at fixed offsets: hold them to the encoder. */
+static void test_scene_layout(void **state)
+{
+    (void)state;
+    for (int nb = 0; nb <= 2; nb++)
+        for (int nc = 0; nc <= 3; nc += 3) {
+            scene.num_boxes = nb;
+            scene.num_cubes = nc;
+            const int n = encode_scene(&scene, 5);
+            assert_int_equal(n, 8 + 156 + 48 * nb + 12 * nc);
+            assert_int_equal(uwmp_bridge_scene_precheck(buf, (size_t)n, NULL), UWMP_OK);
+        }
+    const int n = encode_scene(&scene, 5); /* 2 boxes, 3 cubes (the loop's last) */
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_bridge_scene_precheck(buf, (size_t)n - 1, &f), UWMP_ERR_BAD_ARG);
+    assert_string_equal(f.field, "cubes");
+    /* num_boxes over the capacity, in the bytes: refused before decode. */
+    buf[156] = 0, buf[157] = 0, buf[158] = 0x04, buf[159] = 0x01; /* 1025 */
+    assert_int_equal(uwmp_bridge_scene_precheck(buf, (size_t)n, &f), UWMP_ERR_CAPACITY);
+    assert_string_equal(f.field, "num_boxes");
+    buf[156] = 0xff; /* negative */
+    assert_int_equal(uwmp_bridge_scene_precheck(buf, (size_t)n, &f), UWMP_ERR_RANGE);
+    buf[0] ^= 1; /* fingerprint */
+    assert_int_equal(uwmp_bridge_scene_precheck(buf, (size_t)n, &f), UWMP_ERR_BAD_ARG);
+    assert_string_equal(f.field, "scene_t");
+    /* num_cubes over the capacity */
+    scene.num_boxes = 1;
+    scene.num_cubes = 0;
+    const int m = encode_scene(&scene, 5);
+    const int at = 156 + 4 + 48;
+    buf[at] = 0x7f;
+    assert_int_equal(uwmp_bridge_scene_precheck(buf, (size_t)m, &f), UWMP_ERR_CAPACITY);
+    assert_string_equal(f.field, "num_cubes");
+}
+
+static void test_scene_round_trip(void **state)
+{
+    (void)state;
+    const int n = encode_scene(&scene, 42);
+    int32_t id = -1;
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_bridge_scene_decode(buf, (size_t)n, &back, &id, &f), UWMP_OK);
+    assert_int_equal(id, 42);
+    assert_double_equal(back.cube_mm, scene.cube_mm, TOL);
+    assert_memory_equal(back.bounds_min_mm, scene.bounds_min_mm, sizeof scene.bounds_min_mm);
+    assert_memory_equal(back.bounds_max_mm, scene.bounds_max_mm, sizeof scene.bounds_max_mm);
+    assert_memory_equal(back.base_pose, scene.base_pose, sizeof scene.base_pose);
+    assert_memory_equal(back.current_mps, scene.current_mps, sizeof scene.current_mps);
+    assert_double_equal(back.fluid_density, scene.fluid_density, TOL);
+    assert_int_equal(back.num_boxes, 2);
+    assert_memory_equal(back.boxes, scene.boxes, 2 * sizeof scene.boxes[0]);
+    assert_int_equal(back.num_cubes, 3);
+    assert_memory_equal(back.cubes, scene.cubes, 3 * sizeof scene.cubes[0]);
+}
+
+static void test_request_round_trip(void **state)
+{
+    (void)state;
+    req.has_start_joints = true;
+    for (int j = 0; j < 7; j++)
+        req.start_joints[j] = 0.1 * j;
+    req.seed = 0xfedcba9876543210ULL; /* all 64 bits survive the int64 on the wire */
+    req.settings.population = 80;
+    req.settings.k[2] = 0.5;
+    uwmp_lcm_plan_request_t m;
+    const uwmp_bridge_ids_t ids = {77, 1234567890123LL, 9};
+    uwmp_bridge_request_to_msg(&req, &ids, &m);
+    const int n = uwmp_lcm_plan_request_t_encode(buf, 0, (int)sizeof buf, &m);
+    uwmp_bridge_ids_t got;
+    bool have;
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_bridge_request_decode(buf, (size_t)n, 25000, &req_back, &got, &have, &f), UWMP_OK);
+    assert_true(have);
+    assert_int_equal(got.request_id, 1234567890123LL);
+    assert_int_equal(got.scene_id, 9);
+    assert_int_equal(got.utime, 77);
+    assert_memory_equal(req_back.start_mm, req.start_mm, sizeof req.start_mm);
+    assert_memory_equal(req_back.goal_rpy, req.goal_rpy, sizeof req.goal_rpy);
+    assert_true(req_back.has_start_joints);
+    assert_memory_equal(req_back.start_joints, req.start_joints, sizeof req.start_joints);
+    assert_true(req_back.seed == req.seed);
+    assert_int_equal(req_back.deadline_us, 40000);
+    assert_int_equal(req_back.settings.population, 80);
+    assert_double_equal(req_back.settings.k[2], 0.5, TOL);
+    assert_double_equal(req_back.settings.k[0], UWMP_DEFAULT_K, TOL);
+}
+
+/* protocol.md: a zero setting means "use the default"; alpha and k as a whole. */
+static void test_request_zero_means_default(void **state)
+{
+    (void)state;
+    uwmp_lcm_plan_request_t m;
+    memset(&m, 0, sizeof m);
+    m.start_mm[2] = 600;
+    m.goal_mm[2] = 200;
+    m.alpha[1] = 2.0; /* one weight given: all three are taken as given */
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_bridge_request_from_msg(&m, 25000, &req_back, &f), UWMP_OK);
+    assert_int_equal(req_back.deadline_us, 25000);
+    assert_int_equal(req_back.settings.population, UWMP_DEFAULT_POPULATION);
+    assert_int_equal(req_back.settings.generations, UWMP_DEFAULT_GENERATIONS);
+    assert_double_equal(req_back.settings.crossover_p, UWMP_DEFAULT_CROSSOVER_P, TOL);
+    assert_double_equal(req_back.settings.mutation_p, UWMP_DEFAULT_MUTATION_P, TOL);
+    assert_int_equal(req_back.settings.theta3_samples, UWMP_DEFAULT_THETA3_SAMPLES);
+    assert_double_equal(req_back.settings.clearance_min_mm, UWMP_DEFAULT_CLEARANCE_MIN_MM, TOL);
+    assert_double_equal(req_back.settings.max_joint_step_rad, UWMP_DEFAULT_MAX_JOINT_STEP_RAD, TOL);
+    assert_double_equal(req_back.settings.k[1], UWMP_DEFAULT_K, TOL);
+    assert_double_equal(req_back.settings.alpha[0], 0.0, TOL);
+    assert_double_equal(req_back.settings.alpha[1], 2.0, TOL);
+    assert_false(req_back.has_start_joints);
+    assert_true(req_back.seed == 0);
+}
+
+static void test_trajectory_round_trip(void **state)
+{
+    (void)state;
+    snprintf(canned.message, sizeof canned.message, "%s", "");
+    uwmp_lcm_trajectory_t m, d;
+    const uwmp_bridge_ids_t ids = {1, 55, 3};
+    uwmp_bridge_trajectory_to_msg(&canned, &ids, 999, bridge.waypoints, &m);
+    const int n = uwmp_lcm_trajectory_t_encode(buf, 0, (int)sizeof buf, &m);
+    assert_true(n > 0 && (size_t)n <= UWMP_BRIDGE_TX_BYTES);
+    assert_int_equal(uwmp_lcm_trajectory_t_decode(buf, 0, n, &d), n);
+    assert_int_equal(d.request_id, 55);
+    assert_int_equal(d.scene_id, 3);
+    assert_int_equal(d.utime, 999);
+    assert_int_equal(d.status, UWMP_LCM_TRAJECTORY_T_OK);
+    assert_string_equal(d.message, "");
+    assert_int_equal(d.num_waypoints, 3);
+    assert_int_equal(d.waypoints[2].cube[1], -32);
+    assert_double_equal(d.waypoints[2].tip_mm[2], 598.5, TOL);
+    assert_double_equal(d.waypoints[2].joints[6], 0.25, TOL);
+    assert_double_equal(d.waypoints[1].evaluation, 1.5, TOL);
+    assert_int_equal(d.plan_us, 4321);
+    assert_int_equal(d.generations_total, 99);
+    assert_int_equal(d.fallbacks, 2);
+    uwmp_lcm_trajectory_t_decode_cleanup(&d);
+    /* The largest reply fits the bridge's transmit buffer. */
+    canned.num_waypoints = UWMP_MAX_PLANES;
+    memset(canned.message, 'x', sizeof canned.message - 1);
+    canned.message[sizeof canned.message - 1] = '\0';
+    uwmp_bridge_trajectory_to_msg(&canned, &ids, 999, bridge.waypoints, &m);
+    assert_true((size_t)uwmp_lcm_trajectory_t_encoded_size(&m) <= UWMP_BRIDGE_TX_BYTES);
+}
+
+static void test_joint_state_and_status_round_trip(void **state)
+{
+    (void)state;
+    uwmp_lcm_joint_state_t js = {.utime = 5, .joints = {0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6}}, jd;
+    int n = uwmp_lcm_joint_state_t_encode(buf, 0, (int)sizeof buf, &js);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_bridge_joint_state_decode(buf, (size_t)n, &jd, &f), UWMP_OK);
+    assert_memory_equal(jd.joints, js.joints, sizeof js.joints);
+    js.joints[3] = NAN;
+    n = uwmp_lcm_joint_state_t_encode(buf, 0, (int)sizeof buf, &js);
+    assert_int_equal(uwmp_bridge_joint_state_decode(buf, (size_t)n, &jd, &f), UWMP_ERR_NOT_FINITE);
+    assert_string_equal(f.field, "joints");
+    assert_int_equal(f.index, 3);
+    /* Status: published by the bridge, decoded here. */
+    assert_int_equal(uwmp_bridge_publish_status(&bridge), 0);
+    pump();
+    assert_int_equal(statuses, 1);
+    assert_int_equal(last_status.state, UWMP_LCM_PLANNER_STATUS_T_NO_SCENE);
+    assert_int_equal(last_status.scene_id, -1);
+    assert_int_equal(last_status.last_request_id, -1);
+}
+
+/* ---- the rules, over memq -------------------------------------------------------- */
+
+static void test_request_gets_its_trajectory(void **state)
+{
+    (void)state;
+    publish_scene(&scene, 4);
+    assert_int_equal(scenes_set, 1);
+    req.deadline_us = 0; /* the daemon's default */
+    publish_request(&req, 1001, 4);
+    assert_int_equal(plans, 1);
+    assert_int_equal(replies.count, 1);
+    assert_int_equal(replies.request_id, 1001);
+    assert_int_equal(replies.scene_id, 4);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+    assert_int_equal(replies.num_waypoints, 3);
+    assert_double_equal(replies.first.tip_mm[2], 600.5, TOL);
+    assert_true(planned.deadline_us > 0 && planned.deadline_us <= 25000); /* less what it queued */
+    assert_true(planned.seed == 7);
+    assert_false(planned_with_joints);
+    assert_int_equal(last_status.state, UWMP_LCM_PLANNER_STATUS_T_IDLE);
+    assert_int_equal(last_status.replies_ok, 1);
+    assert_int_equal(last_status.requests, 1);
+    assert_int_equal(last_status.last_request_id, 1001);
+    assert_int_equal(last_status.last_plan_us, 4321);
+    /* A fresh joint state is offered to the planner. */
+    uwmp_lcm_joint_state_t js = {.utime = 5, .joints = {0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6}};
+    const int n = uwmp_lcm_joint_state_t_encode(buf, 0, (int)sizeof buf, &js);
+    lcm_publish(lcm, bridge.channel[UWMP_CH_JOINT_STATE], buf, (unsigned)n);
+    pump();
+    publish_request(&req, 1002, 4);
+    assert_true(planned_with_joints);
+    assert_int_equal(replies.count, 2);
+}
+
+static void test_stale_scene(void **state)
+{
+    (void)state;
+    publish_request(&req, 1, 0); /* before any scene */
+    assert_int_equal(replies.count, 1);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_STALE_SCENE);
+    assert_non_null(strstr(replies.message, "no scene"));
+    assert_int_equal(last_status.state, UWMP_LCM_PLANNER_STATUS_T_NO_SCENE);
+    publish_scene(&scene, 7);
+    publish_request(&req, 2, 6); /* an older scene */
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_STALE_SCENE);
+    assert_non_null(strstr(replies.message, "scene_id 6"));
+    publish_request(&req, 3, 7);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+    /* A lower id replaces the scene too (a restarted controller). */
+    publish_scene(&scene, 1);
+    publish_request(&req, 4, 7);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_STALE_SCENE);
+    publish_request(&req, 5, 1);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+    assert_int_equal(plans, 2);
+    assert_int_equal(replies.count, 5);
+    assert_int_equal(last_status.bad_messages, 0);
+    assert_int_equal(last_status.replies_failed, 3);
+}
+
+/* Each rule of the request: BAD_REQUEST, the message starts with the field. */
+static void expect_bad_request(const char *field)
+{
+    static int64_t id = 100;
+    const int before = replies.count;
+    publish_request(&req, ++id, 4);
+    assert_int_equal(replies.count, before + 1);
+    assert_int_equal(replies.request_id, id);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_BAD_REQUEST);
+    if (strncmp(replies.message, field, strlen(field)))
+        fail_msg("expected a message naming %s, got '%s'", field, replies.message);
+    table_request(&req);
+}
+
+static void test_bad_requests(void **state)
+{
+    (void)state;
+    publish_scene(&scene, 4);
+    req.start_mm[1] = NAN;                    expect_bad_request("start_mm");
+    req.goal_mm[0] = 1500;                    expect_bad_request("goal_mm");
+    req.start_rpy[2] = INFINITY;              expect_bad_request("start_rpy");
+    req.goal_rpy[0] = 100;                    expect_bad_request("goal_rpy");
+    req.has_start_joints = true; req.start_joints[4] = NAN;
+                                              expect_bad_request("start_joints");
+    req.deadline_us = -5;                     expect_bad_request("deadline_us");
+    req.deadline_us = UWMP_MAX_DEADLINE_US + 1; expect_bad_request("deadline_us");
+    req.settings.population = UWMP_MAX_POPULATION + 1; expect_bad_request("population");
+    req.settings.population = -3;             expect_bad_request("population");
+    req.settings.generations = -1;            expect_bad_request("generations");
+    req.settings.crossover_p = 1.5;           expect_bad_request("crossover_p");
+    req.settings.mutation_p = NAN;            expect_bad_request("mutation_p");
+    req.settings.alpha[2] = -1;               expect_bad_request("alpha");
+    req.settings.fitness_stop = -1;           expect_bad_request("fitness_stop");
+    req.settings.theta3_samples = UWMP_MAX_THETA3_SAMPLES + 1; expect_bad_request("theta3_samples");
+    req.settings.k[0] = NAN;                  expect_bad_request("k");
+    req.settings.clearance_min_mm = -2;       expect_bad_request("clearance_min_mm");
+    req.settings.max_joint_step_rad = 10;     expect_bad_request("max_joint_step_rad");
+    assert_int_equal(plans, 0);
+    assert_int_equal(last_status.bad_messages, 18);
+    assert_int_equal(last_status.replies_failed, 18);
+}
+
+/* Nonsense is BAD_REQUEST even before any scene (protocol: it never reaches
+ * the planner and is counted); a sound request then is STALE_SCENE. */
+static void test_bad_request_before_scene(void **state)
+{
+    (void)state;
+    req.settings.k[1] = NAN;
+    publish_request(&req, 1, 0);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_BAD_REQUEST);
+    assert_int_equal(strncmp(replies.message, "k:", 2), 0);
+    table_request(&req);
+    req.goal_mm[0] = 1e6; /* outside any bounds, but there is no scene to say so */
+    publish_request(&req, 2, 0);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_STALE_SCENE);
+    assert_int_equal(last_status.bad_messages, 1);
+}
+
+static void expect_scene_rejected(const char *field)
+{
+    static int32_t id = 50;
+    uwmp_bridge_stats_t before, after;
+    uwmp_bridge_stats(&bridge, &before);
+    publish_scene(&scene, ++id);
+    uwmp_bridge_stats(&bridge, &after);
+    assert_int_equal(after.bad_messages, before.bad_messages + 1);
+    assert_false(after.have_scene);
+    assert_int_equal(after.state, UWMP_LCM_PLANNER_STATUS_T_NO_SCENE);
+    publish_request(&req, 7000 + id, id);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_STALE_SCENE);
+    if (!strstr(replies.message, field))
+        fail_msg("expected the reply to name %s, got '%s'", field, replies.message);
+    table_scene(&scene);
+}
+
+static void test_bad_scenes(void **state)
+{
+    (void)state;
+    scene.boxes[1].min_mm[2] = 400;           expect_scene_rejected("boxes[1]");
+    scene.boxes[0].max_mm[0] = NAN;           expect_scene_rejected("boxes[0]");
+    scene.cubes[2][1] = 5000;                 expect_scene_rejected("cubes[2]");
+    scene.cube_mm = 0;                        expect_scene_rejected("cube_mm");
+    scene.bounds_min_mm[1] = NAN;             expect_scene_rejected("bounds_min_mm");
+    scene.bounds_max_mm[2] = -2000;           expect_scene_rejected("bounds_max_mm");
+    scene.base_pose[4] = INFINITY;            expect_scene_rejected("base_pose");
+    scene.current_mps[1] = NAN;               expect_scene_rejected("current_mps");
+    scene.fluid_density = 0;                  expect_scene_rejected("fluid_density");
+    scene_result = UWMP_ERR_CAPACITY;         expect_scene_rejected("workspace");
+    scene_result = UWMP_OK;
+    assert_int_equal(plans, 0);
+    /* A good scene after them is taken. */
+    publish_scene(&scene, 90);
+    publish_request(&req, 9090, 90);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+}
+
+static void test_garbage_is_counted(void **state)
+{
+    (void)state;
+    publish_scene(&scene, 4);
+    static const uint8_t junk[] = "\x00\x01garbage bytes that are no message at all";
+    for (int c = 0; c < UWMP_CH_COUNT_; c++)
+        if (c == UWMP_CH_SCENE || c == UWMP_CH_PLAN_REQUEST || c == UWMP_CH_JOINT_STATE) {
+            lcm_publish(lcm, bridge.channel[c], junk, sizeof junk);
+            lcm_publish(lcm, bridge.channel[c], junk, 0);
+        }
+    pump();
+    uwmp_bridge_stats_t st;
+    uwmp_bridge_stats(&bridge, &st);
+    assert_int_equal(st.bad_messages, 6);
+    assert_int_equal(replies.count, 0); /* not requests: nobody to answer */
+    assert_true(st.have_scene);           /* bytes that are not a scene leave it alone */
+    assert_int_equal(st.requests, 2);
+    /* A truncated plan_request_t still names its request: answered. */
+    uwmp_lcm_plan_request_t m;
+    const uwmp_bridge_ids_t ids = {1, 31337, 4};
+    uwmp_bridge_request_to_msg(&req, &ids, &m);
+    const int n = uwmp_lcm_plan_request_t_encode(buf, 0, (int)sizeof buf, &m);
+    lcm_publish(lcm, bridge.channel[UWMP_CH_PLAN_REQUEST], buf, (unsigned)n - 9);
+    pump();
+    assert_int_equal(replies.count, 1);
+    assert_int_equal(replies.request_id, 31337);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_BAD_REQUEST);
+    assert_non_null(strstr(replies.message, "plan_request_t"));
+    /* Still serving. */
+    publish_request(&req, 31338, 4);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+    uwmp_bridge_stats(&bridge, &st);
+    assert_int_equal(st.bad_messages, 7);
+}
+
+static void test_shutdown_answers_deadline(void **state)
+{
+    (void)state;
+    publish_scene(&scene, 4);
+    volatile int stop = 1;
+    bridge.stop = &stop;
+    publish_request(&req, 5, 4);
+    bridge.stop = NULL;
+    assert_int_equal(plans, 0);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_DEADLINE);
+    assert_int_equal(last_status.deadline_misses, 1);
+}
+
+int main(void)
+{
+#define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
+    const struct CMUnitTest tests[] = {
+        T(test_channels),
+        T(test_scene_layout),
+        T(test_scene_round_trip),
+        T(test_request_round_trip),
+        T(test_request_zero_means_default),
+        T(test_trajectory_round_trip),
+        T(test_joint_state_and_status_round_trip),
+        T(test_request_gets_its_trajectory),
+        T(test_stale_scene),
+        T(test_bad_requests),
+        T(test_bad_request_before_scene),
+        T(test_bad_scenes),
+        T(test_garbage_is_counted),
+        T(test_shutdown_answers_deadline),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
