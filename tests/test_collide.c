@@ -297,7 +297,9 @@ static void test_bound_far_is_cheap(void **state)
     lb = uwmp_capsule_clearance_bound(&ws, &cap, 0.0, 100.0, &b);
     assert_true(lb >= 100.0);
     assert_true(lb <= brute_clearance_mm(&cap));
-    assert_true(b.steps >= 2 && b.steps <= 5); /* 450 mm in steps of (range - off) - (100 + r) */
+    /* 450 mm in steps of about (range - half diagonal) - (100 + r) */
+    const double step = (ws.options.range_mm - 0.5 * sqrt(3.0) * ws.cube_mm) - (100.0 + 60.0);
+    assert_true(b.steps >= 2 && b.steps <= (int32_t)ceil(450.0 / step) + 2);
     assert_true(isinf(b.upper_mm));
 }
 

@@ -87,9 +87,10 @@ static void test_distance_definition(void **state)
     assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, -1, 0}), c / 2, MM_TOL);
     assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){1, 1, 0}), c * sqrt(2) / 2, MM_TOL);
     assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){-1, 1, -1}), c * sqrt(3) / 2, MM_TOL);
-    for (int n = 1; n < 30; n++)
+    const int exact_n = (int)(ws.options.range_mm / c); /* (n - 1/2) c < range */
+    for (int n = 1; n <= exact_n; n++)
         assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, n}), (n - 0.5) * c, MM_TOL);
-    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, 31}), ws.options.range_mm, 0);
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, exact_n + 1}), ws.options.range_mm, 0);
     assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){90, 90, 90}), ws.options.range_mm, 0);
     /* Arbitrary points: exact reference and the O(1) lower bound. */
     assert_double_equal(uwmp_ws_point_distance_mm(&ws, (double[3]){5, 5, 5}), 0.0, MM_TOL);
@@ -262,7 +263,7 @@ static void test_threshold_agrees_with_clearance(void **state)
     small_scene(10, -1000, 1000);
     add_cube(0, 0, 0);
     build();
-    const double mms[] = {0.0, 4.9, 5.0, 5.1, 49.999, 50.0, 50.001, 70.71, 120.0, 299.0};
+    const double mms[] = {0.0, 4.9, 5.0, 5.1, 49.999, 50.0, 50.001, 70.71, 120.0, 199.0};
     for (size_t m = 0; m < sizeof mms / sizeof mms[0]; m++) {
         const uint32_t t = uwmp_ws_d2q_threshold(&ws, mms[m]);
         for (int32_t x = 0; x < 25; x++)

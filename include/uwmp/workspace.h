@@ -28,7 +28,7 @@
 #include "uwmp/error.h"
 #include "uwmp/scene.h"
 
-#define UWMP_DEFAULT_RANGE_MM 300.0     /* distances are exact below this */
+#define UWMP_DEFAULT_RANGE_MM 200.0     /* distances are exact below this: the link clearance bound needs R of g2 (100 mm) + the largest link radius (60 mm) + its slack */
 #define UWMP_DEFAULT_INFLUENCE_MM 100.0 /* R of the f2 penalty, eq. (1) */
 
 /* Squared distances are kept in quarter-cube units: d2q = (2 d / cube_mm)^2,
@@ -83,7 +83,7 @@ typedef struct {
     int64_t env_from_den[UWMP_MAX_FIELD_AXIS + 2];
 } uwmp_workspace_t;
 
-/* Defaults: range 300 mm, influence 100 mm. */
+/* Defaults: range 200 mm, influence 100 mm. */
 void uwmp_ws_options_default(uwmp_ws_options_t *options);
 
 /* Build the workspace of a scene: validate it (uwmp_scene_validate), mark
