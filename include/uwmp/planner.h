@@ -76,7 +76,9 @@ typedef struct {
     int axis;                /* sweep axis used: 0 x, 1 y, 2 z */
     int32_t num_waypoints;
     uwmp_waypoint_t waypoint[UWMP_MAX_PLANES];
-    int64_t plan_us, path_us, posture_us; /* on the injected clock */
+    int64_t plan_us;         /* on the injected clock, the whole call */
+    int64_t path_us;         /* of it, choosing tip-path points (GA, segments, guide) */
+    int64_t posture_us;      /* of it, choosing postures */
     int64_t generations_total;
     int32_t fallbacks;       /* cubes replaced by their plane's next-best for want of a posture */
     int32_t backtracks;      /* path dead ends */

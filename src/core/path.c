@@ -161,6 +161,7 @@ uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws,
     p->message[0] = '\0';
     p->status = UWMP_STATUS_OK;
     p->num_points = 0;
+    p->axis = r->settings.sweep_axis == UWMP_SWEEP_AUTO ? UWMP_SWEEP_Y : (int)r->settings.sweep_axis;
     const uwmp_settings_t *s = &r->settings;
     p->clearance_mm = s->clearance_min_mm;
     p->deadline_ns = uwmp_clock_now(clock) + r->deadline_us * 1000;
@@ -172,6 +173,7 @@ uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws,
         return fail(p, UWMP_STATUS_BAD_REQUEST, "start is outside the workspace grid");
     if (!uwmp_ws_cube_of_point(ws, r->goal_mm, p->goal_cube))
         return fail(p, UWMP_STATUS_BAD_REQUEST, "goal is outside the workspace grid");
+    p->axis = choose_axis(s->sweep_axis, p->start_cube, p->goal_cube); /* reported even on failure */
     const uint32_t need = uwmp_ws_d2q_threshold(ws, p->clearance_mm);
     if (uwmp_ws_d2q(ws, p->start_cube) < need)
         return fail(p, UWMP_STATUS_START_BLOCKED,
@@ -183,7 +185,6 @@ uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws,
                     "goal cube (%d, %d, %d) is %.1f mm from an obstacle; clearance_min_mm is %.1f",
                     p->goal_cube[0], p->goal_cube[1], p->goal_cube[2],
                     uwmp_ws_clearance_mm(ws, p->goal_cube), p->clearance_mm);
-    p->axis = choose_axis(s->sweep_axis, p->start_cube, p->goal_cube);
     const int32_t span = p->goal_cube[p->axis] - p->start_cube[p->axis];
     p->first_plane = p->start_cube[p->axis];
     p->step = span >= 0 ? 1 : -1;

@@ -553,14 +553,19 @@ static uwmp_status_t plan_points(uwmp_planner_t *pl, const uwmp_clock_t *clock)
     const int64_t passes = 2 * ((int64_t)p->num_points + s->max_backtracks + s->max_fallbacks) + 2;
     for (int64_t pass = 0; pass < passes && p->depth < p->num_points; pass++) {
         p->lowest_changed = p->depth;
+        const int64_t t_path = uwmp_clock_now(clock);
         const uwmp_status_t st = uwmp_path_advance(p);
+        const int64_t t_posture = uwmp_clock_now(clock);
+        pl->traj.path_us += (t_posture - t_path) / 1000;
         if (st != UWMP_STATUS_OK) {
             if (st == UWMP_STATUS_NO_PATH && failed >= 0)
                 return no_posture(pl, failed, &why);
             return finish(pl, st, "%s", p->message);
         }
         bool late = false;
-        if (postures_from(pl, p->lowest_changed, &failed, &why, clock, &late))
+        const bool all_posed = postures_from(pl, p->lowest_changed, &failed, &why, clock, &late);
+        pl->traj.posture_us += (uwmp_clock_now(clock) - t_posture) / 1000;
+        if (all_posed)
             continue;
         if (late)
             return finish(pl, UWMP_STATUS_DEADLINE, "deadline reached with %d of %d postures",

@@ -47,8 +47,10 @@ int uwmp_trajectory_write_json(FILE *out, const uwmp_trajectory_t *t, const char
     uwmp_json_string(out, t->message);
     fputs(",\n  \"arm\": ", out);
     uwmp_json_string(out, arm_name);
-    fprintf(out, ",\n  \"seed\": %llu,\n  \"plan_us\": %lld,\n  \"sweep_axis\": \"%c\",\n",
-            (unsigned long long)seed, (long long)t->plan_us, "xyz"[t->axis % 3]);
+    fprintf(out, ",\n  \"seed\": %llu,\n  \"plan_us\": %lld,\n  \"path_us\": %lld,\n  \"posture_us\": %lld,\n",
+            (unsigned long long)seed, (long long)t->plan_us, (long long)t->path_us,
+            (long long)t->posture_us);
+    fprintf(out, "  \"sweep_axis\": \"%c\",\n", "xyz"[t->axis % 3]);
     fprintf(out, "  \"fallbacks\": %ld,\n  \"generations_total\": %lld,\n", (long)t->fallbacks,
             (long long)t->generations_total);
     fprintf(out, "  \"backtracks\": %ld,\n  \"ik_calls\": %lld,\n  \"planes_cut\": %ld,\n",
