@@ -115,7 +115,7 @@ demo: deps
 # the venv cannot be built the C tests still run, and the plot test fails
 # saying why (it does not skip).
 run-tests: $(TEST_BINS) check-nomalloc $(BIN)/uwmp-plan $(BIN)/uwmp-arm test-venv
-	$(Q)tools/run-tests.sh $(TEST_BINS) tests/test_plot_plan.sh
+	$(Q)tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh
 
 test-venv:
 	$(Q)$(MAKE) --no-print-directory venv || \

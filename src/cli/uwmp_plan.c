@@ -27,6 +27,8 @@ static void usage(FILE *out)
           "per waypoint.\n"
           "\n"
           "  --json              print the result as one JSON object instead\n"
+          "  --no-times          print the times (plan_us, path_us, posture_us) as 0, so\n"
+          "                      that the same problem and seed give the same bytes\n"
           "  --drag MODEL        paper (A = a sin phi, default) or morison (cross-flow force)\n"
           "  --path-only         plan the tip path only (no postures) and print it\n"
           "  --seed N            override the problem's seed\n"
@@ -152,9 +154,10 @@ static int parse_word(const char *opt, const char *arg, const char *const *words
 int main(int argc, char **argv)
 {
     enum { PLAN, PATH, SUMMARY, CHECK, WRITE } mode = PLAN;
-    bool json = false;
+    bool json = false, no_times = false;
     static const struct option opts[] = {{"summary", no_argument, NULL, 's'},
                                          {"json", no_argument, NULL, 'j'},
+                                         {"no-times", no_argument, NULL, 'T'},
                                          {"path-only", no_argument, NULL, 'p'},
                                          {"drag", required_argument, NULL, 'd'},
                                          {"check", no_argument, NULL, 'c'},
@@ -178,6 +181,7 @@ int main(int argc, char **argv)
         switch (c) {
         case 's': mode = SUMMARY; break;
         case 'j': json = true; break;
+        case 'T': no_times = true; break;
         case 'p': mode = PATH; break;
         case 'd': drag = parse_word("--drag", optarg, drags); break;
         case 'c': mode = CHECK; break;
@@ -261,6 +265,8 @@ int main(int argc, char **argv)
         print_path(&planner.path, st, (double)(uwmp_now_ns() - t1) / 1e6);
     } else {
         st = uwmp_planner_plan(&planner, req, &clock);
+        if (no_times)
+            planner.traj.plan_us = planner.traj.path_us = planner.traj.posture_us = 0;
         if (json)
             uwmp_trajectory_write_json(stdout, &planner.traj, planner.arm.name, req->seed);
         else
