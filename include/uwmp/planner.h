@@ -44,7 +44,7 @@
 #define UWMP_START_PER_THETA3 2     /* at most this many alternatives share a theta3 value */
 #define UWMP_DP_STATES 64           /* postures kept per point by the dynamic programme */
 #define UWMP_DP_PARENT_TRIES 4      /* parents tried per state when a motion is blocked */
-#define UWMP_DP_SCRATCH 1024        /* contact-free postures considered per point */
+#define UWMP_DP_SCRATCH 1024        /* candidates considered per point */
 
 /* One state of the dynamic programme: a posture of one point and the best
  * chain that ends in it. */
@@ -108,8 +108,8 @@ typedef struct {
     bool dp;                 /* this attempt runs the dynamic programme */
     uwmp_dp_state_t dp_state[UWMP_MAX_PLANES][UWMP_DP_STATES];
     int32_t dp_count[UWMP_MAX_PLANES];
-    uwmp_posture_t dp_scratch[UWMP_DP_SCRATCH];
-    double dp_reach[UWMP_DP_SCRATCH]; /* best chain value reaching each, motions unchecked */
+    uwmp_posture_t dp_posture;        /* scratch: the candidate being scored */
+    double dp_reach[UWMP_DP_SCRATCH]; /* best chain value reaching each candidate, before g2 */
     uwmp_posture_t starts[UWMP_START_ALTERNATIVES];
     uwmp_posture_t start_pool[UWMP_START_POOL];
     int32_t num_starts;

@@ -428,46 +428,53 @@ static double dp_reach(const uwmp_planner_t *pl, int32_t i, const double q[])
     return best;
 }
 
-/* The states of point i: of every contact-free posture, the
- * UWMP_DP_STATES that end the cheapest chains, each with a clear motion
- * from its parent; false when none can be reached. */
+/* The states of point i: of every posture within reach of a state of
+ * point i - 1 (the step limit, on joints alone), the UWMP_DP_STATES that end
+ * the cheapest chains, contact-free and each with a clear motion from its
+ * parent. Collision checks are made in order of that cost, only until the
+ * states are full. False when none can be reached. */
 static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
 {
     uwmp_pose_t pose;
     double v[3];
     point_pose(pl, i, &pose);
     tip_motion(pl, i, v);
-    const int32_t n = uwmp_posture_states(&pl->posture, &pose, v, pl->dp_scratch, UWMP_DP_SCRATCH, stats);
-    for (int32_t k = 0; k < n; k++) {
-        pl->dp_reach[k] = dp_reach(pl, i, pl->dp_scratch[k].joints_rad) + pl->dp_scratch[k].evaluation;
+    const int32_t n = uwmp_posture_candidates(&pl->posture, &pose, v, stats);
+    const int32_t m = n < UWMP_DP_SCRATCH ? n : UWMP_DP_SCRATCH;
+    for (int32_t k = 0; k < m; k++) {
+        const uwmp_posture_candidate_t *c = &pl->posture.candidate[k];
+        pl->dp_reach[k] = dp_reach(pl, i, c->joints_rad) + c->bound; /* g2' >= 0 not yet added */
         stats->over_step += !(pl->dp_reach[k] < INFINITY);
     }
-    stats->candidates += n;
     pl->dp_count[i] = 0;
-    /* Cheapest first; each pass retires one posture. */
-    for (int32_t pass = 0; pass < n && pl->dp_count[i] < UWMP_DP_STATES; pass++) {
+    /* Cheapest first; each pass retires one candidate. */
+    for (int32_t pass = 0; pass < m && pl->dp_count[i] < UWMP_DP_STATES; pass++) {
         if (pl->posture.clock && (pass & 3) == 0 && uwmp_clock_now(pl->posture.clock) >= pl->posture.deadline_ns) {
             pl->posture.late = true;
             break;
         }
         int32_t k = -1;
-        for (int32_t j = 0; j < n; j++)
+        for (int32_t j = 0; j < m; j++)
             if (pl->dp_reach[j] < INFINITY && (k < 0 || pl->dp_reach[j] < pl->dp_reach[k]))
                 k = j;
         if (k < 0)
             break;
         pl->dp_reach[k] = INFINITY;
+        uwmp_posture_t *q = &pl->dp_posture;
+        if (!uwmp_posture_score_candidate(&pl->posture, k, q, stats))
+            continue;
         double value;
-        const int32_t parent = dp_parent(pl, i, pl->dp_scratch[k].joints_rad, &value, stats);
+        const int32_t parent = dp_parent(pl, i, q->joints_rad, &value, stats);
         if (parent < 0)
             continue;
         uwmp_dp_state_t *d = &pl->dp_state[i][pl->dp_count[i]++];
-        memcpy(d->joints_rad, pl->dp_scratch[k].joints_rad, sizeof d->joints_rad);
-        d->branch = pl->dp_scratch[k].branch;
-        d->node = pl->dp_scratch[k].evaluation;
+        memcpy(d->joints_rad, q->joints_rad, sizeof d->joints_rad);
+        d->branch = q->branch;
+        d->node = q->evaluation;
         d->value = value + d->node;
         d->parent = parent;
     }
+    stats->candidates += m;
     return pl->dp_count[i] > 0;
 }
 

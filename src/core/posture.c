@@ -424,30 +424,27 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
     return n;
 }
 
-int32_t uwmp_posture_states(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
-                            const double tip_velocity_mps[3], uwmp_posture_t *out, int32_t max,
-                            uwmp_posture_stats_t *stats)
+int32_t uwmp_posture_candidates(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                                const double tip_velocity_mps[3], uwmp_posture_stats_t *stats)
 {
     uwmp_pose_t tool_in_b;
     uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
     gather(ctx, &tool_in_b, NULL, stats);
     bound_candidates(ctx, NULL, tip_velocity_mps, 1.0);
-    int32_t n = 0;
-    ctx->late = false;
-    for (int32_t i = 0; i < ctx->num_candidates && max > 0; i++) {
-        if (ctx->clock && (i & 7) == 0 && uwmp_clock_now(ctx->clock) >= ctx->deadline_ns) {
-            ctx->late = true;
-            break;
-        }
-        const uwmp_posture_candidate_t *c = &ctx->candidate[i];
-        if (n == max && c->bound >= out[n - 1].evaluation)
-            continue; /* g2' >= 0: cannot enter the list */
-        double g2, e, clearance;
-        if (!score(ctx, c, &g2, &e, &clearance, stats))
-            continue;
-        keep_best(out, &n, max, c, g2, e, clearance);
+    return ctx->num_candidates;
+}
+
+bool uwmp_posture_score_candidate(uwmp_posture_ctx_t *ctx, int32_t i, uwmp_posture_t *out,
+                                  uwmp_posture_stats_t *stats)
+{
+    const uwmp_posture_candidate_t *c = &ctx->candidate[i];
+    double g2, e, clearance;
+    if (!score(ctx, c, &g2, &e, &clearance, stats)) {
+        stats->contact++;
+        return false;
     }
-    return n;
+    fill_posture(c, g2, e, clearance, out);
+    return true;
 }
 
 bool uwmp_posture_select(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
