@@ -2,7 +2,7 @@
 #
 #   make            build the libraries and programs under build/
 #   make test       install what is missing, build, run every test
-#   make demo       install what is missing, build, plan the paper's Table I problem, draw it (build/demo/)
+#   make demo       install what is missing, build, run the Table I loop over LCM, draw it (build/demo/)
 #   make venv       the Python tools' venv at build/venv (pinned tools/requirements.txt)
 #   make install    PREFIX=/usr/local DESTDIR=
 #   make clean
@@ -99,17 +99,15 @@ deps:
 test: deps
 	$(Q)$(MAKE) --no-print-directory run-tests
 
-# The demo plans Table I and draws the paper's Fig. 11 and 12 for it (and
-# the motion as a GIF) under build/demo/ with tools/plot_plan.py; a failed
-# plan is still drawn (Fig. 11 shows what the planner saw), then fails.
+# The demo runs the whole loop over LCM on Table I (tools/demo.sh): uwmpd,
+# the mock vehicle controller (scene, request, execution, a moving obstacle
+# and the replan), and the paper's Fig. 11 and 12 (and the motion as a GIF)
+# of the trajectory the daemon sent, under build/demo/. Nothing is left running.
 DEMO := build/demo
 demo: deps
-	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-plan venv
+	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-plan $(BIN)/uwmp-arm $(BIN)/uwmpd venv lcm-python
 	$(Q)$(BIN)/uwmp-plan --summary tools/scenes/table1.problem
-	$(Q)mkdir -p $(DEMO)
-	$(Q)rc=0; $(BIN)/uwmp-plan --json tools/scenes/table1.problem > $(DEMO)/table1.json || rc=$$?; \
-	$(VENV)/bin/python tools/plot_plan.py tools/scenes/table1.problem $(DEMO)/table1.json --out $(DEMO) --gif \
-	  && exit $$rc
+	$(Q)DEMO=$(DEMO) tools/demo.sh tools/scenes/table1.problem
 
 # The C tests, then tools/plot_plan.py's test, which needs build/venv. When
 # the venv cannot be built the C tests still run, and the plot test fails

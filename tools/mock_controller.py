@@ -213,6 +213,27 @@ def execute(ctl, traj, upto, hz):
     return js.joints
 
 
+def save_json(path, traj, keys):
+    """The trajectory in the JSON form of uwmp-plan --json (problem-format.md);
+    link points are left out: tools/plot_plan.py computes them with uwmp-arm."""
+    name = STATUS_NAMES.get(traj.status, str(traj.status)).lower()
+    doc = {
+        "status": name, "message": traj.message, "arm": "pa10-7c",
+        "seed": int(keys.get("seed", ["0"])[0]), "plan_us": traj.plan_us,
+        "fallbacks": traj.fallbacks, "generations_total": traj.generations_total,
+        "source": "uwmpd over LCM (tools/mock_controller.py)",
+        "waypoints": [{
+            "cube": list(w.cube), "tip_mm": list(w.tip_mm), "rpy": list(w.rpy),
+            "joints_rad": list(w.joints), "clearance_mm": w.clearance_mm,
+            "drag_area_m2": w.drag_area_m2, "drag_n": w.drag_n, "evaluation": w.evaluation,
+        } for w in traj.waypoints],
+    }
+    import json
+    with open(path, "w") as out:
+        json.dump(doc, out, indent=1)
+        out.write("\n")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("problem")
@@ -228,6 +249,8 @@ def main():
                     help="half-way, shift the first box by --shift-mm, send the scene, replan from the current joints")
     ap.add_argument("--shift-mm", type=float, nargs=3, default=[0.0, 0.0, 30.0])
     ap.add_argument("--uwmp-plan", default=os.path.join(ROOT, "build", "bin", "uwmp-plan"))
+    ap.add_argument("--save-json", metavar="FILE",
+                    help="write the (first) trajectory as uwmp-plan --json does, for tools/plot_plan.py")
     args = ap.parse_args()
 
     keys = load_problem(args.problem, args.uwmp_plan)
@@ -248,6 +271,8 @@ def main():
         print(f"mock_controller: no trajectory for request {req.request_id}", file=sys.stderr)
         return 3
     summary("plan", traj, rtt)
+    if args.save_json:
+        save_json(args.save_json, traj, keys)
     rc = 0
     if traj.status != trajectory_t.OK:
         return 1
