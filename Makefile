@@ -304,4 +304,27 @@ $(BIN)/uwmp-kdl-ik: tools/peers/kdl_ik.cpp
 	@mkdir -p $(@D)
 	$(Q)$(CXX) -std=c++17 -O2 -Wall $(call pkg_cflags,orocos-kdl eigen3) $< $(call pkg_libs,orocos-kdl) -o $@
 
+# ==== benchmark suite against peers (issue 8) ==================================
+# Owned by the benchmark work; keep bench rules inside this block.
+#   make bench               installs OMPL and KDL (benchmark-only peers), builds
+#                            them, runs tools/bench/run.py: build/bench/results.json,
+#                            results.md, scaling.png (matplotlib from build/venv)
+#   make bench BENCH_QUICK=1 20 scenes a family, fewer runs (CI)
+# OMPL's pkg-config asks for -std=c++14 (dropped: the peer is C++17); the peer
+# links uwmp's own parser and workspace for the same cube world.
+.PHONY: bench bench-peers
+BENCH_QUICK ?= 0
+bench:
+	$(Q)UWMP_EXTRA_PKGS="libompl-dev liborocos-kdl-dev" tools/install-deps.sh
+	$(Q)$(MAKE) --no-print-directory bench-peers venv
+	$(Q)$(VENV)/bin/python tools/bench/run.py $(if $(filter 1,$(BENCH_QUICK)),--quick)
+
+bench-peers: $(BIN)/uwmp-bench $(BIN)/uwmp-plan $(BIN)/uwmpd $(BIN)/uwmp-kdl-ik $(BIN)/uwmp-ompl-tip
+
+$(BIN)/uwmp-ompl-tip: tools/peers/ompl_tip.cpp $(LIBIO) $(LIBCORE)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) -std=c++17 -O2 -Wall $(CPPFLAGS) $(filter-out -std=%,$(call pkg_cflags,ompl)) $< $(LIBIO) $(LIBCORE) \
+	  -lompl $(LDLIBS_CORE) -o $@
+# ==== end of the benchmark block ===================================================
+
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
