@@ -113,7 +113,7 @@ demo: deps
 # the venv cannot be built the C tests still run, and the plot test fails
 # saying why (it does not skip).
 run-tests: $(TEST_BINS) check-nomalloc $(BIN)/uwmp-plan $(BIN)/uwmp-arm test-venv
-	$(Q)tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh
+	$(Q)UWMP_BUILD=$(BUILD) tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh tests/test_fuzz_regressions.sh
 
 test-venv:
 	$(Q)$(MAKE) --no-print-directory venv || \
@@ -303,6 +303,122 @@ bench-ik:
 $(BIN)/uwmp-kdl-ik: tools/peers/kdl_ik.cpp
 	@mkdir -p $(@D)
 	$(Q)$(CXX) -std=c++17 -O2 -Wall $(call pkg_cflags,orocos-kdl eigen3) $< $(call pkg_libs,orocos-kdl) -o $@
+
+# ==== hardening: fuzz, valgrind, soak (issue 9) ===================================
+# Owned by the hardening work; keep its rules inside this block.
+#   make fuzz [FUZZ_SECONDS=60]   libFuzzer targets (clang, ASan+UBSan) under build/fuzz/,
+#                                 each run for FUZZ_SECONDS on a corpus seeded from
+#                                 tools/scenes (+ generated scenes, + encoded messages);
+#                                 a crash leaves its input in build/fuzz/crash-*; copy it
+#                                 to tests/fuzz-regressions/TARGET-NAME to make it a test
+#   make fuzz-build               build them only
+#   make fuzz-regress             replay tests/fuzz-regressions/* (part of run-tests)
+#   make valgrind                 memcheck over uwmp-plan on Table I and uwmpd end to end
+#   make flood-long               10 s of garbage at 10 kHz on PLAN_REQUEST (issue 9 §5)
+#   make soak                     STUB: tests/test_soak.sh says what it must do (TODO)
+FUZZ_SECONDS ?= 60
+FUZZ_CC ?= clang
+FUZZ_CXX ?= clang++
+FUZZ := build/fuzz
+FUZZ_OBJ := $(FUZZ)/obj
+FUZZ_PKGS := clang libclang-rt-14-dev
+FUZZ_SANFLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+FUZZ_CFLAGS := -std=c11 -O1 -g $(FUZZ_SANFLAGS) -fsanitize=fuzzer-no-link $(POSIX)
+FUZZ_CXXFLAGS := -std=c++17 -O1 -g $(FUZZ_SANFLAGS) -fsanitize=fuzzer-no-link -fno-exceptions -fno-rtti
+FUZZ_TARGETS := fuzz_problem fuzz_bridge fuzz_plan
+FUZZ_BINS := $(addprefix $(FUZZ)/,$(FUZZ_TARGETS))
+FUZZ_LIB_C := $(CORE_C) $(IO_C) $(sort $(wildcard src/lcm/*.c))
+FUZZ_LIB_OBJ := $(patsubst %.c,$(FUZZ_OBJ)/%.o,$(FUZZ_LIB_C)) $(patsubst %.cpp,$(FUZZ_OBJ)/%.o,$(CORE_CXX)) \
+  $(patsubst $(LCMGEN)/c/%.c,$(FUZZ_OBJ)/lcmgen/%.o,$(LCMGEN_C))
+FUZZ_INC = -Iinclude -Isrc/core -Isrc/lcm -Ifuzz $(LCM_INC) $(call pkg_cflags,ccd)
+
+.PHONY: fuzz fuzz-build fuzz-deps fuzz-corpus fuzz-regress valgrind flood-long soak
+fuzz-deps:
+	$(Q)UWMP_EXTRA_PKGS="$(FUZZ_PKGS)" tools/install-deps.sh
+
+fuzz-build: fuzz-deps
+	$(Q)$(MAKE) --no-print-directory -s $(FUZZ_BINS)
+
+$(FUZZ_OBJ)/src/linalg/%.o: src/linalg/%.cpp | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(FUZZ_CXX) -Iinclude $(call pkg_cflags,eigen3) $(FUZZ_CXXFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/src/%.o: src/%.c $(LCMGEN_STAMP) | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(FUZZ_CC) $(FUZZ_INC) $(FUZZ_CFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/lcmgen/%.o: $(LCMGEN)/c/%.c | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(FUZZ_CC) -I$(LCMGEN)/c $(call pkg_cflags,lcm) $(FUZZ_CFLAGS) -w -c $< -o $@
+$(FUZZ_OBJ)/fuzz/%.o: fuzz/%.c fuzz/fuzz_check.h $(LCMGEN_STAMP) | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(FUZZ_CC) $(FUZZ_INC) $(FUZZ_CFLAGS) -Wall -Wextra -c $< -o $@
+$(FUZZ)/fuzz_%: $(FUZZ_OBJ)/fuzz/fuzz_%.o $(FUZZ_LIB_OBJ)
+	$(Q)$(FUZZ_CXX) -fsanitize=fuzzer,address,undefined $^ $(LCM_LDLIBS) $(LDLIBS_CORE) -o $@
+
+# Corpora are made at run time (never committed): the problem files of
+# tools/scenes, a few generated solvable scenes, and encoded messages.
+fuzz-corpus: $(FUZZ_BINS)
+	$(Q)rm -rf $(FUZZ)/corpus/seed && mkdir -p $(FUZZ)/corpus/seed/problem $(FUZZ)/corpus/seed/bridge \
+	  $(FUZZ)/corpus/fuzz_problem $(FUZZ)/corpus/fuzz_bridge $(FUZZ)/corpus/fuzz_plan
+	$(Q)cp tools/scenes/*.problem $(FUZZ)/corpus/seed/problem/
+	$(Q)$(PYTHON) tools/gen_scenes.py solvable sparse --count 4 --seed 9 --out $(FUZZ)/corpus/seed/problem >/dev/null 2>&1 || \
+	  echo "fuzz-corpus: tools/gen_scenes.py failed; seeding from tools/scenes only" >&2
+	$(Q)for f in tests/fuzz-regressions/fuzz_problem-* tests/fuzz-regressions/fuzz_plan-*; do \
+	  [ -f "$$f" ] && cp "$$f" $(FUZZ)/corpus/seed/problem/; done; true
+	$(Q)FUZZ_WRITE_SEEDS=$(FUZZ)/corpus/seed/bridge $(FUZZ)/fuzz_bridge
+	$(Q)for f in tests/fuzz-regressions/fuzz_bridge-*; do [ -f "$$f" ] && cp "$$f" $(FUZZ)/corpus/seed/bridge/; done; true
+
+FUZZ_ARGS ?=
+fuzz: fuzz-build
+	$(Q)$(MAKE) --no-print-directory fuzz-corpus
+	$(Q)fuzz/run.sh $(FUZZ) $(FUZZ_SECONDS) $(FUZZ_ARGS)
+
+# Every saved crash input replayed through its target: the regression
+# tests. Built with the ordinary toolchain (tests/fuzz_replay.c links one
+# target's LLVMFuzzerTestOneInput with a main that feeds it files), so
+# `make test` needs no clang.
+REPLAY_BINS := $(addprefix $(BUILD)/tests/replay_,$(FUZZ_TARGETS))
+$(OBJ)/fuzz/%.o: fuzz/%.c fuzz/fuzz_check.h $(LCMGEN_STAMP) | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) -Isrc/core -Isrc/lcm -Ifuzz $(LCM_INC) $(POSIX) $(CFLAGS) -Wno-missing-prototypes $(DEPFLAGS) -c $< -o $@
+$(BUILD)/tests/replay_%: $(OBJ)/fuzz/%.o $(OBJ)/fuzz/replay_main.o $(LIBLCMBRIDGE) $(LIBIO) $(LIBCORE)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDSAN) $^ $(LCM_LDLIBS) $(LDLIBS_CORE) -o $@
+run-tests: $(REPLAY_BINS)
+fuzz-regress: $(REPLAY_BINS)
+	$(Q)tests/test_fuzz_regressions.sh $(BUILD)/tests
+
+# The fault tests that need a running uwmpd (tests/test_faults_daemon.c).
+$(OBJ)/tests/test_faults_daemon.o: tests/test_faults_daemon.c $(LCMGEN_STAMP) | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) -Isrc/core -Isrc/lcm -Itests $(LCM_INC) $(POSIX) $(call pkg_cflags,cmocka) \
+	  -DUWMP_TEST_UWMPD='"$(BIN)/uwmpd"' $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(BUILD)/tests/test_faults_daemon: $(OBJ)/tests/test_faults_daemon.o $(TEST_SUPPORT_OBJ) $(LIBLCMBRIDGE) $(LIBIO) $(LIBCORE) | $(BIN)/uwmpd
+	@mkdir -p $(@D)
+	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LCM_LDLIBS) $(LDLIBS_CORE) -o $@
+
+flood-long: $(BUILD)/tests/test_faults_daemon
+	$(Q)UWMP_FLOOD_SECONDS=10 UWMP_FLOOD_HZ=10000 $(BUILD)/tests/test_faults_daemon
+
+# valgrind memcheck: uwmp-plan on Table I, then the daemon end to end
+# (tests/test_lcm_e2e.c drives a uwmpd started under valgrind). Fails on
+# any error (--error-exitcode) or definite leak.
+VALGRIND := valgrind --tool=memcheck --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite \
+  --track-origins=yes --quiet --suppressions=fuzz/valgrind.supp
+valgrind: deps
+	$(Q)UWMP_EXTRA_PKGS=valgrind tools/install-deps.sh
+	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-plan $(BIN)/uwmpd $(BUILD)/tests/test_faults_daemon
+	$(Q)sed 's/^deadline_ms .*/deadline_ms 60000/' tools/scenes/table1.problem > build/valgrind-table1.problem
+	$(Q)$(VALGRIND) $(BIN)/uwmp-plan build/valgrind-table1.problem >/dev/null
+	@echo "valgrind: uwmp-plan on Table I (deadline 60 s under valgrind): clean"
+	$(Q)rm -f build/valgrind-uwmpd.log
+	$(Q)UWMP_DAEMON_WRAPPER="$(VALGRIND) --log-file=build/valgrind-uwmpd.log" UWMP_FLOOD_SECONDS=1 UWMP_FLOOD_HZ=200 \
+	  UWMP_FLOOD_DEADLINE_MS=5000 UWMP_REPLY_TIMEOUT_MS=60000 $(BUILD)/tests/test_faults_daemon
+	$(Q)if [ -s build/valgrind-uwmpd.log ]; then cat build/valgrind-uwmpd.log >&2; echo "valgrind: uwmpd: errors (build/valgrind-uwmpd.log)" >&2; exit 1; fi
+	@echo "valgrind: uwmpd end to end: clean"
+
+soak: $(BIN)/uwmpd
+	$(Q)tests/test_soak.sh
+# ==== end of the hardening block ====================================================
 
 # ==== benchmark suite against peers (issue 8) ==================================
 # Owned by the benchmark work; keep bench rules inside this block.
