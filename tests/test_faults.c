@@ -222,15 +222,10 @@ static void test_goal_outside_reach(void **state)
     problem.request.goal_mm[0] = 995;
     problem.request.goal_mm[1] = 995;
     problem.request.goal_mm[2] = 1195;
-    /* protocol.md: UNREACHABLE. Known issue (hardening report): the planner
-     * checks the start's reach up front but not the goal's, plans the path
-     * and ends NO_POSTURE near the goal. Both are refusals without a
-     * trajectory; the strict expectation runs with UWMP_STRICT_FAULTS=1. */
+    /* protocol.md: UNREACHABLE, found before the path is planned. */
     const uwmp_status_t st = plan(&problem.scene, &problem.request);
     printf("faults: goal outside reach: %s: %s\n", uwmp_status_name(st), planner.traj.message);
-    if (getenv("UWMP_STRICT_FAULTS"))
-        assert_int_equal(st, UWMP_STATUS_UNREACHABLE);
-    assert_true(st == UWMP_STATUS_UNREACHABLE || st == UWMP_STATUS_NO_POSTURE);
+    assert_int_equal(st, UWMP_STATUS_UNREACHABLE);
     assert_int_equal(planner.traj.num_waypoints, 0);
     assert_true(strlen(planner.traj.message) > 0);
     /* The start outside reach is UNREACHABLE (tests/test_planner.c); so is
@@ -384,14 +379,8 @@ static void test_bad_numbers_in_every_key(void **state)
                          strcmp(key->key, "bounds_mm") ? "bounds_mm -1000 -1000 -200 1000 1000 1200\n" : "",
                          start_given ? "" : "start_cube 40 -30 60\n", goal_given ? "" : "goal_cube 25 -80 15\n",
                          key->key, line);
-                const int absurd = !strncmp(bad[b], "99999", 5) || !strncmp(bad[b], "-99999", 6);
-                if (parse(text) != -1) {
-                    /* Known issue (hardening report): base_pose roll, pitch,
-                     * yaw have no range check (start_rpy/goal_rpy: +-4 pi). */
-                    if (absurd && !strcmp(key->key, "base_pose") && pos >= 3 && !getenv("UWMP_STRICT_FAULTS"))
-                        continue;
+                if (parse(text) != -1)
                     fail_msg("accepted: '%s%s'", key->key, line);
-                }
                 if (strcmp(err.key, key->key))
                     fail_msg("'%s%s': the error names '%s' (%s)", key->key, line, err.key, err.message);
                 checked++;

@@ -289,6 +289,15 @@ static uwmp_status_t start_postures(uwmp_planner_t *pl)
                               "no posture reaches the start without touching an obstacle (%d candidates)",
                               stats.candidates);
     }
+    if (st == UWMP_STATUS_OK) {
+        /* The goal must be reachable at all (some IK solution within the
+         * limits), or the whole path would be planned for nothing. */
+        uwmp_pose_t goal;
+        static const double still[3] = {0, 0, 0};
+        point_pose(pl, pl->path.num_points - 1, &goal);
+        if (uwmp_posture_candidates(&pl->posture, &goal, still, &stats) == 0)
+            st = finish(pl, UWMP_STATUS_UNREACHABLE, "the goal pose is outside the arm's reach or joint limits");
+    }
     accumulate(&pl->traj, &stats);
     return st;
 }

@@ -65,6 +65,11 @@ static uwmp_err_t validate_frame(const uwmp_scene_t *s, uwmp_fault_t *fault)
         if (fabs(s->base_pose[a]) > UWMP_MAX_COORD_MM)
             return uwmp_fault(fault, UWMP_ERR_RANGE, "base_pose", -1, "%c beyond +-%.0f mm",
                               axis_name[a], UWMP_MAX_COORD_MM);
+    static const char *const angle_name[3] = {"roll", "pitch", "yaw"};
+    for (int a = 0; a < 3; a++) /* as start_rpy / goal_rpy: within +-4 pi */
+        if (fabs(s->base_pose[3 + a]) > 4.0 * 3.14159265358979323846)
+            return uwmp_fault(fault, UWMP_ERR_RANGE, "base_pose", -1,
+                              "%s %.17g rad is outside [-4 pi, 4 pi]", angle_name[a], s->base_pose[3 + a]);
     for (int a = 0; a < 3; a++)
         if (fabs(s->current_mps[a]) > 100.0)
             return uwmp_fault(fault, UWMP_ERR_RANGE, "current_mps", -1,
