@@ -334,13 +334,8 @@ int uwmp_bench_astar(int argc, char **argv)
     for (int f = optind; f < argc; f++) {
         if (tty)
             fprintf(stderr, "\r%ld/%ld %s ", (long)(f - optind + 1), files, argv[f]);
-        uwmp_parse_error_t perr;
-        if (uwmp_problem_load(argv[f], &problem, &perr) != 0) {
-            char msg[600];
-            uwmp_parse_error_format(&perr, msg, sizeof msg);
-            fprintf(stderr, "%s\n", msg);
+        if (uwmp_cli_load_problem(argv[f], &problem) != 0)
             return 2;
-        }
         uwmp_fault_t fault;
         if (uwmp_ws_build(&workspace, &problem.scene, NULL, &fault) != UWMP_OK) {
             fprintf(stderr, "%s: %s: %s\n", argv[f], fault.field, fault.message);

@@ -52,13 +52,8 @@ static tally_t tally[NUM_VARIANTS + 1]; /* + the exact path */
 
 static int load(const char *file)
 {
-    uwmp_parse_error_t perr;
-    if (uwmp_problem_load(file, &problem, &perr) != 0) {
-        char msg[600];
-        uwmp_parse_error_format(&perr, msg, sizeof msg);
-        fprintf(stderr, "%s\n", msg);
+    if (uwmp_cli_load_problem(file, &problem) != 0)
         return -1;
-    }
     uwmp_fault_t fault;
     if (uwmp_ws_build(&workspace, &problem.scene, NULL, &fault) != UWMP_OK) {
         fprintf(stderr, "%s: %s: %s\n", file, fault.field, fault.message);

@@ -124,13 +124,8 @@ int uwmp_bench_plan(int argc, char **argv)
     without.max_ms = calloc((size_t)files, sizeof(double));
     const int tty = isatty(2);
     for (int f = optind; f < argc; f++) {
-        uwmp_parse_error_t perr;
-        if (uwmp_problem_load(argv[f], &problem, &perr) != 0) {
-            char msg[600];
-            uwmp_parse_error_format(&perr, msg, sizeof msg);
-            fprintf(stderr, "%s\n", msg);
+        if (uwmp_cli_load_problem(argv[f], &problem) != 0)
             return 2;
-        }
         if (uwmp_planner_set_scene(&planner, &problem.scene, &fault) != UWMP_OK) {
             fprintf(stderr, "%s: %s: %s\n", argv[f], fault.field, fault.message);
             return 2;

@@ -51,13 +51,8 @@ int uwmp_bench_scene(int argc, char **argv)
     printf("%-32s %15s %10s %7s %7s %10s %10s %10s\n", "scene", "grid", "field", "cubes",
            "domains", "median_ms", "p99_ms", "max_ms");
     for (int f = optind; f < argc; f++) {
-        uwmp_parse_error_t perr;
-        if (uwmp_problem_load(argv[f], &problem, &perr) != 0) {
-            char msg[600];
-            uwmp_parse_error_format(&perr, msg, sizeof msg);
-            fprintf(stderr, "%s\n", msg);
+        if (uwmp_cli_load_problem(argv[f], &problem) != 0)
             return 2;
-        }
         for (long r = 0; r < runs; r++) {
             uwmp_fault_t fault;
             const int64_t t0 = uwmp_now_ns();

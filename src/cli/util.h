@@ -6,6 +6,7 @@
 #include <stdint.h>
 
 #include "uwmp/clock.h"
+#include "uwmp/problem_io.h"
 
 /* Monotonic time in nanoseconds (CLOCK_MONOTONIC). */
 int64_t uwmp_now_ns(void);
@@ -18,6 +19,10 @@ typedef struct {
     double median, p99, max, min;
 } uwmp_stats_t;
 uwmp_stats_t uwmp_stats(double *samples, size_t n);
+
+/* Load a problem file; on error print "file:line: key: message" on
+ * stderr and return -1. */
+int uwmp_cli_load_problem(const char *path, uwmp_problem_t *problem);
 
 /* Peak resident set size of this process, KiB (getrusage). */
 long uwmp_peak_rss_kib(void);

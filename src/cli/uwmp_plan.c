@@ -201,13 +201,8 @@ int main(int argc, char **argv)
         return 2;
     }
     const char *path = argv[optind];
-    uwmp_parse_error_t perr;
-    if (uwmp_problem_load(path, &problem, &perr) != 0) {
-        char msg[600];
-        uwmp_parse_error_format(&perr, msg, sizeof msg);
-        fprintf(stderr, "%s\n", msg);
+    if (uwmp_cli_load_problem(path, &problem) != 0)
         return 2;
-    }
     uwmp_request_t *req = &problem.request;
     if (seed_arg) {
         char *end;
