@@ -315,7 +315,7 @@ $(BIN)/uwmp-kdl-ik: tools/peers/kdl_ik.cpp
 #   make fuzz-regress             replay tests/fuzz-regressions/* (part of run-tests)
 #   make valgrind                 memcheck over uwmp-plan on Table I and uwmpd end to end
 #   make flood-long               10 s of garbage at 10 kHz on PLAN_REQUEST (issue 9 §5)
-#   make soak                     STUB: tests/test_soak.sh says what it must do (TODO)
+#   make soak [SOAK_ARGS=...]     tools/soak.py: 10,000 requests against uwmpd (issue 9 §4)
 FUZZ_SECONDS ?= 60
 FUZZ_CC ?= clang
 FUZZ_CXX ?= clang++
@@ -416,8 +416,9 @@ valgrind: deps
 	$(Q)if [ -s build/valgrind-uwmpd.log ]; then cat build/valgrind-uwmpd.log >&2; echo "valgrind: uwmpd: errors (build/valgrind-uwmpd.log)" >&2; exit 1; fi
 	@echo "valgrind: uwmpd end to end: clean"
 
-soak: $(BIN)/uwmpd
-	$(Q)tests/test_soak.sh
+soak: $(BIN)/uwmpd $(BIN)/uwmp-plan $(BIN)/uwmp-arm
+	$(Q)$(MAKE) --no-print-directory venv lcm-python
+	$(Q)tests/test_soak.sh $(SOAK_ARGS)
 # ==== end of the hardening block ====================================================
 
 # ==== benchmark suite against peers (issue 8) ==================================
