@@ -448,6 +448,7 @@ static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
     double v[3];
     point_pose(pl, i, &pose);
     tip_motion(pl, i, v);
+    pl->posture.late = false;
     const int32_t n = uwmp_posture_candidates(&pl->posture, &pose, v, stats);
     const int32_t m = n < UWMP_DP_SCRATCH ? n : UWMP_DP_SCRATCH;
     for (int32_t k = 0; k < m; k++) {
@@ -458,7 +459,8 @@ static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
     pl->dp_count[i] = 0;
     /* Cheapest first; each pass retires one candidate. */
     for (int32_t pass = 0; pass < m && pl->dp_count[i] < UWMP_DP_STATES; pass++) {
-        if (pl->posture.clock && (pass & 3) == 0 && uwmp_clock_now(pl->posture.clock) >= pl->posture.deadline_ns) {
+        if (pl->posture.late ||
+            (pl->posture.clock && uwmp_clock_now(pl->posture.clock) >= pl->posture.deadline_ns)) {
             pl->posture.late = true;
             break;
         }

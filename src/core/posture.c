@@ -234,6 +234,10 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
     stack[top++][1] = 1.0;
     /* Depth-first: at most one pending sibling per level. */
     for (int32_t visit = 0; top > 0 && visit < UWMP_MOTION_MAX_CHECKS; visit++) {
+        if (ctx->clock && (visit & 15) == 15 && uwmp_clock_now(ctx->clock) >= ctx->deadline_ns) {
+            ((uwmp_posture_ctx_t *)ctx)->late = true; /* the search above reports DEADLINE */
+            return false;
+        }
         const double t0 = stack[top - 1][0], t1 = stack[top - 1][1];
         top--;
         const double t = 0.5 * (t0 + t1), grow_mm = 0.5 * (t1 - t0) * sweep_mm;
