@@ -111,9 +111,14 @@ static const uwmp_trajectory_t *plan(void *ctx, uwmp_request_t *r, const double 
     (void)ctx;
     start_from_joint_state(r, joints);
     const uwmp_clock_t clock = {daemon_now_ns, NULL};
+    const int64_t t0 = uwmp_now_ns();
     uwmp_planner_plan(&planner, r, &clock);
-    if (stop_flag && planner.traj.status == UWMP_STATUS_DEADLINE)
-        snprintf(planner.traj.message, sizeof planner.traj.message, "the daemon is shutting down");
+    if (stop_flag) {
+        /* The clock jumped to stop the plan: report the real time spent. */
+        planner.traj.plan_us = (uwmp_now_ns() - t0) / 1000;
+        if (planner.traj.status == UWMP_STATUS_DEADLINE)
+            snprintf(planner.traj.message, sizeof planner.traj.message, "the daemon is shutting down");
+    }
     return &planner.traj;
 }
 
