@@ -20,6 +20,8 @@
 #define UWMP_DEFAULT_THETA3_SAMPLES 36    /* N of §4 */
 #define UWMP_DEFAULT_K 1.0                /* each of k1..3, eq. (3) */
 #define UWMP_DEFAULT_CLEARANCE_MIN_MM 50.0 /* > the tool link's 40 mm radius */
+#define UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM 10.0 /* every link surface keeps this from every obstacle cube */
+#define UWMP_MAX_LINK_CLEARANCE_MM 100.0 /* up to the g2 influence radius R (posture.h) */
 #define UWMP_DEFAULT_MAX_JOINT_STEP_RAD 0.5
 #define UWMP_DEFAULT_DEADLINE_US 50000    /* 50 ms */
 #define UWMP_MAX_DEADLINE_US 60000000     /* 60 s */
@@ -84,7 +86,8 @@ typedef struct {
     double fitness_stop;       /* stop a plane when mean F < this (mm), >= 0 */
     int32_t theta3_samples;    /* N values of the redundant joint theta3 */
     double k[3];               /* weights of g1, g2, g3 in eq. (3), >= 0 */
-    double clearance_min_mm;   /* tip and links keep at least this, mm */
+    double clearance_min_mm;   /* the tip path (cube centres, segments) keeps at least this, mm */
+    double link_clearance_min_mm; /* every link surface, at every waypoint and along every motion, keeps at least this, mm */
     double max_joint_step_rad; /* largest joint change between waypoints */
     uwmp_sweep_t sweep_axis;   /* default Y, as in the paper */
     uwmp_path_mode_t path_mode;

@@ -37,6 +37,7 @@ void uwmp_settings_default(uwmp_settings_t *s)
     s->fitness_stop = UWMP_DEFAULT_FITNESS_STOP;
     s->theta3_samples = UWMP_DEFAULT_THETA3_SAMPLES;
     s->clearance_min_mm = UWMP_DEFAULT_CLEARANCE_MIN_MM;
+    s->link_clearance_min_mm = UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM;
     s->max_joint_step_rad = UWMP_DEFAULT_MAX_JOINT_STEP_RAD;
     s->sweep_axis = UWMP_SWEEP_Y;
     s->path_mode = UWMP_PATH_GA;
@@ -101,7 +102,9 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
         (e = check_count(fault, "theta3_samples", s->theta3_samples, 1, UWMP_MAX_THETA3_SAMPLES,
                          "(UWMP_MAX_THETA3_SAMPLES)")) ||
         (e = check_weights(fault, "k", s->k)) ||
-        (e = uwmp_check_range(fault, "clearance_min_mm", -1, s->clearance_min_mm, 0.0, 1.0e4)))
+        (e = uwmp_check_range(fault, "clearance_min_mm", -1, s->clearance_min_mm, 0.0, 1.0e4)) ||
+        (e = uwmp_check_range(fault, "link_clearance_min_mm", -1, s->link_clearance_min_mm, 0.0,
+                              UWMP_MAX_LINK_CLEARANCE_MM)))
         return e;
     if (!isfinite(s->max_joint_step_rad) || !(s->max_joint_step_rad > 0.0) ||
         s->max_joint_step_rad > 2.0 * PI)
