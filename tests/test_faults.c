@@ -339,6 +339,7 @@ static const numeric_key_t keys[] = {
     {"theta3_samples", "36", 1},
     {"k", "1 1 1", 0},
     {"clearance_min_mm", "50", 0},
+    {"link_clearance_min_mm", "10", 0},
     {"max_joint_step_rad", "0.5", 0},
     {"max_backtracks", "256", 1},
     {"ga_seed_near", "0.25", 0},

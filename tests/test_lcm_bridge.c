@@ -273,6 +273,7 @@ static void test_request_round_trip(void **state)
     req.seed = 0xfedcba9876543210ULL; /* all 64 bits survive the int64 on the wire */
     req.settings.population = 80;
     req.settings.k[2] = 0.5;
+    req.settings.link_clearance_min_mm = 37.25;
     uwmp_lcm_plan_request_t m;
     const uwmp_bridge_ids_t ids = {77, 1234567890123LL, 9};
     uwmp_bridge_request_to_msg(&req, &ids, &m);
@@ -294,6 +295,54 @@ static void test_request_round_trip(void **state)
     assert_int_equal(req_back.settings.population, 80);
     assert_double_equal(req_back.settings.k[2], 0.5, TOL);
     assert_double_equal(req_back.settings.k[0], UWMP_DEFAULT_K, TOL);
+    assert_double_equal(req_back.settings.link_clearance_min_mm, 37.25, TOL);
+}
+
+/* link_clearance_min_mm: 0 is the default (10 mm), a negative value asks for
+ * exactly 0 (contact only); over 100, NaN or -inf is refused naming the field. */
+static void test_request_link_clearance(void **state)
+{
+    (void)state;
+    uwmp_lcm_plan_request_t m;
+    uwmp_fault_t f;
+    const uwmp_bridge_ids_t ids = {1, 2, 3};
+    uwmp_bridge_request_to_msg(&req, &ids, &m);
+    m.link_clearance_min_mm = 0.0;
+    assert_int_equal(uwmp_bridge_request_from_msg(&m, 25000, &req_back, &f), UWMP_OK);
+    assert_double_equal(req_back.settings.link_clearance_min_mm, UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM, TOL);
+    static const double negative[] = {-1.0, -0.001, -1e300};
+    for (size_t i = 0; i < sizeof negative / sizeof negative[0]; i++) {
+        m.link_clearance_min_mm = negative[i];
+        assert_int_equal(uwmp_bridge_request_from_msg(&m, 25000, &req_back, &f), UWMP_OK);
+        assert_double_equal(req_back.settings.link_clearance_min_mm, 0.0, TOL);
+    }
+    m.link_clearance_min_mm = UWMP_MAX_LINK_CLEARANCE_MM;
+    assert_int_equal(uwmp_bridge_request_from_msg(&m, 25000, &req_back, &f), UWMP_OK);
+    assert_double_equal(req_back.settings.link_clearance_min_mm, UWMP_MAX_LINK_CLEARANCE_MM, TOL);
+    m.link_clearance_min_mm = 100.5;
+    assert_int_equal(uwmp_bridge_request_from_msg(&m, 25000, &req_back, &f), UWMP_ERR_RANGE);
+    assert_string_equal(f.field, "link_clearance_min_mm");
+    m.link_clearance_min_mm = NAN;
+    assert_int_equal(uwmp_bridge_request_from_msg(&m, 25000, &req_back, &f), UWMP_ERR_NOT_FINITE);
+    assert_string_equal(f.field, "link_clearance_min_mm");
+    m.link_clearance_min_mm = -INFINITY;
+    assert_int_equal(uwmp_bridge_request_from_msg(&m, 25000, &req_back, &f), UWMP_ERR_NOT_FINITE);
+    assert_string_equal(f.field, "link_clearance_min_mm");
+    /* A core 0 goes on the wire as a negative value and comes back 0. */
+    req.settings.link_clearance_min_mm = 0.0;
+    uwmp_bridge_request_to_msg(&req, &ids, &m);
+    assert_true(m.link_clearance_min_mm < 0.0);
+    const int n = uwmp_lcm_plan_request_t_encode(buf, 0, (int)sizeof buf, &m);
+    uwmp_bridge_ids_t got;
+    bool have;
+    assert_int_equal(uwmp_bridge_request_decode(buf, (size_t)n, 25000, &req_back, &got, &have, &f), UWMP_OK);
+    assert_double_equal(req_back.settings.link_clearance_min_mm, 0.0, TOL);
+    /* ... and reaches the planner as 0 through the daemon's path. */
+    publish_scene(&scene, 4);
+    publish_request(&req, 9001, 4);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+    assert_int_equal(plans, 1);
+    assert_double_equal(planned.settings.link_clearance_min_mm, 0.0, TOL);
 }
 
 /* protocol.md: a zero setting means "use the default"; alpha and k as a whole. */
@@ -314,6 +363,7 @@ static void test_request_zero_means_default(void **state)
     assert_double_equal(req_back.settings.mutation_p, UWMP_DEFAULT_MUTATION_P, TOL);
     assert_int_equal(req_back.settings.theta3_samples, UWMP_DEFAULT_THETA3_SAMPLES);
     assert_double_equal(req_back.settings.clearance_min_mm, UWMP_DEFAULT_CLEARANCE_MIN_MM, TOL);
+    assert_double_equal(req_back.settings.link_clearance_min_mm, UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM, TOL);
     assert_double_equal(req_back.settings.max_joint_step_rad, UWMP_DEFAULT_MAX_JOINT_STEP_RAD, TOL);
     assert_double_equal(req_back.settings.k[1], UWMP_DEFAULT_K, TOL);
     assert_double_equal(req_back.settings.alpha[0], 0.0, TOL);
@@ -472,10 +522,12 @@ static void test_bad_requests(void **state)
     req.settings.theta3_samples = UWMP_MAX_THETA3_SAMPLES + 1; expect_bad_request("theta3_samples");
     req.settings.k[0] = NAN;                  expect_bad_request("k");
     req.settings.clearance_min_mm = -2;       expect_bad_request("clearance_min_mm");
+    req.settings.link_clearance_min_mm = 100.5; expect_bad_request("link_clearance_min_mm");
+    req.settings.link_clearance_min_mm = NAN; expect_bad_request("link_clearance_min_mm");
     req.settings.max_joint_step_rad = 10;     expect_bad_request("max_joint_step_rad");
     assert_int_equal(plans, 0);
-    assert_int_equal(last_status.bad_messages, 18);
-    assert_int_equal(last_status.replies_failed, 18);
+    assert_int_equal(last_status.bad_messages, 20);
+    assert_int_equal(last_status.replies_failed, 20);
 }
 
 /* Nonsense is BAD_REQUEST even before any scene (protocol: it never reaches
@@ -589,6 +641,7 @@ int main(void)
         T(test_scene_round_trip),
         T(test_request_round_trip),
         T(test_request_zero_means_default),
+        T(test_request_link_clearance),
         T(test_trajectory_round_trip),
         T(test_joint_state_and_status_round_trip),
         T(test_request_gets_its_trajectory),

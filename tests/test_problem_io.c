@@ -113,11 +113,36 @@ static void test_write_then_read_is_identical(void **state)
                                 "seed 9223372036854775807\ndeadline_ms 12.345\nalpha 1 2.5 0\n"
                                 "k 0 0 1e-3\nfitness_stop 0.5\nmutation_p 0.001\n"
                                 "sweep_axis auto\npath_mode exact\nga_stall 0\nga_seed_near 0.125\n"
-                                "ga_refine 0\nmax_backtracks 7\n"),
+                                "ga_refine 0\nmax_backtracks 7\nlink_clearance_min_mm 12.300000000000001\n"),
                      0);
     assert_int_equal(p.request.settings.sweep_axis, UWMP_SWEEP_AUTO);
     assert_int_equal(p.request.settings.path_mode, UWMP_PATH_EXACT);
+    assert_double_equal(p.request.settings.link_clearance_min_mm, 12.300000000000001, 0);
     round_trip();
+}
+
+/* link_clearance_min_mm: default 10, both ends of 0..100 kept exactly
+ * through the writer, outside them an error naming the key and its line. */
+static void test_link_clearance(void **state)
+{
+    (void)state;
+    assert_int_equal(parse(HEAD ENDS), 0);
+    assert_double_equal(p.request.settings.link_clearance_min_mm, UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM, 0);
+    round_trip();
+    assert_int_equal(parse(HEAD ENDS "link_clearance_min_mm 0\n"), 0); /* contact only */
+    assert_double_equal(p.request.settings.link_clearance_min_mm, 0.0, 0);
+    round_trip();
+    assert_double_equal(q.request.settings.link_clearance_min_mm, 0.0, 0);
+    assert_int_equal(parse(HEAD ENDS "link_clearance_min_mm 100\n"), 0);
+    round_trip();
+    assert_double_equal(q.request.settings.link_clearance_min_mm, UWMP_MAX_LINK_CLEARANCE_MM, 0);
+    expect_error(HEAD ENDS "link_clearance_min_mm 100.5\n", 6, "link_clearance_min_mm",
+                 "100.5 is outside [0, 100]");
+    expect_error(HEAD ENDS "# a comment line\nlink_clearance_min_mm -1\nseed 3\n", 7,
+                 "link_clearance_min_mm", "-1 is outside [0, 100]");
+    expect_error(HEAD ENDS "link_clearance_min_mm nan\n", 6, "link_clearance_min_mm", "not a finite decimal");
+    expect_error(HEAD ENDS "link_clearance_min_mm 5\nlink_clearance_min_mm 6\n", 7, "link_clearance_min_mm",
+                 "given twice (first on line 6)");
 }
 
 /* ga_mode sets the preset; ga_* keys given explicitly win, in any order. */
@@ -281,6 +306,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_table1_loads),
         cmocka_unit_test(test_write_then_read_is_identical),
+        cmocka_unit_test(test_link_clearance),
         cmocka_unit_test(test_keys_in_any_order_and_comments),
         cmocka_unit_test(test_ga_mode_preset),
         cmocka_unit_test(test_version_line),

@@ -115,6 +115,9 @@ def make_request(keys, request_id, scene_id, deadline_ms=None):
     m.alpha, m.fitness_stop = floats(keys, "alpha", 3), float(keys["fitness_stop"][0])
     m.theta3_samples, m.k = int(keys["theta3_samples"][0]), floats(keys, "k", 3)
     m.clearance_min_mm = float(keys["clearance_min_mm"][0])
+    # 0 on the wire is the default (10 mm): a real 0 (contact only) goes as a negative value.
+    link_clearance = float(keys["link_clearance_min_mm"][0])
+    m.link_clearance_min_mm = link_clearance if link_clearance != 0.0 else -1.0
     m.max_joint_step_rad = float(keys["max_joint_step_rad"][0])
     return m
 

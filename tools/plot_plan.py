@@ -88,6 +88,7 @@ class Problem:
     start_mm: np.ndarray = None
     goal_mm: np.ndarray = None
     clearance_min_mm: float = 50.0
+    link_clearance_min_mm: float = 10.0
 
     def grid_range(self):
         """Index range [lo, hi] of the cubes whose interior overlaps bounds_mm."""
@@ -103,7 +104,7 @@ class Problem:
 # planner's business (uwmp-plan --check validates a whole file).
 _GEOMETRY_KEYS = {"cube_mm": 1, "bounds_mm": 6, "base_pose": 6, "box_mm": 6, "cube": 3,
                   "start_cube": 3, "start_mm": 3, "goal_cube": 3, "goal_mm": 3,
-                  "clearance_min_mm": 1}
+                  "clearance_min_mm": 1, "link_clearance_min_mm": 1}
 _INTEGER_KEYS = {"cube", "start_cube", "goal_cube"}
 
 
@@ -165,6 +166,8 @@ def load_problem(path, name=None):
             p.cubes.append((no, v))
         elif key == "clearance_min_mm":
             p.clearance_min_mm = v[0]
+        elif key == "link_clearance_min_mm":
+            p.link_clearance_min_mm = v[0]
         else:
             setattr(p, key, v)
     if not version:
@@ -853,6 +856,8 @@ def _series(fig, bot, sc, idx, cols):
     ax.plot(w, st["tip_clearance_mm"], "-", c="tab:blue", lw=1.2, label="tip point")
     ax.axhline(sc.p.clearance_min_mm, c="tab:blue", ls="--", lw=0.8,
                label=f"tip minimum ({sc.p.clearance_min_mm:g} mm)")
+    ax.axhline(sc.p.link_clearance_min_mm, c="tab:purple", ls="--", lw=0.8,
+               label=f"link minimum ({sc.p.link_clearance_min_mm:g} mm)")
     ax.axhline(0, c="k", lw=0.8)
     k = int(np.nanargmin(pl.clearance)) if np.any(np.isfinite(pl.clearance)) else None
     if k is not None:

@@ -19,8 +19,8 @@ typedef enum {
     K_CUBE_MM, K_BOUNDS, K_BASE_POSE, K_CURRENT, K_DENSITY, K_BOX, K_CUBE,
     K_START_CUBE, K_START_MM, K_GOAL_CUBE, K_GOAL_MM, K_START_RPY, K_GOAL_RPY, K_START_JOINTS,
     K_SEED, K_DEADLINE, K_POPULATION, K_GENERATIONS, K_CROSSOVER, K_MUTATION, K_ALPHA,
-    K_FITNESS_STOP, K_THETA3, K_K, K_CLEARANCE, K_JOINT_STEP, K_SWEEP, K_PATH_MODE, K_GA_MODE,
-    K_GA_ELITISM, K_GA_SEED_NEAR, K_GA_REFINE, K_GA_STALL, K_GA_RESCUE, K_MAX_BACKTRACKS,
+    K_FITNESS_STOP, K_THETA3, K_K, K_CLEARANCE, K_LINK_CLEARANCE, K_JOINT_STEP, K_SWEEP, K_PATH_MODE,
+    K_GA_MODE, K_GA_ELITISM, K_GA_SEED_NEAR, K_GA_REFINE, K_GA_STALL, K_GA_RESCUE, K_MAX_BACKTRACKS,
     K_DRAG_MODEL, K_TIP_SPEED, K_EVALUATION_MAX, K_MAX_FALLBACKS, K_K_LIMIT, K_GUIDE, K_BEAM, K_SEARCH, K_COUNT
 } key_id_t;
 
@@ -58,6 +58,7 @@ static const key_spec_t keys[K_COUNT] = {
     [K_THETA3] = {"theta3_samples", 1, INTEGERS, false, "an integer"},
     [K_K] = {"k", 3, NUMBERS, false, "the weights k1 k2 k3"},
     [K_CLEARANCE] = {"clearance_min_mm", 1, NUMBERS, false, "mm"},
+    [K_LINK_CLEARANCE] = {"link_clearance_min_mm", 1, NUMBERS, false, "mm"},
     [K_JOINT_STEP] = {"max_joint_step_rad", 1, NUMBERS, false, "rad"},
     [K_SWEEP] = {"sweep_axis", 1, WORD, false, "x, y, z or auto"},
     [K_PATH_MODE] = {"path_mode", 1, WORD, false, "ga or exact"},
@@ -258,6 +259,7 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     case K_THETA3: st->theta3_samples = (int32_t)n[0]; break;
     case K_K: set3(st->k, v); break;
     case K_CLEARANCE: st->clearance_min_mm = v[0]; break;
+    case K_LINK_CLEARANCE: st->link_clearance_min_mm = v[0]; break;
     case K_JOINT_STEP: st->max_joint_step_rad = v[0]; break;
     case K_SWEEP: st->sweep_axis = (uwmp_sweep_t)word; break;
     case K_PATH_MODE: st->path_mode = (uwmp_path_mode_t)word; break;
@@ -563,6 +565,7 @@ int uwmp_problem_write(FILE *out, const uwmp_problem_t *p)
     fprintf(out, "theta3_samples %ld\n", (long)st->theta3_samples);
     put_numbers(out, "k", st->k, 3);
     put_numbers(out, "clearance_min_mm", &st->clearance_min_mm, 1);
+    put_numbers(out, "link_clearance_min_mm", &st->link_clearance_min_mm, 1);
     put_numbers(out, "max_joint_step_rad", &st->max_joint_step_rad, 1);
     fprintf(out, "sweep_axis %s\npath_mode %s\n", sweep_words[st->sweep_axis],
             path_mode_words[st->path_mode]);

@@ -296,6 +296,12 @@ uwmp_err_t uwmp_bridge_request_from_msg(const uwmp_lcm_plan_request_t *m, int64_
         memcpy(s->k, m->k, sizeof s->k);
     if (m->clearance_min_mm != 0.0)
         s->clearance_min_mm = m->clearance_min_mm;
+    /* A real zero (contact only) is asked for with a negative value; -inf
+     * and NaN are nonsense and go on to validation, which names the field. */
+    if (m->link_clearance_min_mm < 0.0 && isfinite(m->link_clearance_min_mm))
+        s->link_clearance_min_mm = 0.0;
+    else if (m->link_clearance_min_mm != 0.0)
+        s->link_clearance_min_mm = m->link_clearance_min_mm;
     if (m->max_joint_step_rad != 0.0)
         s->max_joint_step_rad = m->max_joint_step_rad;
     pthread_once(&unbounded_once, unbounded_init);
@@ -363,6 +369,8 @@ void uwmp_bridge_request_to_msg(const uwmp_request_t *r, const uwmp_bridge_ids_t
     m->theta3_samples = s->theta3_samples;
     memcpy(m->k, s->k, sizeof m->k);
     m->clearance_min_mm = s->clearance_min_mm;
+    /* 0 on the wire is the default: a real 0 goes as a negative value. */
+    m->link_clearance_min_mm = s->link_clearance_min_mm == 0.0 ? -1.0 : s->link_clearance_min_mm;
     m->max_joint_step_rad = s->max_joint_step_rad;
 }
 

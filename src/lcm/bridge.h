@@ -92,8 +92,9 @@ void uwmp_bridge_scene_to_msg(const uwmp_scene_t *scene, int32_t scene_id, int64
                               uwmp_lcm_box_t *boxes, int32_t **cube_rows, uwmp_lcm_scene_t *msg);
 
 /* Message -> core request: the protocol's zero = default for every setting
- * (alpha and k: all three zero), deadline 0 = default_deadline_us, every
- * other field the uwmp_settings_default value. Then every check of
+ * (alpha and k: all three zero), a negative link_clearance_min_mm = exactly
+ * 0, deadline 0 = default_deadline_us, every other field the
+ * uwmp_settings_default value. Then every check of
  * uwmp_request_validate that does not need a scene (the start and goal
  * bounds are checked by uwmp_bridge_request_check_scene). */
 uwmp_err_t uwmp_bridge_request_from_msg(const uwmp_lcm_plan_request_t *msg, int64_t default_deadline_us,
@@ -110,7 +111,8 @@ bool uwmp_bridge_request_peek(const void *data, size_t size, uwmp_bridge_ids_t *
 uwmp_err_t uwmp_bridge_request_check_scene(const uwmp_request_t *request, const uwmp_scene_t *scene,
                                            uwmp_fault_t *fault);
 
-/* Core request -> message (every setting explicit), for the tools and tests. */
+/* Core request -> message (every setting explicit; a link_clearance_min_mm
+ * of 0 goes as -1), for the tools and tests. */
 void uwmp_bridge_request_to_msg(const uwmp_request_t *request, const uwmp_bridge_ids_t *ids,
                                 uwmp_lcm_plan_request_t *msg);
 
