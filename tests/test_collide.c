@@ -271,36 +271,36 @@ static void test_bound_against_exact(void **state)
     assert_true(steps_max <= UWMP_COLLIDE_MAX_STEPS);
 }
 
-/* Far from every obstacle the bound is cheap: with few domains their
- * boxes settle it with no field sample; with many, sphere tracing takes a
- * handful of samples. */
+/* Far from every obstacle the bound is cheap: sphere tracing takes a
+ * handful of samples, with one domain or many (the answer must not
+ * depend on how many there are: no shortcut through the domains' boxes). */
 static void test_bound_far_is_cheap(void **state)
 {
     (void)state;
-    one_cube_scene();
     const uwmp_capsule_t cap = capsule(0, 0, 400, 450, 0, 400, 60); /* 390 mm above the cube */
-    uwmp_clearance_bound_t b;
-    double lb = uwmp_capsule_clearance_bound(&ws, &cap, 0.0, 100.0, &b);
-    assert_double_equal(lb, 390.0 - 60.0, MM_TOL); /* the domain box is the cube */
-    assert_int_equal(b.steps, 0);
-    uwmp_link_check_t check;
-    assert_false(uwmp_capsule_check(&ws, &cap, 100.0, &check));
-    assert_false(check.exact);
-    assert_int_equal(check.pattern, UWMP_FIG9_NONE);
-    assert_int_equal(check.gjk.gjk_calls, 0);
-
-    small_scene(10, -500, 500); /* more domains than UWMP_COLLIDE_BOX_DOMAINS */
-    for (int i = 0; i <= UWMP_COLLIDE_BOX_DOMAINS; i++)
-        add_cube(-20 + 4 * i, 0, 0);
-    build();
-    assert_true(ws.num_domains > UWMP_COLLIDE_BOX_DOMAINS);
-    lb = uwmp_capsule_clearance_bound(&ws, &cap, 0.0, 100.0, &b);
-    assert_true(lb >= 100.0);
-    assert_true(lb <= brute_clearance_mm(&cap));
-    /* 450 mm in steps of about (range - half diagonal) - (100 + r) */
-    const double step = (ws.options.range_mm - 0.5 * sqrt(3.0) * ws.cube_mm) - (100.0 + 60.0);
-    assert_true(b.steps >= 2 && b.steps <= (int32_t)ceil(450.0 / step) + 2);
-    assert_true(isinf(b.upper_mm));
+    double first = NAN;
+    for (int many = 0; many < 2; many++) {
+        small_scene(10, -500, 500);
+        add_cube(0, 0, 0);
+        for (int i = 0; many && i <= 8; i++)
+            add_cube(-45 + 4 * i, -45, -45); /* nine far domains more */
+        build();
+        uwmp_clearance_bound_t b;
+        const double lb = uwmp_capsule_clearance_bound(&ws, &cap, 0.0, 100.0, &b);
+        assert_true(lb >= 100.0);
+        assert_true(lb <= brute_clearance_mm(&cap));
+        /* 450 mm in steps of about (range - half diagonal) - (100 + r) */
+        const double step = (ws.options.range_mm - 0.5 * sqrt(3.0) * ws.cube_mm) - (100.0 + 60.0);
+        assert_true(b.steps >= 2 && b.steps <= (int32_t)ceil(450.0 / step) + 2);
+        assert_true(isinf(b.upper_mm));
+        uwmp_link_check_t check;
+        assert_false(uwmp_capsule_check(&ws, &cap, 100.0, &check));
+        assert_false(check.exact);
+        assert_int_equal(check.pattern, UWMP_FIG9_NONE);
+        if (many)
+            assert_true(check.clearance_mm == first); /* bit for bit */
+        first = check.clearance_mm;
+    }
 }
 
 /* stop_below: a capsule through an obstacle stops at the first sample
@@ -423,7 +423,7 @@ static void test_contact_agrees_with_exact(void **state)
                 fail_msg("contact claimed at clearance %g mm", truth);
             assert_false(c.gjk_exhausted);
             uwmp_link_check_t check;
-            assert_int_equal(uwmp_capsule_check(&ws, &cap, 50.0, &check), hit || truth <= 0.0);
+            assert_int_equal(uwmp_capsule_check(&ws, &cap, 50.0, &check), truth <= 0.0);
             assert_true(check.clearance_mm <= truth + MM_TOL);
             contacts += truth <= 0.0;
             touching += fabs(truth) < 1e-5;
@@ -499,6 +499,201 @@ static void test_link_capsule(void **state)
     }
 }
 
+/* ---- the one clearance oracle (issue 12 part 1) ---- */
+
+/* An exact capsule-box distance that shares nothing with the core: the
+ * distance from p(t) to a box is convex in t, so golden-section search
+ * finds its minimum (to ~1e-12 of the segment) without any of the core's
+ * piecewise algebra. */
+static double point_box_mm(const double p[3], const double lo[3], const double hi[3])
+{
+    double s = 0.0;
+    for (int k = 0; k < 3; k++) {
+        const double g = p[k] < lo[k] ? lo[k] - p[k] : (p[k] > hi[k] ? p[k] - hi[k] : 0.0);
+        s += g * g;
+    }
+    return sqrt(s);
+}
+
+static double at_mm(const uwmp_capsule_t *cap, double t, const double lo[3], const double hi[3])
+{
+    double p[3];
+    for (int k = 0; k < 3; k++)
+        p[k] = cap->p0_mm[k] + t * (cap->p1_mm[k] - cap->p0_mm[k]);
+    return point_box_mm(p, lo, hi);
+}
+
+static double segment_box_golden_mm(const uwmp_capsule_t *cap, const double lo[3], const double hi[3])
+{
+    const double g = 0.5 * (sqrt(5.0) - 1.0);
+    double a = 0.0, b = 1.0;
+    double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    double f1 = at_mm(cap, x1, lo, hi), f2 = at_mm(cap, x2, lo, hi);
+    for (int it = 0; it < 90; it++) {
+        if (f1 <= f2) {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - g * (b - a);
+            f1 = at_mm(cap, x1, lo, hi);
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + g * (b - a);
+            f2 = at_mm(cap, x2, lo, hi);
+        }
+    }
+    return fmin(fmin(f1, f2), fmin(at_mm(cap, 0.0, lo, hi), at_mm(cap, 1.0, lo, hi)));
+}
+
+static double golden_clearance_mm(const uwmp_capsule_t *cap)
+{
+    double best = INFINITY;
+    for (int32_t i = 0; i < ws.num_cubes; i++) {
+        int32_t q[3];
+        double lo[3], hi[3];
+        uwmp_ws_field_cube(&ws, ws.cubes[i], q);
+        for (int k = 0; k < 3; k++) {
+            lo[k] = q[k] * ws.cube_mm;
+            hi[k] = lo[k] + ws.cube_mm;
+        }
+        best = fmin(best, segment_box_golden_mm(cap, lo, hi));
+    }
+    return best - cap->radius_mm;
+}
+
+/* A scene of `domains` separate domains: a few boxes near the origin (the
+ * capsules' region), the rest single cubes at least 300 mm beyond it. */
+static void domains_scene(uwmp_rng_t *rng, int domains)
+{
+    small_scene(10, -1000, 1000);
+    const int near = domains < 3 ? domains : 3;
+    for (int b = 0; b < near; b++) {
+        double lo[3], hi[3];
+        for (int a = 0; a < 3; a++) {
+            lo[a] = -150 + 100 * b + 30 * uwmp_rng_uniform(rng) + (a ? -60 : 0);
+            hi[a] = lo[a] + 10 + 50 * uwmp_rng_uniform(rng);
+        }
+        add_box(lo, hi);
+    }
+    for (int d = near; d < domains; d++) /* far: x in 60..95 cubes, spaced 3 apart */
+        add_cube(60 + 3 * (d % 12), -90 + 3 * ((d / 12) % 60), -90 + 3 * (d / 720));
+    build();
+    assert_int_equal(ws.num_domains, domains);
+}
+
+static uwmp_capsule_t capsule_near_origin(uwmp_rng_t *rng)
+{
+    uwmp_capsule_t cap;
+    for (int k = 0; k < 3; k++) {
+        cap.p0_mm[k] = -250 + 400 * uwmp_rng_uniform(rng);
+        cap.p1_mm[k] = cap.p0_mm[k] - 150 + 300 * uwmp_rng_uniform(rng);
+    }
+    cap.radius_mm = 5 + 60 * uwmp_rng_uniform(rng);
+    return cap;
+}
+
+/* Property: on random capsules over scenes of 1, 8, 9 and 200 domains the
+ * oracle is exact below E (to 1e-6 mm of an independent exact distance),
+ * a lower bound within its stated slack above E, never "contact" where the
+ * exact distance is positive, and a rejection only below the reject level.
+ * Fails if the oracle trusts a bound near contact (the margin-0 bug), or if
+ * its field bound overestimates. */
+static void test_oracle_agrees_with_exact_distance(void **state)
+{
+    (void)state;
+    static const int counts[] = {1, 8, 9, 200};
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 2026);
+    int exact_seen = 0, bound_seen = 0, contact_seen = 0, rejected_seen = 0;
+    for (size_t n = 0; n < sizeof counts / sizeof counts[0]; n++) {
+        domains_scene(&rng, counts[n]);
+        for (int i = 0; i < 400; i++) {
+            const uwmp_capsule_t cap = capsule_near_origin(&rng);
+            const double truth = golden_clearance_mm(&cap);
+            const double E = 20.0, A = 100.0, margin = (i % 3) * 5.0;
+            uwmp_clearance_t c;
+            const double got = uwmp_link_clearance(&ws, &cap, i % 2 ? margin : -INFINITY, E, A, &c);
+            if (c.rejected) {
+                assert_true(truth < margin + 1e-6);
+                rejected_seen++;
+                continue;
+            }
+            if (truth < E) {
+                assert_true(c.exact);
+                if (fabs(got - truth) > 1e-6)
+                    fail_msg("%d domains: exact %.9f, truth %.9f", counts[n], got, truth);
+                exact_seen++;
+            } else {
+                const double slack = (sqrt(3.0) + 0.5) * ws.cube_mm + 1e-9;
+                assert_true(got >= E - 1e-9 && got <= fmin(truth, A) + 1e-9);
+                assert_true(got >= fmin(truth, A) - slack);
+                bound_seen++;
+            }
+            if (c.exact && got <= 0.0) {
+                assert_true(truth <= 1e-6); /* never contact where the distance is positive */
+                contact_seen++;
+            }
+            /* "keeps the margin" is decided exactly (E >= margin) */
+            if (fabs(truth - margin) > 1e-6)
+                assert_int_equal(uwmp_clearance_keeps(got, margin), margin > 0.0 ? truth >= margin : truth > 0.0);
+        }
+    }
+    print_message("oracle: %d exact, %d bounded, %d contacts, %d rejected\n", exact_seen, bound_seen,
+                  contact_seen, rejected_seen);
+    assert_true(exact_seen > 100 && bound_seen > 100 && contact_seen > 20 && rejected_seen > 20);
+}
+
+/* Property: obstacles far away change nothing. The same capsules against
+ * the same near boxes give bit-identical answers with 0, 8, 200 and 4,000
+ * extra domains at least 300 mm away (fails if any shortcut, budget or
+ * scan order depends on the domain count). */
+static void test_oracle_ignores_far_domains(void **state)
+{
+    (void)state;
+    static const int extra[] = {0, 8, 200, 4000};
+    static double first[300][3];
+    for (size_t n = 0; n < sizeof extra / sizeof extra[0]; n++) {
+        uwmp_rng_t rng;
+        uwmp_rng_seed(&rng, 7);
+        domains_scene(&rng, 3 + extra[n]);
+        for (int i = 0; i < 300; i++) {
+            const uwmp_capsule_t cap = capsule_near_origin(&rng);
+            uwmp_clearance_t c;
+            const double a = uwmp_link_clearance(&ws, &cap, -INFINITY, 20.0, 100.0, &c);
+            const double b = uwmp_link_clearance(&ws, &cap, 10.0, 10.0, 10.0, &c);
+            const double e = uwmp_link_clearance(&ws, &cap, -INFINITY, 0.0, 0.0, &c);
+            if (n == 0) {
+                first[i][0] = a;
+                first[i][1] = b;
+                first[i][2] = e;
+            } else if (a != first[i][0] || b != first[i][1] || e != first[i][2]) {
+                fail_msg("capsule %d: %.17g %.17g %.17g with %d far domains, %.17g %.17g %.17g without",
+                         i, a, b, e, extra[n], first[i][0], first[i][1], first[i][2]);
+            }
+        }
+    }
+}
+
+/* The margin-0 case: a capsule that GJK and the exact distance both call
+ * clear must not be reported as contact (it was: the exact step looked
+ * only within 0 mm and returned 0). Tangent is contact; 1e-6 mm is clear. */
+static void test_oracle_margin_zero(void **state)
+{
+    (void)state;
+    one_cube_scene();
+    for (int k = 0; k < 3; k++) {
+        const double gap = k == 0 ? 5.0 : (k == 1 ? 1e-6 : 0.0);
+        const uwmp_capsule_t cap = capsule(-50, 5, 10 + 20 + gap, 50, 5, 10 + 20 + gap, 20);
+        uwmp_link_check_t check;
+        const bool contact = uwmp_capsule_check(&ws, &cap, 0.0, &check);
+        assert_int_equal(contact, gap == 0.0);
+        assert_true(check.exact);
+        assert_double_equal(check.clearance_mm, gap, 1e-9);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -516,6 +711,9 @@ int main(void)
         cmocka_unit_test(test_gjk_iteration_bound),
         cmocka_unit_test(test_candidates_stay_local),
         cmocka_unit_test(test_link_capsule),
+        cmocka_unit_test(test_oracle_agrees_with_exact_distance),
+        cmocka_unit_test(test_oracle_ignores_far_domains),
+        cmocka_unit_test(test_oracle_margin_zero),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -33,13 +33,10 @@
  *        from obstacles (a handful), up to L / cube_mm + 2 near them. If the
  *        budget runs out, the rest of the segment is bounded from its last
  *        sample and the end point (valid but loose; exhausted is set).
- *      - shortcut: with at most UWMP_COLLIDE_BOX_DOMAINS domains, the
- *        domains' bounding boxes are tried first (axis gaps, then exact
- *        segment-to-box distances); if they alone put the segment at least
- *        C away, that is the answer (steps = 0, upper_mm = INFINITY).
  *      - measured on Table I (PA-10 links of random postures, 40000
- *        capsules, stop 0, C = 100 mm): median 19 ns with the shortcut,
- *        142 ns by sphere tracing alone (4.2 samples on average); links
+ *        capsules, stop 0, C = 100 mm): median 142 ns by sphere tracing
+ *        (4.2 samples on average; a shortcut through the domains' boxes,
+ *        19 ns, was removed: it made answers depend on the domain count); links
  *        within 100 mm of an obstacle: median 0.8 us (docs/collide-drag.md).
  *
  * 2. uwmp_capsule_contact: exact contact with libccd's GJK (ccdGJKIntersect
@@ -77,8 +74,10 @@
  *    be outer). Cost O(outer cubes of the near domains); for reports and
  *    tests, not the hot path.
  *
- * uwmp_capsule_check chains them for the posture search: the bound; if it
- * is below margin_mm, GJK; if no contact, the exact distance.
+ * uwmp_link_clearance (below) is the one oracle the planner asks: the bound,
+ * then the exact distance near obstacles. GJK (2.) is an independent
+ * cross-check for the tests; the planner does not need it, since the exact
+ * distance decides contact itself.
  *
  * No allocation, no I/O, no state: every function is pure in its inputs. */
 #ifndef UWMP_COLLIDE_H
@@ -101,11 +100,6 @@
 /* The capsule goes to GJK inflated by this many cube edges (tau above). */
 #define UWMP_COLLIDE_GJK_INFLATE 1e-3
 
-/* With at most this many domains, the bound first tries the domains'
- * bounding boxes (a few compares each). */
-#ifndef UWMP_COLLIDE_BOX_DOMAINS
-#define UWMP_COLLIDE_BOX_DOMAINS 8
-#endif
 _Static_assert(UWMP_COLLIDE_MAX_STEPS >= 2, "the bound needs both end points");
 _Static_assert(UWMP_COLLIDE_GJK_MAX_ITERATIONS >= 8, "GJK needs a few iterations");
 
@@ -191,23 +185,56 @@ double uwmp_capsule_distance_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t
 double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
                                        double limit_mm, uwmp_link_distance_t *out);
 
-/* ---- the chain for the posture search ---- */
+/* ---- the one clearance oracle ---- */
 
+/* Every link-clearance question of the planner (posture, motion, the
+ * reported clearance_mm) is answered here, and the answer depends only on
+ * the obstacle cubes near the capsule: not on how many domains the scene
+ * has, nor on obstacles beyond accurate_below_mm (+ the field range).
+ *   clearance < E (E = max(exact_below_mm, cube_mm)): exact (exact set), by
+ *     exact segment-to-box distances over the cubes within E; <= 0 is
+ *     contact, including the tangent case (distance exactly the radius);
+ *   otherwise: a lower bound from the distance field, clamped to
+ *     A = max(accurate_below_mm, E) (exact set false): E <= answer <= A,
+ *     never above the truth, at most (sqrt 3 + 1/2) cubes below it, and A
+ *     whenever the truth is far enough beyond A. Nothing the planner
+ *     decides reads a value above A, so no value above A is given.
+ *   reject_below_mm (-INFINITY: never): when the bound alone proves the
+ *     clearance below it, the call returns at once with rejected set and an
+ *     upper bound (< reject_below_mm) instead of the exact figure.
+ * So "clear by a margin m" is exact for m <= E: clearance_mm >= m, with
+ * m = 0 meaning clearance_mm > 0 (uwmp_clearance_keeps). */
 typedef struct {
-    double clearance_mm;  /* exact when exact (below margin), else a lower bound >= margin */
+    double clearance_mm;
     bool exact;
-    bool contact;         /* Fig. 9 (iii): exclude the posture */
-    uwmp_fig9_t pattern;  /* NONE when the bound alone cleared the link */
-    uwmp_clearance_bound_t bound;
-    uwmp_contact_t gjk;   /* filled when the bound was below margin */
-    uwmp_link_distance_t distance; /* filled when exact */
+    int32_t cube[3];      /* the nearest cube, when exact */
+    int32_t domain;       /* its domain, -1 when not exact */
+    uwmp_fig9_t pattern;  /* Fig. 9 for that cube, when exact */
+    int32_t steps;        /* field samples of the bound */
+    int32_t cubes_tested; /* exact segment-box distances */
+    bool rejected;        /* proven below reject_below_mm by the bound */
+} uwmp_clearance_t;
+
+double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
+                           double reject_below_mm, double exact_below_mm, double accurate_below_mm,
+                           uwmp_clearance_t *out);
+
+/* True when a clearance answer keeps margin_mm (0: no contact at all). */
+static inline bool uwmp_clearance_keeps(double clearance_mm, double margin_mm)
+{
+    return margin_mm > 0.0 ? clearance_mm >= margin_mm : clearance_mm > 0.0;
+}
+
+/* The oracle as a contact test with margin_mm as the exact ceiling (kept
+ * for the tests and tools that ask "contact?"): contact iff the exact
+ * clearance is <= 0. */
+typedef struct {
+    double clearance_mm;  /* exact when exact, else a lower bound >= max(margin, cube) */
+    bool exact;
+    bool contact;         /* Fig. 9 (iii) */
+    uwmp_fig9_t pattern;  /* NONE when not exact */
 } uwmp_link_check_t;
 
-/* The bound (stop below 0, accuracy ceiling margin_mm); clear if its lower
- * bound is >= margin_mm. Otherwise GJK; on no contact, the exact distance
- * (and contact if that is <= 0 after all, the conservative side of GJK's
- * tolerance). A bound proven below 0 is contact without GJK. Returns
- * contact. */
 bool uwmp_capsule_check(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double margin_mm,
                         uwmp_link_check_t *out);
 

@@ -10,9 +10,9 @@
  *  - when a plane has no usable cube (none feasible, or every candidate's
  *    segment blocked), the path steps back and re-chooses in earlier
  *    planes, at most max_backtracks times, before it gives up (NO_PATH);
- *  - time is bounded: each plane gets an equal share of what is left of
- *    the deadline, the GA stops at its share, and if the path is not
- *    complete by the deadline the result is DEADLINE.
+ *  - time is bounded: the GAs stop at the plan's deadline, and a path not
+ *    complete by then is DEADLINE. A GA is never cut to a share of the
+ *    time (that made the chosen cubes depend on the machine's load).
  *
  * The path is built incrementally so that the posture stage (§4, Fig. 10)
  * can reject the cube just chosen and take the plane's next-best one. */

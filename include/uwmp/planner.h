@@ -30,6 +30,7 @@
 #include <stdint.h>
 
 #include "uwmp/arm.h"
+#include "uwmp/budget.h"
 #include "uwmp/clock.h"
 #include "uwmp/path.h"
 #include "uwmp/posture.h"
@@ -94,6 +95,7 @@ typedef struct {
     bool have_scene;
     uwmp_workspace_t ws;
     uwmp_request_t request;  /* the request being planned (a copy) */
+    uwmp_budget_t budget;    /* this plan's deadline, carried through every stage */
     uwmp_path_t path;
     uwmp_posture_ctx_t posture;
     uwmp_posture_t postures[UWMP_MAX_PLANES]; /* the chosen chain, once complete */

@@ -32,8 +32,9 @@
  * greedy choice walks into joint limits (the drag term favours postures at
  * the edge of a +-255 degree wrist range, say) and the next point then has
  * no posture within max_joint_step_rad. k_limit = 0 gives the paper's E.
- * Exclusions (the paper's, plus one): contact (Fig. 9 (iii), exact with
- * libccd), g1 > max_joint_step_rad, outside the joint limits (the IK returns
+ * Exclusions (the paper's, plus two): a link nearer an obstacle cube than
+ * link_clearance_min_mm (contact, Fig. 9 (iii), when the margin is 0; the
+ * one clearance oracle of collide.h decides it exactly), g1 > max_joint_step_rad, outside the joint limits (the IK returns
  * none), E >= evaluation_max when that is set, and, beyond the paper, a
  * collision anywhere on the joint-space interpolation from the previous
  * posture (the motion the controller will execute). That check is
@@ -41,8 +42,9 @@
  * sum_j |dq_j| R_j, R_j = the arm's extent beyond joint j, so one posture in
  * the middle of an interval with its capsules grown by half that motion
  * covers the whole interval's swept volume; intervals that do not clear are
- * halved until the growth is below UWMP_MOTION_STEP_MM, and a contact then
- * blocks the motion (conservative by at most that growth).
+ * halved until the growth is below UWMP_MOTION_STEP_MM, and a grown capsule
+ * nearer than link_clearance_min_mm then blocks the motion (conservative by
+ * at most that growth): the whole executed motion keeps the margin.
  *
  * Search. Candidates are taken in order of the lower bound k1 g1' + k3 g3'
  * (g2' >= 0); the search stops when that bound reaches the best E found, so
@@ -54,7 +56,7 @@
 #include <stdint.h>
 
 #include "uwmp/arm.h"
-#include "uwmp/clock.h"
+#include "uwmp/budget.h"
 #include "uwmp/ik.h"
 #include "uwmp/request.h"
 #include "uwmp/scene.h"
@@ -62,7 +64,8 @@
 
 #define UWMP_LINK_INFLUENCE_MM 100.0 /* R of g2 */
 #define UWMP_LIMIT_MARGIN_RAD 0.25   /* mu of the joint-limit term */
-#define UWMP_EXACT_BELOW_CUBES 2.0   /* link clearances are exact below this many cubes */
+#define UWMP_EXACT_BELOW_CUBES 2.0   /* link clearances are exact below this many cubes (or the margin) */
+#define UWMP_CLEARANCE_EXACT_REPORT_MM 100.0 /* a waypoint's clearance_mm is exact below this (= R) */
 #define UWMP_MOTION_STEP_MM 1.0      /* finest capsule growth of the motion check */
 #define UWMP_MOTION_MAX_DEPTH 24     /* static bound on the halvings */
 #define UWMP_MOTION_MAX_CHECKS 4096  /* and on the postures checked per motion */
@@ -86,7 +89,7 @@ typedef struct {
     int32_t ik_calls;
     int32_t candidates;       /* IK solutions within the limits */
     int32_t over_step;        /* excluded by g1 > max_joint_step_rad */
-    int32_t contact;          /* excluded by contact */
+    int32_t contact;          /* excluded: a link nearer than link_clearance_min_mm (or in contact) */
     int32_t motion_blocked;   /* excluded by the interpolated motion */
     int32_t over_threshold;   /* excluded by evaluation_max */
     int32_t collision_checks; /* capsule checks made */
@@ -113,9 +116,8 @@ typedef struct {
     double extent_mm[UWMP_MAX_JOINTS]; /* R_j: farthest any arm point lies from joint j's axis */
     double drag_area_sum_m2;  /* sum a_m: the scale of the paper's g3 */
     double drag_ref_n;        /* the scale of the Morison g3 */
-    const uwmp_clock_t *clock; /* the search stops at deadline_ns (clock NULL: never) */
-    int64_t deadline_ns;
-    bool late;                 /* the last search was stopped by the deadline */
+    uwmp_budget_t *budget;     /* the plan's time budget (NULL: never runs out) */
+    bool late;                 /* a search was stopped because the budget ran out */
     int32_t num_candidates;
     uwmp_posture_candidate_t candidate[UWMP_POSTURE_MAX_CANDIDATES];
 } uwmp_posture_ctx_t;
@@ -169,6 +171,11 @@ bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_postu
 
 /* True when the joint-space interpolation q0 -> q1 is free of contact
  * (continuous check, see above; the end postures are checked as well). */
+/* The exact smallest link clearance of posture q (below
+ * UWMP_CLEARANCE_EXACT_REPORT_MM; that value, meaning "at least", above):
+ * what a waypoint reports as clearance_mm. */
+double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const double q[]);
+
 bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
                        uwmp_posture_stats_t *stats);
 

@@ -160,32 +160,6 @@ static double finish_bound(uwmp_clearance_bound_t *out, double lb_seg, double ub
     return out->lower_mm;
 }
 
-/* A lower bound of the segment's distance to every obstacle from the
- * domains' bounding boxes, when there are at most
- * UWMP_COLLIDE_BOX_DOMAINS domains: per domain, the axis gap between the
- * segment's box and the domain's, then (if that is below need) the exact
- * segment-to-box distance. -1 when there are too many domains. */
-static double domain_boxes_bound(const uwmp_workspace_t *ws, const double p0[3], const double d[3],
-                                 double need)
-{
-    if (ws->num_domains > UWMP_COLLIDE_BOX_DOMAINS)
-        return -1.0;
-    double best = INFINITY;
-    for (int32_t i = 0; i < ws->num_domains && best >= need; i++) {
-        double lo[3], hi[3], gap = 0.0;
-        domain_box_mm(ws, &ws->domains[i], lo, hi);
-        for (int k = 0; k < 3; k++) {
-            const double a = d[k] < 0.0 ? p0[k] + d[k] : p0[k], b = d[k] < 0.0 ? p0[k] : p0[k] + d[k];
-            const double g = a > hi[k] ? a - hi[k] : (lo[k] > b ? lo[k] - b : 0.0);
-            gap = g > gap ? g : gap;
-        }
-        if (gap < need)
-            gap = sqrt(uwmp_segment_box_distance2(p0, d, lo, hi));
-        best = gap < best ? gap : best;
-    }
-    return best;
-}
-
 double uwmp_capsule_clearance_bound(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
                                     double stop_below_mm, double exact_below_mm,
                                     uwmp_clearance_bound_t *out)
@@ -200,14 +174,9 @@ double uwmp_capsule_clearance_bound(const uwmp_workspace_t *ws, const uwmp_capsu
     const double stop = stop_below_mm + r;
     out->known_below = out->exhausted = false;
 
-    /* Few domains, all far: their boxes settle it without the field. */
-    const double boxes = domain_boxes_bound(ws, tr.p0, tr.d, ceiling);
-    out->steps = 0;
-    if (boxes >= ceiling) {
-        out->lower_mm = boxes - r;
-        out->upper_mm = INFINITY;
-        return out->lower_mm;
-    }
+    /* The field alone, never a shortcut through the domains' boxes: the
+     * answer must not change with how many domains the scene has or where
+     * the far ones lie (the field's values are local and exact). */
     double s = 0.0, l, h;
     trace_sample(&tr, 0.0, &l, &h);
     out->steps = 1;
@@ -621,27 +590,58 @@ double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_ca
     return out->clearance_mm;
 }
 
-/* ---- the chain ---- */
+/* ---- the one clearance oracle ---- */
+
+double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
+                           double reject_below_mm, double exact_below_mm, double accurate_below_mm,
+                           uwmp_clearance_t *out)
+{
+    memset(out, 0, sizeof *out);
+    out->domain = -1;
+    /* At least one cube exact: a tangent contact (clearance 0) and a zero
+     * margin are then decided by the exact distance, never by a bound. */
+    const double exact_mm = fmax(exact_below_mm, ws->cube_mm);
+    const double accurate_mm = fmax(accurate_below_mm, exact_mm);
+    const double stop_mm = reject_below_mm > -INFINITY ? fmin(reject_below_mm, exact_mm) : exact_mm;
+    uwmp_clearance_bound_t bound;
+    uwmp_capsule_clearance_bound(ws, cap, stop_mm, accurate_mm, &bound);
+    out->steps = bound.steps;
+    if (bound.known_below && bound.upper_mm < reject_below_mm) {
+        out->rejected = true; /* proven below reject_below_mm: no exact figure needed */
+        out->clearance_mm = bound.upper_mm;
+        return out->clearance_mm;
+    }
+    if (!bound.known_below && bound.lower_mm >= exact_mm) {
+        out->clearance_mm = fmin(bound.lower_mm, accurate_mm);
+        return out->clearance_mm;
+    }
+    /* Exact: only cubes nearer than min(E, the bound's upper end) can be the
+     * nearest, so the scan window is as small as the bound allows. */
+    const double limit_mm = fmin(exact_mm, bound.upper_mm + 1e-6);
+    uwmp_link_distance_t d;
+    const double c = uwmp_capsule_distance_within_mm(ws, cap, limit_mm, &d);
+    out->cubes_tested = d.cubes_tested;
+    if (d.domain < 0) { /* nothing within the limit after all */
+        out->clearance_mm = fmin(fmax(bound.lower_mm, limit_mm), accurate_mm);
+        out->exact = false; /* (an upper bound below E makes this unreachable but for rounding) */
+        return out->clearance_mm;
+    }
+    out->exact = true;
+    out->clearance_mm = c;
+    out->domain = d.domain;
+    out->pattern = d.pattern;
+    memcpy(out->cube, d.cube, sizeof out->cube);
+    return c;
+}
 
 bool uwmp_capsule_check(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double margin_mm,
                         uwmp_link_check_t *out)
 {
     memset(out, 0, sizeof *out);
-    uwmp_capsule_clearance_bound(ws, cap, 0.0, margin_mm, &out->bound);
-    out->clearance_mm = out->bound.lower_mm;
-    if (out->bound.known_below) { /* proven below 0: contact */
-        out->pattern = UWMP_FIG9_CONTACT;
-        return out->contact = true;
-    }
-    if (out->bound.lower_mm >= margin_mm)
-        return false;
-    if (uwmp_capsule_contact(ws, cap, &out->gjk)) {
-        out->pattern = UWMP_FIG9_CONTACT;
-        return out->contact = true;
-    }
-    out->clearance_mm = uwmp_capsule_distance_within_mm(ws, cap, margin_mm, &out->distance);
-    out->exact = out->clearance_mm < margin_mm;
-    out->pattern = out->distance.pattern;
-    out->contact = out->clearance_mm <= 0.0;
+    uwmp_clearance_t c;
+    out->clearance_mm = uwmp_link_clearance(ws, cap, -INFINITY, margin_mm, margin_mm, &c);
+    out->exact = c.exact;
+    out->contact = c.exact && c.clearance_mm <= 0.0;
+    out->pattern = c.exact ? c.pattern : UWMP_FIG9_NONE;
     return out->contact;
 }

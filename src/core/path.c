@@ -226,12 +226,12 @@ static void rank_plane(uwmp_path_t *p, int32_t i)
     if (s->path_mode == UWMP_PATH_EXACT) {
         uwmp_plane_exact(&pl, res);
     } else {
-        /* An equal share of what is left, for this and every later plane. */
-        const int64_t now = uwmp_clock_now(p->clock);
-        const int64_t share = (p->deadline_ns - now) / (p->num_points - i);
+        /* Every GA runs its generations in full (the same cube whatever
+         * the machine's load); only the plan's own deadline cuts one
+         * short, and then the plan as a whole answers DEADLINE. */
         uwmp_rng_t rng;
         uwmp_rng_seed(&rng, plane_seed(p->request->seed, i, p->ga_runs[i]));
-        uwmp_ga_run(&pl, s, &rng, p->clock, now + share, &p->ga, res);
+        uwmp_ga_run(&pl, s, &rng, p->clock, p->deadline_ns, &p->ga, res);
         p->planes_cut += res->cut_by_deadline;
         p->planes_rescued += res->rescued;
         p->generations_total += res->generations;

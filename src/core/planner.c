@@ -186,6 +186,8 @@ static int32_t probe_reach(uwmp_planner_t *pl, const uwmp_posture_t *start, uwmp
     double q[UWMP_MAX_JOINTS];
     memcpy(q, start->joints_rad, sizeof q);
     for (int32_t step = 1; step <= UWMP_START_PROBES; step++) {
+        if (uwmp_budget_spent(&pl->budget))
+            return step - 1; /* the plan reports DEADLINE */
         const double f = (double)step / UWMP_START_PROBES;
         uwmp_pose_t w, b;
         tool_rotation(&pl->request, f, w.r);
@@ -448,7 +450,6 @@ static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
     double v[3];
     point_pose(pl, i, &pose);
     tip_motion(pl, i, v);
-    pl->posture.late = false;
     const int32_t n = uwmp_posture_candidates(&pl->posture, &pose, v, stats);
     const int32_t m = n < UWMP_DP_SCRATCH ? n : UWMP_DP_SCRATCH;
     for (int32_t k = 0; k < m; k++) {
@@ -459,8 +460,7 @@ static bool dp_step(uwmp_planner_t *pl, int32_t i, uwmp_posture_stats_t *stats)
     pl->dp_count[i] = 0;
     /* Cheapest first; each pass retires one candidate. */
     for (int32_t pass = 0; pass < m && pl->dp_count[i] < UWMP_DP_STATES; pass++) {
-        if (pl->posture.late ||
-            (pl->posture.clock && uwmp_clock_now(pl->posture.clock) >= pl->posture.deadline_ns)) {
+        if (pl->posture.late || uwmp_budget_spent(&pl->budget)) {
             pl->posture.late = true;
             break;
         }
@@ -528,7 +528,8 @@ static bool postures_from(uwmp_planner_t *pl, int32_t from, int32_t *failed, uwm
                           const uwmp_clock_t *clock, bool *late)
 {
     for (int32_t i = from < 1 ? 1 : from; i < pl->path.depth; i++) {
-        if (clock && uwmp_clock_now(clock) >= pl->path.deadline_ns) {
+        (void)clock;
+        if (uwmp_budget_spent(&pl->budget)) {
             *late = true;
             *failed = i;
             return false;
@@ -598,7 +599,7 @@ static uwmp_status_t plan_points(uwmp_planner_t *pl, const uwmp_clock_t *clock)
         /* Drop the points from the failed one on; its plane's next-best follows. */
         uwmp_path_truncate(p, failed + 1);
         uwmp_path_reject_last(p);
-        if (clock && uwmp_clock_now(clock) >= p->deadline_ns)
+        if (uwmp_budget_spent(&pl->budget))
             return finish(pl, UWMP_STATUS_DEADLINE, "deadline reached with %d of %d postures",
                           failed, p->num_points);
     }
@@ -641,6 +642,19 @@ static void waypoint_rpy(const uwmp_request_t *r, const uwmp_pose_t *pose, doubl
     }
 }
 
+/* A plan that time cut short answers DEADLINE, whatever stage was
+ * running: a search stopped by the budget has not shown that no posture,
+ * path or start exists. */
+static uwmp_status_t honest_status(uwmp_planner_t *pl, uwmp_status_t st)
+{
+    const bool time_ran_out = pl->budget.spent || pl->posture.late || pl->path.status == UWMP_STATUS_DEADLINE;
+    if (st == UWMP_STATUS_OK || st == UWMP_STATUS_DEADLINE || st == UWMP_STATUS_BAD_REQUEST ||
+        st == UWMP_STATUS_STALE_SCENE || !time_ran_out)
+        return st;
+    return finish(pl, UWMP_STATUS_DEADLINE, "deadline of %.3f ms reached (the search had not ended: %s)",
+                  (double)pl->request.deadline_us / 1000.0, pl->traj.message);
+}
+
 static void write_trajectory(uwmp_planner_t *pl)
 {
     uwmp_trajectory_t *t = &pl->traj;
@@ -657,7 +671,7 @@ static void write_trajectory(uwmp_planner_t *pl)
         memcpy(w->joints_rad, q->joints_rad, sizeof w->joints_rad);
         w->branch = q->branch;
         memcpy(w->link_points_mm, q->link_points_mm, sizeof w->link_points_mm);
-        w->clearance_mm = q->clearance_mm;
+        w->clearance_mm = uwmp_posture_exact_clearance_mm(&pl->posture, q->joints_rad);
         w->drag_area_m2 = q->drag_area_m2;
         w->drag_n = q->drag_n;
         w->evaluation = q->evaluation;
@@ -681,10 +695,11 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
     if (uwmp_request_validate(request, &pl->scene, &fault) != UWMP_OK)
         return finish(pl, UWMP_STATUS_BAD_REQUEST, "%s: %s", fault.field, fault.message);
     pl->request = *request;
+    uwmp_budget_begin(&pl->budget, clock, request->deadline_us);
     uwmp_posture_init(&pl->posture, &pl->arm, &pl->ws, &pl->scene, &pl->request.settings);
     uwmp_status_t st = uwmp_path_begin(&pl->path, &pl->ws, &pl->request, clock);
-    pl->posture.clock = clock;
-    pl->posture.deadline_ns = pl->path.deadline_ns;
+    pl->path.deadline_ns = pl->budget.deadline_ns; /* one deadline for every stage */
+    pl->posture.budget = &pl->budget;
     if (st == UWMP_STATUS_OK)
         st = start_postures(pl);
     else
@@ -694,7 +709,7 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
     pl->dp = pl->request.settings.posture_search == UWMP_SEARCH_DP;
     const bool beam = pl->request.settings.posture_beam > 1 || pl->dp;
     for (int32_t a = 0; st == UWMP_STATUS_OK && a < pl->num_starts; a++) {
-        if (clock && uwmp_clock_now(clock) >= pl->path.deadline_ns) {
+        if (uwmp_budget_spent(&pl->budget)) {
             st = finish(pl, UWMP_STATUS_DEADLINE, "deadline reached after %d start postures", a);
             break;
         }
@@ -741,6 +756,7 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
             break;
         st = UWMP_STATUS_OK;
     }
+    st = honest_status(pl, st);
     t->status = st;
     t->axis = pl->path.axis;
     t->generations_total = pl->path.generations_total;

@@ -86,8 +86,7 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     }
     ctx->drag_ref_n = broadside_n > 0.0 ? broadside_n : 1.0;
     ctx->num_candidates = 0;
-    ctx->clock = NULL;
-    ctx->deadline_ns = 0;
+    ctx->budget = NULL;
     ctx->late = false;
 }
 
@@ -179,42 +178,51 @@ static double g3_scale(const uwmp_posture_ctx_t *ctx)
     return ctx->settings->drag_model == UWMP_DRAG_MORISON ? ctx->drag_ref_n : ctx->drag_area_sum_m2;
 }
 
-/* Clearance of one capsule; false on contact. The O(1) bound answers,
- * accurate up to accuracy_mm; below exact_mm it is confirmed and made
- * exact (libccd GJK, then the exact distance). */
-static bool capsule_clearance(const uwmp_posture_ctx_t *ctx, const uwmp_capsule_t *cap,
-                              double accuracy_mm, double exact_mm, double *clearance_mm)
+/* True once the plan's budget is spent (then `late` is set, and every
+ * search above stops and reports DEADLINE). */
+static bool out_of_time(const uwmp_posture_ctx_t *ctx)
 {
-    uwmp_clearance_bound_t bound;
-    uwmp_capsule_clearance_bound(ctx->ws, cap, 0.0, accuracy_mm, &bound);
-    if (bound.known_below)
-        return false; /* proven below 0 */
-    if (bound.lower_mm >= exact_mm) {
-        *clearance_mm = bound.lower_mm;
-        return true;
-    }
-    uwmp_link_check_t check;
-    if (uwmp_capsule_check(ctx->ws, cap, exact_mm, &check))
+    if (!ctx->budget || !uwmp_budget_spent(ctx->budget))
         return false;
-    *clearance_mm = check.clearance_mm;
+    ((uwmp_posture_ctx_t *)ctx)->late = true;
     return true;
 }
 
-/* Clearances of the four links, capsules grown by grow_mm; false on contact. */
+/* Clearances of the four links, capsules grown by grow_mm, through the one
+ * oracle (collide.h): false as soon as one keeps less than the link margin.
+ * Exact below exact_mm, accurate (a bound) up to accurate_mm. */
 static bool link_clearances(const uwmp_posture_ctx_t *ctx, const uwmp_fk_t *fk, double grow_mm,
-                            double accuracy_mm, double clearance_mm[UWMP_ARM_LINKS],
+                            double exact_mm, double accurate_mm, double clearance_mm[UWMP_ARM_LINKS],
                             uwmp_posture_stats_t *stats)
 {
-    const double exact_mm = accuracy_mm > 0.0 ? UWMP_EXACT_BELOW_CUBES * ctx->ws->cube_mm : 0.0;
+    const double margin = ctx->settings->link_clearance_min_mm;
     for (int m = 0; m < UWMP_ARM_LINKS; m++) {
         uwmp_capsule_t cap;
         uwmp_link_capsule(ctx->arm, fk, m, &cap);
         cap.radius_mm += grow_mm;
         stats->collision_checks++;
-        if (!capsule_clearance(ctx, &cap, accuracy_mm, exact_mm, &clearance_mm[m]))
+        uwmp_clearance_t c;
+        clearance_mm[m] = uwmp_link_clearance(ctx->ws, &cap, margin, fmax(margin, exact_mm),
+                                              fmax(margin, accurate_mm), &c);
+        if (!uwmp_clearance_keeps(clearance_mm[m], margin))
             return false;
     }
     return true;
+}
+
+double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const double q[])
+{
+    uwmp_fk_t fk;
+    uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
+    double best = INFINITY;
+    for (int m = 0; m < UWMP_ARM_LINKS; m++) {
+        uwmp_capsule_t cap;
+        uwmp_link_capsule(ctx->arm, &fk, m, &cap);
+        uwmp_clearance_t c;
+        best = fmin(best, uwmp_link_clearance(ctx->ws, &cap, -INFINITY, UWMP_CLEARANCE_EXACT_REPORT_MM,
+                                              UWMP_CLEARANCE_EXACT_REPORT_MM, &c));
+    }
+    return best;
 }
 
 /* Is every configuration of q0 + t (q1 - q0), t in [t0, t1], clear? One
@@ -234,10 +242,8 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
     stack[top++][1] = 1.0;
     /* Depth-first: at most one pending sibling per level. */
     for (int32_t visit = 0; top > 0 && visit < UWMP_MOTION_MAX_CHECKS; visit++) {
-        if (ctx->clock && (visit & 15) == 15 && uwmp_clock_now(ctx->clock) >= ctx->deadline_ns) {
-            ((uwmp_posture_ctx_t *)ctx)->late = true; /* the search above reports DEADLINE */
-            return false;
-        }
+        if ((visit & 15) == 15 && out_of_time(ctx))
+            return false; /* the search above reports DEADLINE */
         const double t0 = stack[top - 1][0], t1 = stack[top - 1][1];
         top--;
         const double t = 0.5 * (t0 + t1), grow_mm = 0.5 * (t1 - t0) * sweep_mm;
@@ -247,7 +253,8 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
         uwmp_fk_t fk;
         double c[UWMP_ARM_LINKS];
         uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
-        if (link_clearances(ctx, &fk, grow_mm, 0.0, c, stats))
+        const double margin = ctx->settings->link_clearance_min_mm;
+        if (link_clearances(ctx, &fk, grow_mm, margin, margin, c, stats))
             continue;
         if (grow_mm <= UWMP_MOTION_STEP_MM || top + 2 > 2 * UWMP_MOTION_MAX_DEPTH + 2)
             return false; /* contact within the finest step: blocked */
@@ -294,6 +301,8 @@ static void gather(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const 
     static const double zero[UWMP_MAX_JOINTS] = {0};
     ctx->num_candidates = 0;
     for (int32_t k = 0; k < N; k++) {
+        if ((k & 63) == 63 && out_of_time(ctx))
+            break; /* the caller reports DEADLINE */
         const double theta3 = lo + (k + 0.5) * (hi - lo) / N;
         if (prev && fabs(theta3 - prev->joints_rad[r]) > reach)
             continue; /* g1 >= sqrt(w_3) |d theta3| > max_joint_step_rad */
@@ -357,7 +366,8 @@ static bool score(uwmp_posture_ctx_t *ctx, const uwmp_posture_candidate_t *c, do
      * g2 (accurate up to R: never above the truth, at most (sqrt 3 + 1/2)
      * cubes below it), since an exact scan of a large domain's outer cubes
      * would cost more than the whole search. */
-    if (!link_clearances(ctx, &fk, 0.0, UWMP_LINK_INFLUENCE_MM, cl, stats)) {
+    if (!link_clearances(ctx, &fk, 0.0, UWMP_EXACT_BELOW_CUBES * ctx->ws->cube_mm,
+                         UWMP_LINK_INFLUENCE_MM, cl, stats)) {
         stats->contact++;
         return false;
     }
@@ -398,12 +408,9 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
     int32_t n = 0;
     /* Branch and bound: each pass retires one candidate; stop when the
      * lowest bound left cannot beat the max-th best. */
-    ctx->late = false;
     for (int32_t pass = 0; pass < ctx->num_candidates && max > 0; pass++) {
-        if (ctx->clock && (pass & 7) == 0 && uwmp_clock_now(ctx->clock) >= ctx->deadline_ns) {
-            ctx->late = true; /* the caller reports DEADLINE */
-            break;
-        }
+        if ((pass & 7) == 0 && out_of_time(ctx))
+            break; /* the caller reports DEADLINE */
         const int32_t i = lowest_bound(ctx);
         const double worst = n == max ? out[n - 1].evaluation : INFINITY;
         if (i < 0 || ctx->candidate[i].bound >= worst)
@@ -443,10 +450,8 @@ bool uwmp_posture_score_candidate(uwmp_posture_ctx_t *ctx, int32_t i, uwmp_postu
 {
     const uwmp_posture_candidate_t *c = &ctx->candidate[i];
     double g2, e, clearance;
-    if (!score(ctx, c, &g2, &e, &clearance, stats)) {
-        stats->contact++;
-        return false;
-    }
+    if (!score(ctx, c, &g2, &e, &clearance, stats))
+        return false; /* score counted it */
     fill_posture(c, g2, e, clearance, out);
     return true;
 }
