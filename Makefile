@@ -427,21 +427,29 @@ soak: $(BIN)/uwmpd $(BIN)/uwmp-plan $(BIN)/uwmp-arm
 #                            them, runs tools/bench/run.py: build/bench/results.json,
 #                            results.md, scaling.png (matplotlib from build/venv)
 #   make bench BENCH_QUICK=1 20 scenes a family, fewer runs (CI)
+# The whole-arm peers (uwmp-ompl-arm: OMPL RRTConnect in joint space, and
+# tool-down constrained planning, FCL collision) need libfcl-dev too.
 # OMPL's pkg-config asks for -std=c++14 (dropped: the peer is C++17); the peer
 # links uwmp's own parser and workspace for the same cube world.
 .PHONY: bench bench-peers
 BENCH_QUICK ?= 0
 bench:
-	$(Q)UWMP_EXTRA_PKGS="libompl-dev liborocos-kdl-dev" tools/install-deps.sh
+	$(Q)UWMP_EXTRA_PKGS="libompl-dev libfcl-dev liborocos-kdl-dev" tools/install-deps.sh
 	$(Q)$(MAKE) --no-print-directory bench-peers venv
 	$(Q)$(VENV)/bin/python tools/bench/run.py $(if $(filter 1,$(BENCH_QUICK)),--quick)
 
-bench-peers: $(BIN)/uwmp-bench $(BIN)/uwmp-plan $(BIN)/uwmpd $(BIN)/uwmp-kdl-ik $(BIN)/uwmp-ompl-tip
+bench-peers: $(BIN)/uwmp-bench $(BIN)/uwmp-plan $(BIN)/uwmpd $(BIN)/uwmp-kdl-ik $(BIN)/uwmp-ompl-tip \
+             $(BIN)/uwmp-ompl-arm
 
 $(BIN)/uwmp-ompl-tip: tools/peers/ompl_tip.cpp $(LIBIO) $(LIBCORE)
 	@mkdir -p $(@D)
 	$(Q)$(CXX) -std=c++17 -O2 -Wall $(CPPFLAGS) $(filter-out -std=%,$(call pkg_cflags,ompl)) $< $(LIBIO) $(LIBCORE) \
 	  -lompl $(LDLIBS_CORE) -o $@
+
+$(BIN)/uwmp-ompl-arm: tools/peers/ompl_arm.cpp tools/peers/arm_world.h $(LIBIO) $(LIBCORE)
+	@mkdir -p $(@D)
+	$(Q)$(CXX) -std=c++17 -O2 -Wall -Wno-maybe-uninitialized $(CPPFLAGS) $(filter-out -std=%,$(call pkg_cflags,ompl fcl)) $< $(LIBIO) $(LIBCORE) \
+	  -lompl $(call pkg_libs,fcl) $(LDLIBS_CORE) -o $@
 # ==== end of the benchmark block ===================================================
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)

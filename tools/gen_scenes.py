@@ -8,7 +8,7 @@ change between versions) and writes numbers with repr().
 
   gen_scenes.py blobs  --cubes 10000 --domains 50 --seed 1 > load.problem
   gen_scenes.py family sparse|clutter|wall --count 200 --seed 1 --out DIR
-  gen_scenes.py solvable sparse|clutter|wall --count 200 --seed 1 --out DIR \
+  gen_scenes.py solvable sparse|clutter|wall|links --count 200 --seed 1 --out DIR \
                 [--planner build/bin/uwmp-plan]
 
 "solvable" scenes are known to have a solution: the start and goal are
@@ -23,7 +23,15 @@ Families (start near y = -300 mm, goal near y = -800 mm, as in Table I):
   sparse   2-5 boxes of 30-120 mm between start and goal
   clutter  20-60 small boxes (10-40 mm) in the corridor
   wall     a wall across the X-Z plane at one Y with one square window
+  links    (solvable only) 3-8 boxes of 30-90 mm beside the upper arm and the
+           forearm of the reference: each placed next to a point of link 2
+           (shoulder-elbow) or link 3 (elbow-wrist) of one reference posture
+           (waypoints 10-90 % of the way), across the link, 0-40 mm beyond
+           LINKS_MARGIN_MM; kept only if the cubes it marks stay more than
+           LINKS_MARGIN_MM (15 mm) from every link capsule of every reference
+           waypoint (exact segment-to-box distances) and 80 mm from the ends
 """
+import math
 import argparse
 import json
 import os
@@ -231,6 +239,80 @@ def wall_window(traj, y):
     return min(xs) - g, max(xs) + g, min(zs) - g, max(zs) + g
 
 
+LINKS_MARGIN_MM = 15.0
+
+
+def snapped(box, cube_mm=10.0):
+    """The obstacle cubes a box marks (every cube its interior overlaps), as
+    one box: what the planner sees."""
+    return (tuple(math.floor(box[a] / cube_mm) * cube_mm for a in range(3)) +
+            tuple(math.ceil(box[a + 3] / cube_mm) * cube_mm for a in range(3)))
+
+
+def seg_box_distance_exact(p0, p1, box):
+    """Segment-to-box distance: golden-section search of the (convex)
+    distance along the segment."""
+    def d(t):
+        return box_distance(tuple(p0[a] + (p1[a] - p0[a]) * t for a in range(3)), box)
+    g = (5 ** 0.5 - 1) / 2
+    lo, hi = 0.0, 1.0
+    x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+    f1, f2 = d(x1), d(x2)
+    for _ in range(60):
+        if f1 < f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - g * (hi - lo)
+            f1 = d(x1)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + g * (hi - lo)
+            f2 = d(x2)
+    return min(d(0.0), d(1.0), f1, f2)
+
+
+def clear_by(box, caps, margin):
+    """Every capsule's surface more than margin from the box (exact: a cheap
+    bound first, golden-section search only near the limit)."""
+    for p0, p1, r in caps:
+        need = r + margin
+        mid = tuple((p0[a] + p1[a]) / 2 for a in range(3))
+        half = sum((p1[a] - p0[a]) ** 2 for a in range(3)) ** 0.5 / 2
+        if box_distance(mid, box) - half > need:
+            continue
+        steps = 24
+        if seg_box_distance(p0, p1, box, steps) - half / steps > need:
+            continue  # every point is within half/steps of a sample; the distance is 1-Lipschitz
+        if seg_box_distance_exact(p0, p1, box) <= need:
+            return False
+    return True
+
+
+def links_box(rng, traj, size=(30.0, 90.0), gap=(0.0, 40.0)):
+    """A box beside link 2 or 3 of one reference posture."""
+    wps = traj["waypoints"]
+    w = wps[min(len(wps) - 1, int(len(wps) * rng.uniform(0.1, 0.9)))]
+    pts = w["link_points_mm"]
+    m = 1 + rng.below(2)  # link 2 (shoulder-elbow) or link 3 (elbow-wrist), 0-based 1, 2
+    a, b = pts[m], pts[m + 1]
+    t = rng.uniform(0.3, 1.0) if m == 1 else rng.uniform(0.0, 0.9)  # the elbow's and the wrist's side
+    anchor = lerp(a, b, t)
+    axis = tuple(b[i] - a[i] for i in range(3))
+    n = sum(x * x for x in axis) ** 0.5
+    axis = tuple(x / n for x in axis)
+    while True:  # a random direction across the link
+        v = tuple(rng.uniform(-1, 1) for _ in range(3))
+        dot = sum(v[i] * axis[i] for i in range(3))
+        v = tuple(v[i] - dot * axis[i] for i in range(3))
+        nv = sum(x * x for x in v) ** 0.5
+        if nv > 0.1:
+            v = tuple(x / nv for x in v)
+            break
+    h = [rng.uniform(size[0], size[1]) / 2 for _ in range(3)]
+    reach = LINK_RADII[m] + LINKS_MARGIN_MM + rng.uniform(gap[0], gap[1]) + sum(abs(v[i]) * h[i] for i in range(3))
+    c = tuple(anchor[i] + v[i] * reach for i in range(3))
+    return (c[0] - h[0], c[1] - h[1], c[2] - h[2], c[0] + h[0], c[1] + h[1], c[2] + h[2])
+
+
 def solvable_scene(kind, rng, planner):
     for _ in range(50):
         start, goal = ends(rng)
@@ -248,6 +330,17 @@ def solvable_scene(kind, rng, planner):
         boxes = [(x0, y, z0, x0w, y + t, z1), (x1w, y, z0, x1, y + t, z1),
                  (x0w, y, z0, x1w, y + t, z0w), (x0w, y, z1w, x1w, y + t, z1)]
         return start, goal, [b for b in boxes if b[0] < b[3] and b[2] < b[5]]
+    if kind == "links":
+        want = 3 + rng.below(6)
+        boxes = []
+        for _ in range(want * 40):
+            if len(boxes) == want:
+                break
+            b = links_box(rng, traj)
+            sb = snapped(b)
+            if clear_by(sb, caps, LINKS_MARGIN_MM) and box_distance(start, sb) > 80 and box_distance(goal, sb) > 80:
+                boxes.append(b)
+        return start, goal, boxes
     want = 2 + rng.below(4) if kind == "sparse" else 20 + rng.below(41)
     size, spread = ((30, 120), 120) if kind == "sparse" else ((10, 40), 200)
     boxes = []
@@ -273,7 +366,7 @@ def main():
     f.add_argument("--seed", type=int, default=1)
     f.add_argument("--out", required=True)
     v = sub.add_parser("solvable", help="COUNT scenes of one family, each with a known solution, into DIR")
-    v.add_argument("kind", choices=["sparse", "clutter", "wall"])
+    v.add_argument("kind", choices=["sparse", "clutter", "wall", "links"])
     v.add_argument("--count", type=int, default=200)
     v.add_argument("--seed", type=int, default=1)
     v.add_argument("--out", required=True)

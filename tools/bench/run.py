@@ -4,12 +4,16 @@
   tools/bench/run.py [--quick] [--out build/bench] [--bin build/bin]
 
 Runs, in order (progress on stderr when it is a terminal):
-  1. scenes: Table I, `gen_scenes.py solvable sparse|clutter|wall --seed 1`
+  1. scenes: Table I, `gen_scenes.py solvable sparse|clutter|wall|links --seed 1`
      (200 a family, 20 with --quick; cached under OUT/scenes), blob scenes for
      the obstacle-count scaling, Table I at cube edges 10, 5, 2.5 mm;
   2. `uwmp-bench record` on every scene: scene load, tip path alone, whole
      plans (all run times), A* on the cube grid, memory;
   3. `uwmp-ompl-tip`: OMPL RRTConnect + simplification on the same scenes;
+  3b. whole-arm peers (`uwmp-ompl-arm`): `uwmp-plan --json` on every scene
+     (OUT/plans), then OMPL RRTConnect in joint space at link margins 0 and
+     10 mm and tool-down constrained RRTConnect at 10 mm from the same start
+     and goal postures, and uwmp's own trajectory measured the same way;
   4. `uwmp-bench ik` with the KDL peer; `uwmp-bench path` for the GA gap;
   5. scaling: obstacle cubes, cube edge, theta3_samples, population x generations;
 and writes OUT/results.json, OUT/results.md and OUT/scaling.png (when
@@ -265,6 +269,95 @@ def summarise(records, ompl):
     return s
 
 
+# ---- whole-arm peers (issue 12) ----------------------------------------------------
+
+# label, uwmp-ompl-arm --mode, --margin-mm
+ARM_PEERS = (("OMPL RRTConnect, margin 0", "rrt", "0"),
+             ("OMPL RRTConnect, margin 10", "rrt", "10"),
+             ("OMPL tool-down, margin 10", "tooldown", "10"))
+
+
+def tilt_deg_of_rpy(rpy):
+    """Angle of the tool z axis from world -z for URDF rpy (R = Rz Ry Rx):
+    the z axis' z component is cos(pitch) cos(roll)."""
+    c = max(-1.0, min(1.0, -math.cos(rpy[1]) * math.cos(rpy[0])))
+    return math.degrees(math.acos(c))
+
+
+def uwmp_arm_figures(plan):
+    """uwmp's own figures from its --json: joint-space length over the
+    waypoints, smallest clearance_mm, largest tool tilt from rpy."""
+    wps = plan.get("waypoints") or []
+    if plan.get("status") != "ok" or len(wps) < 2:
+        return None
+    q = [w["joints_rad"] for w in wps]
+    return {"joint_path_rad": sum(math.dist(a, b) for a, b in zip(q, q[1:])),
+            "min_clearance_mm": min(w["clearance_mm"] for w in wps),
+            "max_tool_tilt_deg": max(tilt_deg_of_rpy(w["rpy"]) for w in wps)}
+
+
+def uwmp_plans(out, B, name, files):
+    """`uwmp-plan --json` of every file into OUT/plans/NAME/STEM.json."""
+    d = os.path.join(out, "plans", re.sub(r"[^a-z0-9]+", "-", name.lower()))
+    os.makedirs(d, exist_ok=True)
+    log(f"uwmp-plan --json x {len(files)} ({name})")
+    plans = {}
+    for f in files:
+        r = subprocess.run([B("uwmp-plan"), "--json", f], capture_output=True, text=True, cwd=ROOT)
+        try:
+            plans[f] = json.loads(r.stdout)
+        except ValueError:
+            plans[f] = {"status": f"uwmp-plan exit {r.returncode}", "waypoints": []}
+        with open(os.path.join(d, os.path.basename(f)[:-len(".problem")] + ".json"), "w") as fh:
+            fh.write(r.stdout)
+    return d, plans
+
+
+def arm_summary(runs, times_ms=None):
+    """One planner on one family: runs = records (ok, time_ms, figures)."""
+    ok = [r for r in runs if r["ok"]]
+    times = times_ms if times_ms is not None else [r["time_ms"] for r in runs if r.get("time_ms") is not None]
+    fig = lambda k: [r[k] for r in ok if r.get(k) is not None]  # noqa: E731
+    clr, tilt, jp = fig("min_clearance_mm"), fig("max_tool_tilt_deg"), fig("joint_path_rad")
+    return {"runs": len(runs), "ok": len(ok), "success": len(ok) / len(runs) if runs else None,
+            "time_ms": stats(times), "time_ms_p90": pct(times, 0.90) if times else None,
+            "time_ms_ok": stats(r["time_ms"] for r in ok if r.get("time_ms") is not None),
+            "joint_path_rad": stats(jp), "min_clearance_mm": stats(clr), "max_tool_tilt_deg": stats(tilt),
+            "ends_ik": sum(r.get("ends") == "ik" for r in runs),
+            "reasons": {k: sum(r.get("reason") == k for r in runs) for k in {r.get("reason") for r in runs if not r["ok"]}}}
+
+
+def arm_peers(out, B, name, files, records, seeds, time_limit):
+    """uwmp and the whole-arm peers on one family: same scenes, same ends."""
+    pdir, plans = uwmp_plans(out, B, name, files)
+    arm = B("uwmp-ompl-arm")
+    ev = jsonl(run([arm, "--mode", "eval", "--margin-mm", "10", "--plans", pdir] + files))
+    raw = {"uwmp_plans": {f: {k: v for k, v in p.items() if k != "waypoints"} for f, p in plans.items()},
+           "uwmp_sampled": ev, "peers": {}}
+    # uwmp: success and figures from its JSON; time from `uwmp-bench record`
+    # (every run of these scenes), as in the whole-plan table.
+    rec = {r["file"]: r for r in records if "file" in r}
+    med = {f: statistics.median(rec[f]["plan_ms"]) for f in files if f in rec and rec[f]["plan_ms"]}
+    times = [t for f in files if f in rec for t in rec[f]["plan_ms"]]
+    figs = []
+    for f in files:
+        g = uwmp_arm_figures(plans[f])
+        figs.append(dict(g, ok=True, ends="uwmp", time_ms=med.get(f)) if g else
+                    {"ok": False, "ends": "uwmp", "reason": plans[f].get("status"), "time_ms": med.get(f)})
+    sampled = [dict(e, time_ms=med.get(e["scene"]), json_time_ms=e["time_ms"]) for e in ev]
+    res = {"uwmp": arm_summary(figs, times), "uwmp, sampled every 0.5°": arm_summary(sampled, times)}
+    for label, mode, margin in ARM_PEERS:
+        recs = jsonl(run([arm, "--mode", mode, "--margin-mm", margin, "--seeds", str(seeds), "--time-limit",
+                          str(time_limit), "--plans", pdir] + files))
+        raw["peers"][label] = recs
+        res[label] = arm_summary(recs)
+    um = res["uwmp"]["time_ms"].get("median")
+    for label, _, _ in ARM_PEERS:
+        pm = res[label]["time_ms"].get("median")
+        res[label]["uwmp_over_peer_median_time"] = um / pm if um and pm else None
+    return {"scenes": len(files), "seeds": seeds, "time_limit_s": time_limit, "planners": res}, raw
+
+
 def fit_exponent(xs, ys):
     pts = [(math.log(x), math.log(y)) for x, y in zip(xs, ys) if x > 0 and y > 0]
     if len(pts) < 2:
@@ -312,6 +405,34 @@ def markdown(res):
                  f"{f(om.get('ratio_plan_time', {}).get('median'), 1)} | {f(om.get('ratio_path_time', {}).get('median'), 1)} | "
                  f"{f(om.get('ratio_length_ga_over_ompl', {}).get('median'), 3)} | "
                  f"{f(om.get('ratio_length_ompl_over_astar', {}).get('median'), 3)} |")
+    if res.get("arm"):
+        o.append("\n## Whole-arm peers (issue 12), per scene set\n")
+        a0 = next(iter(res["arm"].values()))
+        o.append(f"Same scenes, same start and goal postures (uwmp's plan's first and last joints_rad; by IK when uwmp "
+                 f"has no plan), {a0['seeds']} seeded runs a scene per peer, {a0['time_limit_s']:g} s limit. Times over "
+                 "every run (a failed run counts its time); path figures over the successful runs. uwmp's time is "
+                 "`uwmp-bench record`'s whole plan (every run), its success and figures those of `uwmp-plan --json` "
+                 "(clearance_mm and rpy per waypoint); 'sampled every 0.5°' measures the same trajectory (linear in "
+                 "joints between waypoints) with the peers' yardstick (FCL distances, FK tool axis).\n")
+        o.append("| scenes | planner | ok | med ms | p90 ms | med ms (ok) | uwmp med / peer med | joint path rad (med) | "
+                 "min clr mm (min / med) | max tilt ° (max / med) | ends by IK |")
+        o.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        for name, a in res["arm"].items():
+            for label, p in a["planners"].items():
+                ratio = p.get("uwmp_over_peer_median_time")
+                o.append(f"| {name} ({a['scenes']}) | {label} | {p['ok']}/{p['runs']} | {f(p['time_ms'].get('median'))} | "
+                         f"{f(p['time_ms_p90'])} | {f(p['time_ms_ok'].get('median'))} | {f(ratio, 3) if ratio else '—'} | "
+                         f"{f(p['joint_path_rad'].get('median'))} | {f(p['min_clearance_mm'].get('min'), 1)} / "
+                         f"{f(p['min_clearance_mm'].get('median'), 1)} | {f(p['max_tool_tilt_deg'].get('max'), 3)} / "
+                         f"{f(p['max_tool_tilt_deg'].get('median'), 3)} | {p['ends_ik']} |")
+        fails = []
+        for name, a in res["arm"].items():
+            for label, p in a["planners"].items():
+                if p["reasons"] and not label.startswith("uwmp,"):
+                    fails.append(f"{name}, {label}: " + ", ".join(f"{n} × {k}" for k, n in sorted(p["reasons"].items(), key=str)))
+        if fails:
+            o.append("\nFailures: " + "; ".join(fails) + ".")
+        o.append("")
     ik = res.get("ik", {})
     if ik:
         o.append(f"\nIK (`uwmp-bench ik`): uwmp {f(ik.get('uwmp_ns_same_poses'), 0)} ns/call on the KDL poses, "
@@ -392,6 +513,9 @@ def main():
     ap.add_argument("--quick", action="store_true", help="20 scenes a family, fewer runs (CI)")
     ap.add_argument("--out", default="build/bench")
     ap.add_argument("--bin", default="build/bin")
+    ap.add_argument("--arm-scenes", type=int, help="scenes a family for the whole-arm peers (default 6 quick, all)")
+    ap.add_argument("--arm-seeds", type=int, help="seeded runs a scene per whole-arm peer (default 2 quick, 3)")
+    ap.add_argument("--arm-time-limit", type=float, default=1.0, help="OMPL solve() limit, s (default 1)")
     a = ap.parse_args()
     out = os.path.join(ROOT, a.out)
     os.makedirs(os.path.join(out, "scenes"), exist_ok=True)
@@ -400,6 +524,8 @@ def main():
     fam_runs = "1" if a.quick else "3"
     t1_runs = "10" if a.quick else "50"
     ompl_runs = "3" if a.quick else "10"
+    arm_scenes = a.arm_scenes if a.arm_scenes is not None else (6 if a.quick else count)
+    arm_seeds = a.arm_seeds if a.arm_seeds is not None else (2 if a.quick else 3)
     res = {"command": "make bench" + (" BENCH_QUICK=1" if a.quick else ""), "quick": a.quick, "sets": {}}
     cpu = "?"
     try:
@@ -413,11 +539,13 @@ def main():
 
     # Whole plans and peers on Table I and the families.
     sets = {"Table I": [os.path.join(ROOT, "tools/scenes/table1.problem")]}
-    for kind in ("sparse", "clutter", "wall"):
+    for kind in ("sparse", "clutter", "wall", "links"):
         log(f"scenes: solvable {kind} x {count}")
         sets[f"solvable {kind}"] = family_scenes(out, kind, count)
     have_ompl = os.path.exists(B("uwmp-ompl-tip"))
+    have_arm = os.path.exists(B("uwmp-ompl-arm"))
     memory = None
+    res["arm"] = {}
     for name, files in sets.items():
         runs = t1_runs if name == "Table I" else fam_runs
         rec = jsonl(run([B("uwmp-bench"), "record", "--runs", runs, "--k3-zero"] + files))
@@ -427,6 +555,9 @@ def main():
         if mems and (memory is None or mems[0]["peak_rss_kib"] > memory["peak_rss_kib"]):
             memory = mems[0]
         res["sets"][name] = summarise(rec, om)
+        if have_arm:
+            res["arm"][name], raw[name]["arm"] = arm_peers(out, B, name, files[:arm_scenes], rec, arm_seeds,
+                                                           a.arm_time_limit)
     try:
         size = subprocess.run(["size", B("uwmpd")], capture_output=True, text=True).stdout.splitlines()[1].split()
         memory["size_uwmpd"] = f"text {size[0]}, data {size[1]}, bss {size[2]} bytes"
