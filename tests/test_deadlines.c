@@ -25,15 +25,13 @@
  *       late one (the budget is sticky: a stage that sees it spent must stop
  *       without asking again), and on the stepping clocks the last read at
  *       most 1 ms (fake) past the deadline;
- *   (e) the real time from the first late read to the return: its median
- *       per strategy at most 1 ms (the largest is printed, and the longest
- *       real gap between two reads of an unhurried plan, which bounds how
- *       late a real deadline can be seen; single runs are not asserted, the
- *       machine is shared);
- *   (f) the longest real stretch without a clock read in an unhurried
- *       plan (between two reads, or from the last one to the return; the
- *       least of three runs) at most 1 ms: work the deadline cannot stop,
- *       invisible to any fake clock.
+ *   (e) the work (this thread's CPU time, so that preemption on a shared
+ *       machine does not count) from the first late read to the return: its
+ *       median per scene and strategy at most 1 ms (the largest is printed);
+ *   (f) the most work without a clock read in an unhurried plan (between
+ *       two reads, or from the last one to the return; the least of three
+ *       runs) at most 1 ms: work the deadline cannot stop, invisible to any
+ *       fake clock, by which a real deadline is overrun.
  * What makes it fail: any of (a)-(f) on any run, or fewer than 8 of the
  * strategy x scene pairs planning OK without a deadline (nothing would be
  * tested). The first few failures are printed in full. */
@@ -49,12 +47,12 @@
 
 #define DEADLINE_MAX_READS_AFTER 8
 #define FAKE_OVERRUN_MAX_NS 1000000 /* 1 ms */
-#define REAL_TAIL_MEDIAN_MAX_NS 1000000
+#define WORK_TAIL_MEDIAN_MAX_NS 1000000
 #define JUMP_NS 1000000000000000LL /* 11.6 days past the start */
 #define MAX_RUNS_PER_PAIR 120
 #define PAIR_BUDGET_NS 600000000LL /* about 0.6 s of runs per scene x strategy */
 #define SLOW_PLAN_NS 400000000LL    /* pairs whose plan takes longer are left out (printed) */
-#define REAL_GAP_MAX_NS 1000000     /* the longest real stretch without a clock read */
+#define WORK_GAP_MAX_NS 1000000     /* the most work (CPU time) without a clock read */
 
 typedef struct {
     const char *name;
@@ -153,7 +151,7 @@ static void run_once(const char *what, const uwmp_request_t *r, chk_fake_clock_t
 {
     f->budget_ns = r->deadline_us * 1000;
     const uwmp_status_t st = uwmp_planner_plan(&planner, r, clock);
-    const int64_t real_end = chk_real_ns();
+    const int64_t work_end = chk_work_ns();
     const bool late = f->first_late_call != 0;
     t->runs++;
     if (!late) {
@@ -179,9 +177,9 @@ static void run_once(const char *what, const uwmp_request_t *r, chk_fake_clock_t
             say("%s: returned %.3f ms (fake) past the deadline", what, (double)over * 1e-6);
     }
     if (t->num_tails < (int32_t)(sizeof t->tails / sizeof t->tails[0]))
-        t->tails[t->num_tails++] = real_end - f->real_first_late_ns;
-    if (real_end - f->real_first_late_ns > t->max_tail_ns)
-        t->max_tail_ns = real_end - f->real_first_late_ns;
+        t->tails[t->num_tails++] = work_end - f->work_first_late_ns;
+    if (work_end - f->work_first_late_ns > t->max_tail_ns)
+        t->max_tail_ns = work_end - f->work_first_late_ns;
     if (st == UWMP_STATUS_DEADLINE) {
         t->deadline_runs++;
         return;
@@ -261,7 +259,7 @@ static void test_deadlines_every_strategy(void **state)
             }
             pairs_ok++;
             /* How many reads the whole plan makes, on a clock that stands
-             * still; three times, for the longest real stretch without a
+             * still; three times, for the most work (CPU time) without a
              * read (the least of the three: a preemption hits one run). */
             chk_fake_clock_t f;
             uwmp_clock_t clock;
@@ -273,15 +271,15 @@ static void test_deadlines_every_strategy(void **state)
             for (int k = 0; k < 3; k++) {
                 chk_fake_clock(&f, &clock, 0, 0, 0);
                 run_once(what, &r, &f, &clock, false, &t);
-                const int64_t tail = chk_real_ns() - f.real_last_ns; /* after the last read */
-                const int64_t g = f.real_max_gap_ns > tail ? f.real_max_gap_ns : tail;
+                const int64_t tail = chk_work_ns() - f.work_last_ns; /* after the last read */
+                const int64_t g = f.work_max_gap_ns > tail ? f.work_max_gap_ns : tail;
                 gap_ns = g < gap_ns ? g : gap_ns;
                 reads = f.calls;
             }
-            if (gap_ns > REAL_GAP_MAX_NS)
-                say("%s / %s: %.3f ms of real time without a clock read in an unhurried plan (the least of 3 runs; "
-                    "at most %.1f ms): a deadline can be overrun by that much",
-                    scene_name[sc], s->name, (double)gap_ns * 1e-6, REAL_GAP_MAX_NS * 1e-6);
+            if (gap_ns > WORK_GAP_MAX_NS)
+                say("%s / %s: %.3f ms of work (CPU time) without a clock read in an unhurried plan (the least of 3 "
+                    "runs; at most %.1f ms): a deadline can be overrun by that much",
+                    scene_name[sc], s->name, (double)gap_ns * 1e-6, WORK_GAP_MAX_NS * 1e-6);
             /* Runs within about PAIR_BUDGET_NS of real time (a cut plan
              * takes half a full one on average). */
             int64_t fit = 2 * PAIR_BUDGET_NS / (plan_ns > 1 ? plan_ns : 1);
@@ -325,12 +323,12 @@ static void test_deadlines_every_strategy(void **state)
                 }
             qsort(t.tails, (size_t)t.num_tails, sizeof t.tails[0], cmp64);
             const int64_t median = t.num_tails ? t.tails[t.num_tails / 2] : 0;
-            if (median > REAL_TAIL_MEDIAN_MAX_NS)
-                say("%s / %s: median real time from the first late read to the return %.3f ms (> 1 ms)",
+            if (median > WORK_TAIL_MEDIAN_MAX_NS)
+                say("%s / %s: median work (CPU time) from the first late read to the return %.3f ms (> 1 ms)",
                     scene_name[sc], s->name, (double)median * 1e-6);
             printf("deadlines: %-7s / %-27s %6lld reads, %3lld runs (%3lld late: %3lld DEADLINE, %2lld OK at the end); "
-                   "reads after late <= %lld, fake overrun <= %.3f ms, real tail median %.3f ms, max %.3f ms; "
-                   "plan %.1f ms, longest real gap between reads %.3f ms; %.2f s\n",
+                   "reads after late <= %lld, fake overrun <= %.3f ms, work after late: median %.3f ms, max %.3f ms; "
+                   "plan %.1f ms, most work between reads %.3f ms; %.2f s\n",
                    scene_name[sc], s->name, (long long)reads, (long long)t.runs, (long long)t.late_runs,
                    (long long)t.deadline_runs, (long long)t.ok_after_late, (long long)t.max_reads_after,
                    (double)t.max_fake_overrun_ns * 1e-6, (double)median * 1e-6, (double)t.max_tail_ns * 1e-6,

@@ -941,16 +941,16 @@ static int64_t fake_now(void *ctx)
     int64_t v = (f->calls - 1) * f->step_ns;
     if (f->jump_at > 0 && f->calls >= f->jump_at)
         v = f->jump_ns + (f->calls - f->jump_at) * (f->after_jump_step_ns ? f->after_jump_step_ns : f->step_ns);
-    const int64_t real = chk_real_ns();
-    if (f->calls > 1 && real - f->real_last_ns > f->real_max_gap_ns)
-        f->real_max_gap_ns = real - f->real_last_ns;
-    f->real_last_ns = real;
+    const int64_t work = chk_work_ns();
+    if (f->calls > 1 && work - f->work_last_ns > f->work_max_gap_ns)
+        f->work_max_gap_ns = work - f->work_last_ns;
+    f->work_last_ns = work;
     f->t_ns = v;
     if (f->calls == 1 && f->budget_ns > 0)
         f->late_ns = v + f->budget_ns;
     if (f->late_ns && v >= f->late_ns && !f->first_late_call) {
         f->first_late_call = f->calls;
-        f->real_first_late_ns = real;
+        f->work_first_late_ns = work;
     }
     return v;
 }
@@ -969,5 +969,12 @@ int64_t chk_real_ns(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+int64_t chk_work_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }

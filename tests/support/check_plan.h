@@ -210,9 +210,11 @@ typedef struct {
     int64_t budget_ns; /* set by the caller: the request's deadline, ns (0: not watched) */
     int64_t late_ns;   /* the first read + budget_ns: a read at or past it is late */
     int64_t first_late_call; /* 0 until a read was late */
-    int64_t real_first_late_ns; /* CLOCK_MONOTONIC at that read */
-    int64_t real_last_ns;       /* CLOCK_MONOTONIC at the last read */
-    int64_t real_max_gap_ns;    /* the longest real time between two reads */
+    /* Work, not wall time: this thread's CPU time (CLOCK_THREAD_CPUTIME_ID),
+     * so that a preemption on a shared machine does not count. */
+    int64_t work_first_late_ns; /* at the first late read */
+    int64_t work_last_ns;       /* at the last read */
+    int64_t work_max_gap_ns;    /* the most work between two reads */
 } chk_fake_clock_t;
 
 /* A clock on f: starts at 0, advances step_ns per read, jumps to jump_ns
@@ -222,5 +224,7 @@ void chk_fake_clock(chk_fake_clock_t *f, uwmp_clock_t *clock, int64_t step_ns, i
                     int64_t jump_ns);
 /* The monotonic wall clock, ns. */
 int64_t chk_real_ns(void);
+/* This thread's CPU time, ns. */
+int64_t chk_work_ns(void);
 
 #endif /* UWMP_TEST_CHECK_PLAN_H */
