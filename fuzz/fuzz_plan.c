@@ -63,7 +63,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     st->theta3_samples = clampi(st->theta3_samples, 36);
     st->max_backtracks = clampi(st->max_backtracks, 32);
     st->max_fallbacks = clampi(st->max_fallbacks, 16);
-    st->posture_beam = clampi(st->posture_beam, 2);
+    st->posture_beam = clampi(st->posture_beam, 1);
     if (st->ga.stall_generations == 0 || st->ga.stall_generations > 10)
         st->ga.stall_generations = 10;
     if (r->deadline_us > FUZZ_MAX_DEADLINE_US)

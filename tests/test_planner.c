@@ -143,31 +143,33 @@ static void test_table1_end_to_end(void **state)
     check_trajectory(t);
 }
 
-/* The beam search gives a valid plan too, no worse in total E. */
-static void test_beam_search(void **state)
+/* Both strategies: the chain search (default) and the paper's greedy
+ * choice at a margin it can meet give valid plans; every step within the
+ * limit; the greedy chain is never better in total E than... (E is not
+ * what the chain search optimises, so only validity is asserted). A
+ * posture_beam other than 1 is refused (the beam was removed). */
+static void test_strategies(void **state)
 {
     (void)state;
     load("tools/scenes/table1.problem");
     problem.request.deadline_us = 10000000;
-    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
-    check_trajectory(&planner.traj);
-    problem.request.settings.posture_beam = 4;
-    uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
-    if (st != UWMP_STATUS_OK)
-        fail_msg("%s: %s", uwmp_status_name(st), planner.traj.message);
-    check_trajectory(&planner.traj);
-    /* And the dynamic programme over every posture. */
-    problem.request.settings.posture_beam = 1;
-    problem.request.settings.posture_search = UWMP_SEARCH_DP;
-    st = uwmp_planner_plan(&planner, &problem.request, NULL);
-    if (st != UWMP_STATUS_OK)
-        fail_msg("dp: %s: %s", uwmp_status_name(st), planner.traj.message);
-    check_trajectory(&planner.traj);
-    for (int32_t i = 1; i < planner.traj.num_waypoints; i++) {
-        const double g1 = uwmp_posture_g1(&planner.posture, planner.traj.waypoint[i].joints_rad,
-                                          planner.traj.waypoint[i - 1].joints_rad);
-        assert_true(g1 <= problem.request.settings.max_joint_step_rad + 1e-12);
+    static const uwmp_posture_search_t modes[] = {UWMP_SEARCH_CHAIN, UWMP_SEARCH_GREEDY};
+    for (int m = 0; m < 2; m++) {
+        problem.request.settings.posture_search = modes[m];
+        problem.request.settings.link_clearance_min_mm = m == 0 ? 10.0 : 0.0;
+        const uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
+        if (st != UWMP_STATUS_OK)
+            fail_msg("mode %d: %s: %s", m, uwmp_status_name(st), planner.traj.message);
+        check_trajectory(&planner.traj);
+        for (int32_t i = 1; i < planner.traj.num_waypoints; i++) {
+            const double g1 = uwmp_posture_g1(&planner.posture, planner.traj.waypoint[i].joints_rad,
+                                              planner.traj.waypoint[i - 1].joints_rad);
+            assert_true(g1 <= problem.request.settings.max_joint_step_rad + 1e-12);
+        }
     }
+    problem.request.settings.posture_beam = 2;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_BAD_REQUEST);
+    assert_non_null(strstr(planner.traj.message, "posture_beam"));
 }
 
 static void test_deterministic(void **state)
@@ -245,7 +247,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_table1_end_to_end),
-        cmocka_unit_test(test_beam_search),
+        cmocka_unit_test(test_strategies),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_fallback_to_next_best_cube),
         cmocka_unit_test(test_failure_statuses),

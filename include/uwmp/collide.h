@@ -219,6 +219,12 @@ double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap
                            double reject_below_mm, double exact_below_mm, double accurate_below_mm,
                            uwmp_clearance_t *out);
 
+/* The oracle's exact stage alone, for reports: the exact clearance when it
+ * is below limit_mm (else limit_mm, meaning "at least"), the scan narrowed
+ * by an upper bound from nine points of the segment. */
+double uwmp_link_clearance_exact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double limit_mm,
+                                 uwmp_clearance_t *out);
+
 /* True when a clearance answer keeps margin_mm (0: no contact at all). */
 static inline bool uwmp_clearance_keeps(double clearance_mm, double margin_mm)
 {

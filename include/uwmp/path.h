@@ -52,6 +52,7 @@ typedef struct {
     bool have_ranked[UWMP_MAX_PLANES];
     int32_t ga_runs[UWMP_MAX_PLANES];
     uwmp_plane_result_t ranked[UWMP_MAX_PLANES];
+    uwmp_plane_result_t scratch; /* uwmp_path_rank_after's */
     uwmp_ga_work_t ga;
     bool use_guide;           /* f1 from the guide below */
     int32_t backtrack_limit;  /* max_backtracks, or fewer before an automatic guide */
@@ -99,6 +100,20 @@ uwmp_status_t uwmp_path_use_guide(uwmp_path_t *path);
 /* Keep only points [0, depth) (depth >= 1); the next advance re-chooses
  * point depth, from its current rank on. */
 void uwmp_path_truncate(uwmp_path_t *path, int32_t depth);
+
+/* For the arm-aware search (chain.h), which keeps its own tree of cubes:
+ * the ranked cubes of point i's plane after cube prev of point i - 1 (one
+ * GA run, seeded by the request seed, the plane and prev, so the same pair
+ * always gets the same ranking); for the goal point, the goal cube. Their
+ * segments from prev are not checked here (uwmp_path_segment_ok, when the
+ * search gets to each). Up to max into cubes (F into costs); returns how
+ * many. */
+int32_t uwmp_path_rank_after(uwmp_path_t *path, int32_t i, const int32_t prev[3], int32_t cubes[][3],
+                             double costs[], int32_t max);
+
+/* True when the tip segment between the centres of cubes a and b keeps
+ * clearance_min_mm (counts the blocked ones). */
+bool uwmp_path_segment_ok(uwmp_path_t *path, const int32_t a[3], const int32_t b[3]);
 
 /* The whole path: begin, then advance until complete or failed. */
 uwmp_status_t uwmp_path_plan(uwmp_path_t *path, const uwmp_workspace_t *ws,

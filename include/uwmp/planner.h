@@ -1,28 +1,26 @@
 /* The whole plan (paper Fig. 10): the tip path plane by plane (path.h),
- * and for each new point the posture (posture.h); when a point has no
- * posture, its plane's next-best cube is tried and the path re-joined.
+ * and for each new point its posture; when a point has no posture, its
+ * plane's next-best cube is tried and the path re-joined.
  *
- * Postures (beyond the paper's greedy choice, posture_beam > 1): a beam
- * search keeps, at every point, the posture_beam best posture chains
- * (distinct theta3 and branch), each extended by the best postures that
- * follow it; the start alternatives all enter the beam at point 0. A chain
- * that runs into a joint limit or a singularity is then replaced by
- * another instead of stopping the plan; the plan takes the chain of least
- * total E. posture_beam = 1 is the paper's greedy choice, with the start
- * alternatives tried one after the other.
- *
- * posture_search dp (beyond the paper): a dynamic programme over every
- * contact-free posture of every point (all theta3 samples and branches, at
- * most UWMP_DP_STATES per point): each keeps the chain of least total E
- * that reaches it within max_joint_step_rad and with a clear motion, so a
- * family of postures that runs into a joint limit simply ends while the
- * others go on. posture_search auto (the default) runs the greedy choice
- * first and the programme only when the greedy choice finds no posture.
+ * How the postures are chosen is a strategy (posture_search):
+ *   greedy  the paper's choice: at each point the posture of least E
+ *           (posture.h) given the previous one, from the best start
+ *           posture, then the next start posture when the fallbacks run
+ *           out; fast, and blind to dead ends further on;
+ *   chain   the complete search of chain.h (default; `auto` and the old
+ *           `dp` mean it too): the same greedy choice first, then, at a dead
+ *           end, every other posture chain before a cube is given up, so a
+ *           point is declared to have no posture only when no chain through
+ *           the points before reaches it.
+ * The beam search and the dynamic programme of earlier versions are gone:
+ * the beam measured no gain, and the chain search is complete where the
+ * programme kept 64 states a point.
  *
  * One caller-owned struct holds everything (the daemon keeps one static
  * instance): the arm model, the workspace of the current scene, the path
- * and posture state, and the trajectory buffer. Nothing allocates; both
- * stages share the request's deadline on the injected clock. */
+ * and posture state, and the trajectory buffer. Nothing allocates; one
+ * budget (budget.h) carries the request's deadline through every stage, and
+ * a plan that time cut short answers DEADLINE. */
 #ifndef UWMP_PLANNER_H
 #define UWMP_PLANNER_H
 
@@ -31,6 +29,7 @@
 
 #include "uwmp/arm.h"
 #include "uwmp/budget.h"
+#include "uwmp/chain.h"
 #include "uwmp/clock.h"
 #include "uwmp/path.h"
 #include "uwmp/posture.h"
@@ -39,23 +38,9 @@
 #include "uwmp/workspace.h"
 
 #define UWMP_START_TOLERANCE_MM 1.0 /* start_joints must put the tip this near the start */
-#define UWMP_START_ALTERNATIVES 8   /* start postures tried when one leads to no posture */
-#define UWMP_START_PROBES 16        /* steps of the look-ahead that orders them */
-#define UWMP_START_POOL 64          /* ranked start postures they are picked from */
-#define UWMP_START_PER_THETA3 2     /* at most this many alternatives share a theta3 value */
-#define UWMP_DP_STATES 64           /* postures kept per point by the dynamic programme */
-#define UWMP_DP_PARENT_TRIES 4      /* parents tried per state when a motion is blocked */
-#define UWMP_DP_SCRATCH 1024        /* candidates considered per point */
-
-/* One state of the dynamic programme: a posture of one point and the best
- * chain that ends in it. */
-typedef struct {
-    double joints_rad[UWMP_MAX_JOINTS];
-    uint32_t branch;
-    double node;    /* its own terms: k2 g2' + k3 g3' + k_limit g4' */
-    double value;   /* least total E of a chain from the start to here */
-    int32_t parent; /* in the states of the point before */
-} uwmp_dp_state_t;
+#define UWMP_START_ALTERNATIVES 8   /* greedy: start postures tried in turn */
+#define UWMP_START_POOL 64          /* greedy: ranked start postures they are picked from */
+#define UWMP_START_PER_THETA3 2     /* greedy: at most this many alternatives share a theta3 value */
 
 /* One point of the trajectory (waypoint_t of protocol.md). */
 typedef struct {
@@ -86,7 +71,10 @@ typedef struct {
     int64_t ik_calls;
     int64_t collision_checks;
     int32_t planes_cut;      /* planes whose GA the deadline stopped early */
-    int32_t start_retries;   /* start postures abandoned because they led to no posture */
+    int32_t start_retries;   /* start postures abandoned because they led to no posture (greedy) */
+    int64_t nodes_entered;   /* chain search: postures entered (chain.h) */
+    int64_t nodes_scored;    /* chain search: postures collision-checked */
+    int64_t motions_blocked; /* chain search: motions refused */
 } uwmp_trajectory_t;
 
 typedef struct {
@@ -99,20 +87,8 @@ typedef struct {
     uwmp_path_t path;
     uwmp_posture_ctx_t posture;
     uwmp_posture_t postures[UWMP_MAX_PLANES]; /* the chosen chain, once complete */
-    /* The beam: per point, up to posture_beam postures (the starts at point
-     * 0), each with the total E of its chain and its parent at the point
-     * before. */
-    uwmp_posture_t beam[UWMP_MAX_PLANES][UWMP_MAX_POSTURE_BEAM];
-    int32_t beam_parent[UWMP_MAX_PLANES][UWMP_MAX_POSTURE_BEAM];
-    double beam_total[UWMP_MAX_PLANES][UWMP_MAX_POSTURE_BEAM];
-    int32_t beam_count[UWMP_MAX_PLANES];
-    uwmp_posture_t ranked[UWMP_MAX_POSTURE_BEAM]; /* scratch of one expansion */
-    bool dp;                 /* this attempt runs the dynamic programme */
-    uwmp_dp_state_t dp_state[UWMP_MAX_PLANES][UWMP_DP_STATES];
-    int32_t dp_count[UWMP_MAX_PLANES];
-    uwmp_posture_t dp_posture;        /* scratch: the candidate being scored */
-    double dp_reach[UWMP_DP_SCRATCH]; /* best chain value reaching each candidate, before g2 */
-    uwmp_posture_t starts[UWMP_START_ALTERNATIVES];
+    uwmp_chain_t chain;      /* the chain search's state */
+    uwmp_posture_t starts[UWMP_START_ALTERNATIVES]; /* greedy */
     uwmp_posture_t start_pool[UWMP_START_POOL];
     int32_t num_starts;
     uwmp_trajectory_t traj;
@@ -126,7 +102,7 @@ uwmp_err_t uwmp_planner_set_scene(uwmp_planner_t *pl, const uwmp_scene_t *scene,
 
 /* Plan one request against the current scene into pl->traj; returns its
  * status. Deterministic: same scene, request and seed give the same
- * trajectory, unless the deadline cut a GA short (traj.planes_cut). */
+ * trajectory bytes; the clock only decides whether the answer is DEADLINE. */
 uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *request,
                                 const uwmp_clock_t *clock);
 

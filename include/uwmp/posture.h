@@ -16,8 +16,10 @@
  *        g1' = g1 / max_joint_step_rad.
  *   g2 (eq. 5) = sum over the four links m of R (1 - c_m / R)^2 for
  *        c_m < R, else 0, mm, where c_m is the clearance of link m's capsule
- *        surface from the nearest obstacle cube (collide.h: exact below two
- *        cubes, above that its O(1) lower bound) and R = UWMP_LINK_INFLUENCE_MM.
+ *        surface from the nearest obstacle cube (collide.h: exact below
+ *        max(two cubes, the margin); above that, up to R, estimated from the
+ *        distance field at UWMP_G2_SAMPLES points of the link) and
+ *        R = UWMP_LINK_INFLUENCE_MM.
  *        Like f2 it falls with distance, so minimising E prefers clearance
  *        (the paper's "sum of distances" would be maximised).
  *        g2' = g2 / R: one link touching weighs 1, as much as the largest
@@ -38,11 +40,13 @@
  * none), E >= evaluation_max when that is set, and, beyond the paper, a
  * collision anywhere on the joint-space interpolation from the previous
  * posture (the motion the controller will execute). That check is
- * continuous, not sampled: no point of the arm moves farther than
- * sum_j |dq_j| R_j, R_j = the arm's extent beyond joint j, so one posture in
- * the middle of an interval with its capsules grown by half that motion
- * covers the whole interval's swept volume; intervals that do not clear are
- * halved until the growth is below UWMP_MOTION_STEP_MM, and a grown capsule
+ * continuous, not sampled: no link point k moves farther than
+ * sum_j |dq_j| D(j, k), D(j, k) a bound on its distance from joint j's axis,
+ * and a link's segment no farther than the larger of its end points' moves,
+ * so one posture in the middle of an interval with each capsule grown by
+ * half its motion covers the whole interval's swept volume; intervals that
+ * do not clear are halved (only for the links that did not clear) until the
+ * growth is below UWMP_MOTION_STEP_MM, and a grown capsule
  * nearer than link_clearance_min_mm then blocks the motion (conservative by
  * at most that growth): the whole executed motion keeps the margin.
  *
@@ -63,9 +67,9 @@
 #include "uwmp/workspace.h"
 
 #define UWMP_LINK_INFLUENCE_MM 100.0 /* R of g2 */
+#define UWMP_G2_SAMPLES 5            /* field samples per link for g2 beyond the exact range */
 #define UWMP_LIMIT_MARGIN_RAD 0.25   /* mu of the joint-limit term */
 #define UWMP_EXACT_BELOW_CUBES 2.0   /* link clearances are exact below this many cubes (or the margin) */
-#define UWMP_CLEARANCE_EXACT_REPORT_MM 100.0 /* a waypoint's clearance_mm is exact below this (= R) */
 #define UWMP_MOTION_STEP_MM 1.0      /* finest capsule growth of the motion check */
 #define UWMP_MOTION_MAX_DEPTH 24     /* static bound on the halvings */
 #define UWMP_MOTION_MAX_CHECKS 4096  /* and on the postures checked per motion */
@@ -113,7 +117,7 @@ typedef struct {
     double current_mps[3];
     double fluid_density;     /* kg/m^3 */
     double weight[UWMP_MAX_JOINTS]; /* w_j of eq. (4) */
-    double extent_mm[UWMP_MAX_JOINTS]; /* R_j: farthest any arm point lies from joint j's axis */
+    double point_reach_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS]; /* D(j, k): link point k from joint j's axis, bound */
     double drag_area_sum_m2;  /* sum a_m: the scale of the paper's g3 */
     double drag_ref_n;        /* the scale of the Morison g3 */
     uwmp_budget_t *budget;     /* the plan's time budget (NULL: never runs out) */
@@ -169,14 +173,39 @@ bool uwmp_posture_score_candidate(uwmp_posture_ctx_t *ctx, int32_t i, uwmp_postu
 bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_posture_t *out,
                            uwmp_posture_stats_t *stats);
 
+/* Every figure of posture q reached from prev (NULL: none, g1 = 0) with
+ * the tip at tip_velocity_mps over segment_s: g1, g2, g3, E, the drag
+ * figures; false when a link keeps less than link_clearance_min_mm. */
+bool uwmp_posture_describe(uwmp_posture_ctx_t *ctx, const double q[], const uwmp_posture_t *prev,
+                           const double tip_velocity_mps[3], double segment_s, uwmp_posture_t *out,
+                           uwmp_posture_stats_t *stats);
+
 /* True when the joint-space interpolation q0 -> q1 is free of contact
  * (continuous check, see above; the end postures are checked as well). */
-/* The exact smallest link clearance of posture q (below
- * UWMP_CLEARANCE_EXACT_REPORT_MM; that value, meaning "at least", above):
- * what a waypoint reports as clearance_mm. */
+/* The exact smallest link clearance of posture q (below the distance
+ * field's range, 200 mm by default; beyond it the range, meaning "at
+ * least"): what a waypoint reports as clearance_mm. */
 double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const double q[]);
 
 bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
                        uwmp_posture_stats_t *stats);
+
+/* Node primitives of the chain search (chain.h). */
+double uwmp_posture_theta3(const uwmp_posture_ctx_t *ctx, int32_t k); /* sample k, rad */
+double uwmp_posture_theta3_reach(const uwmp_posture_ctx_t *ctx);      /* |d theta3| any step allows */
+/* The IK solutions within the limits of sample k (hint: all zero). */
+int32_t uwmp_posture_solve_sample(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, int32_t k,
+                                  uwmp_ik_result_t *ik);
+/* False when a link of posture q keeps less than link_clearance_min_mm;
+ * else *terms = k2 g2' + k3 g3' (g3 as the start of a motion, for the
+ * Morison model: the current alone). With k_limit g4' and k1 g1' that
+ * makes E. */
+bool uwmp_posture_node_score(const uwmp_posture_ctx_t *ctx, const double q[], const double tip_velocity_mps[3],
+                             double *terms, uwmp_posture_stats_t *stats);
+
+/* Whether any theta3 sample reaches tool pose tool_in_w within the joint
+ * limits (obstacles aside); stops at the first that does. */
+bool uwmp_posture_reachable(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                            uwmp_posture_stats_t *stats);
 
 #endif /* UWMP_POSTURE_H */

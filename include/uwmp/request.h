@@ -45,9 +45,9 @@ typedef enum {
 
 #define UWMP_DEFAULT_TIP_SPEED_MPS 0.05 /* the tip's constant speed along the path */
 #define UWMP_DEFAULT_K_LIMIT 1.0        /* joint-limit term of E (posture.h) */
-#define UWMP_DEFAULT_POSTURE_BEAM 1      /* posture chains kept per point (planner.h); 1 = greedy */
-#define UWMP_MAX_POSTURE_BEAM 8
-#define UWMP_DEFAULT_MAX_FALLBACKS 32   /* next-best cubes tried for want of a posture, per start posture */
+#define UWMP_DEFAULT_POSTURE_BEAM 1      /* kept for old problem files: only 1 (the beam search was removed) */
+#define UWMP_MAX_POSTURE_BEAM 1
+#define UWMP_DEFAULT_MAX_FALLBACKS 1024 /* next-best cubes taken for want of a posture (chain: in all; greedy: per start posture) */
 
 /* f1 of eq. (1): the straight-line distance to the goal (the paper), or an
  * obstacle-aware (geodesic) one on a coarse grid (guide.h), always or only
@@ -56,9 +56,9 @@ typedef enum { UWMP_GUIDE_OFF = 0, UWMP_GUIDE_ON = 1, UWMP_GUIDE_AUTO = 2 } uwmp
 
 /* How the postures along the path are chosen (planner.h). */
 typedef enum {
-    UWMP_SEARCH_GREEDY = 0, /* point by point (the paper), or a beam of posture_beam chains */
-    UWMP_SEARCH_DP = 1,     /* a dynamic programme over every posture of every point */
-    UWMP_SEARCH_AUTO = 2    /* greedy, then the programme when greedy finds no posture */
+    UWMP_SEARCH_GREEDY = 0, /* point by point, the posture of least E (the paper) */
+    UWMP_SEARCH_CHAIN = 1,  /* the complete chain search, greedy first (chain.h); "dp" in old files */
+    UWMP_SEARCH_AUTO = 2    /* the default: the chain search */
 } uwmp_posture_search_t;
 
 /* How each plane's cube is chosen. */
@@ -99,7 +99,7 @@ typedef struct {
     double evaluation_max;     /* a posture needs E below this; 0 = no threshold (§4 end) */
     int32_t max_fallbacks;     /* cubes rejected for want of a posture before NO_POSTURE */
     double k_limit;            /* weight of the joint-limit term beyond eq. (3); 0 = the paper's E */
-    int32_t posture_beam;      /* posture chains kept per point; 1 = the paper's greedy choice */
+    int32_t posture_beam;      /* must be 1: the beam search measured no gain and was removed */
     uwmp_posture_search_t posture_search;
 } uwmp_settings_t;
 

@@ -133,12 +133,17 @@ static void print_plan(const uwmp_planner_t *pl, uwmp_status_t st)
                w->drag_area_m2, w->evaluation);
         min_clear = fmin(min_clear, w->clearance_mm);
     }
-    printf("waypoints    %d along %c; smallest link clearance %.1f mm\n", t->num_waypoints,
-           "xyz"[t->axis % 3], t->num_waypoints ? min_clear : 0.0);
+    if (t->num_waypoints)
+        printf("waypoints    %d along %c; smallest link clearance %.1f mm\n", t->num_waypoints,
+               "xyz"[t->axis % 3], min_clear);
+    else
+        printf("waypoints    none\n");
     printf("search       %lld generations, %lld IK calls, %lld link checks, %d fallbacks, "
            "%d backtracks, %d planes cut by the deadline\n",
            (long long)t->generations_total, (long long)t->ik_calls, (long long)t->collision_checks,
            t->fallbacks, t->backtracks, t->planes_cut);
+    printf("postures     %lld entered, %lld scored, %lld motions blocked (chain search)\n",
+           (long long)t->nodes_entered, (long long)t->nodes_scored, (long long)t->motions_blocked);
     printf("plan time    %.3f ms\n", (double)t->plan_us / 1000.0);
 }
 

@@ -634,6 +634,37 @@ double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap
     return c;
 }
 
+double uwmp_link_clearance_exact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double limit_mm,
+                                 uwmp_clearance_t *out)
+{
+    memset(out, 0, sizeof *out);
+    out->domain = -1;
+    /* An upper bound from a few points of the segment narrows the scan. */
+    const double inv_c = 1.0 / ws->cube_mm;
+    double upper = INFINITY;
+    for (int k = 0; k <= 8; k++) {
+        double p[3], lo, hi;
+        for (int a = 0; a < 3; a++)
+            p[a] = cap->p0_mm[a] + (k / 8.0) * (cap->p1_mm[a] - cap->p0_mm[a]);
+        point_bounds(ws, inv_c, p, &lo, &hi);
+        upper = fmin(upper, hi - cap->radius_mm);
+    }
+    const double window_mm = fmin(limit_mm, upper + 1e-6);
+    uwmp_link_distance_t d;
+    const double c = uwmp_capsule_distance_within_mm(ws, cap, window_mm, &d);
+    out->cubes_tested = d.cubes_tested;
+    if (d.domain < 0) {
+        out->clearance_mm = limit_mm; /* nothing nearer than the limit: "at least" */
+        return out->clearance_mm;
+    }
+    out->exact = true;
+    out->clearance_mm = c;
+    out->domain = d.domain;
+    out->pattern = d.pattern;
+    memcpy(out->cube, d.cube, sizeof out->cube);
+    return c;
+}
+
 bool uwmp_capsule_check(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double margin_mm,
                         uwmp_link_check_t *out)
 {

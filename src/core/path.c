@@ -388,3 +388,51 @@ uwmp_status_t uwmp_path_plan(uwmp_path_t *p, const uwmp_workspace_t *ws,
     }
     return st;
 }
+
+int32_t uwmp_path_rank_after(uwmp_path_t *p, int32_t i, const int32_t prev[3], int32_t cubes[][3],
+                             double costs[], int32_t max)
+{
+    if (i <= 0 || i >= p->num_points || max <= 0)
+        return 0;
+    if (i == p->num_points - 1) { /* the goal is the only candidate */
+        memcpy(cubes[0], p->goal_cube, sizeof p->goal_cube);
+        costs[0] = 0.0;
+        return 1;
+    }
+    const uwmp_settings_t *s = &p->request->settings;
+    uwmp_plane_t pl;
+    const int32_t plane = p->first_plane + i * p->step;
+    uwmp_plane_init(&pl, p->ws, p->axis, plane, prev, p->request->goal_mm, s->alpha, p->clearance_mm);
+    pl.guide = p->use_guide ? &p->guide : NULL;
+    uwmp_plane_result_t *res = &p->scratch;
+    if (s->path_mode == UWMP_PATH_EXACT) {
+        uwmp_plane_exact(&pl, res);
+    } else {
+        /* Seeded by the plane and the cube before it: the same ranking
+         * whenever the search comes back to this pair. */
+        const uint64_t where = ((uint64_t)(uint32_t)prev[0] * 0x9e3779b97f4a7c15ULL) ^
+                               ((uint64_t)(uint32_t)prev[1] << 21) ^ ((uint64_t)(uint32_t)prev[2] << 42);
+        uwmp_rng_t rng;
+        uwmp_rng_seed(&rng, plane_seed(p->request->seed ^ where, i, 0));
+        uwmp_ga_run(&pl, s, &rng, p->clock, p->deadline_ns, &p->ga, res);
+        p->planes_cut += res->cut_by_deadline;
+        p->planes_rescued += res->rescued;
+        p->generations_total += res->generations;
+    }
+    p->evaluations_total += res->evaluations;
+    int32_t n = 0;
+    for (int32_t a = 0; a < res->num && n < max; a++) {
+        int32_t cube[3];
+        uwmp_plane_cube(&pl, res->ranked[a].key, cube);
+        memcpy(cubes[n], cube, sizeof cube);
+        costs[n++] = res->ranked[a].cost;
+    }
+    return n;
+}
+
+bool uwmp_path_segment_ok(uwmp_path_t *p, const int32_t a[3], const int32_t b[3])
+{
+    const bool ok = uwmp_segment_clear(p->ws, a, b, p->clearance_mm);
+    p->blocked_segments += !ok;
+    return ok;
+}

@@ -42,22 +42,30 @@ void uwmp_joint_weights(const uwmp_arm_t *arm, double weight[UWMP_MAX_JOINTS])
     }
 }
 
-/* R_j: a bound on the distance of any arm point from joint j's axis, the
- * sum of every DH offset and length beyond joint j, the tool's offset, and
- * the largest link radius (capsule surfaces move too). */
-static void joint_extents(const uwmp_arm_t *arm, double extent_mm[UWMP_MAX_JOINTS])
+/* D(j, k): a bound on the distance of link point k from joint j's axis,
+ * in every posture: point k is the origin of frame f = point_frame[k]; joint
+ * j turns frames j + 1 .. and its axis is z of frame j, so for j < f the
+ * point lies at most |a_j| + sum_{i = j+1}^{f-1} |(a_i, d_i)| (+ the tool's
+ * offset for the tool frame) from that axis (d_j runs along it); for j >= f
+ * joint j does not move the point (0). */
+static void point_reaches(const uwmp_arm_t *arm, double reach_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS])
 {
-    double radius = 0.0;
-    for (int m = 0; m < UWMP_ARM_LINKS; m++)
-        radius = fmax(radius, arm->link_radius_mm[m]);
+    const int n = arm->num_joints;
     const double tool = sqrt(arm->tool.t_mm[0] * arm->tool.t_mm[0] + arm->tool.t_mm[1] * arm->tool.t_mm[1] +
                              arm->tool.t_mm[2] * arm->tool.t_mm[2]);
-    for (int j = 0; j < UWMP_MAX_JOINTS; j++) {
-        double reach = tool + radius;
-        for (int k = j; k < arm->num_joints; k++)
-            reach += fabs(arm->dh[k].a_mm) + fabs(arm->dh[k].d_mm);
-        extent_mm[j] = j < arm->num_joints ? reach : 0.0;
-    }
+    for (int j = 0; j < UWMP_MAX_JOINTS; j++)
+        for (int k = 0; k < UWMP_ARM_POINTS; k++) {
+            const int f = arm->point_frame[k];
+            reach_mm[j][k] = 0.0;
+            if (j >= n || j >= f)
+                continue;
+            double r = fabs(arm->dh[j].a_mm);
+            for (int i = j + 1; i < f && i < n; i++)
+                r += hypot(arm->dh[i].a_mm, arm->dh[i].d_mm);
+            if (f == n + 1)
+                r += tool;
+            reach_mm[j][k] = r;
+        }
 }
 
 void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwmp_workspace_t *ws,
@@ -71,7 +79,7 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     memcpy(ctx->current_mps, scene->current_mps, sizeof ctx->current_mps);
     ctx->fluid_density = scene->fluid_density;
     uwmp_joint_weights(arm, ctx->weight);
-    joint_extents(arm, ctx->extent_mm);
+    point_reaches(arm, ctx->point_reach_mm);
     ctx->drag_area_sum_m2 = 0.0;
     double broadside_n = 0.0;
     const double v_ref = sqrt(scene->current_mps[0] * scene->current_mps[0] +
@@ -210,6 +218,37 @@ static bool link_clearances(const uwmp_posture_ctx_t *ctx, const uwmp_fk_t *fk, 
     return true;
 }
 
+/* The clearances g2 reads (eq. 5 as shaped in posture.h). Below
+ * E = max(margin, UWMP_EXACT_BELOW_CUBES cubes) they are exact (the oracle);
+ * above E, up to R, an estimate from the distance field at
+ * UWMP_G2_SAMPLES points along the link (the paper's "distance between
+ * each vector and the obstacle domains", at O(1) per point; a full trace
+ * accurate to R cost three times the whole search). False when a link
+ * keeps less than the margin. */
+static bool g2_clearances(const uwmp_posture_ctx_t *ctx, const uwmp_fk_t *fk, double cl[UWMP_ARM_LINKS],
+                          uwmp_posture_stats_t *stats)
+{
+    const double exact_mm = UWMP_EXACT_BELOW_CUBES * ctx->ws->cube_mm;
+    if (!link_clearances(ctx, fk, 0.0, exact_mm, exact_mm, cl, stats))
+        return false;
+    const double above = fmax(exact_mm, ctx->settings->link_clearance_min_mm);
+    for (int m = 0; m < UWMP_ARM_LINKS; m++) {
+        if (cl[m] < above)
+            continue; /* exact */
+        const double r = ctx->arm->link_radius_mm[m];
+        double est = INFINITY;
+        for (int k = 0; k < UWMP_G2_SAMPLES; k++) {
+            const double t = (double)k / (UWMP_G2_SAMPLES - 1);
+            double p[3];
+            for (int a = 0; a < 3; a++)
+                p[a] = fk->point_mm[m][a] + t * (fk->point_mm[m + 1][a] - fk->point_mm[m][a]);
+            est = fmin(est, uwmp_ws_point_clearance_mm(ctx->ws, p) - r);
+        }
+        cl[m] = fmin(UWMP_LINK_INFLUENCE_MM, fmax(cl[m], est));
+    }
+    return true;
+}
+
 double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const double q[])
 {
     uwmp_fk_t fk;
@@ -219,49 +258,74 @@ double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const doub
         uwmp_capsule_t cap;
         uwmp_link_capsule(ctx->arm, &fk, m, &cap);
         uwmp_clearance_t c;
-        best = fmin(best, uwmp_link_clearance(ctx->ws, &cap, -INFINITY, UWMP_CLEARANCE_EXACT_REPORT_MM,
-                                              UWMP_CLEARANCE_EXACT_REPORT_MM, &c));
+        best = fmin(best, uwmp_link_clearance_exact(ctx->ws, &cap, ctx->ws->options.range_mm, &c));
     }
     return best;
 }
 
-/* Is every configuration of q0 + t (q1 - q0), t in [t0, t1], clear? One
- * sample at the middle, capsules grown by the farthest any point can move
- * in half the interval, answers for the whole interval; where it cannot,
- * the interval is halved, down to UWMP_MOTION_STEP_MM of growth. */
+/* Is every configuration of q0 + t (q1 - q0), t in [0, 1], clear by the
+ * link margin? Over an interval [t0, t1] no link point k moves farther
+ * from where it is at the middle than (t1 - t0) / 2 * S_k, with
+ * S_k = sum_j |dq_j| D(j, k) (point_reaches); a link's segment then stays
+ * within the larger of its two end points' moves (Hausdorff distance of
+ * segments), so the link's capsule at the middle grown by that much covers
+ * every capsule of the interval. Links that clear an interval clear all of
+ * its parts and are not looked at again below it; the others halve the
+ * interval, down to UWMP_MOTION_STEP_MM of growth, where a link still
+ * nearer than the margin blocks the motion. */
 bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
                        uwmp_posture_stats_t *stats)
 {
     const int n = ctx->arm->num_joints;
-    double sweep_mm = 0.0; /* no arm point moves farther than this, q0 -> q1 */
-    for (int j = 0; j < n; j++)
-        sweep_mm += fabs(q1[j] - q0[j]) * ctx->extent_mm[j];
-    double stack[2 * UWMP_MOTION_MAX_DEPTH + 2][2];
+    const double margin = ctx->settings->link_clearance_min_mm;
+    double point_move[UWMP_ARM_POINTS] = {0}, link_move[UWMP_ARM_LINKS];
+    for (int k = 0; k < UWMP_ARM_POINTS; k++)
+        for (int j = 0; j < n; j++)
+            point_move[k] += fabs(q1[j] - q0[j]) * ctx->point_reach_mm[j][k];
+    for (int m = 0; m < UWMP_ARM_LINKS; m++)
+        link_move[m] = fmax(point_move[m], point_move[m + 1]);
+    struct { double t0, t1; unsigned mask; } stack[UWMP_MOTION_MAX_DEPTH + 2];
     int top = 0;
-    stack[top][0] = 0.0;
-    stack[top++][1] = 1.0;
+    stack[top].t0 = 0.0;
+    stack[top].t1 = 1.0;
+    stack[top++].mask = (1u << UWMP_ARM_LINKS) - 1;
     /* Depth-first: at most one pending sibling per level. */
     for (int32_t visit = 0; top > 0 && visit < UWMP_MOTION_MAX_CHECKS; visit++) {
         if ((visit & 15) == 15 && out_of_time(ctx))
             return false; /* the search above reports DEADLINE */
-        const double t0 = stack[top - 1][0], t1 = stack[top - 1][1];
         top--;
-        const double t = 0.5 * (t0 + t1), grow_mm = 0.5 * (t1 - t0) * sweep_mm;
+        const double t0 = stack[top].t0, t1 = stack[top].t1, half = 0.5 * (t1 - t0), t = t0 + half;
+        unsigned mask = stack[top].mask;
         double q[UWMP_MAX_JOINTS] = {0};
         for (int j = 0; j < n; j++)
             q[j] = q0[j] + t * (q1[j] - q0[j]);
         uwmp_fk_t fk;
-        double c[UWMP_ARM_LINKS];
         uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
-        const double margin = ctx->settings->link_clearance_min_mm;
-        if (link_clearances(ctx, &fk, grow_mm, margin, margin, c, stats))
+        double worst_grow = 0.0;
+        for (int m = 0; m < UWMP_ARM_LINKS; m++) {
+            if (!(mask & (1u << m)))
+                continue;
+            uwmp_capsule_t cap;
+            uwmp_link_capsule(ctx->arm, &fk, m, &cap);
+            const double grow = half * link_move[m];
+            cap.radius_mm += grow;
+            stats->collision_checks++;
+            uwmp_clearance_t c;
+            if (uwmp_clearance_keeps(uwmp_link_clearance(ctx->ws, &cap, margin, margin, margin, &c), margin))
+                mask &= ~(1u << m);
+            else
+                worst_grow = fmax(worst_grow, grow);
+        }
+        if (!mask)
             continue;
-        if (grow_mm <= UWMP_MOTION_STEP_MM || top + 2 > 2 * UWMP_MOTION_MAX_DEPTH + 2)
-            return false; /* contact within the finest step: blocked */
-        stack[top][0] = t;
-        stack[top++][1] = t1;
-        stack[top][0] = t0;
-        stack[top++][1] = t;
+        if (worst_grow <= UWMP_MOTION_STEP_MM || top + 2 > UWMP_MOTION_MAX_DEPTH + 2)
+            return false; /* nearer than the margin within the finest step: blocked */
+        stack[top].t0 = t;
+        stack[top].t1 = t1;
+        stack[top++].mask = mask;
+        stack[top].t0 = t0;
+        stack[top].t1 = t;
+        stack[top++].mask = mask;
     }
     return top == 0;
 }
@@ -362,12 +426,7 @@ static bool score(uwmp_posture_ctx_t *ctx, const uwmp_posture_candidate_t *c, do
     uwmp_fk_t fk;
     memcpy(fk.point_mm, c->points_mm, sizeof fk.point_mm);
     double cl[UWMP_ARM_LINKS];
-    /* Exact distances only near contact: above two cubes the bound serves
-     * g2 (accurate up to R: never above the truth, at most (sqrt 3 + 1/2)
-     * cubes below it), since an exact scan of a large domain's outer cubes
-     * would cost more than the whole search. */
-    if (!link_clearances(ctx, &fk, 0.0, UWMP_EXACT_BELOW_CUBES * ctx->ws->cube_mm,
-                         UWMP_LINK_INFLUENCE_MM, cl, stats)) {
+    if (!g2_clearances(ctx, &fk, cl, stats)) {
         stats->contact++;
         return false;
     }
@@ -463,21 +522,83 @@ bool uwmp_posture_select(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
     return uwmp_posture_rank(ctx, tool_in_w, prev, tip_velocity_mps, segment_s, out, 1, stats) == 1;
 }
 
-bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_posture_t *out,
+bool uwmp_posture_describe(uwmp_posture_ctx_t *ctx, const double q[], const uwmp_posture_t *prev,
+                           const double tip_velocity_mps[3], double segment_s, uwmp_posture_t *out,
                            uwmp_posture_stats_t *stats)
 {
-    static const double still[3] = {0, 0, 0};
     uwmp_posture_candidate_t *c = &ctx->candidate[0];
     ctx->num_candidates = 1;
     memcpy(c->joints_rad, q, sizeof c->joints_rad);
     c->branch = uwmp_ik_branch_of(ctx->arm, q);
-    c->g1_rad = 0.0;
+    c->g1_rad = prev ? uwmp_posture_g1(ctx, q, prev->joints_rad) : 0.0;
     c->done = false;
-    bound_candidates(ctx, NULL, still, 1.0);
+    bound_candidates(ctx, prev, tip_velocity_mps, segment_s);
     double g2, e, clearance;
     if (!score(ctx, c, &g2, &e, &clearance, stats))
         return false;
     fill_posture(c, g2, e, clearance, out);
-    complete_drag(ctx, NULL, still, 1.0, out);
+    complete_drag(ctx, prev, tip_velocity_mps, segment_s, out);
     return true;
+}
+
+bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_posture_t *out,
+                           uwmp_posture_stats_t *stats)
+{
+    static const double still[3] = {0, 0, 0};
+    return uwmp_posture_describe(ctx, q, NULL, still, 1.0, out, stats);
+}
+
+/* ---- node primitives for the chain search (chain.h) ---- */
+
+double uwmp_posture_theta3(const uwmp_posture_ctx_t *ctx, int32_t k)
+{
+    const int r = ctx->arm->redundant_joint;
+    const double lo = ctx->arm->lower_rad[r], hi = ctx->arm->upper_rad[r];
+    return lo + (k + 0.5) * (hi - lo) / ctx->settings->theta3_samples;
+}
+
+double uwmp_posture_theta3_reach(const uwmp_posture_ctx_t *ctx)
+{
+    const int r = ctx->arm->redundant_joint;
+    return ctx->weight[r] > 0.0 ? ctx->settings->max_joint_step_rad / sqrt(ctx->weight[r]) : INFINITY;
+}
+
+int32_t uwmp_posture_solve_sample(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, int32_t k,
+                                  uwmp_ik_result_t *ik)
+{
+    static const double zero[UWMP_MAX_JOINTS] = {0};
+    if (uwmp_ik_solve(ctx->arm, tool_in_b, uwmp_posture_theta3(ctx, k), zero, ik) != UWMP_OK)
+        ik->count = 0;
+    return ik->count;
+}
+
+bool uwmp_posture_node_score(const uwmp_posture_ctx_t *ctx, const double q[], const double tip_velocity_mps[3],
+                             double *terms, uwmp_posture_stats_t *stats)
+{
+    const uwmp_settings_t *s = ctx->settings;
+    uwmp_fk_t fk;
+    uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
+    double cl[UWMP_ARM_LINKS];
+    if (!g2_clearances(ctx, &fk, cl, stats)) {
+        stats->contact++;
+        return false;
+    }
+    double g3, area, force;
+    drag_terms(ctx, (const double (*)[3])fk.point_mm, NULL, tip_velocity_mps, 1.0, &g3, &area, &force);
+    *terms = s->k[1] * uwmp_posture_g2(cl) / UWMP_LINK_INFLUENCE_MM + s->k[2] * g3 / g3_scale(ctx);
+    return true;
+}
+
+bool uwmp_posture_reachable(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
+                            uwmp_posture_stats_t *stats)
+{
+    uwmp_pose_t tool_in_b;
+    uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
+    for (int32_t k = 0; k < ctx->settings->theta3_samples; k++) {
+        uwmp_ik_result_t ik;
+        stats->ik_calls++;
+        if (uwmp_posture_solve_sample(ctx, &tool_in_b, k, &ik) > 0)
+            return true;
+    }
+    return false;
 }

@@ -127,7 +127,7 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
                          "(UWMP_MAX_POSTURE_BEAM)")))
         return e;
     if ((unsigned)s->posture_search > UWMP_SEARCH_AUTO)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "posture_search", -1, "expected greedy, dp or auto");
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "posture_search", -1, "expected greedy, chain or auto");
     if ((unsigned)s->guide > UWMP_GUIDE_AUTO)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "guide", -1, "expected off, on or auto");
     if ((unsigned)s->drag_model > UWMP_DRAG_MORISON)

@@ -75,8 +75,8 @@ static const key_spec_t keys[K_COUNT] = {
     [K_MAX_FALLBACKS] = {"max_fallbacks", 1, INTEGERS, false, "an integer"},
     [K_K_LIMIT] = {"k_limit", 1, NUMBERS, false, "the weight of the joint-limit term"},
     [K_GUIDE] = {"guide", 1, WORD, false, "off, on or auto"},
-    [K_BEAM] = {"posture_beam", 1, INTEGERS, false, "an integer, 1 = greedy"},
-    [K_SEARCH] = {"posture_search", 1, WORD, false, "greedy, dp or auto"},
+    [K_BEAM] = {"posture_beam", 1, INTEGERS, false, "1 (the beam search was removed)"},
+    [K_SEARCH] = {"posture_search", 1, WORD, false, "greedy, chain or auto (dp = chain)"},
 };
 
 /* The words of the WORD keys, in enum order. */
@@ -85,7 +85,7 @@ static const char *const path_mode_words[] = {"ga", "exact", NULL};
 static const char *const ga_mode_words[] = {"paper", "tuned", NULL};
 static const char *const drag_words[] = {"paper", "morison", NULL};
 static const char *const guide_words[] = {"off", "on", "auto", NULL};
-static const char *const search_words[] = {"greedy", "dp", "auto", NULL};
+static const char *const search_words[] = {"greedy", "chain", "auto", "dp", NULL}; /* dp: chain, as before */
 
 typedef struct {
     const char *name;
@@ -277,7 +277,7 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     case K_K_LIMIT: st->k_limit = v[0]; break;
     case K_GUIDE: st->guide = (uwmp_guide_mode_t)word; break;
     case K_BEAM: st->posture_beam = (int32_t)n[0]; break;
-    case K_SEARCH: st->posture_search = (uwmp_posture_search_t)word; break;
+    case K_SEARCH: st->posture_search = word == 3 ? UWMP_SEARCH_CHAIN : (uwmp_posture_search_t)word; break;
     case K_COUNT: break;
     }
     return 0;

@@ -1,0 +1,160 @@
+/* The arm-aware search (paper §4 and §6): one cube and one posture per
+ * plane, consecutive cubes joined by clear tip segments, consecutive
+ * postures within max_joint_step_rad of each other, every posture and every
+ * motion between them keeping link_clearance_min_mm.
+ *
+ * The paper decides each posture after the path, greedily, and names the
+ * open problem (§6): "an algorithm to decide J certainly". This module
+ * decides it: a depth-first search over nodes (point i, cube c of its
+ * plane, theta3 sample k, IK solution s), complete over that
+ * discretisation: the cubes of a plane are the ranked candidates that the
+ * plane's GA (path.h, uwmp_path_rank_after) gives after the cube before,
+ * at most UWMP_MAX_ALTERNATIVES. If a chain exists, it is found (within the
+ * budget); NO_POSTURE means every node reachable from the start was
+ * visited.
+ *
+ * Order: the paper's, made complete. From a node, the successors are the
+ * postures of the plane's best cube in order of
+ *   key = k1 g1' + k2 g2' + k3 g3' + k_limit g4'   (E, posture.h),
+ * then those of its next-best cube (the paper's fallback, Fig. 10), and so
+ * on. With no dead end the first chain is exactly the paper's greedy choice
+ * on the paper's path. g2' costs collision checks, so it is added lazily (a
+ * node is scored only when its lower bound is the least left: branch and
+ * bound). Motions are lazy too: the search enters nodes on the step limit
+ * and their own clearance (a superset of the true edges, so whatever it
+ * proves unreachable is), and the motions of a chain are checked once it
+ * reaches the goal; a blocked one sends the search back to that point.
+ *
+ * Completeness: a node is entered at most once (closed), and every node it
+ * can reach is explored before the search leaves it, so when the search
+ * has tried every root, every reachable node has been closed.
+ *
+ * Pruning (exact): g1 is a weighted Euclidean norm, so a node at point i
+ * can still reach the goal only if some valid goal posture g has
+ * g1(q, g) <= (n - 1 - i) max_joint_step_rad. The goal's valid postures are
+ * found at the first dead end (plans without one never pay for it).
+ *
+ * Memory: fixed. A (point, cube) pair is a site; a site reserves
+ * theta3_samples x UWMP_CHAIN_SOLUTIONS node records when first expanded.
+ * IK is solved per sample, only for samples within reach of the node being
+ * expanded. Time: every loop has a static bound; the budget is read at
+ * every node and in every motion check. */
+#ifndef UWMP_CHAIN_H
+#define UWMP_CHAIN_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "uwmp/path.h"
+#include "uwmp/posture.h"
+
+#ifndef UWMP_CHAIN_MAX_NODES
+#define UWMP_CHAIN_MAX_NODES (1L << 18) /* node records of one plan */
+#endif
+#ifndef UWMP_CHAIN_MAX_SITES
+#define UWMP_CHAIN_MAX_SITES 8192       /* (point, cube) pairs of one plan */
+#endif
+#define UWMP_CHAIN_SOLUTIONS 8 /* IK solutions kept per theta3 sample (the PA-10 gives <= 4) */
+#define UWMP_CHAIN_MAX_GOAL (UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS)
+#define UWMP_CHAIN_HASH (2 * UWMP_CHAIN_MAX_SITES)
+
+_Static_assert(UWMP_CHAIN_MAX_NODES >= (long)UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS * 2,
+               "the node pool must hold at least two sites at the largest theta3_samples");
+_Static_assert(UWMP_CHAIN_MAX_NODES <= INT32_MAX, "node indices are int32");
+_Static_assert((UWMP_CHAIN_HASH & (UWMP_CHAIN_HASH - 1)) == 0, "the site table is a power of two");
+
+typedef enum {
+    UWMP_CHAIN_REACHED = 0,   /* a chain to the goal is on the stack, motions checked */
+    UWMP_CHAIN_EXHAUSTED = 1, /* every reachable node is closed: no chain exists */
+    UWMP_CHAIN_LATE = 2,      /* the budget ran out first */
+    UWMP_CHAIN_FULL = 3       /* the node pool or site table ran out: not proven, said so */
+} uwmp_chain_result_t;
+
+typedef struct {
+    double joints_rad[UWMP_MAX_JOINTS];
+    double node_cost;  /* k3 g3' + k_limit g4', then + k2 g2' once scored */
+    double g1_term;    /* k1 g1' from node g1_from (INFINITY: over the step limit) */
+    int32_t g1_from;
+    int32_t site;
+    int32_t parent;    /* node at the point before; -1 for a root */
+    int8_t goal_reach; /* -1 not known yet; 1 a valid goal posture is in reach; 0 none is */
+    uint8_t branch;    /* IK branch tag */
+    uint8_t state;     /* NODE_BOUNDED, NODE_VALID, NODE_INVALID (chain.c) */
+    uint8_t closed;
+} uwmp_chain_node_t;
+
+typedef struct {
+    int32_t point;
+    int32_t cube[3];
+    int32_t rank;             /* its rank among the cubes of its plane after the parent site's */
+    double cost;              /* F of eq. (1), mm */
+    uwmp_pose_t tool_in_b;
+    double tip_velocity_mps[3]; /* arriving from the site that first reached it */
+    int32_t first;            /* node records [first, first + per_point); -1 not reserved yet */
+    int32_t num_next;         /* ranked successor sites; -1: not ranked yet */
+    int32_t next[UWMP_MAX_ALTERNATIVES];
+    uint8_t segment[UWMP_MAX_ALTERNATIVES]; /* tip segment to next[a]: unknown, clear, blocked */
+} uwmp_chain_site_t;
+
+typedef struct {
+    int32_t node;           /* the node at this level */
+    int32_t alt;            /* successors come from next[alt] of its site */
+    double last_key;        /* of that site, (last_key, last_node) and below have been tried */
+    int32_t last_node;
+    bool motion_ok;         /* the motion from the node below has been checked clear */
+} uwmp_chain_frame_t;
+
+typedef struct {
+    int64_t entered, scored, invalid, pruned, motion_blocked, ik_calls, truncated;
+    int64_t fallbacks;      /* postures taken at a next-best cube (the paper's fallback), <= max_fallbacks */
+    int64_t capped;         /* next-best cubes not tried: max_fallbacks reached */
+    int64_t collision_checks; /* link checks, motions included */
+    int64_t dead_ends;      /* cubes with no usable cube after them */
+} uwmp_chain_stats_t;
+
+typedef struct {
+    uwmp_posture_ctx_t *ctx;
+    uwmp_path_t *path;       /* planes, ends, and the ranking of cubes */
+    const uwmp_request_t *request;
+    int32_t num_points;      /* start and goal included */
+    int32_t samples;         /* theta3_samples */
+    int32_t per_point;       /* samples x UWMP_CHAIN_SOLUTIONS */
+    bool fixed_start;        /* the start is the given start_joints */
+    double start_rad[UWMP_MAX_JOINTS];
+    int32_t top;             /* stack: frames [0 .. top]; -1: empty */
+    double root_last_key;
+    int32_t root_last_node;
+    int32_t num_sites;
+    int32_t pool_used;
+    bool goal_known;
+    int32_t num_goal;
+    uwmp_pose_t goal_in_b;
+    double goal_lo[UWMP_MAX_JOINTS], goal_hi[UWMP_MAX_JOINTS]; /* the box of the goal postures */
+    double goal_rad[UWMP_CHAIN_MAX_GOAL][UWMP_MAX_JOINTS];
+    uwmp_chain_stats_t stats;
+    uwmp_chain_frame_t frame[UWMP_MAX_PLANES];
+    int32_t hash[UWMP_CHAIN_HASH];                /* site ids by (point, cube); -1 empty */
+    uwmp_chain_site_t site[UWMP_CHAIN_MAX_SITES];
+    uint8_t solved[UWMP_CHAIN_MAX_NODES / UWMP_CHAIN_SOLUTIONS]; /* per (site, sample): solutions + 1, 0 = not yet */
+    uwmp_chain_node_t node[UWMP_CHAIN_MAX_NODES];
+} uwmp_chain_t;
+
+/* A new search over the planes of `path` (begun: ends and axis known) for
+ * request. start_joints: the fixed start posture, or NULL to choose among
+ * every posture of the start. */
+void uwmp_chain_begin(uwmp_chain_t *c, uwmp_posture_ctx_t *ctx, uwmp_path_t *path,
+                      const uwmp_request_t *request);
+
+/* Search until a chain reaches the goal. */
+uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c);
+
+/* The chain on the stack, points 0..n-1: its node indices. Returns n. */
+int32_t uwmp_chain_best(const uwmp_chain_t *c, int32_t nodes[]);
+
+/* The tool pose (W) of point i at cube (start and goal exact at the ends,
+ * cube centres between, the tool turning by slerp): shared with the
+ * planner, so that both see the same poses. */
+void uwmp_chain_point_pose(const uwmp_path_t *path, const uwmp_request_t *request, int32_t i,
+                           const int32_t cube[3], uwmp_pose_t *tool_in_w);
+
+#endif /* UWMP_CHAIN_H */

@@ -1,0 +1,488 @@
+/* The arm-aware search over (point, cube, theta3 sample, IK solution):
+ * complete, greedy-first (see chain.h). */
+#include <math.h>
+#include <string.h>
+
+#include "uwmp/chain.h"
+#include "uwmp/drag.h"
+#include "uwmp/tool_pose.h"
+
+enum { NODE_BOUNDED = 0, NODE_VALID = 1, NODE_INVALID = 2 };
+enum { SEGMENT_UNKNOWN = 0, SEGMENT_CLEAR = 1, SEGMENT_BLOCKED = 2 };
+
+/* Static bound on the work of one search; the budget is the real one. */
+#define CHAIN_MAX_ITERATIONS (1L << 30)
+#define NEXT_LATE (-2)
+#define NEXT_FULL (-3)
+
+static bool out_of_time(const uwmp_chain_t *c)
+{
+    return c->ctx->budget && uwmp_budget_spent(c->ctx->budget);
+}
+
+/* (key, node) after (last_key, last_node) in the search order. */
+static bool after(double key, int32_t node, double last_key, int32_t last_node)
+{
+    return key > last_key || (key == last_key && node > last_node);
+}
+
+void uwmp_chain_point_pose(const uwmp_path_t *path, const uwmp_request_t *r, int32_t i,
+                           const int32_t cube[3], uwmp_pose_t *tool_in_w)
+{
+    const int32_t n = path->num_points;
+    uwmp_tool_rotation(r->start_rpy, r->goal_rpy, n > 1 ? (double)i / (n - 1) : 0.0, tool_in_w->r);
+    if (i == 0)
+        memcpy(tool_in_w->t_mm, r->start_mm, sizeof tool_in_w->t_mm);
+    else if (i == n - 1)
+        memcpy(tool_in_w->t_mm, r->goal_mm, sizeof tool_in_w->t_mm);
+    else
+        uwmp_ws_cube_centre_mm(path->ws, cube, tool_in_w->t_mm);
+}
+
+/* ---- sites: (point, cube) ---- */
+
+static uint32_t site_hash(int32_t point, const int32_t cube[3])
+{
+    uint64_t h = (uint64_t)(uint32_t)point * 0x9e3779b97f4a7c15ULL;
+    for (int k = 0; k < 3; k++)
+        h = (h ^ (uint32_t)cube[k]) * 0xff51afd7ed558ccdULL;
+    return (uint32_t)(h >> 32) & (UWMP_CHAIN_HASH - 1);
+}
+
+/* The site of (point, cube), made when new (from parent: -1 for the
+ * start); -1 when the table is full. */
+static int32_t site_of(uwmp_chain_t *c, int32_t point, const int32_t cube[3], int32_t parent)
+{
+    uint32_t h = site_hash(point, cube);
+    for (int32_t probe = 0; probe < UWMP_CHAIN_HASH; probe++, h = (h + 1) & (UWMP_CHAIN_HASH - 1)) {
+        const int32_t id = c->hash[h];
+        if (id < 0)
+            break;
+        const uwmp_chain_site_t *s = &c->site[id];
+        if (s->point == point && !memcmp(s->cube, cube, sizeof s->cube))
+            return id;
+    }
+    if (c->num_sites >= UWMP_CHAIN_MAX_SITES || c->hash[h] >= 0)
+        return -1;
+    const int32_t id = c->num_sites++;
+    c->hash[h] = id;
+    uwmp_chain_site_t *s = &c->site[id];
+    s->point = point;
+    memcpy(s->cube, cube, sizeof s->cube);
+    s->rank = 0;
+    s->cost = 0.0;
+    s->first = -1;
+    s->num_next = -1;
+    uwmp_pose_t w;
+    uwmp_chain_point_pose(c->path, c->request, point, cube, &w);
+    uwmp_pose_mul(&c->ctx->w_in_base, &w, &s->tool_in_b);
+    s->tip_velocity_mps[0] = s->tip_velocity_mps[1] = s->tip_velocity_mps[2] = 0.0;
+    if (parent >= 0) {
+        uwmp_pose_t from;
+        double dt_s;
+        uwmp_chain_point_pose(c->path, c->request, c->site[parent].point, c->site[parent].cube, &from);
+        uwmp_drag_tip_motion(from.t_mm, w.t_mm, c->request->settings.tip_speed_mps, s->tip_velocity_mps, &dt_s);
+    }
+    return id;
+}
+
+/* Node records for the site, on first use; false when the pool is full. */
+static bool reserve(uwmp_chain_t *c, uwmp_chain_site_t *s)
+{
+    if (s->first >= 0)
+        return true;
+    if (c->pool_used + (int64_t)c->per_point > UWMP_CHAIN_MAX_NODES)
+        return false;
+    s->first = c->pool_used;
+    memset(&c->solved[s->first / UWMP_CHAIN_SOLUTIONS], 0, (size_t)c->samples);
+    c->pool_used += c->per_point;
+    return true;
+}
+
+/* The ranked cubes of the next plane after site id (once); false when the
+ * site table is full. */
+static bool rank_next(uwmp_chain_t *c, int32_t id)
+{
+    uwmp_chain_site_t *s = &c->site[id];
+    if (s->num_next >= 0)
+        return true;
+    int32_t cubes[UWMP_MAX_ALTERNATIVES][3];
+    double costs[UWMP_MAX_ALTERNATIVES];
+    const int32_t n = uwmp_path_rank_after(c->path, s->point + 1, s->cube, cubes, costs, UWMP_MAX_ALTERNATIVES);
+    c->stats.dead_ends += n == 0;
+    int32_t kept = 0;
+    for (int32_t a = 0; a < n; a++) {
+        const int32_t next = site_of(c, s->point + 1, cubes[a], id);
+        if (next < 0)
+            return false;
+        c->site[next].rank = a;
+        c->site[next].cost = costs[a];
+        c->site[id].segment[kept] = SEGMENT_UNKNOWN;
+        c->site[id].next[kept++] = next;
+    }
+    c->site[id].num_next = kept;
+    return true;
+}
+
+/* ---- nodes ---- */
+
+static void init_node(uwmp_chain_t *c, int32_t site, uwmp_chain_node_t *n, const double q[], uint32_t branch)
+{
+    memcpy(n->joints_rad, q, sizeof n->joints_rad);
+    n->site = site;
+    n->branch = (uint8_t)branch;
+    n->state = NODE_BOUNDED;
+    n->closed = 0;
+    n->goal_reach = -1;
+    n->g1_from = -1;
+    n->g1_term = 0.0;
+    n->parent = -1;
+    /* A lower bound until scored (g2', g3' >= 0): the joint-limit term alone, no FK. */
+    n->node_cost = c->request->settings.k_limit * uwmp_posture_limit_term(c->ctx->arm, q);
+}
+
+/* The nodes of sample k of a site (solved on first use): how many, and
+ * the first one's index in *first. */
+static int32_t sample_nodes(uwmp_chain_t *c, int32_t site, int32_t k, int32_t *first)
+{
+    const uwmp_chain_site_t *s = &c->site[site];
+    uint8_t *solved = &c->solved[s->first / UWMP_CHAIN_SOLUTIONS + k];
+    *first = s->first + k * UWMP_CHAIN_SOLUTIONS;
+    if (*solved)
+        return *solved - 1;
+    int32_t n = 0;
+    if (s->point == 0 && c->fixed_start) {
+        if (k == 0) { /* the given start_joints: the one node of the start */
+            init_node(c, site, &c->node[*first], c->start_rad, uwmp_ik_branch_of(c->ctx->arm, c->start_rad));
+            n = 1;
+        }
+    } else {
+        uwmp_ik_result_t ik;
+        c->stats.ik_calls++;
+        n = uwmp_posture_solve_sample(c->ctx, &s->tool_in_b, k, &ik);
+        if (n > UWMP_CHAIN_SOLUTIONS) {
+            c->stats.truncated += n - UWMP_CHAIN_SOLUTIONS; /* counted, never silent */
+            n = UWMP_CHAIN_SOLUTIONS;
+        }
+        for (int32_t j = 0; j < n; j++)
+            init_node(c, site, &c->node[*first + j], ik.solution[j].joints_rad, ik.solution[j].branch);
+    }
+    *solved = (uint8_t)(n + 1);
+    return n;
+}
+
+/* Score a bounded node: its links against the margin, and g2' and g3'. */
+static void score_node(uwmp_chain_t *c, uwmp_chain_node_t *n)
+{
+    uwmp_posture_stats_t ps = {0};
+    double terms;
+    c->stats.scored++;
+    const bool ok = uwmp_posture_node_score(c->ctx, n->joints_rad, c->site[n->site].tip_velocity_mps, &terms, &ps);
+    c->stats.collision_checks += ps.collision_checks;
+    if (ok) {
+        n->state = NODE_VALID;
+        n->node_cost += terms;
+    } else {
+        n->state = NODE_INVALID;
+        c->stats.invalid++;
+    }
+}
+
+/* ---- the goal's postures, for the exact pruning ---- */
+
+static void find_goal_postures(uwmp_chain_t *c)
+{
+    c->goal_known = true;
+    c->num_goal = 0;
+    for (int32_t k = 0; k < c->samples && c->num_goal < UWMP_CHAIN_MAX_GOAL; k++) {
+        uwmp_ik_result_t ik;
+        c->stats.ik_calls++;
+        const int32_t n = uwmp_posture_solve_sample(c->ctx, &c->goal_in_b, k, &ik);
+        for (int32_t j = 0; j < n && j < UWMP_CHAIN_SOLUTIONS && c->num_goal < UWMP_CHAIN_MAX_GOAL; j++) {
+            uwmp_posture_stats_t ps = {0};
+            double terms;
+            static const double still[3] = {0, 0, 0};
+            if (uwmp_posture_node_score(c->ctx, ik.solution[j].joints_rad, still, &terms, &ps))
+                memcpy(c->goal_rad[c->num_goal++], ik.solution[j].joints_rad, sizeof c->goal_rad[0]);
+            c->stats.collision_checks += ps.collision_checks;
+        }
+    }
+    for (int j = 0; j < UWMP_MAX_JOINTS; j++) {
+        c->goal_lo[j] = INFINITY;
+        c->goal_hi[j] = -INFINITY;
+        for (int32_t g = 0; g < c->num_goal; g++) {
+            c->goal_lo[j] = fmin(c->goal_lo[j], c->goal_rad[g][j]);
+            c->goal_hi[j] = fmax(c->goal_hi[j], c->goal_rad[g][j]);
+        }
+    }
+}
+
+/* Node n cannot reach any valid goal posture in the steps left: none
+ * within (n - 1 - i) max_joint_step_rad of it in g1 (relative 1e-9 for
+ * rounding). Decided once per node, the box of the goal postures first. */
+static bool cannot_reach_goal(uwmp_chain_t *c, uwmp_chain_node_t *n)
+{
+    if (!c->goal_known)
+        return false;
+    if (n->goal_reach < 0) {
+        const int32_t i = c->site[n->site].point;
+        const double allowance =
+            (c->num_points - 1 - i) * c->request->settings.max_joint_step_rad * (1.0 + 1e-9) + 1e-9;
+        const double *w = c->ctx->weight;
+        double near2 = 0.0, far2 = 0.0;
+        for (int j = 0; j < c->ctx->arm->num_joints; j++) {
+            const double q = n->joints_rad[j], lo = c->goal_lo[j], hi = c->goal_hi[j];
+            const double gap = q < lo ? lo - q : (q > hi ? q - hi : 0.0);
+            const double span = fmax(fabs(q - lo), fabs(q - hi));
+            near2 += w[j] * gap * gap;
+            far2 += w[j] * span * span;
+        }
+        bool reach = c->num_goal > 0 && sqrt(far2) <= allowance;
+        for (int32_t g = 0; g < c->num_goal && !reach && sqrt(near2) <= allowance; g++)
+            reach = uwmp_posture_g1(c->ctx, n->joints_rad, c->goal_rad[g]) <= allowance;
+        n->goal_reach = reach;
+        c->stats.pruned += !reach;
+    }
+    return n->goal_reach == 0;
+}
+
+/* ---- choosing the next node ---- */
+
+/* Samples within reach of theta3 = t (all when t is NAN), one of slack on
+ * each side (g1 decides exactly). */
+static void sample_window(const uwmp_chain_t *c, double t, int32_t *k0, int32_t *k1)
+{
+    *k0 = 0;
+    *k1 = c->samples - 1;
+    const double reach = uwmp_posture_theta3_reach(c->ctx);
+    if (isnan(t) || !isfinite(reach))
+        return;
+    const int r = c->ctx->arm->redundant_joint;
+    const double lo = c->ctx->arm->lower_rad[r], hi = c->ctx->arm->upper_rad[r];
+    const double step = (hi - lo) / c->samples;
+    const double a = ceil((t - reach - lo) / step - 0.5) - 1.0, b = floor((t + reach - lo) / step - 0.5) + 1.0;
+    *k0 = a > 0.0 ? (int32_t)a : 0;
+    *k1 = b < c->samples - 1 ? (int32_t)b : c->samples - 1;
+}
+
+/* The next node of a site after (*last_key, *last_node), for a chain that
+ * ends in node from_id (-1: the site is the start, key = the node's own
+ * cost). Scores lazily. Returns the node, -1 when none is left, NEXT_LATE. */
+static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, double *last_key,
+                            int32_t *last_node, double *key_out)
+{
+    const uwmp_settings_t *s = &c->request->settings;
+    const uwmp_chain_node_t *from = from_id >= 0 ? &c->node[from_id] : NULL;
+    const double threshold = s->evaluation_max > 0.0 ? s->evaluation_max : INFINITY;
+    int32_t k0, k1;
+    sample_window(c, from ? from->joints_rad[c->ctx->arm->redundant_joint] : NAN, &k0, &k1);
+    /* Each pass either returns or scores one node: at most per_point + 1. */
+    for (int32_t pass = 0; pass <= c->per_point; pass++) {
+        if (out_of_time(c))
+            return NEXT_LATE;
+        int32_t best = -1;
+        double best_key = INFINITY;
+        for (int32_t k = k0; k <= k1; k++) {
+            int32_t first;
+            const int32_t n = sample_nodes(c, site, k, &first);
+            for (int32_t j = 0; j < n; j++) {
+                const int32_t id = first + j;
+                uwmp_chain_node_t *nd = &c->node[id];
+                if (nd->state == NODE_INVALID || nd->closed)
+                    continue;
+                double key = nd->node_cost;
+                if (from) {
+                    /* One frame per point expands at a time: its g1' terms
+                     * are kept in the nodes it scans (g1_from says whose). */
+                    if (nd->g1_from != from_id) {
+                        const double g1 = uwmp_posture_g1(c->ctx, from->joints_rad, nd->joints_rad);
+                        nd->g1_from = from_id;
+                        nd->g1_term = g1 > s->max_joint_step_rad ? INFINITY
+                                                                  : s->k[0] * g1 / s->max_joint_step_rad;
+                    }
+                    if (nd->g1_term == INFINITY)
+                        continue;
+                    key += nd->g1_term;
+                    if (key >= threshold)
+                        continue; /* the paper's E threshold (§4 end) */
+                }
+                if (!after(key, id, *last_key, *last_node) || !(key < best_key || (key == best_key && id < best)))
+                    continue;
+                if (cannot_reach_goal(c, nd))
+                    continue;
+                best = id;
+                best_key = key;
+            }
+        }
+        if (best < 0)
+            return -1;
+        if (c->node[best].state == NODE_BOUNDED) {
+            score_node(c, &c->node[best]); /* its key grows by k2 g2' (or it drops out) */
+            continue;
+        }
+        *last_key = best_key;
+        *last_node = best;
+        *key_out = best_key;
+        return best;
+    }
+    return -1;
+}
+
+/* The next successor of frame f: the postures of its site's best next
+ * cube, then of the next-best, ... Returns the node, -1, NEXT_LATE or
+ * NEXT_FULL. */
+static int32_t next_successor(uwmp_chain_t *c, uwmp_chain_frame_t *f)
+{
+    const int32_t from_site = c->node[f->node].site;
+    if (!rank_next(c, from_site))
+        return NEXT_FULL;
+    for (; f->alt < c->site[from_site].num_next; f->alt++) {
+        const int32_t site = c->site[from_site].next[f->alt];
+        uint8_t *seg = &c->site[from_site].segment[f->alt];
+        if (*seg == SEGMENT_UNKNOWN) /* the tip segment, checked when first needed */
+            *seg = uwmp_path_segment_ok(c->path, c->site[from_site].cube, c->site[site].cube) ? SEGMENT_CLEAR
+                                                                                              : SEGMENT_BLOCKED;
+        if (*seg == SEGMENT_BLOCKED)
+            continue;
+        if (!reserve(c, &c->site[site]))
+            return NEXT_FULL;
+        double key;
+        if (f->alt > 0 && c->stats.fallbacks >= c->request->settings.max_fallbacks) {
+            c->stats.capped++; /* the fallback budget is spent: the search says so */
+            return -1;
+        }
+        const int32_t r = next_in_site(c, site, f->node, &f->last_key, &f->last_node, &key);
+        if (r >= 0 && f->alt > 0)
+            c->stats.fallbacks++; /* a next-best cube taken for want of a posture (Fig. 10) */
+        if (r != -1)
+            return r;
+        f->last_key = -INFINITY;
+        f->last_node = -1;
+    }
+    return -1;
+}
+
+static void push(uwmp_chain_t *c, int32_t level, int32_t id, int32_t parent)
+{
+    c->node[id].closed = 1;
+    c->node[id].parent = parent;
+    c->top = level;
+    uwmp_chain_frame_t *f = &c->frame[level];
+    f->node = id;
+    f->alt = 0;
+    f->last_key = -INFINITY;
+    f->last_node = -1;
+    f->motion_ok = false;
+    c->stats.entered++;
+}
+
+/* Lazy motions: once the stack reaches the goal, the motions of its chain
+ * are checked, lowest first. A blocked motion parent -> n takes n and the
+ * nodes above it off the stack and opens them again (they may be reachable
+ * another way); the parent's successor order has already moved past n, so
+ * that motion is never tried twice from it. */
+static uwmp_chain_result_t verify_motions(uwmp_chain_t *c, bool *all_clear)
+{
+    *all_clear = true;
+    for (int32_t l = 1; l <= c->top; l++) {
+        uwmp_chain_frame_t *f = &c->frame[l];
+        if (f->motion_ok)
+            continue;
+        const uwmp_chain_node_t *parent = &c->node[c->frame[l - 1].node];
+        uwmp_posture_stats_t ps = {0};
+        const bool clear = uwmp_motion_clear(c->ctx, parent->joints_rad, c->node[f->node].joints_rad, &ps);
+        c->stats.collision_checks += ps.collision_checks;
+        if (clear) {
+            f->motion_ok = true;
+            continue;
+        }
+        if (c->ctx->late)
+            return UWMP_CHAIN_LATE;
+        c->stats.motion_blocked++;
+        for (int32_t k = l; k <= c->top; k++)
+            c->node[c->frame[k].node].closed = 0;
+        c->top = l - 1;
+        *all_clear = false;
+        break;
+    }
+    return UWMP_CHAIN_REACHED;
+}
+
+void uwmp_chain_begin(uwmp_chain_t *c, uwmp_posture_ctx_t *ctx, uwmp_path_t *path,
+                      const uwmp_request_t *request)
+{
+    c->ctx = ctx;
+    c->path = path;
+    c->request = request;
+    c->num_points = path->num_points;
+    c->samples = request->settings.theta3_samples;
+    c->per_point = c->samples * UWMP_CHAIN_SOLUTIONS;
+    c->fixed_start = request->has_start_joints;
+    if (c->fixed_start)
+        memcpy(c->start_rad, request->start_joints, sizeof c->start_rad);
+    c->top = -1;
+    c->root_last_key = -INFINITY;
+    c->root_last_node = -1;
+    c->num_sites = 0;
+    c->pool_used = 0;
+    c->goal_known = false;
+    c->num_goal = 0;
+    memset(&c->stats, 0, sizeof c->stats);
+    for (int32_t h = 0; h < UWMP_CHAIN_HASH; h++)
+        c->hash[h] = -1;
+    uwmp_pose_t goal;
+    uwmp_chain_point_pose(path, request, path->num_points - 1, path->goal_cube, &goal);
+    uwmp_pose_mul(&ctx->w_in_base, &goal, &c->goal_in_b);
+    site_of(c, 0, path->start_cube, -1); /* site 0: the start */
+}
+
+uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
+{
+    const int32_t goal = c->num_points - 1;
+    for (long it = 0; it < CHAIN_MAX_ITERATIONS; it++) {
+        if (out_of_time(c))
+            return UWMP_CHAIN_LATE;
+        if (c->top == goal) {
+            bool clear;
+            const uwmp_chain_result_t r = verify_motions(c, &clear);
+            if (r != UWMP_CHAIN_REACHED || clear)
+                return r;
+            continue;
+        }
+        if (c->top < 0) { /* the next root: a posture of the start */
+            if (!reserve(c, &c->site[0]))
+                return UWMP_CHAIN_FULL;
+            double key;
+            const int32_t r = next_in_site(c, 0, -1, &c->root_last_key, &c->root_last_node, &key);
+            if (r == NEXT_LATE)
+                return UWMP_CHAIN_LATE;
+            if (r < 0)
+                return UWMP_CHAIN_EXHAUSTED;
+            push(c, 0, r, -1);
+            continue;
+        }
+        uwmp_chain_frame_t *f = &c->frame[c->top];
+        const int32_t s = next_successor(c, f);
+        if (s == NEXT_LATE)
+            return UWMP_CHAIN_LATE;
+        if (s == NEXT_FULL)
+            return UWMP_CHAIN_FULL;
+        if (s < 0) { /* a dead end: back one point */
+            if (!c->goal_known)
+                find_goal_postures(c); /* the first one: from now on, prune exactly */
+            c->top--;
+            continue;
+        }
+        push(c, c->top + 1, s, f->node);
+    }
+    return UWMP_CHAIN_FULL;
+}
+
+int32_t uwmp_chain_best(const uwmp_chain_t *c, int32_t nodes[])
+{
+    if (c->top < 0)
+        return 0;
+    for (int32_t i = 0; i <= c->top; i++)
+        nodes[i] = c->frame[i].node;
+    return c->top + 1;
+}
