@@ -34,10 +34,10 @@
  * g1(q, g) <= (n - 1 - i) max_joint_step_rad. The goal's valid postures are
  * found at the first dead end (plans without one never pay for it).
  *
- * Memory: fixed. A (point, cube) pair is a site; a site reserves
- * theta3_samples x UWMP_CHAIN_SOLUTIONS node records when first expanded.
- * IK is solved per sample, only for samples within reach of the node being
- * expanded. Time: every loop has a static bound; the budget is read at
+ * Memory: fixed. A (point, cube) pair is a site; a site takes one entry
+ * per theta3 sample when first expanded, and a sample takes node records
+ * (one per IK solution) when first solved: IK is solved per sample, only
+ * for samples within reach of the node being expanded. Time: every loop has a static bound; the budget is read at
  * every node and in every motion check. */
 #ifndef UWMP_CHAIN_H
 #define UWMP_CHAIN_H
@@ -54,12 +54,17 @@
 #ifndef UWMP_CHAIN_MAX_SITES
 #define UWMP_CHAIN_MAX_SITES 8192       /* (point, cube) pairs of one plan */
 #endif
+#ifndef UWMP_CHAIN_MAX_SAMPLE_REFS
+#define UWMP_CHAIN_MAX_SAMPLE_REFS (1L << 20) /* (site, theta3 sample) entries of one plan */
+#endif
 #define UWMP_CHAIN_SOLUTIONS 8 /* IK solutions kept per theta3 sample (the PA-10 gives <= 4) */
 #define UWMP_CHAIN_MAX_GOAL (UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS)
 #define UWMP_CHAIN_HASH (2 * UWMP_CHAIN_MAX_SITES)
 
 _Static_assert(UWMP_CHAIN_MAX_NODES >= (long)UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS * 2,
-               "the node pool must hold at least two sites at the largest theta3_samples");
+               "the node pool must hold at least two whole sites at the largest theta3_samples");
+_Static_assert(UWMP_CHAIN_MAX_SAMPLE_REFS >= (long)UWMP_MAX_THETA3_SAMPLES * 64,
+               "the sample table must hold 64 sites at the largest theta3_samples");
 _Static_assert(UWMP_CHAIN_MAX_NODES <= INT32_MAX, "node indices are int32");
 _Static_assert((UWMP_CHAIN_HASH & (UWMP_CHAIN_HASH - 1)) == 0, "the site table is a power of two");
 
@@ -90,7 +95,7 @@ typedef struct {
     double cost;              /* F of eq. (1), mm */
     uwmp_pose_t tool_in_b;
     double tip_velocity_mps[3]; /* arriving from the site that first reached it */
-    int32_t first;            /* node records [first, first + per_point); -1 not reserved yet */
+    int32_t table;            /* its samples' entries in sample_first/sample_count; -1 not yet */
     int32_t num_next;         /* ranked successor sites; -1: not ranked yet */
     int32_t next[UWMP_MAX_ALTERNATIVES];
     uint8_t segment[UWMP_MAX_ALTERNATIVES]; /* tip segment to next[a]: unknown, clear, blocked */
@@ -118,14 +123,14 @@ typedef struct {
     const uwmp_request_t *request;
     int32_t num_points;      /* start and goal included */
     int32_t samples;         /* theta3_samples */
-    int32_t per_point;       /* samples x UWMP_CHAIN_SOLUTIONS */
     bool fixed_start;        /* the start is the given start_joints */
     double start_rad[UWMP_MAX_JOINTS];
     int32_t top;             /* stack: frames [0 .. top]; -1: empty */
     double root_last_key;
     int32_t root_last_node;
     int32_t num_sites;
-    int32_t pool_used;
+    int32_t pool_used;        /* node records */
+    int32_t table_used;       /* sample entries */
     bool goal_known;
     int32_t num_goal;
     uwmp_pose_t goal_in_b;
@@ -135,7 +140,8 @@ typedef struct {
     uwmp_chain_frame_t frame[UWMP_MAX_PLANES];
     int32_t hash[UWMP_CHAIN_HASH];                /* site ids by (point, cube); -1 empty */
     uwmp_chain_site_t site[UWMP_CHAIN_MAX_SITES];
-    uint8_t solved[UWMP_CHAIN_MAX_NODES / UWMP_CHAIN_SOLUTIONS]; /* per (site, sample): solutions + 1, 0 = not yet */
+    int32_t sample_first[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* per (site, sample): first node, -1 not solved yet */
+    uint8_t sample_count[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* its solutions */
     uwmp_chain_node_t node[UWMP_CHAIN_MAX_NODES];
 } uwmp_chain_t;
 

@@ -219,6 +219,10 @@ double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap
                            double reject_below_mm, double exact_below_mm, double accurate_below_mm,
                            uwmp_clearance_t *out);
 
+/* An upper bound of the clearance from nine points of the segment (the
+ * field's point bounds; INFINITY when every point is beyond the range). */
+double uwmp_capsule_upper_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap);
+
 /* The oracle's exact stage alone, for reports: the exact clearance when it
  * is below limit_mm (else limit_mm, meaning "at least"), the scan narrowed
  * by an upper bound from nine points of the segment. */

@@ -71,7 +71,7 @@ static int32_t site_of(uwmp_chain_t *c, int32_t point, const int32_t cube[3], in
     memcpy(s->cube, cube, sizeof s->cube);
     s->rank = 0;
     s->cost = 0.0;
-    s->first = -1;
+    s->table = -1;
     s->num_next = -1;
     uwmp_pose_t w;
     uwmp_chain_point_pose(c->path, c->request, point, cube, &w);
@@ -86,16 +86,17 @@ static int32_t site_of(uwmp_chain_t *c, int32_t point, const int32_t cube[3], in
     return id;
 }
 
-/* Node records for the site, on first use; false when the pool is full. */
+/* The site's sample entries, on first use; false when the table is full. */
 static bool reserve(uwmp_chain_t *c, uwmp_chain_site_t *s)
 {
-    if (s->first >= 0)
+    if (s->table >= 0)
         return true;
-    if (c->pool_used + (int64_t)c->per_point > UWMP_CHAIN_MAX_NODES)
+    if (c->table_used + (int64_t)c->samples > UWMP_CHAIN_MAX_SAMPLE_REFS)
         return false;
-    s->first = c->pool_used;
-    memset(&c->solved[s->first / UWMP_CHAIN_SOLUTIONS], 0, (size_t)c->samples);
-    c->pool_used += c->per_point;
+    s->table = c->table_used;
+    for (int32_t k = 0; k < c->samples; k++)
+        c->sample_first[s->table + k] = -1;
+    c->table_used += c->samples;
     return true;
 }
 
@@ -142,32 +143,44 @@ static void init_node(uwmp_chain_t *c, int32_t site, uwmp_chain_node_t *n, const
 }
 
 /* The nodes of sample k of a site (solved on first use): how many, and
- * the first one's index in *first. */
+ * the first one's index in *first; -1 when the node pool is full. */
 static int32_t sample_nodes(uwmp_chain_t *c, int32_t site, int32_t k, int32_t *first)
 {
     const uwmp_chain_site_t *s = &c->site[site];
-    uint8_t *solved = &c->solved[s->first / UWMP_CHAIN_SOLUTIONS + k];
-    *first = s->first + k * UWMP_CHAIN_SOLUTIONS;
-    if (*solved)
-        return *solved - 1;
+    const int32_t e = s->table + k;
+    if (c->sample_first[e] >= 0) {
+        *first = c->sample_first[e];
+        return c->sample_count[e];
+    }
+    uwmp_ik_result_t ik;
     int32_t n = 0;
+    const double *q[UWMP_CHAIN_SOLUTIONS];
+    uint32_t branch[UWMP_CHAIN_SOLUTIONS];
     if (s->point == 0 && c->fixed_start) {
         if (k == 0) { /* the given start_joints: the one node of the start */
-            init_node(c, site, &c->node[*first], c->start_rad, uwmp_ik_branch_of(c->ctx->arm, c->start_rad));
+            q[0] = c->start_rad;
+            branch[0] = uwmp_ik_branch_of(c->ctx->arm, c->start_rad);
             n = 1;
         }
     } else {
-        uwmp_ik_result_t ik;
         c->stats.ik_calls++;
         n = uwmp_posture_solve_sample(c->ctx, &s->tool_in_b, k, &ik);
         if (n > UWMP_CHAIN_SOLUTIONS) {
             c->stats.truncated += n - UWMP_CHAIN_SOLUTIONS; /* counted, never silent */
             n = UWMP_CHAIN_SOLUTIONS;
         }
-        for (int32_t j = 0; j < n; j++)
-            init_node(c, site, &c->node[*first + j], ik.solution[j].joints_rad, ik.solution[j].branch);
+        for (int32_t j = 0; j < n; j++) {
+            q[j] = ik.solution[j].joints_rad;
+            branch[j] = ik.solution[j].branch;
+        }
     }
-    *solved = (uint8_t)(n + 1);
+    if (c->pool_used + n > UWMP_CHAIN_MAX_NODES)
+        return -1;
+    *first = c->sample_first[e] = c->pool_used;
+    c->sample_count[e] = (uint8_t)n;
+    c->pool_used += n;
+    for (int32_t j = 0; j < n; j++)
+        init_node(c, site, &c->node[*first + j], q[j], branch[j]);
     return n;
 }
 
@@ -267,7 +280,8 @@ static void sample_window(const uwmp_chain_t *c, double t, int32_t *k0, int32_t 
 
 /* The next node of a site after (*last_key, *last_node), for a chain that
  * ends in node from_id (-1: the site is the start, key = the node's own
- * cost). Scores lazily. Returns the node, -1 when none is left, NEXT_LATE. */
+ * cost). Scores lazily. Returns the node, -1 when none is left, NEXT_LATE
+ * or NEXT_FULL. */
 static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, double *last_key,
                             int32_t *last_node, double *key_out)
 {
@@ -276,8 +290,8 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
     const double threshold = s->evaluation_max > 0.0 ? s->evaluation_max : INFINITY;
     int32_t k0, k1;
     sample_window(c, from ? from->joints_rad[c->ctx->arm->redundant_joint] : NAN, &k0, &k1);
-    /* Each pass either returns or scores one node: at most per_point + 1. */
-    for (int32_t pass = 0; pass <= c->per_point; pass++) {
+    /* Each pass either returns or scores one node: at most every node + 1. */
+    for (int32_t pass = 0; pass <= c->samples * UWMP_CHAIN_SOLUTIONS; pass++) {
         if (out_of_time(c))
             return NEXT_LATE;
         int32_t best = -1;
@@ -285,6 +299,8 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
         for (int32_t k = k0; k <= k1; k++) {
             int32_t first;
             const int32_t n = sample_nodes(c, site, k, &first);
+            if (n < 0)
+                return NEXT_FULL;
             for (int32_t j = 0; j < n; j++) {
                 const int32_t id = first + j;
                 uwmp_chain_node_t *nd = &c->node[id];
@@ -416,7 +432,6 @@ void uwmp_chain_begin(uwmp_chain_t *c, uwmp_posture_ctx_t *ctx, uwmp_path_t *pat
     c->request = request;
     c->num_points = path->num_points;
     c->samples = request->settings.theta3_samples;
-    c->per_point = c->samples * UWMP_CHAIN_SOLUTIONS;
     c->fixed_start = request->has_start_joints;
     if (c->fixed_start)
         memcpy(c->start_rad, request->start_joints, sizeof c->start_rad);
@@ -425,6 +440,7 @@ void uwmp_chain_begin(uwmp_chain_t *c, uwmp_posture_ctx_t *ctx, uwmp_path_t *pat
     c->root_last_node = -1;
     c->num_sites = 0;
     c->pool_used = 0;
+    c->table_used = 0;
     c->goal_known = false;
     c->num_goal = 0;
     memset(&c->stats, 0, sizeof c->stats);
@@ -456,6 +472,8 @@ uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
             const int32_t r = next_in_site(c, 0, -1, &c->root_last_key, &c->root_last_node, &key);
             if (r == NEXT_LATE)
                 return UWMP_CHAIN_LATE;
+            if (r == NEXT_FULL)
+                return UWMP_CHAIN_FULL;
             if (r < 0)
                 return UWMP_CHAIN_EXHAUSTED;
             push(c, 0, r, -1);

@@ -516,11 +516,69 @@ double uwmp_capsule_distance_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t
     return out->clearance_mm;
 }
 
+/* The scan of uwmp_capsule_distance_within_mm: the best squared segment
+ * distance so far and its cube. */
+typedef struct {
+    const uwmp_workspace_t *ws;
+    const double *p0;
+    double d[3];
+    double half_diagonal;
+    double best2;
+    bool found;
+    uwmp_link_distance_t *out;
+} window_scan_t;
+
+static void window_cube(window_scan_t *sc, const int32_t q[3], int32_t dn)
+{
+    double centre[3], blo[3], bhi[3];
+    uwmp_ws_cube_centre_mm(sc->ws, q, centre);
+    /* The box is at least (centre distance - half diagonal) away. */
+    const double dc = sqrt(point_segment_distance2(centre, sc->p0, sc->d)) - sc->half_diagonal;
+    if (dc > 0.0 && dc * dc >= sc->best2)
+        return;
+    cube_box_mm(sc->ws, q, blo, bhi);
+    const double d2 = uwmp_segment_box_distance2(sc->p0, sc->d, blo, bhi);
+    sc->out->cubes_tested++;
+    if (d2 < sc->best2) {
+        sc->best2 = d2;
+        sc->found = true;
+        memcpy(sc->out->cube, q, sizeof sc->out->cube);
+        sc->out->domain = dn;
+    }
+}
+
+#define WINDOW_BLOCK 8 /* cells per block edge: a block farther than the best is skipped whole */
+
+/* Domain dn's cubes in the cell window [lo, hi], block by block. */
+static void window_blocks(window_scan_t *sc, int32_t dn, const int32_t lo[3], const int32_t hi[3])
+{
+    const uwmp_workspace_t *ws = sc->ws;
+    int32_t b[3], q[3];
+    for (b[2] = lo[2]; b[2] <= hi[2]; b[2] += WINDOW_BLOCK)
+        for (b[1] = lo[1]; b[1] <= hi[1]; b[1] += WINDOW_BLOCK)
+            for (b[0] = lo[0]; b[0] <= hi[0]; b[0] += WINDOW_BLOCK) {
+                int32_t e[3];
+                double blo[3], bhi[3];
+                for (int k = 0; k < 3; k++) {
+                    e[k] = b[k] + WINDOW_BLOCK - 1 < hi[k] ? b[k] + WINDOW_BLOCK - 1 : hi[k];
+                    blo[k] = b[k] * ws->cube_mm;
+                    bhi[k] = (e[k] + 1) * ws->cube_mm;
+                }
+                if (uwmp_segment_box_distance2(sc->p0, sc->d, blo, bhi) >= sc->best2)
+                    continue;
+                for (q[2] = b[2]; q[2] <= e[2]; q[2]++)
+                    for (q[1] = b[1]; q[1] <= e[1]; q[1]++)
+                        for (q[0] = b[0]; q[0] <= e[0]; q[0]++)
+                            if (uwmp_ws_domain_of(ws, q) == dn)
+                                window_cube(sc, q, dn);
+            }
+}
+
 /* The exact distance when it is below limit_mm, looking only at the cubes
- * within limit_mm of the capsule (window cells or outer cubes, whichever
- * list is shorter, as for contact); otherwise clearance_mm >= limit_mm is
- * all that is known and limit_mm is returned. Cost grows with the window,
- * not with the size of the domains. */
+ * within limit_mm of the capsule (the window's cells block by block, or the
+ * domain's outer cubes when that list is shorter); otherwise
+ * clearance_mm >= limit_mm is all that is known and limit_mm is returned.
+ * Cost grows with the window, not with the size of the domains. */
 double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
                                        double limit_mm, uwmp_link_distance_t *out)
 {
@@ -538,55 +596,31 @@ double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_ca
     }
     uwmp_capsule_t grown = *cap;
     grown.radius_mm += limit_mm;
-    double d[3];
-    sub3(cap->p1_mm, cap->p0_mm, d);
     const double reach = limit_mm + cap->radius_mm;
-    const double half_diagonal = 0.5 * sqrt(3.0) * ws->cube_mm;
-    double best2 = reach * reach;
-    bool found = false;
+    window_scan_t sc = {.ws = ws, .p0 = cap->p0_mm, .half_diagonal = 0.5 * sqrt(3.0) * ws->cube_mm,
+                        .best2 = reach * reach, .found = false, .out = out};
+    sub3(cap->p1_mm, cap->p0_mm, sc.d);
     for (int32_t dn = 0; dn < ws->num_domains; dn++) {
         const uwmp_domain_t *dom = &ws->domains[dn];
         int32_t lo[3], hi[3];
         if (!capsule_cube_range(ws, &grown, dom->lo, dom->hi, lo, hi))
             continue;
         const int64_t volume = (int64_t)(hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (int64_t)(hi[2] - lo[2] + 1);
-        const bool by_window = volume <= dom->num_surface;
-        const int64_t count = by_window ? volume : dom->num_surface;
-        for (int64_t k = 0; k < count; k++) {
-            if (by_window) {
-                const int32_t nx = hi[0] - lo[0] + 1, ny = hi[1] - lo[1] + 1;
-                q[0] = lo[0] + (int32_t)(k % nx);
-                q[1] = lo[1] + (int32_t)((k / nx) % ny);
-                q[2] = lo[2] + (int32_t)(k / ((int64_t)nx * ny));
-                if (uwmp_ws_domain_of(ws, q) != dn)
-                    continue;
-            } else {
-                uwmp_ws_field_cube(ws, ws->surface[dom->first_surface + k], q);
-                if (!in_range(q, lo, hi))
-                    continue;
-            }
-            /* The box is at least (centre distance - half diagonal) away. */
-            double centre[3], blo[3], bhi[3];
-            uwmp_ws_cube_centre_mm(ws, q, centre);
-            const double dc = sqrt(point_segment_distance2(centre, cap->p0_mm, d)) - half_diagonal;
-            if (dc > 0.0 && dc * dc >= best2)
-                continue;
-            cube_box_mm(ws, q, blo, bhi);
-            const double d2 = uwmp_segment_box_distance2(cap->p0_mm, d, blo, bhi);
-            out->cubes_tested++;
-            if (d2 < best2) {
-                best2 = d2;
-                found = true;
-                memcpy(out->cube, q, sizeof out->cube);
-                out->domain = dn;
-            }
+        if (volume <= 8 * (int64_t)dom->num_surface) {
+            window_blocks(&sc, dn, lo, hi);
+            continue;
+        }
+        for (int32_t k = 0; k < dom->num_surface; k++) {
+            uwmp_ws_field_cube(ws, ws->surface[dom->first_surface + k], q);
+            if (in_range(q, lo, hi))
+                window_cube(&sc, q, dn);
         }
     }
-    if (!found)
+    if (!sc.found)
         return out->clearance_mm;
-    out->segment_mm = sqrt(best2);
+    out->segment_mm = sqrt(sc.best2);
     out->clearance_mm = out->segment_mm - cap->radius_mm;
-    out->pattern = out->clearance_mm <= 0.0 ? UWMP_FIG9_CONTACT : pattern_of(ws, cap, out->cube, best2);
+    out->pattern = out->clearance_mm <= 0.0 ? UWMP_FIG9_CONTACT : pattern_of(ws, cap, out->cube, sc.best2);
     return out->clearance_mm;
 }
 
@@ -634,12 +668,8 @@ double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap
     return c;
 }
 
-double uwmp_link_clearance_exact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double limit_mm,
-                                 uwmp_clearance_t *out)
+double uwmp_capsule_upper_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap)
 {
-    memset(out, 0, sizeof *out);
-    out->domain = -1;
-    /* An upper bound from a few points of the segment narrows the scan. */
     const double inv_c = 1.0 / ws->cube_mm;
     double upper = INFINITY;
     for (int k = 0; k <= 8; k++) {
@@ -649,7 +679,16 @@ double uwmp_link_clearance_exact(const uwmp_workspace_t *ws, const uwmp_capsule_
         point_bounds(ws, inv_c, p, &lo, &hi);
         upper = fmin(upper, hi - cap->radius_mm);
     }
-    const double window_mm = fmin(limit_mm, upper + 1e-6);
+    return upper;
+}
+
+double uwmp_link_clearance_exact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double limit_mm,
+                                 uwmp_clearance_t *out)
+{
+    memset(out, 0, sizeof *out);
+    out->domain = -1;
+    /* An upper bound from a few points of the segment narrows the scan. */
+    const double window_mm = fmin(limit_mm, uwmp_capsule_upper_mm(ws, cap) + 1e-6);
     uwmp_link_distance_t d;
     const double c = uwmp_capsule_distance_within_mm(ws, cap, window_mm, &d);
     out->cubes_tested = d.cubes_tested;

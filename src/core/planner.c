@@ -297,11 +297,17 @@ static uwmp_status_t honest_status(uwmp_planner_t *pl, uwmp_status_t st)
                   (double)pl->request.deadline_us / 1000.0, why);
 }
 
-static void write_trajectory(uwmp_planner_t *pl)
+/* The waypoints, with exact clearances; false when the budget ran out
+ * first (the plan then answers DEADLINE: it is not complete in time). */
+static bool write_trajectory(uwmp_planner_t *pl)
 {
     uwmp_trajectory_t *t = &pl->traj;
     t->num_waypoints = pl->path.depth;
     for (int32_t i = 0; i < pl->path.depth; i++) {
+        if (uwmp_budget_spent(&pl->budget)) {
+            t->num_waypoints = 0;
+            return false;
+        }
         uwmp_waypoint_t *w = &t->waypoint[i];
         const uwmp_posture_t *q = &pl->postures[i];
         uwmp_pose_t pose;
@@ -317,6 +323,7 @@ static void write_trajectory(uwmp_planner_t *pl)
         w->drag_n = q->drag_n;
         w->evaluation = q->evaluation;
     }
+    return true;
 }
 
 static void reset_trajectory(uwmp_trajectory_t *t)
@@ -388,6 +395,7 @@ static void take_chain(uwmp_planner_t *pl)
     for (int32_t i = 0; i < n; i++) {
         uwmp_posture_stats_t stats = {0};
         double v[3];
+        (void)uwmp_budget_spent(&pl->budget); /* read the clock as the work goes (write_trajectory stops) */
         const double dt = tip_motion(pl, i, v);
         const uwmp_chain_node_t *d = &pl->chain.node[nodes[i]];
         uwmp_posture_describe(&pl->posture, d->joints_rad, i > 0 ? &pl->postures[i - 1] : NULL, v, dt,
@@ -430,9 +438,10 @@ static uwmp_status_t plan_chain(uwmp_planner_t *pl, const uwmp_clock_t *clock)
                           (long long)c->entered);
         if (r == UWMP_CHAIN_FULL)
             return finish(pl, UWMP_STATUS_NO_POSTURE,
-                          "the search ran out of room (UWMP_CHAIN_MAX_NODES %ld, UWMP_CHAIN_MAX_SITES %d) "
-                          "after %lld postures: not proven; fewer theta3_samples need less",
-                          (long)UWMP_CHAIN_MAX_NODES, UWMP_CHAIN_MAX_SITES, (long long)c->entered);
+                          "the search ran out of room (UWMP_CHAIN_MAX_NODES %ld, UWMP_CHAIN_MAX_SITES %d, "
+                          "UWMP_CHAIN_MAX_SAMPLE_REFS %ld) after %lld postures: not proven; fewer "
+                          "theta3_samples need less", (long)UWMP_CHAIN_MAX_NODES, UWMP_CHAIN_MAX_SITES,
+                          (long)UWMP_CHAIN_MAX_SAMPLE_REFS, (long long)c->entered);
         if (c->entered == 0)
             return finish(pl, UWMP_STATUS_START_BLOCKED,
                           "no posture at the start keeps link_clearance_min_mm (%.1f mm) from every obstacle",
@@ -497,8 +506,12 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
     t->generations_total = pl->path.generations_total;
     t->planes_cut = pl->path.planes_cut;
     if (st == UWMP_STATUS_OK) {
-        write_trajectory(pl);
-        t->message[0] = '\0';
+        if (write_trajectory(pl))
+            t->message[0] = '\0';
+        else
+            st = t->status = finish(pl, UWMP_STATUS_DEADLINE,
+                                    "deadline of %.3f ms reached while the waypoints were written",
+                                    (double)pl->request.deadline_us / 1000.0);
     }
     t->plan_us = (uwmp_clock_now(clock) - t0) / 1000;
     return st;

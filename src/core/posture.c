@@ -253,12 +253,27 @@ double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const doub
 {
     uwmp_fk_t fk;
     uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
-    double best = INFINITY;
+    uwmp_capsule_t cap[UWMP_ARM_LINKS];
+    double upper[UWMP_ARM_LINKS];
+    int order[UWMP_ARM_LINKS];
     for (int m = 0; m < UWMP_ARM_LINKS; m++) {
-        uwmp_capsule_t cap;
-        uwmp_link_capsule(ctx->arm, &fk, m, &cap);
+        uwmp_link_capsule(ctx->arm, &fk, m, &cap[m]);
+        upper[m] = uwmp_capsule_upper_mm(ctx->ws, &cap[m]);
+        order[m] = m;
+        for (int k = m; k > 0 && upper[order[k - 1]] > upper[order[k]]; k--) { /* nearest link first */
+            const int t = order[k];
+            order[k] = order[k - 1];
+            order[k - 1] = t;
+        }
+    }
+    /* Each later link only needs looking at within the best so far. */
+    double best = ctx->ws->options.range_mm;
+    for (int k = 0; k < UWMP_ARM_LINKS; k++) {
+        const int m = order[k];
         uwmp_clearance_t c;
-        best = fmin(best, uwmp_link_clearance_exact(ctx->ws, &cap, ctx->ws->options.range_mm, &c));
+        const double d = uwmp_link_clearance_exact(ctx->ws, &cap[m], best, &c);
+        if (c.exact)
+            best = fmin(best, d);
     }
     return best;
 }
