@@ -111,8 +111,10 @@ typedef struct {
 
 typedef struct {
     int64_t entered, scored, invalid, pruned, motion_blocked, ik_calls, truncated;
-    int64_t fallbacks;      /* postures taken at a next-best cube (the paper's fallback), <= max_fallbacks */
+    int64_t fallbacks;      /* next-best cubes taken (the paper's fallback) from the last root, <= max_fallbacks */
+    int64_t fallbacks_total; /* the same over every root and round */
     int64_t capped;         /* next-best cubes not tried: max_fallbacks reached */
+    int64_t rounds;         /* rounds of growing fallback budgets */
     int64_t collision_checks; /* link checks, motions included */
     int64_t dead_ends;      /* cubes with no usable cube after them */
 } uwmp_chain_stats_t;
@@ -128,6 +130,9 @@ typedef struct {
     int32_t top;             /* stack: frames [0 .. top]; -1: empty */
     double root_last_key;
     int32_t root_last_node;
+    int64_t fallback_budget; /* this round's next-best cubes per root */
+    int64_t root_fallbacks;  /* taken from the current root */
+    bool round_capped;       /* this round left some untried */
     int32_t num_sites;
     int32_t pool_used;        /* node records */
     int32_t table_used;       /* sample entries */

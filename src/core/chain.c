@@ -363,13 +363,17 @@ static int32_t next_successor(uwmp_chain_t *c, uwmp_chain_frame_t *f)
         if (!reserve(c, &c->site[site]))
             return NEXT_FULL;
         double key;
-        if (f->alt > 0 && c->stats.fallbacks >= c->request->settings.max_fallbacks) {
-            c->stats.capped++; /* the fallback budget is spent: the search says so */
+        if (f->alt > 0 && c->root_fallbacks >= c->fallback_budget) {
+            c->round_capped = true; /* this round's budget is spent: a later round goes on */
+            if (c->fallback_budget >= c->request->settings.max_fallbacks)
+                c->stats.capped++;
             return -1;
         }
         const int32_t r = next_in_site(c, site, f->node, &f->last_key, &f->last_node, &key);
-        if (r >= 0 && f->alt > 0)
-            c->stats.fallbacks++; /* a next-best cube taken for want of a posture (Fig. 10) */
+        if (r >= 0 && f->alt > 0) {
+            c->root_fallbacks++; /* a next-best cube taken for want of a posture (Fig. 10) */
+            c->stats.fallbacks_total++;
+        }
         if (r != -1)
             return r;
         f->last_key = -INFINITY;
@@ -452,7 +456,9 @@ void uwmp_chain_begin(uwmp_chain_t *c, uwmp_posture_ctx_t *ctx, uwmp_path_t *pat
     site_of(c, 0, path->start_cube, -1); /* site 0: the start */
 }
 
-uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
+/* One round: depth-first from every root in turn, at most fallback_budget
+ * next-best cubes per root. */
+static uwmp_chain_result_t search_round(uwmp_chain_t *c)
 {
     const int32_t goal = c->num_points - 1;
     for (long it = 0; it < CHAIN_MAX_ITERATIONS; it++) {
@@ -476,6 +482,7 @@ uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
                 return UWMP_CHAIN_FULL;
             if (r < 0)
                 return UWMP_CHAIN_EXHAUSTED;
+            c->root_fallbacks = 0;
             push(c, 0, r, -1);
             continue;
         }
@@ -494,6 +501,36 @@ uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
         push(c, c->top + 1, s, f->node);
     }
     return UWMP_CHAIN_FULL;
+}
+
+/* Rounds of growing fallback budgets, 8, 32, 128, ... up to max_fallbacks:
+ * a start posture of the wrong family (its arm meets an obstacle far down
+ * the path) is left after a few next-best cubes, not after every
+ * combination of them, so every family gets its turn early. A round that
+ * never hit its budget has searched everything (the nodes it closed are
+ * dead): the search is then complete and says EXHAUSTED. Scores, rankings
+ * and IK solutions are kept from round to round; only the closed marks go. */
+uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
+{
+    const int32_t max = c->request->settings.max_fallbacks;
+    int64_t budget = max < 8 ? max : 8;
+    for (int round = 0; round < 32; round++) {
+        c->fallback_budget = budget;
+        c->round_capped = false;
+        c->top = -1;
+        c->root_last_key = -INFINITY;
+        c->root_last_node = -1;
+        for (int32_t n = 0; n < c->pool_used; n++)
+            c->node[n].closed = 0;
+        const uwmp_chain_result_t r = search_round(c);
+        c->stats.rounds++;
+        if (r != UWMP_CHAIN_EXHAUSTED || !c->round_capped || budget >= max) {
+            c->stats.fallbacks = c->root_fallbacks;
+            return r;
+        }
+        budget = budget * 4 < max ? budget * 4 : max;
+    }
+    return UWMP_CHAIN_EXHAUSTED;
 }
 
 int32_t uwmp_chain_best(const uwmp_chain_t *c, int32_t nodes[])
