@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "support/uwmp_test.h"
+#include "support/check_plan.h"
 #include "uwmp/planner.h"
 #include "uwmp/problem_io.h"
 
@@ -172,6 +173,108 @@ static void test_strategies(void **state)
     assert_non_null(strstr(planner.traj.message, "posture_beam"));
 }
 
+/* Obstacles far from everything the arm sweeps change nothing: Table I,
+ * and Table I with its boxes moved, planned alone and again with 8, 9 and
+ * 200 small boxes more than 300 mm from every point the arm passes (a
+ * corner of the workspace, over a metre away), give the same waypoints
+ * byte for byte, and no GA cut short by the deadline. Fails if any part of
+ * the search depends on the number of domains or on far obstacles (as the
+ * clearance bound's box shortcut did: more than 8 domains switched it off). */
+static void test_far_obstacles_change_nothing(void **state)
+{
+    (void)state;
+    static const int extra[] = {0, 8, 9, 200};
+    static uwmp_waypoint_t first[UWMP_MAX_PLANES];
+    for (int variant = 0; variant < 2; variant++) {
+        int32_t first_n = -1;
+        for (size_t e = 0; e < sizeof extra / sizeof extra[0]; e++) {
+            load("tools/scenes/table1.problem");
+            uwmp_scene_t *sc = &problem.scene;
+            if (variant == 1) /* the boxes 40 mm lower: another scene of the same kind */
+                for (int32_t b = 0; b < sc->num_boxes; b++) {
+                    sc->boxes[b].min_mm[2] -= 40.0;
+                    sc->boxes[b].max_mm[2] -= 40.0;
+                }
+            for (int k = 0; k < extra[e]; k++) {
+                uwmp_box_t *b = &sc->boxes[sc->num_boxes++];
+                const double x = -990.0 + 30.0 * (k % 10), y = 700.0 + 30.0 * ((k / 10) % 10),
+                             z = 900.0 + 30.0 * (k / 100);
+                b->min_mm[0] = x; b->min_mm[1] = y; b->min_mm[2] = z;
+                b->max_mm[0] = x + 10.0; b->max_mm[1] = y + 10.0; b->max_mm[2] = z + 10.0;
+            }
+            uwmp_fault_t f;
+            assert_int_equal(uwmp_planner_set_scene(&planner, sc, &f), UWMP_OK);
+            assert_int_equal(planner.ws.num_domains, 2 + extra[e]);
+            const uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
+            if (st != UWMP_STATUS_OK)
+                fail_msg("variant %d, %d far boxes: %s: %s", variant, extra[e], uwmp_status_name(st),
+                         planner.traj.message);
+            assert_int_equal(planner.traj.planes_cut, 0);
+            /* every arm point stays more than 300 mm from the far corner */
+            for (int32_t i = 0; i < planner.traj.num_waypoints; i++)
+                for (int p = 0; p < UWMP_ARM_POINTS; p++)
+                    assert_true(planner.traj.waypoint[i].link_points_mm[p][0] > -990.0 + 300.0 + 300.0 ||
+                                planner.traj.waypoint[i].link_points_mm[p][1] < 700.0 - 300.0 - 100.0);
+            if (first_n < 0) {
+                first_n = planner.traj.num_waypoints;
+                memcpy(first, planner.traj.waypoint, sizeof first[0] * (size_t)first_n);
+            } else {
+                assert_int_equal(planner.traj.num_waypoints, first_n);
+                if (memcmp(first, planner.traj.waypoint, sizeof first[0] * (size_t)first_n) != 0)
+                    fail_msg("variant %d: %d far boxes changed the waypoints", variant, extra[e]);
+            }
+        }
+    }
+}
+
+/* The same for generated scenes of every family (tests/support): far
+ * boxes leave the waypoints byte for byte as they were. */
+static void test_far_obstacles_families(void **state)
+{
+    (void)state;
+    static uwmp_scene_t scene;
+    static uwmp_request_t req;
+    static uwmp_waypoint_t first[UWMP_MAX_PLANES];
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_planner_init(&planner, NULL, &f), UWMP_OK);
+    int planned = 0;
+    for (int fam = 0; fam < 3; fam++)
+        for (int32_t index = 0; index < 4; index++) {
+            chk_gen_info_t info;
+            if (!chk_generate(&planner, NULL, 4242, index, (chk_family_t)fam, 10.0, false, 50000, &scene, &req,
+                              NULL, &info))
+                continue;
+            const int32_t boxes = scene.num_boxes;
+            int32_t n = -1;
+            for (int extra = 0; extra <= 9; extra += 9) {
+                scene.num_boxes = boxes;
+                for (int k = 0; k < extra; k++) { /* a corner of the workspace, far from the arm */
+                    uwmp_box_t *b = &scene.boxes[scene.num_boxes++];
+                    const double lo[3] = {scene.bounds_min_mm[0] + 10.0 + 30.0 * k, scene.bounds_max_mm[1] - 40.0,
+                                          scene.bounds_max_mm[2] - 40.0};
+                    for (int a = 0; a < 3; a++) {
+                        b->min_mm[a] = lo[a];
+                        b->max_mm[a] = lo[a] + 10.0;
+                    }
+                }
+                assert_int_equal(uwmp_planner_set_scene(&planner, &scene, &f), UWMP_OK);
+                if (uwmp_planner_plan(&planner, &req, NULL) != UWMP_STATUS_OK)
+                    break;
+                if (n < 0) {
+                    n = planner.traj.num_waypoints;
+                    memcpy(first, planner.traj.waypoint, sizeof first[0] * (size_t)n);
+                    continue;
+                }
+                planned++;
+                assert_int_equal(planner.traj.num_waypoints, n);
+                if (memcmp(first, planner.traj.waypoint, sizeof first[0] * (size_t)n) != 0)
+                    fail_msg("%s scene %d: far boxes changed the waypoints", chk_family_name[fam], index);
+            }
+        }
+    print_message("far obstacles: %d generated scenes compared\n", planned);
+    assert_true(planned >= 8);
+}
+
 static void test_deterministic(void **state)
 {
     (void)state;
@@ -249,6 +352,8 @@ int main(void)
         cmocka_unit_test(test_table1_end_to_end),
         cmocka_unit_test(test_strategies),
         cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_far_obstacles_change_nothing),
+        cmocka_unit_test(test_far_obstacles_families),
         cmocka_unit_test(test_fallback_to_next_best_cube),
         cmocka_unit_test(test_failure_statuses),
         cmocka_unit_test(test_start_joints_are_kept),
