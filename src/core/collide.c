@@ -6,35 +6,23 @@
 #include <ccd/quat.h>
 #include <ccd/vec3.h>
 
+#include "uwmp/vec3.h"
 #include "uwmp/collide.h"
 #include "uwmp/path.h"
 
 #define NO_DISTANCE 1e300 /* "no obstacle", as in workspace.h */
 
-/* ---- small vector helpers (mm) ---- */
-
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void sub3(const double a[3], const double b[3], double out[3])
-{
-    for (int k = 0; k < 3; k++)
-        out[k] = a[k] - b[k];
-}
-
 /* Squared distance from q to the segment p0 + t d, t in [0, 1]. */
 static double point_segment_distance2(const double q[3], const double p0[3], const double d[3])
 {
     double w[3], e[3];
-    sub3(q, p0, w);
-    const double dd = dot3(d, d);
-    double t = dd > 0.0 ? dot3(w, d) / dd : 0.0;
+    uwmp_sub3(q, p0, w);
+    const double dd = uwmp_dot3(d, d);
+    double t = dd > 0.0 ? uwmp_dot3(w, d) / dd : 0.0;
     t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
     for (int k = 0; k < 3; k++)
         e[k] = w[k] - t * d[k];
-    return dot3(e, e);
+    return uwmp_dot3(e, e);
 }
 
 /* Squared distance from p to the box [lo, hi]. */
@@ -166,8 +154,8 @@ double uwmp_capsule_clearance_bound(const uwmp_workspace_t *ws, const uwmp_capsu
 {
     trace_t tr = {.ws = ws, .inv_c = 1.0 / ws->cube_mm};
     memcpy(tr.p0, cap->p0_mm, sizeof tr.p0);
-    sub3(cap->p1_mm, cap->p0_mm, tr.d);
-    tr.length = sqrt(dot3(tr.d, tr.d));
+    uwmp_sub3(cap->p1_mm, cap->p0_mm, tr.d);
+    tr.length = sqrt(uwmp_dot3(tr.d, tr.d));
     const double r = cap->radius_mm;
     const double eps = ws->cube_mm;          /* step floor: c/2 of the error bound */
     const double ceiling = exact_below_mm + r; /* segment distances from here on */
@@ -413,7 +401,7 @@ bool uwmp_capsule_contact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
     contact_scan_t sc = {.ws = ws, .cap = cap, .reach2 = reach * reach * (1.0 + 1e-12),
                          .inflated = *cap, .out = out};
     sc.inflated.radius_mm += tau;
-    sub3(cap->p1_mm, cap->p0_mm, sc.d);
+    uwmp_sub3(cap->p1_mm, cap->p0_mm, sc.d);
     for (int32_t d = 0; d < ws->num_domains; d++) {
         int32_t lo[3], hi[3];
         if (capsule_cube_range(ws, &sc.inflated, ws->domains[d].lo, ws->domains[d].hi, lo, hi) &&
@@ -495,7 +483,7 @@ double uwmp_capsule_distance_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t
         return out->clearance_mm = -cap->radius_mm;
     }
     distance_scan_t sc = {.ws = ws, .p0 = cap->p0_mm, .best2 = INFINITY, .out = out};
-    sub3(cap->p1_mm, cap->p0_mm, sc.d);
+    uwmp_sub3(cap->p1_mm, cap->p0_mm, sc.d);
     int32_t first = 0;
     double first2 = INFINITY;
     for (int32_t d = 0; d < ws->num_domains; d++) { /* nearest domain box first */
@@ -599,7 +587,7 @@ double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_ca
     const double reach = limit_mm + cap->radius_mm;
     window_scan_t sc = {.ws = ws, .p0 = cap->p0_mm, .half_diagonal = 0.5 * sqrt(3.0) * ws->cube_mm,
                         .best2 = reach * reach, .found = false, .out = out};
-    sub3(cap->p1_mm, cap->p0_mm, sc.d);
+    uwmp_sub3(cap->p1_mm, cap->p0_mm, sc.d);
     for (int32_t dn = 0; dn < ws->num_domains; dn++) {
         const uwmp_domain_t *dom = &ws->domains[dn];
         int32_t lo[3], hi[3];

@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "fault.h"
+#include "uwmp/vec3.h"
 #include "uwmp/drag.h"
 
 #define MM_TO_M 1e-3
@@ -15,18 +16,6 @@ static const double gl_w[UWMP_DRAG_GAUSS_ORDER / 2] = {
     0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706, 0.1012285362903762592};
 
 _Static_assert(UWMP_DRAG_GAUSS_ORDER == 8, "the node table is for 8 points");
-
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross3(const double a[3], const double b[3], double out[3])
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 uwmp_err_t uwmp_drag_input_validate(const uwmp_drag_input_t *in, uwmp_fault_t *fault)
 {
@@ -50,7 +39,7 @@ void uwmp_drag_tip_motion(const double a_mm[3], const double b_mm[3], double spe
     double d[3];
     for (int k = 0; k < 3; k++)
         d[k] = b_mm[k] - a_mm[k];
-    const double len_mm = sqrt(dot3(d, d));
+    const double len_mm = sqrt(uwmp_dot3(d, d));
     for (int k = 0; k < 3; k++)
         velocity_mps[k] = len_mm > 0.0 ? speed_mps * d[k] / len_mm : 0.0;
     *dt_s = len_mm > 0.0 && speed_mps > 0.0 ? len_mm * MM_TO_M / speed_mps : 0.0;
@@ -63,11 +52,11 @@ double uwmp_drag_sin_angle(const double p0_mm[3], const double p1_mm[3], const d
     double e[3], c[3];
     for (int k = 0; k < 3; k++)
         e[k] = p1_mm[k] - p0_mm[k];
-    const double ee = dot3(e, e), uu = dot3(flow_mps, flow_mps);
+    const double ee = uwmp_dot3(e, e), uu = uwmp_dot3(flow_mps, flow_mps);
     if (!(ee > 0.0) || !(uu > 0.0))
         return 0.0; /* no link direction or no relative flow: A_m = 0 */
-    cross3(e, flow_mps, c);
-    const double s = sqrt(dot3(c, c) / (ee * uu));
+    uwmp_cross3(e, flow_mps, c);
+    const double s = sqrt(uwmp_dot3(c, c) / (ee * uu));
     return s < 1.0 ? s : 1.0;
 }
 
@@ -89,7 +78,7 @@ static void gauss_span(const double A[3], const double B[3], double lo, double h
             double v[3];
             for (int k = 0; k < 3; k++)
                 v[k] = A[k] + B[k] * s;
-            const double wn = gl_w[i] * h * sqrt(dot3(v, v));
+            const double wn = gl_w[i] * h * sqrt(uwmp_dot3(v, v));
             for (int k = 0; k < 3; k++)
                 acc[k] += wn * v[k];
         }
@@ -110,8 +99,8 @@ static void graded_side(const double A[3], const double B[3], double from, doubl
 /* Int_0^1 |v| v ds for v(s) = A + B s, split at the minimiser s* of |v|. */
 static void integrate_cross_flow(const double A[3], const double B[3], double acc[3])
 {
-    const double bb = dot3(B, B);
-    double s_min = bb > 0.0 ? -dot3(A, B) / bb : 0.0;
+    const double bb = uwmp_dot3(B, B);
+    double s_min = bb > 0.0 ? -uwmp_dot3(A, B) / bb : 0.0;
     s_min = s_min < 0.0 ? 0.0 : (s_min > 1.0 ? 1.0 : s_min);
     acc[0] = acc[1] = acc[2] = 0.0;
     if (s_min > 0.0)
@@ -123,7 +112,7 @@ static void integrate_cross_flow(const double A[3], const double B[3], double ac
 /* The part of v normal to the unit axis e. */
 static void normal_part(const double v[3], const double e[3], double out[3])
 {
-    const double along = dot3(v, e);
+    const double along = uwmp_dot3(v, e);
     for (int k = 0; k < 3; k++)
         out[k] = v[k] - along * e[k];
 }
@@ -143,7 +132,7 @@ double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3],
         dw[k] = w1[k] - w0[k];
         force_n[k] = 0.0;
     }
-    const double len = sqrt(dot3(e, e));
+    const double len = sqrt(uwmp_dot3(e, e));
     if (!(len > 0.0) || !(dt_s > 0.0))
         return 0.0;
     for (int k = 0; k < 3; k++)
@@ -155,7 +144,7 @@ double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3],
     const double k_n = 0.5 * density * cd * diameter_mm * MM_TO_M * length_mm * MM_TO_M;
     for (int k = 0; k < 3; k++)
         force_n[k] = k_n * integral[k];
-    return sqrt(dot3(force_n, force_n));
+    return sqrt(uwmp_dot3(force_n, force_n));
 }
 
 /* ---- per posture ---- */
