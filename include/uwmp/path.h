@@ -66,6 +66,7 @@ typedef struct {
     int32_t planes_rescued;   /* planes whose cube came from the rescue scan */
     int64_t generations_total;
     int64_t evaluations_total;
+    int64_t rank_ns;          /* time in uwmp_path_rank_after (the chain search's path share) */
     uwmp_status_t status;
     char message[160];
 } uwmp_path_t;

@@ -158,6 +158,7 @@ uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws,
     p->depth = 0;
     p->backtracks = p->fallbacks = p->blocked_segments = p->planes_cut = p->planes_rescued = 0;
     p->generations_total = p->evaluations_total = 0;
+    p->rank_ns = 0;
     p->message[0] = '\0';
     p->status = UWMP_STATUS_OK;
     p->num_points = 0;
@@ -400,6 +401,7 @@ int32_t uwmp_path_rank_after(uwmp_path_t *p, int32_t i, const int32_t prev[3], i
         return 1;
     }
     const uwmp_settings_t *s = &p->request->settings;
+    const int64_t t0 = uwmp_clock_now(p->clock);
     uwmp_plane_t pl;
     const int32_t plane = p->first_plane + i * p->step;
     uwmp_plane_init(&pl, p->ws, p->axis, plane, prev, p->request->goal_mm, s->alpha, p->clearance_mm);
@@ -427,6 +429,7 @@ int32_t uwmp_path_rank_after(uwmp_path_t *p, int32_t i, const int32_t prev[3], i
         memcpy(cubes[n], cube, sizeof cube);
         costs[n++] = res->ranked[a].cost;
     }
+    p->rank_ns += uwmp_clock_now(p->clock) - t0;
     return n;
 }
 

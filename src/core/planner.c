@@ -422,11 +422,14 @@ static void count_chain(uwmp_planner_t *pl)
  * obstacle-aware one. */
 static uwmp_status_t plan_chain(uwmp_planner_t *pl, const uwmp_clock_t *clock)
 {
-    (void)clock;
     const uwmp_settings_t *s = &pl->request.settings;
     for (int pass = 0; pass < 2; pass++) {
         uwmp_chain_begin(&pl->chain, &pl->posture, &pl->path, &pl->request);
+        const int64_t t0 = uwmp_clock_now(clock), ranked0 = pl->path.rank_ns;
         const uwmp_chain_result_t r = uwmp_chain_search(&pl->chain);
+        const int64_t ranked_ns = pl->path.rank_ns - ranked0;
+        pl->traj.path_us += ranked_ns / 1000;
+        pl->traj.posture_us += (uwmp_clock_now(clock) - t0 - ranked_ns) / 1000;
         count_chain(pl);
         const uwmp_chain_stats_t *c = &pl->chain.stats;
         if (r == UWMP_CHAIN_REACHED) {
