@@ -308,31 +308,75 @@ static void test_garbage_is_counted(void **state)
     assert_int_equal(status.bad_messages, bad + 3);
 }
 
-/* Request to reply over loopback, one at a time: the median, and its
- * transport share (reply time less plan_us). */
+/* Request to reply over loopback, one at a time. */
 static int cmp_i64(const void *a, const void *b)
 {
     const int64_t x = *(const int64_t *)a, y = *(const int64_t *)b;
     return (x > y) - (x < y);
 }
 
+/* Bounds of the latency test: generous on purpose, so that only a broken
+ * daemon fails them, never a loaded machine. A latency figure belongs to a
+ * benchmark (it is printed here, not asserted). */
+#define PLAN_SLACK_US 50000      /* plan_us may pass deadline_us by this much: the deadline is read between steps */
+#define REPLY_MARGIN_US 1000000  /* the reply arrives within deadline_us + this of the publish */
+
+/* LATENCY_RUNS Table I requests, each published after the previous reply.
+ * Asserts only what is deterministic: exactly one reply per request (none
+ * missing, none twice, none late: the count after a final drain), carrying
+ * the request's request_id, status OK, at least two waypoints (start and
+ * goal), 0 < plan_us <= deadline_us + PLAN_SLACK_US, and the reply handled
+ * here within deadline_us + REPLY_MARGIN_US of the publish (monotonic
+ * clock). Fails if a request gets no reply, a second one or another
+ * request's, any status but OK, fewer than two waypoints, a plan_us of 0 or
+ * past its bound, or a reply later than deadline + 1 s. Prints the measured
+ * request-to-reply time (LCM's receive time less the publish time) and its
+ * share beyond plan_us, with the bound, on the line starting "e2e:". */
 static void test_latency(void **state)
 {
     (void)state;
     static int64_t rtt[LATENCY_RUNS], over[LATENCY_RUNS];
+    const int64_t deadline_us = problem.request.deadline_us;
+    const int64_t bound_us = deadline_us + REPLY_MARGIN_US;
+    int64_t worst_us = 0;
     for (int i = 0; i < LATENCY_RUNS; i++) {
+        const int64_t id = 1000 + i, before = replies;
+        struct timespec m0, m1;
+        clock_gettime(CLOCK_MONOTONIC, &m0);
         const int64_t t0 = uwmp_bridge_wall_us();
-        ask(&problem.request, 1000 + i, 2);
-        assert_int_equal(last.status, UWMP_LCM_TRAJECTORY_T_OK);
+        ask(&problem.request, id, 2); /* waits for a reply and checks its request_id */
+        clock_gettime(CLOCK_MONOTONIC, &m1);
+        const int64_t elapsed_us = (int64_t)(m1.tv_sec - m0.tv_sec) * 1000000 + (m1.tv_nsec - m0.tv_nsec) / 1000;
+        if (replies != before + 1)
+            fail_msg("request %lld: %lld replies, expected exactly one", (long long)id, (long long)(replies - before));
+        assert_int_equal(last.request_id, id);
+        if (last.status != UWMP_LCM_TRAJECTORY_T_OK)
+            fail_msg("request %lld: status %d: %s", (long long)id, last.status, last.message);
+        if (last.num_waypoints < 2)
+            fail_msg("request %lld: OK with %d waypoints", (long long)id, (int)last.num_waypoints);
+        if (!(last.plan_us > 0 && last.plan_us <= deadline_us + PLAN_SLACK_US))
+            fail_msg("request %lld: plan_us %ld, expected 0 < plan_us <= deadline %lld + slack %d us", (long long)id,
+                     (long)last.plan_us, (long long)deadline_us, PLAN_SLACK_US);
+        if (elapsed_us > bound_us)
+            fail_msg("request %lld: reply after %.3f ms, bound deadline %.0f ms + margin %.0f ms", (long long)id,
+                     elapsed_us / 1000.0, deadline_us / 1000.0, REPLY_MARGIN_US / 1000.0);
+        if (elapsed_us > worst_us)
+            worst_us = elapsed_us;
         rtt[i] = last.recv_utime - t0;
         over[i] = rtt[i] - last.plan_us;
     }
+    const int64_t total = replies;
+    drain(300); /* a duplicate of the last request's reply would arrive now */
+    if (replies != total)
+        fail_msg("%lld replies after the last request's", (long long)(replies - total));
     qsort(rtt, LATENCY_RUNS, sizeof rtt[0], cmp_i64);
     qsort(over, LATENCY_RUNS, sizeof over[0], cmp_i64);
-    printf("e2e: Table I request to reply over udpm loopback, %d runs: median %.3f ms, p99 %.3f ms; "
-           "less plan_us: median %.3f ms, max %.3f ms\n",
+    printf("e2e: Table I request to reply over udpm loopback, %d runs: median %.3f ms, p99 %.3f ms, max %.3f ms; "
+           "less plan_us: median %.3f ms, max %.3f ms; bound (asserted) deadline %.0f ms + %.0f ms margin, "
+           "worst seen %.3f ms\n",
            LATENCY_RUNS, rtt[LATENCY_RUNS / 2] / 1000.0, rtt[LATENCY_RUNS * 99 / 100] / 1000.0,
-           over[LATENCY_RUNS / 2] / 1000.0, over[LATENCY_RUNS - 1] / 1000.0);
+           rtt[LATENCY_RUNS - 1] / 1000.0, over[LATENCY_RUNS / 2] / 1000.0, over[LATENCY_RUNS - 1] / 1000.0,
+           deadline_us / 1000.0, REPLY_MARGIN_US / 1000.0, worst_us / 1000.0);
 }
 
 static void test_burst_gets_every_reply(void **state)
