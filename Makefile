@@ -452,4 +452,28 @@ $(BIN)/uwmp-ompl-arm: tools/peers/ompl_arm.cpp tools/peers/arm_world.h $(LIBIO) 
 	  -lompl $(call pkg_libs,fcl) $(LDLIBS_CORE) -o $@
 # ==== end of the benchmark block ===================================================
 
+# ==== mutation testing (issue 17 part 5) ========================================
+# Owned by the mutation work; keep its rules inside this block.
+#   make mutation                     every mutant of src/core, src/lcm, src/io (days: sample instead)
+#   make mutation MUTATION_SAMPLE=N   a fixed seeded sample of N compilable mutants (CI: 20)
+#   MUTATION_FILES="src/core/collide.c ..."   only these files
+#   MUTATION_JOBS=N (default: cores)  MUTATION_SEED=S (default 1)  MUTATION_REV=HEAD (a commit,
+#                                     not the work tree's tracked files)  MUTATION_TIMEOUT_FACTOR=3
+# universalmutator (pinned in tools/requirements.txt) makes the mutants; tools/mutation/run.py
+# builds each in a plain copy under build/mutation/work-N and runs the cmocka test programs.
+# Report: build/mutation/report.md, report.json. Equivalent mutants: tools/mutation/equivalent.txt.
+# See docs/testing.md, "Mutation testing".
+MUTATION_SAMPLE ?= 0
+MUTATION_FILES ?=
+MUTATION_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+MUTATION_SEED ?= 1
+MUTATION_REV ?=
+MUTATION_TIMEOUT_FACTOR ?= 3
+.PHONY: mutation
+mutation: deps
+	$(Q)$(MAKE) --no-print-directory venv
+	$(Q)MUTATION_FILES="$(MUTATION_FILES)" MUTATION_REV="$(MUTATION_REV)" $(VENV)/bin/python tools/mutation/run.py \
+	  --sample $(MUTATION_SAMPLE) --seed $(MUTATION_SEED) --jobs $(MUTATION_JOBS) --timeout-factor $(MUTATION_TIMEOUT_FACTOR)
+# ==== end of the mutation block =================================================
+
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
