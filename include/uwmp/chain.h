@@ -57,6 +57,9 @@
 #ifndef UWMP_CHAIN_MAX_SAMPLE_REFS
 #define UWMP_CHAIN_MAX_SAMPLE_REFS (1L << 20) /* (site, theta3 sample) entries of one plan */
 #endif
+#ifndef UWMP_CHAIN_FIRST_BUDGET
+#define UWMP_CHAIN_FIRST_BUDGET 16 /* next-best cubes a start posture may take in the first round */
+#endif
 #define UWMP_CHAIN_SOLUTIONS 8 /* IK solutions kept per theta3 sample (the PA-10 gives <= 4) */
 #define UWMP_CHAIN_MAX_GOAL (UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS)
 #define UWMP_CHAIN_HASH (2 * UWMP_CHAIN_MAX_SITES)
@@ -133,6 +136,8 @@ typedef struct {
     int64_t fallback_budget; /* this round's next-best cubes per root */
     int64_t root_fallbacks;  /* taken from the current root */
     bool round_capped;       /* this round left some untried */
+    bool one_root_per_branch; /* this round takes the best start posture of each IK branch only */
+    uint32_t branches_tried;
     int32_t num_sites;
     int32_t pool_used;        /* node records */
     int32_t table_used;       /* sample entries */

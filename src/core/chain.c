@@ -482,6 +482,14 @@ static uwmp_chain_result_t search_round(uwmp_chain_t *c)
                 return UWMP_CHAIN_FULL;
             if (r < 0)
                 return UWMP_CHAIN_EXHAUSTED;
+            if (c->one_root_per_branch) { /* the first round: one start posture of each IK branch */
+                const unsigned bit = 1u << (c->node[r].branch & 31u);
+                if (c->branches_tried & bit) {
+                    c->round_capped = true; /* roots left for the next round */
+                    continue;
+                }
+                c->branches_tried |= bit;
+            }
             c->root_fallbacks = 0;
             push(c, 0, r, -1);
             continue;
@@ -503,20 +511,27 @@ static uwmp_chain_result_t search_round(uwmp_chain_t *c)
     return UWMP_CHAIN_FULL;
 }
 
-/* Rounds of growing fallback budgets, 8, 32, 128, ... up to max_fallbacks:
- * a start posture of the wrong family (its arm meets an obstacle far down
- * the path) is left after a few next-best cubes, not after every
- * combination of them, so every family gets its turn early. A round that
+/* Rounds of growing fallback budgets, 16, 64, 256, ... up to max_fallbacks
+ * (UWMP_CHAIN_FIRST_BUDGET, then x4): a start posture of the wrong family
+ * (its arm meets an obstacle far down the path) is left after a few
+ * next-best cubes, not after every combination of them, and the first round
+ * takes the best start posture of each IK branch only, so every family gets
+ * its turn early. (Measured over 400 solvable scenes: first budget 8, 16, 32
+ * entered 34.7k, 36.6k, 39.8k postures in all; Table I with the paper's GA
+ * 6480, 2018, 1473. A budget on entered postures instead of fallbacks
+ * entered 85k.) A round that
  * never hit its budget has searched everything (the nodes it closed are
  * dead): the search is then complete and says EXHAUSTED. Scores, rankings
  * and IK solutions are kept from round to round; only the closed marks go. */
 uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
 {
     const int32_t max = c->request->settings.max_fallbacks;
-    int64_t budget = max < 8 ? max : 8;
+    int64_t budget = max < UWMP_CHAIN_FIRST_BUDGET ? max : UWMP_CHAIN_FIRST_BUDGET;
     for (int round = 0; round < 32; round++) {
         c->fallback_budget = budget;
         c->round_capped = false;
+        c->one_root_per_branch = round == 0 && budget < max;
+        c->branches_tried = 0;
         c->top = -1;
         c->root_last_key = -INFINITY;
         c->root_last_node = -1;
