@@ -158,16 +158,6 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
                           double segment_s, uwmp_posture_t *out, int32_t max,
                           uwmp_posture_stats_t *stats);
 
-/* The candidates of a tool pose without their collision checks: every IK
- * solution of every theta3 sample, into ctx->candidate[0 .. return), each
- * with its link points and the lower bound of its own terms (bound). */
-int32_t uwmp_posture_candidates(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
-                                const double tip_velocity_mps[3], uwmp_posture_stats_t *stats);
-
-/* Candidate i scored (collision checks, g2): false on contact. */
-bool uwmp_posture_score_candidate(uwmp_posture_ctx_t *ctx, int32_t i, uwmp_posture_t *out,
-                                  uwmp_posture_stats_t *stats);
-
 /* Score a given posture (the start joints of a request) with g1 = 0:
  * false on contact. */
 bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_posture_t *out,

@@ -509,27 +509,6 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
     return n;
 }
 
-int32_t uwmp_posture_candidates(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
-                                const double tip_velocity_mps[3], uwmp_posture_stats_t *stats)
-{
-    uwmp_pose_t tool_in_b;
-    uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
-    gather(ctx, &tool_in_b, NULL, stats);
-    bound_candidates(ctx, NULL, tip_velocity_mps, 1.0);
-    return ctx->num_candidates;
-}
-
-bool uwmp_posture_score_candidate(uwmp_posture_ctx_t *ctx, int32_t i, uwmp_posture_t *out,
-                                  uwmp_posture_stats_t *stats)
-{
-    const uwmp_posture_candidate_t *c = &ctx->candidate[i];
-    double g2, e, clearance;
-    if (!score(ctx, c, &g2, &e, &clearance, stats))
-        return false; /* score counted it */
-    fill_posture(c, g2, e, clearance, out);
-    return true;
-}
-
 bool uwmp_posture_select(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
                          const uwmp_posture_t *prev, const double tip_velocity_mps[3],
                          double segment_s, uwmp_posture_t *out, uwmp_posture_stats_t *stats)
