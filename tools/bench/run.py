@@ -68,12 +68,12 @@ def stats(v):
 
 # ---- scenes ---------------------------------------------------------------------
 
-def family_scenes(out, kind, count):
+def family_scenes(out, kind, count, planner="build/bin/uwmp-plan"):
     d = os.path.join(out, "scenes", f"solvable-{kind}")
     have = sorted(f for f in os.listdir(d) if f.endswith(".problem")) if os.path.isdir(d) else []
     if len(have) < count:
         run([sys.executable, "tools/gen_scenes.py", "solvable", kind, "--count", str(count), "--seed", "1",
-             "--out", d])
+             "--out", d, "--planner", planner])
         have = sorted(f for f in os.listdir(d) if f.endswith(".problem"))
     return [os.path.join(d, f) for f in have[:count]]
 
@@ -541,7 +541,7 @@ def main():
     sets = {"Table I": [os.path.join(ROOT, "tools/scenes/table1.problem")]}
     for kind in ("sparse", "clutter", "wall", "links"):
         log(f"scenes: solvable {kind} x {count}")
-        sets[f"solvable {kind}"] = family_scenes(out, kind, count)
+        sets[f"solvable {kind}"] = family_scenes(out, kind, count, B("uwmp-plan"))
     have_ompl = os.path.exists(B("uwmp-ompl-tip"))
     have_arm = os.path.exists(B("uwmp-ompl-arm"))
     memory = None
