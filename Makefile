@@ -427,16 +427,18 @@ soak: $(BIN)/uwmpd $(BIN)/uwmp-plan $(BIN)/uwmp-arm
 #                            them, runs tools/bench/run.py: build/bench/results.json,
 #                            results.md, scaling.png (matplotlib from build/venv)
 #   make bench BENCH_QUICK=1 20 scenes a family, fewer runs (CI)
+#   make bench BENCH_ARGS="--arm-seeds 1 --arm-scenes 50"   more run.py options
 # The whole-arm peers (uwmp-ompl-arm: OMPL RRTConnect in joint space, and
 # tool-down constrained planning, FCL collision) need libfcl-dev too.
 # OMPL's pkg-config asks for -std=c++14 (dropped: the peer is C++17); the peer
 # links uwmp's own parser and workspace for the same cube world.
 .PHONY: bench bench-peers
 BENCH_QUICK ?= 0
+BENCH_ARGS ?=
 bench:
 	$(Q)UWMP_EXTRA_PKGS="libompl-dev libfcl-dev liborocos-kdl-dev" tools/install-deps.sh
 	$(Q)$(MAKE) --no-print-directory bench-peers venv
-	$(Q)$(VENV)/bin/python tools/bench/run.py $(if $(filter 1,$(BENCH_QUICK)),--quick)
+	$(Q)$(VENV)/bin/python tools/bench/run.py $(if $(filter 1,$(BENCH_QUICK)),--quick) $(BENCH_ARGS)
 
 bench-peers: $(BIN)/uwmp-bench $(BIN)/uwmp-plan $(BIN)/uwmpd $(BIN)/uwmp-kdl-ik $(BIN)/uwmp-ompl-tip \
              $(BIN)/uwmp-ompl-arm
