@@ -60,6 +60,9 @@
 #ifndef UWMP_CHAIN_FIRST_BUDGET
 #define UWMP_CHAIN_FIRST_BUDGET 16 /* next-best cubes a start posture may take in the first round */
 #endif
+#ifndef UWMP_CHAIN_FIRST_ENTRIES
+#define UWMP_CHAIN_FIRST_ENTRIES 4 /* postures a start posture may enter in the first round, per path point */
+#endif
 #define UWMP_CHAIN_SOLUTIONS 8 /* IK solutions kept per theta3 sample (the PA-10 gives <= 4) */
 #define UWMP_CHAIN_MAX_GOAL (UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS)
 #define UWMP_CHAIN_HASH (2 * UWMP_CHAIN_MAX_SITES)
@@ -135,6 +138,8 @@ typedef struct {
     int32_t root_last_node;
     int64_t fallback_budget; /* this round's next-best cubes per root */
     int64_t root_fallbacks;  /* taken from the current root */
+    int64_t entry_budget;    /* this round's postures a start posture may enter */
+    int64_t root_entered0;   /* stats.entered when the current start posture was taken */
     bool round_capped;       /* this round left some untried */
     bool one_root_per_branch; /* this round takes the best start posture of each IK branch only */
     uint32_t branches_tried;

@@ -491,7 +491,13 @@ static uwmp_chain_result_t search_round(uwmp_chain_t *c)
                 c->branches_tried |= bit;
             }
             c->root_fallbacks = 0;
+            c->root_entered0 = c->stats.entered;
             push(c, 0, r, -1);
+            continue;
+        }
+        if (c->stats.entered - c->root_entered0 >= c->entry_budget) {
+            c->round_capped = true; /* this start posture's share of the round is spent */
+            c->top = -1;
             continue;
         }
         uwmp_chain_frame_t *f = &c->frame[c->top];
@@ -511,15 +517,18 @@ static uwmp_chain_result_t search_round(uwmp_chain_t *c)
     return UWMP_CHAIN_FULL;
 }
 
-/* Rounds of growing fallback budgets, 16, 64, 256, ... up to max_fallbacks
- * (UWMP_CHAIN_FIRST_BUDGET, then x4): a start posture of the wrong family
- * (its arm meets an obstacle far down the path) is left after a few
- * next-best cubes, not after every combination of them, and the first round
- * takes the best start posture of each IK branch only, so every family gets
- * its turn early. (Measured over 400 solvable scenes: first budget 8, 16, 32
- * entered 34.7k, 36.6k, 39.8k postures in all; Table I with the paper's GA
- * 6480, 2018, 1473. A budget on entered postures instead of fallbacks
- * entered 85k.) A round that
+/* Rounds of growing budgets: in round r a start posture may take
+ * 16 4^r next-best cubes (UWMP_CHAIN_FIRST_BUDGET, up to max_fallbacks) and
+ * enter 4 n 4^r postures (n points; UWMP_CHAIN_FIRST_ENTRIES), the last
+ * round (fallbacks at max_fallbacks) without the second limit; the first
+ * round takes the best start posture of each IK branch only. So a start
+ * posture of the wrong family (its arm meets an obstacle far down the path)
+ * is left early, not after every combination of cubes and postures below
+ * it, and every family gets its turn. Measured (postures entered): 400
+ * solvable scenes 36.6k with fallback budgets 16 alone (34.7k with 8, 39.8k
+ * with 32), 37.8k with the entry budget too; 11 hard random scenes and
+ * Table I with the paper's GA 16.0k alone, 12.2k with it; entry budgets
+ * alone (2n 4^r) 85k on the 400. A round that
  * never hit its budget has searched everything (the nodes it closed are
  * dead): the search is then complete and says EXHAUSTED. Scores, rankings
  * and IK solutions are kept from round to round; only the closed marks go. */
@@ -527,8 +536,10 @@ uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
 {
     const int32_t max = c->request->settings.max_fallbacks;
     int64_t budget = max < UWMP_CHAIN_FIRST_BUDGET ? max : UWMP_CHAIN_FIRST_BUDGET;
-    for (int round = 0; round < 32; round++) {
+    int64_t entries = UWMP_CHAIN_FIRST_ENTRIES * (int64_t)c->num_points;
+    for (int round = 0; round < 32; round++, entries = entries < INT64_MAX / 8 ? entries * 4 : INT64_MAX) {
         c->fallback_budget = budget;
+        c->entry_budget = budget >= max ? INT64_MAX : entries; /* the last round is unlimited */
         c->round_capped = false;
         c->one_root_per_branch = round == 0 && budget < max;
         c->branches_tried = 0;

@@ -68,11 +68,13 @@ uwmp_status_t uwmp_plan_chain(uwmp_planner_t *pl, const uwmp_clock_t *clock)
                           (long)UWMP_CHAIN_MAX_SAMPLE_REFS, (long long)c->entered);
         if (c->entered == 0)
             return uwmp_plan_finish(pl, UWMP_STATUS_START_BLOCKED,
-                          "no posture at the start keeps link_clearance_min_mm (%.1f mm) from every obstacle",
+                          "no posture at the start (%d theta3 samples, every IK branch) keeps "
+                          "link_clearance_min_mm (%.1f mm) from every obstacle", s->theta3_samples,
                           s->link_clearance_min_mm);
         if (pl->chain.goal_known && pl->chain.num_goal == 0)
             return uwmp_plan_finish(pl, UWMP_STATUS_GOAL_BLOCKED,
-                          "no posture at the goal keeps link_clearance_min_mm (%.1f mm) from every obstacle",
+                          "no posture at the goal (%d theta3 samples, every IK branch) keeps "
+                          "link_clearance_min_mm (%.1f mm) from every obstacle", s->theta3_samples,
                           s->link_clearance_min_mm);
         if (pass == 0 && !pl->path.use_guide && s->guide == UWMP_GUIDE_AUTO &&
             uwmp_path_use_guide(&pl->path) == UWMP_STATUS_OK)
