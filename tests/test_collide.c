@@ -694,6 +694,42 @@ static void test_oracle_margin_zero(void **state)
     }
 }
 
+/* Outside the grid the bound projects the point onto the grid's box (every
+ * obstacle lies in it): sqrt(g^2 + l^2), g the distance to the box and l
+ * the bound at the projection. Points beyond a small grid around one cube:
+ * the bound stays below the truth and within a few cubes of
+ * sqrt(g^2 + (truth at the projection)^2). Fails if the two parts are
+ * combined wrongly (e.g. l added instead of squared). */
+static void test_bound_outside_the_grid(void **state)
+{
+    (void)state;
+    small_scene(10, -200, 200);
+    add_cube(0, 0, 0);
+    build();
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 77);
+    for (int t = 0; t < 500; t++) {
+        double p[3], proj[3];
+        for (int k = 0; k < 3; k++) {
+            p[k] = -400 + 800 * uwmp_rng_uniform(&rng);
+            proj[k] = p[k] < -200 ? -200 : (p[k] > 200 ? 200 : p[k]);
+        }
+        const uwmp_capsule_t cap = capsule(p[0], p[1], p[2], p[0], p[1], p[2], 0.0);
+        const uwmp_capsule_t at = capsule(proj[0], proj[1], proj[2], proj[0], proj[1], proj[2], 0.0);
+        double g2 = 0.0;
+        for (int k = 0; k < 3; k++)
+            g2 += (p[k] - proj[k]) * (p[k] - proj[k]);
+        uwmp_clearance_bound_t b;
+        const double lb = uwmp_capsule_clearance_bound(&ws, &cap, -INFINITY, INFINITY, &b);
+        const double truth = brute_clearance_mm(&cap), truth_at = brute_clearance_mm(&at);
+        assert_true(lb <= truth + 1e-9);
+        const double slack = (sqrt(3.0) + 0.5) * ws.cube_mm;
+        const double l = fmin(truth_at, ws.options.range_mm) - slack;
+        if (g2 > 0.0 && l > 0.0)
+            assert_true(lb >= sqrt(g2 + l * l) - 1e-9);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -714,6 +750,7 @@ int main(void)
         cmocka_unit_test(test_oracle_agrees_with_exact_distance),
         cmocka_unit_test(test_oracle_ignores_far_domains),
         cmocka_unit_test(test_oracle_margin_zero),
+        cmocka_unit_test(test_bound_outside_the_grid),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

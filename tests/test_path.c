@@ -6,6 +6,7 @@
 
 #include "support/uwmp_test.h"
 #include "uwmp/path.h"
+#include "uwmp/rng.h"
 #include "uwmp/problem_io.h"
 
 static uwmp_problem_t problem;
@@ -301,6 +302,124 @@ static void test_segment_checks(void **state)
     assert_true(clear > 20 && blocked > 20); /* both outcomes exercised */
 }
 
+/* The ranking the arm-aware search uses (uwmp_path_rank_after): in exact
+ * mode its first cube is the plane's exact minimum of F after the given
+ * cube (checked against a scan of every cube of the plane here) with no GA
+ * generation spent; in GA mode the GA runs (generations > 0), its first
+ * cube is within 2 % of that minimum on 90 % of Table I's planes, and the same
+ * (plane, previous cube) always gets the same ranking. Fails if the modes
+ * are swapped or the per-pair seed is not a function of the pair. */
+static void test_rank_after(void **state)
+{
+    (void)state;
+    load_table1();
+    problem.request.deadline_us = 10000000;
+    for (int mode = 0; mode < 2; mode++) {
+        problem.request.settings.path_mode = mode ? UWMP_PATH_EXACT : UWMP_PATH_GA;
+        assert_int_equal(uwmp_path_begin(&path, &ws, &problem.request, NULL), UWMP_STATUS_OK);
+        int32_t prev[3] = {40, -30, 60};
+        int32_t planes = 0, within = 0;
+        for (int32_t i = 1; i < path.num_points - 1; i++) {
+            int32_t cubes[UWMP_MAX_ALTERNATIVES][3], again[UWMP_MAX_ALTERNATIVES][3];
+            double costs[UWMP_MAX_ALTERNATIVES], costs2[UWMP_MAX_ALTERNATIVES];
+            const int64_t g0 = path.generations_total;
+            const int32_t n = uwmp_path_rank_after(&path, i, prev, cubes, costs, UWMP_MAX_ALTERNATIVES);
+            assert_true(n >= 1);
+            if (mode)
+                assert_int_equal(path.generations_total, g0);
+            else
+                assert_true(path.generations_total > g0);
+            /* the exact minimum of F over the plane after prev */
+            uwmp_plane_t pl;
+            uwmp_plane_init(&pl, &ws, path.axis, path.first_plane + i * path.step, prev,
+                            problem.request.goal_mm, problem.request.settings.alpha, path.clearance_mm);
+            double best = INFINITY;
+            for (int32_t u = 0; u < pl.nu; u++)
+                for (int32_t v = 0; v < pl.nv; v++)
+                    best = fmin(best, uwmp_plane_cost(&pl, u, v));
+            if (mode)
+                assert_double_equal(costs[0], best, 1e-9);
+            planes++;
+            within += costs[0] <= best * 1.02 + 1e-9;
+            for (int32_t a = 1; a < n; a++)
+                assert_true(costs[a] >= costs[a - 1]);
+            const int32_t n2 = uwmp_path_rank_after(&path, i, prev, again, costs2, UWMP_MAX_ALTERNATIVES);
+            assert_int_equal(n2, n);
+            assert_memory_equal(again, cubes, sizeof cubes[0] * (size_t)n);
+            memcpy(prev, cubes[0], sizeof prev);
+        }
+        assert_true(within >= 0.9 * planes); /* the tuned GA: 100 % measured (README) */
+    }
+}
+
+/* A tip segment passing an obstacle cube's corner just inside the
+ * clearance is blocked: many segments between cube centres around one
+ * obstacle cube, the nearest point of the cube often a corner, each
+ * compared with an independent exact distance. Fails if the prefilter that
+ * skips far cubes uses too small a half-diagonal (the corners would be
+ * missed). */
+static void test_segment_corner_cases(void **state)
+{
+    (void)state;
+    small_world();
+    problem.scene.num_cubes = 1;
+    problem.scene.cubes[0][0] = problem.scene.cubes[0][1] = problem.scene.cubes[0][2] = 0;
+    build();
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 33);
+    int near = 0;
+    for (int t = 0; t < 20000; t++) {
+        int32_t a[3], b[3];
+        for (int k = 0; k < 3; k++) {
+            a[k] = -8 + (int32_t)uwmp_rng_below(&rng, 17);
+            b[k] = -8 + (int32_t)uwmp_rng_below(&rng, 17);
+        }
+        if ((abs(a[0]) < 2 && abs(a[1]) < 2 && abs(a[2]) < 2) || (abs(b[0]) < 2 && abs(b[1]) < 2 && abs(b[2]) < 2))
+            continue;
+        double pa[3], pb[3];
+        uwmp_ws_cube_centre_mm(&ws, a, pa);
+        uwmp_ws_cube_centre_mm(&ws, b, pb);
+        const double dist = seg_obstacle_distance(pa, pb);
+        const double clearance = 30.0;
+        if (fabs(dist - clearance) < 1e-6)
+            continue;
+        near += dist < clearance && dist > clearance - 3.0;
+        assert_int_equal(uwmp_segment_clear(&ws, a, b, clearance), dist >= clearance);
+    }
+    assert_true(near > 50);
+    /* Segments along the cube diagonals pass exactly through grid corners,
+     * where a point of a visited cube is a full half-diagonal from its
+     * centre; obstacle cubes put so that such a corner is the nearest point,
+     * just inside the clearance. */
+    int corner = 0;
+    for (int t = 0; t < 20000; t++) {
+        problem.scene.num_cubes = 1;
+        for (int k = 0; k < 3; k++)
+            problem.scene.cubes[0][k] = -7 + (int32_t)uwmp_rng_below(&rng, 15);
+        if (t % 400 == 0 || t == 0)
+            build();
+        else
+            continue;
+        for (int u = 0; u < 400; u++) {
+            int32_t a[3], b[3];
+            const int32_t n = 1 + (int32_t)uwmp_rng_below(&rng, 4);
+            for (int k = 0; k < 3; k++) {
+                a[k] = -4 + (int32_t)uwmp_rng_below(&rng, 9);
+                b[k] = a[k] + (uwmp_rng_below(&rng, 2) ? n : -n);
+            }
+            double pa[3], pb[3];
+            uwmp_ws_cube_centre_mm(&ws, a, pa);
+            uwmp_ws_cube_centre_mm(&ws, b, pb);
+            const double dist = seg_obstacle_distance(pa, pb);
+            if (fabs(dist - 30.0) < 1e-6 || dist < 1e-9)
+                continue;
+            corner += dist < 30.0 && dist > 28.0;
+            assert_int_equal(uwmp_segment_clear(&ws, a, b, 30.0), dist >= 30.0);
+        }
+    }
+    assert_true(corner > 20);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -313,6 +432,8 @@ int main(void)
         cmocka_unit_test(test_auto_axis_and_same_plane),
         cmocka_unit_test(test_reject_takes_the_next_best),
         cmocka_unit_test(test_segment_checks),
+        cmocka_unit_test(test_rank_after),
+        cmocka_unit_test(test_segment_corner_cases),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

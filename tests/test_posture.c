@@ -5,6 +5,7 @@
 #include "support/uwmp_test.h"
 #include "uwmp/collide.h"
 #include "uwmp/posture.h"
+#include "uwmp/rng.h"
 
 #define PI 3.14159265358979323846
 
@@ -215,9 +216,54 @@ static void test_motion_collision(void **state)
     assert_true(uwmp_motion_clear(&ctx, q0, q2, &st));
 }
 
+/* The drag terms are scaled so that their weight means what it says:
+ * g3' = g3 / sum(a_m) for the paper's area lies in [0, 1] and reaches well
+ * above 0 for some posture (every A_m <= a_m); the Morison force against
+ * its broadside reference likewise. Fails if a unit factor in the scales is
+ * off (mm^2 -> m^2, mm -> m), which would make the drag term vanish or
+ * swamp E. */
+static void test_drag_terms_are_scaled(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 21);
+    double most_area = 0.0, most_force = 0.0;
+    for (int t = 0; t < 200; t++) {
+        double q[7], prev[7];
+        for (int j = 0; j < 7; j++) {
+            q[j] = arm.lower_rad[j] + (arm.upper_rad[j] - arm.lower_rad[j]) * uwmp_rng_uniform(&rng);
+            prev[j] = q[j] + 0.05 * (uwmp_rng_uniform(&rng) - 0.5);
+        }
+        const double v[3] = {0.05, 0.0, 0.0};
+        uwmp_posture_t before, now;
+        uwmp_posture_stats_t st = {0};
+        if (!uwmp_posture_describe(&ctx, prev, NULL, v, 1.0, &before, &st) ||
+            !uwmp_posture_describe(&ctx, q, &before, v, 0.2, &now, &st))
+            continue;
+        assert_true(now.drag_area_m2 >= 0.0 && now.drag_area_m2 <= ctx.drag_area_sum_m2 * (1 + 1e-12));
+        most_area = fmax(most_area, now.drag_area_m2 / ctx.drag_area_sum_m2);
+        most_force = fmax(most_force, now.drag_n / ctx.drag_ref_n);
+    }
+    assert_true(most_area > 0.3);   /* some posture stands well across the flow */
+    assert_true(most_force > 1e-3 && most_force < 1e3);
+    /* the scale of the paper's term is sum a_m in m^2: PA-10 links are
+     * decimetres thick and long, so between 0.01 and 1 m^2 */
+    assert_true(ctx.drag_area_sum_m2 > 0.01 && ctx.drag_area_sum_m2 < 1.0);
+    /* and the Morison scale is, as posture.h defines it, every link
+     * broadside to the reference flow (|current| + tip speed), SI units */
+    double broadside = 0.0;
+    const double v_ref = settings.tip_speed_mps; /* still water here */
+    for (int m = 0; m < UWMP_ARM_LINKS; m++)
+        broadside += 0.5 * scene.fluid_density * arm.drag_cd[m] * (arm.drag_diameter_mm[m] / 1000.0) *
+                     (arm.drag_length_mm[m] / 1000.0) * v_ref * v_ref;
+    assert_double_equal(ctx.drag_ref_n, broadside, 1e-12 * broadside);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_drag_terms_are_scaled),
         cmocka_unit_test(test_joint_weights),
         cmocka_unit_test(test_g1_by_hand),
         cmocka_unit_test(test_limit_term_by_hand),
