@@ -1,5 +1,6 @@
 /* The per-plane GA: operators, selection, stop rule, feasibility, ranking,
  * determinism, deadline. */
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -297,6 +298,227 @@ static void test_nothing_feasible(void **state)
     assert_false(r.rescued);
 }
 
+/* The run's two-point crossover, seen from outside: with crossover_p 1 and
+ * mutation_p 0, one generation turns each consecutive pair of selected
+ * parents (work.parent, into the first population work.genome[0]) into the
+ * children work.genome[1]. Both cut points are drawn uniformly from
+ * 1..bits-1 (ga.c: 16 bits of one draw each) and bits [lower cut, upper
+ * cut) are exchanged (uwmp_ga_crossover, ga.h), so
+ *   - every child bit comes from one of its two parents, the pair swapping
+ *     the same positions, and between identical parents nothing changes;
+ *   - the exchanged bits lie in one contiguous run;
+ *   - the lowest and the highest bit of the genotype (0 and bits-1) are
+ *     never exchanged: no cut point lies outside 1..bits-1;
+ *   - bit j is exchanged, where the parents differ, with probability
+ *     1 - ((n-j)/n)^2 - (j/n)^2, n = bits - 1 (both cuts on one side of j
+ *     leave it).
+ * Fails if a cut point can reach bits or beyond (bit bits-1 then moves), if
+ * the cuts are not uniform over 1..bits-1, or if crossover mixes in bits
+ * of neither parent. */
+static void test_run_crossover_cuts_lie_inside_the_genotype(void **state)
+{
+    (void)state;
+    /* A 2560 mm square plane of 256 x 256 cubes, no obstacle: every
+     * genotype is feasible, so selected parents vary in every bit. */
+    uwmp_scene_default(&scene);
+    const double lo[3] = {0, 0, 0}, hi[3] = {2560, 100, 2560};
+    memcpy(scene.bounds_min_mm, lo, sizeof lo);
+    memcpy(scene.bounds_max_mm, hi, sizeof hi);
+    scene.num_boxes = 0;
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
+    uwmp_plane_t pl;
+    const int32_t prev[3] = {128, 4, 128};
+    const double goal[3] = {1280, 95, 1280}, alpha[3] = {1, 1, 1};
+    uwmp_plane_init(&pl, &ws, 1, 5, prev, goal, alpha, 50.0);
+    const int bits = pl.bits_u + pl.bits_v;
+    assert_int_equal(bits, 16);
+    uwmp_settings_t s;
+    uwmp_settings_default(&s);
+    uwmp_ga_options_paper(&s.ga);
+    s.population = 600;
+    s.generations = 1;
+    s.crossover_p = 1.0;
+    s.mutation_p = 0.0;
+    s.fitness_stop = 0.0;
+    long differ[32] = {0}, swapped[32] = {0}, pairs = 0;
+    for (uint64_t seed = 1; seed <= 10; seed++) {
+        uwmp_plane_result_t r;
+        run(&pl, &s, seed, &r);
+        assert_int_equal(r.generations, 1);
+        for (int32_t i = 0; i + 1 < s.population; i += 2) {
+            const int32_t ia = work.parent[i], ib = work.parent[i + 1];
+            assert_true(ia >= 0 && ia < s.population && ib >= 0 && ib < s.population);
+            const uint32_t pa = work.genome[0][ia], pb = work.genome[0][ib];
+            const uint32_t ca = work.genome[1][i], cb = work.genome[1][i + 1];
+            const uint32_t x = ca ^ pa, d = pa ^ pb;
+            assert_int_equal(x, cb ^ pb);   /* the pair exchanged the same bits */
+            assert_int_equal(x & ~d, 0);    /* only where the parents differ */
+            if (pa == pb)
+                assert_true(ca == pa && cb == pb);
+            if (x & 1u)
+                fail_msg("seed %llu pair %d: bit 0 exchanged (%#x, %#x -> %#x)", (unsigned long long)seed,
+                         (int)i, (unsigned)pa, (unsigned)pb, (unsigned)ca);
+            if (x >> (bits - 1))
+                fail_msg("seed %llu pair %d: bit %d exchanged (%#x, %#x -> %#x): a cut point beyond bits-1",
+                         (unsigned long long)seed, (int)i, bits - 1, (unsigned)pa, (unsigned)pb, (unsigned)ca);
+            if (x) { /* one contiguous run: every differing bit between its ends moved */
+                int first = 0, last = 31;
+                while (!(x >> first & 1u))
+                    first++;
+                while (!(x >> last & 1u))
+                    last--;
+                const uint32_t run_mask =
+                    (last == 31 ? 0xffffffffu : (1u << (last + 1)) - 1u) & ~((1u << first) - 1u);
+                assert_int_equal(x, d & run_mask);
+            }
+            for (int j = 0; j < bits; j++)
+                if (d >> j & 1u) {
+                    differ[j]++;
+                    swapped[j] += x >> j & 1u;
+                }
+            pairs++;
+        }
+    }
+    assert_int_equal(pairs, 10 * 300);
+    const double n = bits - 1;
+    for (int j = 0; j < bits; j++) {
+        const double p = 1.0 - pow((n - j) / n, 2) - pow(j / n, 2);
+        const double e = differ[j] * p, sd = sqrt(differ[j] * p * (1 - p));
+        assert_true(differ[j] > 500); /* every position was put to the test */
+        if (fabs(swapped[j] - e) > 5 * sd + 1)
+            fail_msg("bit %d: exchanged %ld of %ld times, expected %.0f +- %.0f", j, swapped[j], differ[j], e,
+                     5 * sd);
+    }
+}
+
+/* Elitism (ga.h): the best individual survives each generation, in slot
+ * 0, copied from the best of the population before. After one generation
+ * the work holds both populations: work.cost[0] the first one's F, and
+ * child 0 must be a copy (work.parent[0]) of a minimum of it. Fails if
+ * slot 0 is taken from anything but a best individual. */
+static void test_elitism_keeps_the_best_in_slot_0(void **state)
+{
+    (void)state;
+    table_grid();
+    uwmp_plane_t pl;
+    plane_at(&pl, -47);
+    uwmp_settings_t s;
+    uwmp_settings_default(&s);
+    s.generations = 1;
+    s.population = 60;
+    assert_true(s.ga.elitism);
+    for (uint64_t seed = 1; seed <= 20; seed++) {
+        uwmp_plane_result_t r;
+        run(&pl, &s, seed, &r);
+        assert_int_equal(r.generations, 1);
+        double best = INFINITY;
+        for (int32_t i = 0; i < s.population; i++)
+            best = work.cost[0][i] < best ? work.cost[0][i] : best;
+        const int32_t e = work.parent[0];
+        assert_true(e >= 0 && e < s.population);
+        assert_double_equal(work.cost[0][e], best, 0);
+        assert_int_equal(work.genome[1][0], work.genome[0][e]);
+    }
+}
+
+/* A 300 mm cube of 10 mm cubes (30 x 30 planes, within the refine's 64
+ * steps of any cube), with one obstacle box when `box`. */
+static void small_grid(bool box)
+{
+    uwmp_scene_default(&scene);
+    for (int a = 0; a < 3; a++) {
+        scene.bounds_min_mm[a] = 0;
+        scene.bounds_max_mm[a] = 300;
+    }
+    scene.num_boxes = 0;
+    if (box)
+        scene.boxes[scene.num_boxes++] = (uwmp_box_t){{120, 0, 140}, {170, 300, 190}};
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
+}
+
+/* True when no in-plane neighbour of the result's best cube has a smaller F. */
+static bool best_is_local_minimum(const uwmp_plane_t *pl, const uwmp_plane_result_t *r, char *why, size_t size)
+{
+    const uint32_t mask = (1u << pl->bits_u) - 1u;
+    const int32_t u = (int32_t)(r->ranked[0].key & mask), v = (int32_t)(r->ranked[0].key >> pl->bits_u);
+    for (int dv = -1; dv <= 1; dv++)
+        for (int du = -1; du <= 1; du++) {
+            const double f = uwmp_plane_cost(pl, u + du, v + dv);
+            if ((du || dv) && f < r->ranked[0].cost) {
+                snprintf(why, size, "best (%d, %d) F %.6f, neighbour (%d, %d) F %.6f", (int)u, (int)v,
+                         r->ranked[0].cost, (int)(u + du), (int)(v + dv), f);
+                return false;
+            }
+        }
+    return true;
+}
+
+/* The refine option hill-climbs the GA's best over its 8 in-plane
+ * neighbours until none is better (ga.h): the result's best cube is then a
+ * local minimum of F. A tiny GA (population 2, one generation) leaves that
+ * climb most of the way to go. Planes: the minimum pulled against the low-u
+ * edge (goal beyond it, previous cube on it), against the high-u edge, and
+ * random goals and previous cubes, with and without an obstacle. Fails if
+ * the climb stops while a neighbour is still better (e.g. as soon as it
+ * reaches u = 1, or after a step towards +u). Without refine the
+ * same runs mostly end off a local minimum: the climb is what is tested. */
+static void test_refine_ends_at_a_local_minimum(void **state)
+{
+    (void)state;
+    uwmp_settings_t s;
+    uwmp_settings_default(&s);
+    s.population = 2;
+    s.generations = 1;
+    s.ga.seed_near_fraction = 0.0;
+    const double alpha[3] = {1, 1, 1};
+    uwmp_rng_t pick;
+    uwmp_rng_seed(&pick, 99);
+    int runs = 0, off_minimum_without_refine = 0;
+    for (int k = 0; k < 240; k++) {
+        small_grid(k % 2 == 1);
+        int32_t prev[3];
+        double goal[3];
+        const int32_t y = 3 + (int32_t)uwmp_rng_below(&pick, 24);
+        prev[1] = y - 1;
+        if (k < 40) { /* the low-u (x) edge: goal beyond it, previous cube on it */
+            prev[0] = 0;
+            goal[0] = -100.0 - 3.7 * (k % 5);
+        } else if (k < 80) { /* the high-u edge */
+            prev[0] = 29;
+            goal[0] = 400.0 + 3.7 * (k % 5);
+        } else {
+            prev[0] = (int32_t)uwmp_rng_below(&pick, 30);
+            goal[0] = -150.0 + 600.0 * uwmp_rng_uniform(&pick);
+        }
+        prev[2] = (int32_t)uwmp_rng_below(&pick, 30);
+        goal[1] = 300.0 * uwmp_rng_uniform(&pick);
+        goal[2] = -150.0 + 600.0 * uwmp_rng_uniform(&pick);
+        if (k % 2 == 1 && prev[0] >= 12 && prev[0] <= 16 && prev[2] >= 14 && prev[2] <= 18)
+            prev[2] = 25; /* the previous cube off the box */
+        uwmp_plane_t pl;
+        uwmp_plane_init(&pl, &ws, 1, y, prev, goal, alpha, 10.0);
+        assert_int_equal(pl.nu, 30);
+        assert_int_equal(pl.nv, 30);
+        uwmp_plane_result_t r;
+        char why[160];
+        s.ga.refine = true;
+        run(&pl, &s, 1000 + (uint64_t)k, &r);
+        assert_true(r.num > 0);
+        if (!best_is_local_minimum(&pl, &r, why, sizeof why))
+            fail_msg("plane %d (y %d, prev %d %d, goal %.1f %.1f): %s", k, (int)y, (int)prev[0], (int)prev[2],
+                     goal[0], goal[2], why);
+        runs++;
+        s.ga.refine = false;
+        run(&pl, &s, 1000 + (uint64_t)k, &r);
+        if (r.num > 0 && !best_is_local_minimum(&pl, &r, why, sizeof why))
+            off_minimum_without_refine++;
+    }
+    assert_int_equal(runs, 240);
+    assert_true(off_minimum_without_refine > runs / 2);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -310,6 +532,9 @@ int main(void)
         cmocka_unit_test(test_stop_rule),
         cmocka_unit_test(test_deadline_cuts_generations),
         cmocka_unit_test(test_nothing_feasible),
+        cmocka_unit_test(test_run_crossover_cuts_lie_inside_the_genotype),
+        cmocka_unit_test(test_elitism_keeps_the_best_in_slot_0),
+        cmocka_unit_test(test_refine_ends_at_a_local_minimum),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

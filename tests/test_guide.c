@@ -8,6 +8,7 @@
 
 #include "uwmp/guide.h"
 #include "uwmp/problem_io.h"
+#include "uwmp/rng.h"
 #include "uwmp/workspace.h"
 
 #define EXACT_TOL 1e-9      /* mm: the guide is the straight line here */
@@ -322,6 +323,289 @@ static void test_deterministic(void **state)
     assert_memory_equal(&d0, &d1, sizeof d0);
 }
 
+/* ---- brute-force references: free cells, coarse geodesic, interpolation ---- */
+
+/* Cube c feasible: not an obstacle and at least `clearance` mm from every
+ * obstacle (workspace.h's d2q, beyond the field box UWMP_WS_FAR). */
+static bool feasible(const int32_t c[3], double clearance)
+{
+    return !uwmp_ws_is_obstacle(&ws, c) && uwmp_ws_d2q(&ws, c) >= uwmp_ws_d2q_threshold(&ws, clearance);
+}
+
+/* Coarse cell (i, j, k) is free when any fine cube in it (clipped to the
+ * grid) is feasible: every fine cube read, in every row. */
+static bool brute_free(const int32_t cell[3], double clearance)
+{
+    int32_t lo[3], hi[3], c[3];
+    for (int a = 0; a < 3; a++) {
+        lo[a] = guide.lo[a] + cell[a] * guide.factor;
+        hi[a] = lo[a] + guide.factor - 1 < ws.grid_hi[a] ? lo[a] + guide.factor - 1 : ws.grid_hi[a];
+    }
+    for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++)
+        for (c[1] = lo[1]; c[1] <= hi[1]; c[1]++)
+            for (c[0] = lo[0]; c[0] <= hi[0]; c[0]++)
+                if (feasible(c, clearance))
+                    return true;
+    return false;
+}
+
+#define BRUTE_CELLS 1200
+static double geo[BRUTE_CELLS];
+static bool is_free[BRUTE_CELLS], done[BRUTE_CELLS];
+
+/* The guide's promises over every coarse cell, against brute force: free
+ * cells are those with a feasible fine cube; the reachable ones are those
+ * a 26-connected path of free cells joins to the goal's cell; and the
+ * stored excess is that path's length (steps 1, sqrt 2, sqrt 3 cell
+ * edges; plain O(n^2) Dijkstra in doubles) minus the obstacle-free lattice
+ * length (the chamfer distance), in mm, within the rounding-up of the
+ * guide's integer steps (0.06 % a step). */
+static void check_against_brute_force(const int32_t goal[3], double clearance)
+{
+    const int32_t nx = guide.dims[0], ny = guide.dims[1], nz = guide.dims[2], n = guide.cells;
+    assert_true(n > 0 && n <= BRUTE_CELLS);
+    int32_t c[3], free_count = 0;
+    for (int32_t i = 0; i < n; i++) {
+        c[0] = i % nx, c[1] = i / nx % ny, c[2] = i / nx / ny;
+        is_free[i] = brute_free(c, clearance);
+        free_count += is_free[i];
+        geo[i] = INFINITY;
+        done[i] = false;
+    }
+    assert_int_equal(guide.num_free, free_count);
+    int32_t gc[3];
+    for (int a = 0; a < 3; a++)
+        gc[a] = (goal[a] - guide.lo[a]) / guide.factor;
+    const int32_t src = (gc[2] * ny + gc[1]) * nx + gc[0];
+    if (is_free[src])
+        geo[src] = 0.0;
+    for (;;) {
+        int32_t best = -1;
+        for (int32_t i = 0; i < n; i++)
+            if (!done[i] && geo[i] < INFINITY && (best < 0 || geo[i] < geo[best]))
+                best = i;
+        if (best < 0)
+            break;
+        done[best] = true;
+        const int32_t x = best % nx, y = best / nx % ny, z = best / nx / ny;
+        for (int dz = -1; dz <= 1; dz++)
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++) {
+                    const int32_t qx = x + dx, qy = y + dy, qz = z + dz;
+                    if ((!dx && !dy && !dz) || qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny || qz >= nz)
+                        continue;
+                    const int32_t q = (qz * ny + qy) * nx + qx;
+                    const double step = sqrt((double)(dx * dx + dy * dy + dz * dz));
+                    if (is_free[q] && geo[best] + step < geo[q])
+                        geo[q] = geo[best] + step;
+                }
+    }
+    int32_t reached = 0;
+    for (int32_t i = 0; i < n; i++) {
+        c[0] = i % nx, c[1] = i / nx % ny, c[2] = i / nx / ny;
+        if (!(geo[i] < INFINITY)) {
+            if (!isinf(guide.excess_mm[i]))
+                fail_msg("cell (%d, %d, %d): free %d, unreachable by brute force, excess %g", (int)c[0],
+                         (int)c[1], (int)c[2], (int)is_free[i], (double)guide.excess_mm[i]);
+            continue;
+        }
+        reached++;
+        if (!(guide.excess_mm[i] <= 1e30f))
+            fail_msg("cell (%d, %d, %d): reachable by brute force (%.3f edges), not by the guide", (int)c[0],
+                     (int)c[1], (int)c[2], geo[i]);
+        int32_t d[3];
+        for (int a = 0; a < 3; a++)
+            d[a] = abs(c[a] - gc[a]);
+        /* the lattice (chamfer) length with no obstacles: sorted a >= b >= c */
+        for (int a = 0; a < 2; a++)
+            for (int b = a + 1; b < 3; b++)
+                if (d[b] > d[a]) {
+                    const int32_t t = d[a];
+                    d[a] = d[b];
+                    d[b] = t;
+                }
+        const double free_len = d[2] * sqrt(3.0) + (d[1] - d[2]) * sqrt(2.0) + (d[0] - d[1]);
+        const double want = (geo[i] - free_len) * guide.cell_mm;
+        const double tol = 1e-3 * (geo[i] + 1.0) * guide.cell_mm;
+        if (fabs((double)guide.excess_mm[i] - want) > tol)
+            fail_msg("cell (%d, %d, %d): excess %.4f mm, brute force %.4f mm (+- %.4f)", (int)c[0], (int)c[1],
+                     (int)c[2], (double)guide.excess_mm[i], want, tol);
+    }
+    assert_int_equal(guide.num_reached, reached);
+}
+
+/* 10 mm cubes, 0..200 mm on every axis (20 x 20 x 20), obstacle cubes
+ * drawn at random with probability p in the box [lo, hi) (cube indices). */
+static void random_cube_scene(uwmp_rng_t *rng, double p, int32_t lo, int32_t hi)
+{
+    uwmp_scene_default(&scene);
+    scene.cube_mm = 10.0;
+    for (int a = 0; a < 3; a++) {
+        scene.bounds_min_mm[a] = 0;
+        scene.bounds_max_mm[a] = 200;
+    }
+    scene.num_boxes = 0;
+    scene.num_cubes = 0;
+    for (int32_t z = lo; z < hi; z++)
+        for (int32_t y = lo; y < hi; y++)
+            for (int32_t x = lo; x < hi; x++)
+                if (uwmp_rng_uniform(rng) < p) {
+                    int32_t *c = scene.cubes[scene.num_cubes++];
+                    c[0] = x, c[1] = y, c[2] = z;
+                }
+}
+
+/* Random clutter, factors 2 and 3 (3 clips the last cell of each axis),
+ * clearance 0 and one cube: the free cells, the reachable cells and the
+ * excess of every cell are those of the brute force, over every fine cube
+ * of every cell (the first and the last row and layer included). Fails if
+ * the guide skips part of a cell when deciding it is free (e.g. its last
+ * row), or gets a distance wrong. */
+static void test_cells_and_distances_match_brute_force(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 5);
+    /* obstacle density; one cube of clearance wants no obstacle among the
+     * 26 neighbours, hence the sparse scenes there */
+    const double density[8] = {0.7, 0.05, 0.8, 0.1, 0.85, 0.1, 0.9, 0.15};
+    for (int k = 0; k < 8; k++) {
+        random_cube_scene(&rng, density[k], 3, 17); /* start and goal cells kept clear */
+        build_ws();
+        const int32_t s[3] = {1, 0, 2}, t[3] = {18, 19, 17};
+        uwmp_guide_options_t o;
+        uwmp_guide_options_default(&o);
+        o.factor = k < 4 ? 2 : 3;
+        const double clearance = k % 2 ? 10.0 : 0.0;
+        uwmp_fault_t f;
+        if (uwmp_guide_build(&guide, &ws, 1, s, t, clearance, &o, &f) != UWMP_OK)
+            fail_msg("guide: %s: %s", f.field, f.message);
+        assert_true(guide.num_free > 0 && guide.num_free < guide.cells); /* the scene blocks cells */
+        check_against_brute_force(t, clearance);
+    }
+}
+
+/* A cell whose only feasible cubes lie in one row, the last along y: it
+ * is free, and it is the only way through a wall of blocked cells. 20 x 20
+ * x 20 cubes, factor 2; a solid wall at y 8..9 (cell layer 4) except the
+ * cell x 10..11, z 10..11, whose cubes at y 8 are obstacles and at y 9
+ * free. Fails if the last row of a cell is not read (the wall is closed,
+ * the start unreachable). */
+static void test_cell_free_by_its_last_row_only(void **state)
+{
+    (void)state;
+    uwmp_scene_default(&scene);
+    scene.cube_mm = 10.0;
+    for (int a = 0; a < 3; a++) {
+        scene.bounds_min_mm[a] = 0;
+        scene.bounds_max_mm[a] = 200;
+    }
+    scene.num_boxes = 0;
+    add_box(0, 80, 0, 200, 100, 100);   /* z 0..9 */
+    add_box(0, 80, 120, 200, 100, 200); /* z 12..19 */
+    add_box(0, 80, 100, 100, 100, 120); /* x 0..9 */
+    add_box(120, 80, 100, 200, 100, 120);
+    add_box(100, 80, 100, 120, 90, 120); /* the window cell's first row, y 8 */
+    build_ws();
+    const int32_t s[3] = {10, 1, 10}, t[3] = {10, 18, 10}, window[3] = {10, 9, 11};
+    uwmp_guide_options_t o;
+    uwmp_guide_options_default(&o);
+    o.factor = 2;
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, 0.0, &o, &f), UWMP_OK);
+    assert_true(feasible(window, 0.0));
+    assert_true(isfinite(uwmp_guide_distance_mm(&guide, window)));
+    assert_true(isfinite(uwmp_guide_distance_mm(&guide, s)));
+    assert_int_equal(guide.num_reached, guide.num_free);
+    check_against_brute_force(t, 0.0);
+    /* The same wall with that row filled too: closed. */
+    add_box(100, 90, 100, 120, 100, 120);
+    build_ws();
+    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, 0.0, &o, &f), UWMP_OK);
+    assert_true(isinf(uwmp_guide_distance_mm(&guide, s)));
+}
+
+/* guide(p) = |p - goal| + X(p), X trilinear between the 8 coarse cell
+ * centres around p's centre (guide.h), reachable ones only, their weights
+ * renormalised; INFINITY when p's own cell is not reached. The reference
+ * puts p's centre at (cube + 1/2) fine units and cell i's centre at
+ * lo + factor (i + 1/2), so along each axis p lies t = s - floor(s) past
+ * corner floor(s), s = (cube + 1/2 - lo) / factor - 1/2. Checked at every
+ * cube of the slab, factors 4 and 3, on scenes where X varies (a wall
+ * with a window, a box over the goal). Fails if a cube's offset inside
+ * its cell, its corners or its weights are wrong. */
+static void check_interpolation(const int32_t goal[3])
+{
+    const int32_t f = guide.factor;
+    int32_t c[3], hi[3];
+    for (int a = 0; a < 3; a++)
+        hi[a] = guide.lo[a] + guide.dims[a] * f - 1 < ws.grid_hi[a] ? guide.lo[a] + guide.dims[a] * f - 1
+                                                                     : ws.grid_hi[a];
+    long varied = 0;
+    for (c[2] = guide.lo[2]; c[2] <= hi[2]; c[2]++)
+        for (c[1] = guide.lo[1]; c[1] <= hi[1]; c[1]++)
+            for (c[0] = guide.lo[0]; c[0] <= hi[0]; c[0]++) {
+                int32_t base[3], own = 0;
+                double t[3];
+                const int32_t stride[3] = {1, guide.dims[0], guide.dims[0] * guide.dims[1]};
+                for (int a = 0; a < 3; a++) {
+                    const double s = ((double)c[a] + 0.5 - guide.lo[a]) / f - 0.5;
+                    base[a] = (int32_t)floor(s);
+                    t[a] = s - base[a];
+                    own += (c[a] - guide.lo[a]) / f * stride[a];
+                }
+                const double got = uwmp_guide_distance_mm(&guide, c);
+                if (!(guide.excess_mm[own] <= 1e30f)) {
+                    assert_true(isinf(got));
+                    continue;
+                }
+                double sw = 0.0, sx = 0.0, xmin = INFINITY, xmax = 0.0;
+                for (int corner = 0; corner < 8; corner++) {
+                    double w = 1.0;
+                    int32_t i = 0;
+                    bool inside = true;
+                    for (int a = 0; a < 3; a++) {
+                        const int bit = corner >> a & 1;
+                        const int32_t k = base[a] + bit;
+                        inside = inside && k >= 0 && k < guide.dims[a];
+                        i += k * stride[a];
+                        w *= bit ? t[a] : 1.0 - t[a];
+                    }
+                    if (!inside || !(guide.excess_mm[i] <= 1e30f))
+                        continue;
+                    sw += w;
+                    sx += w * (double)guide.excess_mm[i];
+                    xmin = fmin(xmin, guide.excess_mm[i]);
+                    xmax = fmax(xmax, guide.excess_mm[i]);
+                }
+                const double want = euclid_mm(c, goal) + sx / sw;
+                varied += xmax > xmin;
+                if (fabs(got - want) > 1e-6 * (1.0 + want))
+                    fail_msg("cube (%d, %d, %d): guide %.9f mm, trilinear reference %.9f mm", (int)c[0], (int)c[1],
+                             (int)c[2], got, want);
+            }
+    assert_true(varied > 1000); /* most of it where X is not constant */
+}
+
+static void test_interpolation_between_cell_centres(void **state)
+{
+    (void)state;
+    for (int k = 0; k < 4; k++) {
+        box_scene();
+        if (k < 2)
+            add_wall(400, 400, 200);
+        else
+            add_box(300, 400, 290, 500, 600, 400);
+        build_ws();
+        const int32_t s[3] = {40, 5, 60}, t[3] = {k < 2 ? 10 : 40, 55, k < 2 ? 40 : 20};
+        uwmp_guide_options_t o;
+        uwmp_guide_options_default(&o);
+        o.factor = k % 2 ? 3 : 4;
+        build_guide(s, t, &o);
+        check_interpolation(t);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -336,6 +620,9 @@ int main(void)
         cmocka_unit_test(test_bad_arguments),
         cmocka_unit_test(test_table1_reads_only_the_field_box),
         cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_cells_and_distances_match_brute_force),
+        cmocka_unit_test(test_cell_free_by_its_last_row_only),
+        cmocka_unit_test(test_interpolation_between_cell_centres),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -3,6 +3,7 @@
  * request answered once, BAD_REQUEST naming the field, STALE_SCENE, bad
  * messages counted. The planner is a fake: the bridge holds no planning. */
 #include <string.h>
+#include <time.h>
 
 #include "support/uwmp_test.h"
 #include "bridge.h"
@@ -58,6 +59,7 @@ typedef struct {
     char message[256];
     int32_t num_waypoints;
     uwmp_lcm_waypoint_t first;
+    int64_t utime;
 } replies_t;
 static replies_t replies;
 static uwmp_lcm_planner_status_t last_status;
@@ -74,6 +76,7 @@ static void on_traj(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_tra
     replies.status = m->status;
     snprintf(replies.message, sizeof replies.message, "%s", m->message);
     replies.num_waypoints = m->num_waypoints;
+    replies.utime = m->utime;
     if (m->num_waypoints)
         replies.first = m->waypoints[0];
 }
@@ -632,6 +635,43 @@ static void test_shutdown_answers_deadline(void **state)
     assert_int_equal(last_status.deadline_misses, 1);
 }
 
+/* CLOCK_REALTIME in microseconds since the epoch, truncated. */
+static int64_t realtime_us(void)
+{
+    struct timespec ts;
+    assert_int_equal(clock_gettime(CLOCK_REALTIME, &ts), 0);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* uwmp_bridge_wall_us is the wall clock in microseconds since the epoch:
+ * read between two readings of CLOCK_REALTIME it lies between them; and the
+ * utime the bridge stamps on a reply and on its status message is that
+ * clock at the time of sending. Fails if the conversion from seconds and
+ * nanoseconds is wrong (e.g. the sub-second part subtracted, off by up to
+ * 2 s), or a reply carries another clock. */
+static void test_wall_clock_and_reply_utime(void **state)
+{
+    (void)state;
+    for (int i = 0; i < 50; i++) {
+        const int64_t t0 = realtime_us();
+        const int64_t w = uwmp_bridge_wall_us();
+        const int64_t t1 = realtime_us();
+        if (w < t0 || w > t1)
+            fail_msg("wall_us %lld outside the realtime readings [%lld, %lld] around it", (long long)w,
+                     (long long)t0, (long long)t1);
+        const struct timespec pause = {0, 137000}; /* other sub-second parts */
+        nanosleep(&pause, NULL);
+    }
+    publish_scene(&scene, 4);
+    const int64_t t0 = realtime_us();
+    publish_request(&req, 2001, 4);
+    const int64_t t1 = realtime_us();
+    assert_int_equal(replies.count, 1);
+    assert_int_equal(replies.request_id, 2001);
+    assert_true(replies.utime >= t0 && replies.utime <= t1);
+    assert_true(last_status.utime >= t0 && last_status.utime <= t1);
+}
+
 int main(void)
 {
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
@@ -651,6 +691,7 @@ int main(void)
         T(test_bad_scenes),
         T(test_garbage_is_counted),
         T(test_shutdown_answers_deadline),
+        T(test_wall_clock_and_reply_utime),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

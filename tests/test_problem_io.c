@@ -301,6 +301,180 @@ static void test_missing_file(void **state)
     assert_non_null(strstr(err.message, "cannot open"));
 }
 
+/* The keys of the format (problem-format.md and the README's additions),
+ * each written by uwmp_problem_write exactly once, except: box_mm and cube
+ * once per entry; start_cube or start_mm, goal_cube or goal_mm, one of
+ * each pair, as given; start_joints only when given; ga_mode never (a
+ * preset: the ga_* keys it sets are written instead). */
+static const char *const singular_keys[] = {
+    "cube_mm", "bounds_mm", "base_pose", "current_mps", "fluid_density", "start_rpy", "goal_rpy", "seed",
+    "deadline_ms", "population", "generations", "crossover_p", "mutation_p", "alpha", "fitness_stop",
+    "theta3_samples", "k", "clearance_min_mm", "link_clearance_min_mm", "max_joint_step_rad", "sweep_axis",
+    "path_mode", "ga_elitism", "ga_seed_near", "ga_refine", "ga_stall", "ga_rescue", "max_backtracks",
+    "drag_model", "tip_speed_mps", "evaluation_max", "max_fallbacks", "k_limit", "guide", "posture_beam",
+    "posture_search",
+};
+
+/* How many lines of text start with key (as the whole first token). */
+static int lines_with_key(const char *text, const char *key)
+{
+    int n = 0;
+    const size_t k = strlen(key);
+    for (const char *l = text; *l; l = strchr(l, '\n') ? strchr(l, '\n') + 1 : l + strlen(l))
+        if (strncmp(l, key, k) == 0 && (l[k] == ' ' || l[k] == '\n'))
+            n++;
+    return n;
+}
+
+/* Write p, check the text's keys, read it back into q. */
+static void write_and_check_keys(void)
+{
+    char *text = NULL;
+    size_t len = 0;
+    FILE *out = open_memstream(&text, &len);
+    assert_int_equal(uwmp_problem_write(out, &p), 0);
+    fclose(out);
+    for (size_t i = 0; i < sizeof singular_keys / sizeof singular_keys[0]; i++)
+        if (lines_with_key(text, singular_keys[i]) != 1)
+            fail_msg("%s written %d times, expected once:\n%s", singular_keys[i], lines_with_key(text, singular_keys[i]),
+                     text);
+    assert_int_equal(lines_with_key(text, "uwmp-problem"), 1);
+    assert_true(strncmp(text, "uwmp-problem 1\n", 15) == 0);
+    assert_int_equal(lines_with_key(text, "box_mm"), p.scene.num_boxes);
+    assert_int_equal(lines_with_key(text, "cube"), p.scene.num_cubes);
+    assert_int_equal(lines_with_key(text, "start_cube"), p.start_as_cube);
+    assert_int_equal(lines_with_key(text, "start_mm"), !p.start_as_cube);
+    assert_int_equal(lines_with_key(text, "goal_cube"), p.goal_as_cube);
+    assert_int_equal(lines_with_key(text, "goal_mm"), !p.goal_as_cube);
+    assert_int_equal(lines_with_key(text, "start_joints"), p.request.has_start_joints);
+    assert_int_equal(lines_with_key(text, "ga_mode"), 0);
+    FILE *in = fmemopen(text, len, "r");
+    const int rc = uwmp_problem_read(in, "written", &q, &err);
+    fclose(in);
+    if (rc != 0)
+        fail_msg("re-read failed: line %ld: %s: %s\n%s", err.line, err.key, err.message, text);
+    free(text);
+}
+
+/* Every key given, every setting away from its default (posture_beam
+ * excepted: 1 is its only valid value): the written file has each key
+ * once and reads back bit for bit (settings compared as memory). Fails if
+ * the writer leaves a key out (the default would come back), writes one
+ * twice, or writes a value the reader refuses or reads differently (e.g.
+ * a flag 0 as anything but 0). Then the same with the other form of start
+ * and goal and no start_joints. */
+static void test_every_key_non_default_round_trips(void **state)
+{
+    (void)state;
+    assert_int_equal(parse("uwmp-problem 1\n"
+                           "cube_mm 12.5\n"
+                           "bounds_mm -1000 -900 -200 1000 1100 1200\n"
+                           "base_pose 10 -20 30 0.1 -0.2 0.3\n"
+                           "current_mps 0.25 -0.5 0.125\n"
+                           "fluid_density 1000.5\n"
+                           "box_mm 330 -480 440 370 -450 460\n"
+                           "box_mm 280 -650 290 320 -620 310\n"
+                           "cube 1 2 3\n"
+                           "start_mm 405.25 -295 605\n"
+                           "goal_cube 20 -64 12\n"
+                           "start_rpy 0.1 3 -0.2\n"
+                           "goal_rpy -0.1 2.9 0.2\n"
+                           "start_joints 0.1 0.2 0.3 0.4 0.5 0.6 0.7\n"
+                           "seed 123456789\n"
+                           "deadline_ms 12.5\n"
+                           "population 40\n"
+                           "generations 33\n"
+                           "crossover_p 0.65\n"
+                           "mutation_p 0.03\n"
+                           "alpha 1.5 2 0.5\n"
+                           "fitness_stop 7.5\n"
+                           "theta3_samples 48\n"
+                           "k 0.5 2 3\n"
+                           "clearance_min_mm 40\n"
+                           "link_clearance_min_mm 7.5\n"
+                           "max_joint_step_rad 0.75\n"
+                           "sweep_axis z\n"
+                           "path_mode exact\n"
+                           "ga_mode paper\n"
+                           "ga_elitism 0\n"
+                           "ga_seed_near 0.5\n"
+                           "ga_refine 0\n"
+                           "ga_stall 9\n"
+                           "ga_rescue 0\n"
+                           "max_backtracks 77\n"
+                           "drag_model morison\n"
+                           "tip_speed_mps 0.2\n"
+                           "evaluation_max 1000\n"
+                           "max_fallbacks 55\n"
+                           "k_limit 2.5\n"
+                           "guide on\n"
+                           "posture_beam 1\n"
+                           "posture_search greedy\n"),
+                     0);
+    /* The premise: nothing here is a default. */
+    uwmp_scene_t ds;
+    uwmp_request_t dr;
+    uwmp_scene_default(&ds);
+    uwmp_request_default(&dr);
+    const uwmp_settings_t *st = &p.request.settings, *d = &dr.settings;
+    assert_true(p.scene.cube_mm != ds.cube_mm && p.scene.fluid_density != ds.fluid_density);
+    for (int i = 0; i < 3; i++) {
+        assert_true(p.scene.base_pose[i] != ds.base_pose[i] && p.scene.base_pose[3 + i] != ds.base_pose[3 + i]);
+        assert_true(p.scene.current_mps[i] != ds.current_mps[i]);
+        assert_true(p.request.start_rpy[i] != dr.start_rpy[i] && p.request.goal_rpy[i] != dr.goal_rpy[i]);
+        assert_true(st->alpha[i] != d->alpha[i] && st->k[i] != d->k[i]);
+    }
+    assert_true(p.request.has_start_joints && p.request.seed != dr.seed && p.request.deadline_us != dr.deadline_us);
+    assert_true(st->population != d->population && st->generations != d->generations);
+    assert_true(st->crossover_p != d->crossover_p && st->mutation_p != d->mutation_p);
+    assert_true(st->fitness_stop != d->fitness_stop && st->theta3_samples != d->theta3_samples);
+    assert_true(st->clearance_min_mm != d->clearance_min_mm);
+    assert_true(st->link_clearance_min_mm != d->link_clearance_min_mm);
+    assert_true(st->max_joint_step_rad != d->max_joint_step_rad);
+    assert_true(st->sweep_axis != d->sweep_axis && st->path_mode != d->path_mode);
+    assert_true(st->ga.elitism != d->ga.elitism && st->ga.seed_near_fraction != d->ga.seed_near_fraction);
+    assert_true(st->ga.refine != d->ga.refine && st->ga.stall_generations != d->ga.stall_generations);
+    assert_true(st->ga.rescue_scan != d->ga.rescue_scan && st->max_backtracks != d->max_backtracks);
+    assert_true(st->drag_model != d->drag_model && st->tip_speed_mps != d->tip_speed_mps);
+    assert_true(st->evaluation_max != d->evaluation_max && st->max_fallbacks != d->max_fallbacks);
+    assert_true(st->k_limit != d->k_limit && st->guide != d->guide);
+    assert_true(st->posture_search != d->posture_search);
+    assert_int_equal(st->posture_beam, 1);
+    write_and_check_keys();
+    assert_same_problem(&p, &q);
+    assert_memory_equal(p.start_cube, q.start_cube, sizeof p.start_cube);
+    assert_memory_equal(p.goal_cube, q.goal_cube, sizeof p.goal_cube);
+    /* The flags the other way round, start and goal in the other form. */
+    p.request.settings.ga.elitism = true;
+    p.request.settings.ga.refine = true;
+    p.request.settings.ga.rescue_scan = true;
+    p.request.has_start_joints = false;
+    memset(p.request.start_joints, 0, sizeof p.request.start_joints);
+    p.start_as_cube = true;
+    p.start_cube[0] = 32, p.start_cube[1] = -24, p.start_cube[2] = 48;
+    p.request.start_mm[0] = 406.25, p.request.start_mm[1] = -293.75, p.request.start_mm[2] = 606.25;
+    p.goal_as_cube = false;
+    write_and_check_keys();
+    assert_same_problem(&p, &q);
+    assert_memory_equal(p.start_cube, q.start_cube, sizeof p.start_cube);
+}
+
+/* The version line is exactly two tokens, `uwmp-problem 1`: anything after
+ * the version, or no version at all, is an error on line 1 under the key
+ * uwmp-problem. Fails if an extra token or a missing version is let through. */
+static void test_version_line_has_exactly_two_tokens(void **state)
+{
+    (void)state;
+    expect_error("uwmp-problem 1 extra\n" "cube_mm 10\nbounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS, 1,
+                 "uwmp-problem", "");
+    expect_error("uwmp-problem 1 1\n" "bounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS, 1, "uwmp-problem", "");
+    expect_error("uwmp-problem\n" "bounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS, 1, "uwmp-problem",
+                 "expected 1");
+    assert_int_equal(parse("uwmp-problem 1 # a comment is not a token\n"
+                           "bounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS),
+                     0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -320,6 +494,8 @@ int main(void)
         cmocka_unit_test(test_missing_required_keys),
         cmocka_unit_test(test_bad_lines),
         cmocka_unit_test(test_missing_file),
+        cmocka_unit_test(test_every_key_non_default_round_trips),
+        cmocka_unit_test(test_version_line_has_exactly_two_tokens),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

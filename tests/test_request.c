@@ -1,4 +1,5 @@
 /* Request and settings: defaults validate, each field is checked by name. */
+#include <stdlib.h>
 #include <string.h>
 
 #include "support/uwmp_test.h"
@@ -54,11 +55,49 @@ static void test_fields(void **state)
     valid(); r.settings.theta3_samples = 0;       expect_fault(UWMP_ERR_RANGE, "theta3_samples");
 }
 
+/* The deadline: (0, UWMP_MAX_DEADLINE_US] us. Out of range, the fault
+ * names deadline_ms and states the range in ms: the value given, then the
+ * upper bound, which must be the real limit (UWMP_MAX_DEADLINE_US in ms).
+ * Fails if the bound printed is not the limit the check applies. */
+static void test_deadline_bound_in_the_message(void **state)
+{
+    (void)state;
+    uwmp_fault_t f;
+    valid();
+    r.deadline_us = UWMP_MAX_DEADLINE_US;
+    assert_int_equal(uwmp_request_validate(&r, &s, &f), UWMP_OK);
+    r.deadline_us = 1;
+    assert_int_equal(uwmp_request_validate(&r, &s, &f), UWMP_OK);
+    const int64_t bad[3] = {UWMP_MAX_DEADLINE_US + 1, 0, -5000};
+    const double given_ms[3] = {(UWMP_MAX_DEADLINE_US + 1) / 1000.0, 0.0, -5.0};
+    for (int i = 0; i < 3; i++) {
+        valid();
+        r.deadline_us = bad[i];
+        memset(&f, 0, sizeof f);
+        assert_int_equal(uwmp_request_validate(&r, &s, &f), UWMP_ERR_RANGE);
+        assert_string_equal(f.field, "deadline_ms");
+        /* "<given> ms, expected a value in (0, <bound>]" */
+        char *end;
+        const double given = strtod(f.message, &end);
+        assert_double_equal(given, given_ms[i], 5e-4);
+        assert_true(strncmp(end, " ms", 3) == 0);
+        const char *range = strstr(f.message, "(0, ");
+        if (!range)
+            fail_msg("no range in '%s'", f.message);
+        const double bound_ms = strtod(range + 4, &end);
+        assert_true(*end == ']');
+        if (bound_ms * 1000.0 != (double)UWMP_MAX_DEADLINE_US)
+            fail_msg("'%s': the bound %.17g ms is not UWMP_MAX_DEADLINE_US = %lld us", f.message, bound_ms,
+                     (long long)UWMP_MAX_DEADLINE_US);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults),
         cmocka_unit_test(test_fields),
+        cmocka_unit_test(test_deadline_bound_in_the_message),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

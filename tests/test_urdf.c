@@ -313,6 +313,79 @@ static void test_tool_offset_moves_tip(void **state)
     assert_double_equal(u.cyl[3].length, 0.170, TOL_M);
 }
 
+/* The frames of the URDF's links at joints q, by the URDF rule child =
+ * parent * origin * Rz(q): link[0] base_link, link[i] linkI, link[n+1] tip. */
+static void urdf_links(const urdf_t *u, const double q[7], uwmp_pose_t link[9])
+{
+    uwmp_pose_identity(&link[0]);
+    for (int i = 0; i < 8; i++) {
+        uwmp_pose_t o, turn;
+        urdf_pose(u->joint[i].xyz, u->joint[i].rpy, &o);
+        uwmp_pose_mul(&link[i], &o, &link[i + 1]);
+        if (i < 7) {
+            uwmp_pose_from_xyz_rpy(&turn, (const double[3]){0, 0, 0}, (const double[3]){0, 0, q[i]});
+            uwmp_pose_mul(&link[i + 1], &turn, &link[i + 1]);
+        }
+    }
+}
+
+/* A tool offset across the flange puts the last link vector (wrist to
+ * tool point) off its link's z axis, in any direction: then the
+ * cylinder's rpy must turn the cylinder's z onto it, yaw included
+ * (R = Rz(yaw) Ry(pitch), yaw = atan2(dy, dx)). For offsets along +-x,
+ * +-y and oblique ones, at random postures, each cylinder's two ends (its
+ * origin -+ half its length along its z, through the URDF's own frames)
+ * are the model's FK link points. Fails if a cylinder's yaw or pitch is
+ * wrong for a link vector with an x or y component (with d = (0, dy, dz)
+ * the yaw must be +-pi/2, with dx != 0 atan2(dy, dx)). */
+static void test_cylinders_follow_off_axis_link_vectors(void **state)
+{
+    (void)state;
+    const double offsets[][3] = {{30, 0, 100},  {-30, 0, 100}, {0, 40, 100}, {0, -40, 100}, {30, 40, 100},
+                                 {-25, 60, -10}, {50, -20, 0},  {0, 35, -80}, {-45, -45, 20}};
+    static char t2[1 << 16];
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 31);
+    for (size_t k = 0; k < sizeof offsets / sizeof offsets[0]; k++) {
+        uwmp_arm_t a = arm;
+        memcpy(a.tool.t_mm, offsets[k], sizeof a.tool.t_mm);
+        uwmp_fault_t f;
+        assert_int_equal(uwmp_arm_validate(&a, &f), UWMP_OK);
+        assert_true(uwmp_urdf_write(&a, t2, sizeof t2) < sizeof t2);
+        urdf_t u;
+        parse(t2, &u);
+        assert_int_equal(u.num_cylinders, UWMP_ARM_LINKS);
+        for (int n = 0; n < 20; n++) {
+            double q[7];
+            for (int i = 0; i < 7; i++)
+                q[i] = a.lower_rad[i] + (a.upper_rad[i] - a.lower_rad[i]) * uwmp_rng_uniform(&rng);
+            uwmp_pose_t link[9];
+            urdf_links(&u, q, link);
+            uwmp_fk_t fk;
+            uwmp_arm_fk(&a, q, NULL, &fk);
+            for (int c = 0; c < u.num_cylinders; c++) {
+                const cylinder_t *cy = &u.cyl[c];
+                const int l = !strcmp(cy->link, "base_link") ? 0 : atoi(cy->link + 4);
+                uwmp_pose_t cp;
+                urdf_pose(cy->xyz, cy->rpy, &cp);
+                uwmp_pose_mul(&link[l], &cp, &cp);
+                const double h = 0.5 * cy->length * 1e3;
+                double e0[3], e1[3];
+                uwmp_pose_apply(&cp, (const double[3]){0, 0, -h}, e0);
+                uwmp_pose_apply(&cp, (const double[3]){0, 0, h}, e1);
+                for (int i = 0; i < 3; i++)
+                    if (fabs(e0[i] - fk.point_mm[c][i]) > TOL_MM || fabs(e1[i] - fk.point_mm[c + 1][i]) > TOL_MM)
+                        fail_msg("tool offset (%g, %g, %g), cylinder %d (rpy %g %g %g): ends (%.3f %.3f %.3f) - "
+                                 "(%.3f %.3f %.3f), link points (%.3f %.3f %.3f) - (%.3f %.3f %.3f)",
+                                 offsets[k][0], offsets[k][1], offsets[k][2], c + 1, cy->rpy[0], cy->rpy[1],
+                                 cy->rpy[2], e0[0], e0[1], e0[2], e1[0], e1[1], e1[2], fk.point_mm[c][0],
+                                 fk.point_mm[c][1], fk.point_mm[c][2], fk.point_mm[c + 1][0],
+                                 fk.point_mm[c + 1][1], fk.point_mm[c + 1][2]);
+            }
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -321,6 +394,7 @@ int main(void)
         cmocka_unit_test(test_cylinders_are_the_link_vectors),
         cmocka_unit_test(test_buffer_too_small_truncates),
         cmocka_unit_test(test_tool_offset_moves_tip),
+        cmocka_unit_test(test_cylinders_follow_off_axis_link_vectors),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }
