@@ -77,7 +77,11 @@ static int32_t site_of(uwmp_chain_t *c, int32_t point, const int32_t cube[3], in
     uwmp_chain_point_pose(c->path, c->request, point, cube, &w);
     uwmp_pose_mul(&c->ctx->w_in_base, &w, &s->tool_in_b);
     s->tip_velocity_mps[0] = s->tip_velocity_mps[1] = s->tip_velocity_mps[2] = 0.0;
-    if (parent >= 0) {
+    if (parent < 0) { /* the start: the drag of the motion toward the goal (as the paper's g3 assumes) */
+        double dt_s;
+        uwmp_drag_tip_motion(c->request->start_mm, c->request->goal_mm, c->request->settings.tip_speed_mps,
+                             s->tip_velocity_mps, &dt_s);
+    } else {
         uwmp_pose_t from;
         double dt_s;
         uwmp_chain_point_pose(c->path, c->request, c->site[parent].point, c->site[parent].cube, &from);
@@ -208,6 +212,8 @@ static void find_goal_postures(uwmp_chain_t *c)
     c->goal_known = true;
     c->num_goal = 0;
     for (int32_t k = 0; k < c->samples && c->num_goal < UWMP_CHAIN_MAX_GOAL; k++) {
+        if ((k & 15) == 15 && out_of_time(c))
+            return; /* the search reports LATE at its next check */
         uwmp_ik_result_t ik;
         c->stats.ik_calls++;
         const int32_t n = uwmp_posture_solve_sample(c->ctx, &c->goal_in_b, k, &ik);
@@ -297,6 +303,8 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
         int32_t best = -1;
         double best_key = INFINITY;
         for (int32_t k = k0; k <= k1; k++) {
+            if (((k - k0) & 63) == 63 && out_of_time(c))
+                return NEXT_LATE;
             int32_t first;
             const int32_t n = sample_nodes(c, site, k, &first);
             if (n < 0)
@@ -408,6 +416,8 @@ static uwmp_chain_result_t verify_motions(uwmp_chain_t *c, bool *all_clear)
         uwmp_chain_frame_t *f = &c->frame[l];
         if (f->motion_ok)
             continue;
+        if (out_of_time(c))
+            return UWMP_CHAIN_LATE;
         const uwmp_chain_node_t *parent = &c->node[c->frame[l - 1].node];
         uwmp_posture_stats_t ps = {0};
         const bool clear = uwmp_motion_clear(c->ctx, parent->joints_rad, c->node[f->node].joints_rad, &ps);

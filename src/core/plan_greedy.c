@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "plan_internal.h"
+#include "uwmp/drag.h"
 
 /* ---- strategies: how the postures of points [from, to] are found ---- */
 
@@ -29,9 +30,10 @@ static int32_t greedy_attempts(uwmp_planner_t *pl)
         return pl->num_starts = 1; /* starts[0] was filled by check_ends */
     uwmp_posture_stats_t stats = {0};
     uwmp_pose_t pose;
-    static const double still[3] = {0, 0, 0};
+    double v[3], dt_s; /* the drag of the motion toward the goal, as the paper's g3 assumes */
+    uwmp_drag_tip_motion(pl->request.start_mm, pl->request.goal_mm, pl->request.settings.tip_speed_mps, v, &dt_s);
     uwmp_plan_point_pose(pl, 0, &pose);
-    const int32_t pool = uwmp_posture_rank(&pl->posture, &pose, NULL, still, 1.0, pl->start_pool,
+    const int32_t pool = uwmp_posture_rank(&pl->posture, &pose, NULL, v, 1.0, pl->start_pool,
                                            UWMP_START_POOL, &stats);
     uwmp_plan_count(&pl->traj, &stats);
     const int r = pl->arm.redundant_joint;

@@ -306,7 +306,7 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
     stack[top++].mask = (1u << UWMP_ARM_LINKS) - 1;
     /* Depth-first: at most one pending sibling per level. */
     for (int32_t visit = 0; top > 0 && visit < UWMP_MOTION_MAX_CHECKS; visit++) {
-        if ((visit & 15) == 15 && out_of_time(ctx))
+        if ((visit & 7) == 0 && out_of_time(ctx))
             return false; /* the search above reports DEADLINE */
         top--;
         const double t0 = stack[top].t0, t1 = stack[top].t1, half = 0.5 * (t1 - t0), t = t0 + half;
