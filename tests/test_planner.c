@@ -275,6 +275,38 @@ static void test_far_obstacles_families(void **state)
     assert_true(planned >= 8);
 }
 
+/* With no dead end, the chain search's first chain is exactly the paper's
+ * greedy choice (chain.h): Table I without its boxes and with the exact
+ * per-plane minimum of F (both strategies then see the same cubes), planned
+ * by both, gives the same postures. Fails if the search orders successors
+ * by anything but E (g1 scaled as in eq. 4, g2, g3, the limit term). */
+static void test_chain_first_is_the_greedy_choice(void **state)
+{
+    (void)state;
+    load("tools/scenes/table1.problem");
+    problem.scene.num_boxes = 0;
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_planner_set_scene(&planner, &problem.scene, &f), UWMP_OK);
+    problem.request.settings.path_mode = UWMP_PATH_EXACT;
+    problem.request.deadline_us = 10000000;
+    static uwmp_waypoint_t chain[UWMP_MAX_PLANES];
+    problem.request.settings.posture_search = UWMP_SEARCH_CHAIN;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    const int32_t n = planner.traj.num_waypoints;
+    assert_int_equal(planner.traj.fallbacks, 0);
+    memcpy(chain, planner.traj.waypoint, sizeof chain[0] * (size_t)n);
+    problem.request.settings.posture_search = UWMP_SEARCH_GREEDY;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    assert_int_equal(planner.traj.num_waypoints, n);
+    for (int32_t i = 0; i < n; i++) {
+        assert_memory_equal(chain[i].cube, planner.traj.waypoint[i].cube, sizeof chain[i].cube);
+        for (int j = 0; j < UWMP_MAX_JOINTS; j++)
+            if (fabs(chain[i].joints_rad[j] - planner.traj.waypoint[i].joints_rad[j]) > 1e-9)
+                fail_msg("waypoint %d joint %d: chain %.12f, greedy %.12f", i, j, chain[i].joints_rad[j],
+                         planner.traj.waypoint[i].joints_rad[j]);
+    }
+}
+
 static void test_deterministic(void **state)
 {
     (void)state;
@@ -353,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_strategies),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_far_obstacles_change_nothing),
+        cmocka_unit_test(test_chain_first_is_the_greedy_choice),
         cmocka_unit_test(test_far_obstacles_families),
         cmocka_unit_test(test_fallback_to_next_best_cube),
         cmocka_unit_test(test_failure_statuses),

@@ -216,6 +216,74 @@ static void test_motion_collision(void **state)
     assert_true(uwmp_motion_clear(&ctx, q0, q2, &st));
 }
 
+/* The motion check covers every posture of the motion, not only the
+ * middle one: obstacle cubes at the elbow of the posture a quarter and
+ * three quarters of the way (none at the ends or the middle) block it,
+ * while the end and middle postures themselves are clear. A long motion
+ * checked against many random obstacle cubes agrees with a dense sampling
+ * of the motion (every 1/2000) whenever that finds a posture nearer than the
+ * margin. Fails if the growth of the capsules is lost or of the wrong sign
+ * (then only the sampled postures would be checked). */
+static void test_motion_check_covers_the_whole_motion(void **state)
+{
+    (void)state;
+    const double q0[7] = {-0.8, 0.6, 0, 1.0, 0, 0.5, 0};
+    const double q1[7] = {0.8, 0.6, 0, 1.0, 0, 0.5, 0};
+    for (int which = 0; which < 2; which++) {
+        const double t = which ? 0.75 : 0.25;
+        double qt[7];
+        for (int j = 0; j < 7; j++)
+            qt[j] = q0[j] + t * (q1[j] - q0[j]);
+        uwmp_arm_default_pa10(&arm);
+        uwmp_fk_t fk;
+        uwmp_arm_fk(&arm, qt, NULL, &fk);
+        world(1, (int32_t)floor(fk.point_mm[2][0] / 10), (int32_t)floor(fk.point_mm[2][1] / 10),
+              (int32_t)floor(fk.point_mm[2][2] / 10));
+        const double qm[7] = {0.0, 0.6, 0, 1.0, 0, 0.5, 0};
+        uwmp_posture_t a;
+        uwmp_posture_stats_t st = {0};
+        assert_true(uwmp_posture_evaluate(&ctx, q0, &a, &st));
+        assert_true(uwmp_posture_evaluate(&ctx, q1, &a, &st));
+        assert_true(uwmp_posture_evaluate(&ctx, qm, &a, &st));
+        assert_false(uwmp_motion_clear(&ctx, q0, q1, &st));
+    }
+    /* random single cubes near the swept elbow and wrist */
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 31);
+    int blocked = 0;
+    for (int trial = 0; trial < 60; trial++) {
+        const double t = uwmp_rng_uniform(&rng);
+        double qt[7];
+        for (int j = 0; j < 7; j++)
+            qt[j] = q0[j] + t * (q1[j] - q0[j]);
+        uwmp_fk_t fk;
+        uwmp_arm_fk(&arm, qt, NULL, &fk);
+        const int p = 2 + (int)uwmp_rng_below(&rng, 2);
+        world(1, (int32_t)floor((fk.point_mm[p][0] + 80 * (uwmp_rng_uniform(&rng) - 0.5)) / 10),
+              (int32_t)floor((fk.point_mm[p][1] + 80 * (uwmp_rng_uniform(&rng) - 0.5)) / 10),
+              (int32_t)floor((fk.point_mm[p][2] + 80 * (uwmp_rng_uniform(&rng) - 0.5)) / 10));
+        bool dense_hit = false;
+        for (int k = 0; k <= 2000 && !dense_hit; k++) {
+            double q[7];
+            for (int j = 0; j < 7; j++)
+                q[j] = q0[j] + (k / 2000.0) * (q1[j] - q0[j]);
+            uwmp_arm_fk(&arm, q, &ctx.base_in_w, &fk);
+            for (int m = 0; m < UWMP_ARM_LINKS && !dense_hit; m++) {
+                uwmp_capsule_t cap;
+                uwmp_link_capsule(&arm, &fk, m, &cap);
+                uwmp_link_distance_t d;
+                dense_hit = uwmp_capsule_distance_mm(&ws, &cap, &d) < settings.link_clearance_min_mm;
+            }
+        }
+        uwmp_posture_stats_t st = {0};
+        if (dense_hit) {
+            assert_false(uwmp_motion_clear(&ctx, q0, q1, &st));
+            blocked++;
+        }
+    }
+    assert_true(blocked > 10);
+}
+
 /* The drag terms are scaled so that their weight means what it says:
  * g3' = g3 / sum(a_m) for the paper's area lies in [0, 1] and reaches well
  * above 0 for some posture (every A_m <= a_m); the Morison force against
@@ -264,6 +332,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_drag_terms_are_scaled),
+        cmocka_unit_test(test_motion_check_covers_the_whole_motion),
         cmocka_unit_test(test_joint_weights),
         cmocka_unit_test(test_g1_by_hand),
         cmocka_unit_test(test_limit_term_by_hand),
