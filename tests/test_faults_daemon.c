@@ -295,17 +295,17 @@ static void test_flood_of_garbage(void **state)
     uwmp_bridge_request_to_msg(&r, &ids, &m);
     static uint8_t real[1024];
     const int real_n = uwmp_lcm_plan_request_t_encode(real, 0, (int)sizeof real, &m);
-    assert_true(real_n > 28);
+    assert_true(real_n > 28 && real_n <= 1024);
 
     const int64_t t0 = now_us(), period_us = 1000000 / hz, total = (int64_t)seconds * hz;
     int64_t garbage = 0;
     int valid = 0;
-    uint8_t junk[300];
+    uint8_t junk[1024]; /* larger than any plan_request_t (real_n, 308 bytes now) */
     for (int64_t i = 0; i < total; i++) {
         const int64_t due = t0 + i * period_us;
         while (now_us() < due)
             lcm_handle_timeout(lcm, 0);
-        size_t n = 1 + next64() % sizeof junk;
+        size_t n = 1 + next64() % 300; /* random garbage up to 300 bytes, as before */
         for (size_t k = 0; k < n; k++)
             junk[k] = (uint8_t)next64();
         if (i % 5 == 1) {
