@@ -212,7 +212,7 @@ static void find_goal_postures(uwmp_chain_t *c)
     c->goal_known = true;
     c->num_goal = 0;
     for (int32_t k = 0; k < c->samples && c->num_goal < UWMP_CHAIN_MAX_GOAL; k++) {
-        if ((k & 15) == 15 && out_of_time(c))
+        if ((k & 3) == 3 && out_of_time(c))
             return; /* the search reports LATE at its next check */
         uwmp_ik_result_t ik;
         c->stats.ik_calls++;
@@ -303,7 +303,7 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
         int32_t best = -1;
         double best_key = INFINITY;
         for (int32_t k = k0; k <= k1; k++) {
-            if (((k - k0) & 63) == 63 && out_of_time(c))
+            if (((k - k0) & 31) == 31 && out_of_time(c))
                 return NEXT_LATE;
             int32_t first;
             const int32_t n = sample_nodes(c, site, k, &first);

@@ -589,6 +589,8 @@ bool uwmp_posture_reachable(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *to
     uwmp_pose_t tool_in_b;
     uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
     for (int32_t k = 0; k < ctx->settings->theta3_samples; k++) {
+        if ((k & 31) == 31 && out_of_time(ctx))
+            return true; /* not decided: the plan answers DEADLINE */
         uwmp_ik_result_t ik;
         stats->ik_calls++;
         if (uwmp_posture_solve_sample(ctx, &tool_in_b, k, &ik) > 0)
