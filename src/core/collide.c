@@ -614,6 +614,17 @@ double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_ca
 
 /* ---- the one clearance oracle ---- */
 
+/* An exact answer of the oracle, from the exact scan's result. */
+static double exact_answer(uwmp_clearance_t *out, const uwmp_link_distance_t *d)
+{
+    out->exact = true;
+    out->clearance_mm = d->clearance_mm;
+    out->domain = d->domain;
+    out->pattern = d->pattern;
+    memcpy(out->cube, d->cube, sizeof out->cube);
+    return out->clearance_mm;
+}
+
 double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
                            double reject_below_mm, double exact_below_mm, double accurate_below_mm,
                            uwmp_clearance_t *out)
@@ -641,19 +652,14 @@ double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap
      * nearest, so the scan window is as small as the bound allows. */
     const double limit_mm = fmin(exact_mm, bound.upper_mm + 1e-6);
     uwmp_link_distance_t d;
-    const double c = uwmp_capsule_distance_within_mm(ws, cap, limit_mm, &d);
+    uwmp_capsule_distance_within_mm(ws, cap, limit_mm, &d);
     out->cubes_tested = d.cubes_tested;
     if (d.domain < 0) { /* nothing within the limit after all */
         out->clearance_mm = fmin(fmax(bound.lower_mm, limit_mm), accurate_mm);
         out->exact = false; /* (an upper bound below E makes this unreachable but for rounding) */
         return out->clearance_mm;
     }
-    out->exact = true;
-    out->clearance_mm = c;
-    out->domain = d.domain;
-    out->pattern = d.pattern;
-    memcpy(out->cube, d.cube, sizeof out->cube);
-    return c;
+    return exact_answer(out, &d);
 }
 
 double uwmp_capsule_upper_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap)
@@ -678,18 +684,13 @@ double uwmp_link_clearance_exact(const uwmp_workspace_t *ws, const uwmp_capsule_
     /* An upper bound from a few points of the segment narrows the scan. */
     const double window_mm = fmin(limit_mm, uwmp_capsule_upper_mm(ws, cap) + 1e-6);
     uwmp_link_distance_t d;
-    const double c = uwmp_capsule_distance_within_mm(ws, cap, window_mm, &d);
+    uwmp_capsule_distance_within_mm(ws, cap, window_mm, &d);
     out->cubes_tested = d.cubes_tested;
     if (d.domain < 0) {
         out->clearance_mm = limit_mm; /* nothing nearer than the limit: "at least" */
         return out->clearance_mm;
     }
-    out->exact = true;
-    out->clearance_mm = c;
-    out->domain = d.domain;
-    out->pattern = d.pattern;
-    memcpy(out->cube, d.cube, sizeof out->cube);
-    return c;
+    return exact_answer(out, &d);
 }
 
 bool uwmp_capsule_check(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double margin_mm,
