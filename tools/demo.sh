@@ -18,7 +18,7 @@ trap 'kill -TERM $daemon 2>/dev/null; wait $daemon 2>/dev/null' EXIT
 
 echo "== uwmpd (pid $daemon, channels ${PREFIX}*) and the mock vehicle controller"
 rc=0
-$PY tools/mock_controller.py --channel-prefix "$PREFIX" --execute --rate-hz 200 --moving-obstacle \
+$PY tools/mock_controller.py --channel-prefix "$PREFIX" --execute --rate-hz 200 --moving-obstacle --shift-mm 0 0 -30 \
     --save-json "$OUT/table1.json" "$PROBLEM" || rc=$?
 echo "== the trajectory uwmpd sent, drawn"
 $PY tools/plot_plan.py "$PROBLEM" "$OUT/table1.json" --out "$OUT" --gif || rc=${rc:-$?}
