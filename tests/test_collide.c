@@ -61,6 +61,17 @@ static uwmp_capsule_t capsule(double x0, double y0, double z0, double x1, double
     return (uwmp_capsule_t){{x0, y0, z0}, {x1, y1, z1}, r};
 }
 
+/* The box [lo, hi] (mm) of obstacle cube i of the workspace. */
+static void obstacle_box(int32_t i, double lo[3], double hi[3])
+{
+    int32_t q[3];
+    uwmp_ws_field_cube(&ws, ws.cubes[i], q);
+    for (int k = 0; k < 3; k++) {
+        lo[k] = q[k] * ws.cube_mm;
+        hi[k] = lo[k] + ws.cube_mm;
+    }
+}
+
 /* Brute force: exact segment-to-box distance over every obstacle cube
  * (interior ones included), minus the radius. */
 static double brute_clearance_mm(const uwmp_capsule_t *cap)
@@ -69,13 +80,8 @@ static double brute_clearance_mm(const uwmp_capsule_t *cap)
     for (int k = 0; k < 3; k++)
         d[k] = cap->p1_mm[k] - cap->p0_mm[k];
     for (int32_t i = 0; i < ws.num_cubes; i++) {
-        int32_t q[3];
         double lo[3], hi[3];
-        uwmp_ws_field_cube(&ws, ws.cubes[i], q);
-        for (int k = 0; k < 3; k++) {
-            lo[k] = q[k] * ws.cube_mm;
-            hi[k] = lo[k] + ws.cube_mm;
-        }
+        obstacle_box(i, lo, hi);
         const double d2 = uwmp_segment_box_distance2(cap->p0_mm, d, lo, hi);
         best = d2 < best ? d2 : best;
     }
@@ -551,13 +557,8 @@ static double golden_clearance_mm(const uwmp_capsule_t *cap)
 {
     double best = INFINITY;
     for (int32_t i = 0; i < ws.num_cubes; i++) {
-        int32_t q[3];
         double lo[3], hi[3];
-        uwmp_ws_field_cube(&ws, ws.cubes[i], q);
-        for (int k = 0; k < 3; k++) {
-            lo[k] = q[k] * ws.cube_mm;
-            hi[k] = lo[k] + ws.cube_mm;
-        }
+        obstacle_box(i, lo, hi);
         best = fmin(best, segment_box_golden_mm(cap, lo, hi));
     }
     return best - cap->radius_mm;
