@@ -129,6 +129,10 @@ void uwmp_ga_run(const uwmp_plane_t *pl, const uwmp_settings_t *s, uwmp_rng_t *r
 
 /* The exact reference: F over every cube of the plane, ranked. */
 void uwmp_plane_exact(const uwmp_plane_t *pl, uwmp_plane_result_t *out);
+/* The same, reading clock once a row: stops at deadline_ns (clock NULL:
+ * never) with cut_by_deadline set and the rows scanned so far ranked. */
+void uwmp_plane_exact_until(const uwmp_plane_t *pl, const uwmp_clock_t *clock, int64_t deadline_ns,
+                            uwmp_plane_result_t *out);
 
 /* ---- the operators, exposed for their tests ---- */
 

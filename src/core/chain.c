@@ -303,7 +303,7 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
         int32_t best = -1;
         double best_key = INFINITY;
         for (int32_t k = k0; k <= k1; k++) {
-            if (((k - k0) & 31) == 31 && out_of_time(c))
+            if (((k - k0) & 7) == 7 && out_of_time(c))
                 return NEXT_LATE;
             int32_t first;
             const int32_t n = sample_nodes(c, site, k, &first);

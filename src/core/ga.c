@@ -388,14 +388,27 @@ void uwmp_ga_run(const uwmp_plane_t *pl, const uwmp_settings_t *s, uwmp_rng_t *r
     }
 }
 
-void uwmp_plane_exact(const uwmp_plane_t *pl, uwmp_plane_result_t *out)
+void uwmp_plane_exact_until(const uwmp_plane_t *pl, const uwmp_clock_t *clock, int64_t deadline_ns,
+                            uwmp_plane_result_t *out)
 {
     result_reset(out);
-    for (int32_t v = 0; v < pl->nv; v++)
+    int64_t evaluations = 0;
+    for (int32_t v = 0; v < pl->nv; v++) {
+        if (clock && uwmp_clock_now(clock) >= deadline_ns) { /* one read a row */
+            out->cut_by_deadline = true;
+            break;
+        }
         for (int32_t u = 0; u < pl->nu; u++) {
             const double f = uwmp_plane_cost(pl, u, v);
             if (f < INFINITY)
                 offer(out, (uint32_t)u | ((uint32_t)v << pl->bits_u), f);
         }
-    out->evaluations = (int64_t)pl->nu * pl->nv;
+        evaluations += pl->nu;
+    }
+    out->evaluations = evaluations;
+}
+
+void uwmp_plane_exact(const uwmp_plane_t *pl, uwmp_plane_result_t *out)
+{
+    uwmp_plane_exact_until(pl, NULL, 0, out);
 }

@@ -225,7 +225,8 @@ static void rank_plane(uwmp_path_t *p, int32_t i)
     pl.guide = p->use_guide ? &p->guide : NULL;
     uwmp_plane_result_t *res = &p->ranked[i];
     if (s->path_mode == UWMP_PATH_EXACT) {
-        uwmp_plane_exact(&pl, res);
+        uwmp_plane_exact_until(&pl, p->clock, p->deadline_ns, res);
+        p->planes_cut += res->cut_by_deadline;
     } else {
         /* Every GA runs its generations in full (the same cube whatever
          * the machine's load); only the plan's own deadline cuts one
@@ -408,7 +409,8 @@ int32_t uwmp_path_rank_after(uwmp_path_t *p, int32_t i, const int32_t prev[3], i
     pl.guide = p->use_guide ? &p->guide : NULL;
     uwmp_plane_result_t *res = &p->scratch;
     if (s->path_mode == UWMP_PATH_EXACT) {
-        uwmp_plane_exact(&pl, res);
+        uwmp_plane_exact_until(&pl, p->clock, p->deadline_ns, res);
+        p->planes_cut += res->cut_by_deadline;
     } else {
         /* Seeded by the plane and the cube before it: the same ranking
          * whenever the search comes back to this pair. */
