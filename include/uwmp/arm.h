@@ -25,7 +25,10 @@
 #define UWMP_ARM_POINTS (UWMP_ARM_LINKS + 1) /* base, shoulder, elbow, wrist, tip */
 #define UWMP_ARM_MAX_FRAMES (UWMP_MAX_JOINTS + 2) /* B, n DH frames, tool */
 
-#define UWMP_DEFAULT_DRAG_CD 1.1 /* drag coefficient of a cylinder across the flow, eq. (6) */
+/* Drag coefficient of a circular cylinder across the flow, eq. (6): 1.2 for
+ * 1e4 < Re < 2e5 (subcritical; the links at 0.05..1 m/s, d ~ 0.1 m), White,
+ * Fluid Mechanics, Table 7.2 (docs/collide-drag.md). */
+#define UWMP_DEFAULT_DRAG_CD 1.2
 
 /* A rigid transform: p = R x + t. R is row-major 3x3. "A in B" maps A's
  * coordinates into B's. */
@@ -50,8 +53,9 @@ typedef struct {
     uwmp_dh_t dh[UWMP_MAX_JOINTS];        /* standard DH, see above */
     double lower_rad[UWMP_MAX_JOINTS];    /* joint limits, inclusive, |limit| <= 2 pi */
     double upper_rad[UWMP_MAX_JOINTS];
-    double max_velocity_rad_s[UWMP_MAX_JOINTS]; /* URDF <limit velocity>; not used by the planner */
-    double max_effort_nm[UWMP_MAX_JOINTS];      /* URDF <limit effort>; not used by the planner */
+    double max_velocity_rad_s[UWMP_MAX_JOINTS];      /* |dq/dt| limit, > 0 (timing.h; URDF <limit velocity>) */
+    double max_acceleration_rad_s2[UWMP_MAX_JOINTS]; /* |d2q/dt2| limit, > 0 (timing.h) */
+    double max_effort_nm[UWMP_MAX_JOINTS];           /* URDF <limit effort>; not used by the planner */
     int point_frame[UWMP_ARM_POINTS];     /* link point k = origin of this frame (0..n+1), increasing */
     double link_radius_mm[UWMP_ARM_LINKS];   /* collision radius of link vector m (capsule) */
     /* Drag (eq. 6-9): each link vector is a cylinder of this diameter and
@@ -67,7 +71,10 @@ typedef struct {
 /* The Mitsubishi PA-10 7C (standard DH: alpha = -pi/2, pi/2, -pi/2, pi/2,
  * -pi/2, pi/2, 0; d = 317, 0, 450, 0, 480, 0, 70 mm; a = 0; limits +-177,
  * +-91, +-174, +-137, +-255, +-165, +-255 deg), link radii 60, 50, 45, 40
- * mm, no tool offset. At the zero pose the tip is at (0, 0, 1317) mm in B. */
+ * mm, no tool offset. At the zero pose the tip is at (0, 0, 1317) mm in B.
+ * Joint speeds (Mitsubishi's figures, docs/arm.md): 1, 1, 2, 2, 2 pi, 2 pi,
+ * 2 pi rad/s (S1 S2 / S3 E1 / E2 W1 W2); accelerations twice that per
+ * second (full speed in 0.5 s: no published figure, docs/arm.md). */
 void uwmp_arm_default_pa10(uwmp_arm_t *arm);
 
 /* The one validation every entry point relies on: finite numbers, n in

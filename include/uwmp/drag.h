@@ -104,6 +104,25 @@ double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3],
                                 const double current_mps[3], double density, double cd,
                                 double diameter_mm, double length_mm, double force_n[3]);
 
+/* The drag wrench of one rigid link cylinder from p0 to p1 (mm) whose end
+ * points move at v0, v1 (m/s; the velocity is linear along a rigid link),
+ * in the current: per unit length rho/2 C_D d |w_n| w_n, w = current - v(s),
+ * w_n its part normal to the axis, integrated over the drag length (eq. 6-7
+ * at one instant); the force (N) into force_n, the moment about origin_mm
+ * (N m) into moment_nm. Zero when the link has no length. */
+void uwmp_drag_link_wrench(const double p0_mm[3], const double p1_mm[3], const double v0_mps[3],
+                           const double v1_mps[3], const double current_mps[3], double density,
+                           double cd, double diameter_mm, double length_mm, const double origin_mm[3],
+                           double force_n[3], double moment_nm[3]);
+
+/* The sum of uwmp_drag_link_wrench over the four links of a posture with
+ * link points points_mm moving at velocity_mps (W): what the water exerts on
+ * the arm, which its mount passes to the vehicle. */
+void uwmp_drag_arm_wrench(const uwmp_arm_t *arm, const double points_mm[UWMP_ARM_POINTS][3],
+                          const double velocity_mps[UWMP_ARM_POINTS][3], const double current_mps[3],
+                          double density, const double origin_mm[3], double force_n[3],
+                          double moment_nm[3]);
+
 /* ---- per posture: points are the five link points (uwmp_fk_t point_mm, W) ---- */
 
 /* The paper's g3 (eq. 9): sum of A_m in the relative flow, m^2; the terms

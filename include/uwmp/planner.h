@@ -52,8 +52,12 @@ typedef struct {
     double link_points_mm[UWMP_ARM_POINTS][3];
     double clearance_mm;   /* smallest link-surface clearance (posture.h: exact near contact) */
     double drag_area_m2;   /* the paper's g3 */
-    double drag_n;         /* cross-flow drag of the motion into this posture */
+    double drag_n;         /* cross-flow drag of the motion into this posture (timed, timing.h) */
     double evaluation;     /* E, eq. (3) */
+    double time_s;         /* from the start of the motion (timing.h) */
+    double joint_velocities_rad_s[UWMP_MAX_JOINTS]; /* at this waypoint */
+    double base_force_n[3];   /* drag on the vehicle at the arm's base, W axes (timing.h) */
+    double base_moment_nm[3]; /* about the arm's base, W axes */
 } uwmp_waypoint_t;
 
 typedef struct {
@@ -75,6 +79,12 @@ typedef struct {
     int64_t nodes_entered;   /* chain search: postures entered (chain.h) */
     int64_t nodes_scored;    /* chain search: postures collision-checked */
     int64_t motions_blocked; /* chain search: motions refused */
+    /* The timed motion (timing.h). */
+    double duration_s;
+    double peak_velocity_ratio;     /* max over joints and time of |q_j'| / vmax_j */
+    double peak_acceleration_ratio; /* max over joints and time of |q_j''| / amax_j */
+    double peak_base_force_n, mean_base_force_n;     /* |F| on the vehicle: peak, time mean */
+    double peak_base_moment_nm, mean_base_moment_nm; /* |M| about the arm's base */
 } uwmp_trajectory_t;
 
 typedef struct {

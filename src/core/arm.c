@@ -16,6 +16,10 @@
 /* Orthonormality tolerance of the tool rotation: |R R^T - I| entries. */
 #define ARM_ORTHO_TOL 1e-9
 
+/* No acceleration figure is published for the PA-10: each joint is given
+ * the acceleration that reaches its top speed in this time (docs/arm.md). */
+#define UWMP_PA10_FULL_SPEED_S 0.5
+
 void uwmp_arm_default_pa10(uwmp_arm_t *arm)
 {
     memset(arm, 0, sizeof *arm);
@@ -25,14 +29,18 @@ void uwmp_arm_default_pa10(uwmp_arm_t *arm)
     static const double alpha[7] = {-PI / 2, PI / 2, -PI / 2, PI / 2, -PI / 2, PI / 2, 0.0};
     static const double d_mm[7] = {317.0, 0.0, 450.0, 0.0, 480.0, 0.0, 70.0};
     static const double limit_deg[7] = {177.0, 91.0, 174.0, 137.0, 255.0, 165.0, 255.0};
+    /* Rated joint speeds S1 S2 57, S3 E1 114, E2 W1 W2 360 deg/s and rated
+     * torques (Mitsubishi's PA-10 specification, as tabulated by Bompos et
+     * al. 2007; docs/arm.md). */
+    static const double speed_rad_s[7] = {1.0, 1.0, 2.0, 2.0, 2.0 * PI, 2.0 * PI, 2.0 * PI};
+    static const double effort_nm[7] = {232.0, 232.0, 100.0, 100.0, 14.5, 14.5, 14.5};
     for (int i = 0; i < 7; i++) {
         arm->dh[i] = (uwmp_dh_t){.alpha_rad = alpha[i], .a_mm = 0.0, .d_mm = d_mm[i]};
         arm->lower_rad[i] = -limit_deg[i] * DEG;
         arm->upper_rad[i] = limit_deg[i] * DEG;
-        /* Not from the paper and not used by the planner: URDF requires a
-         * velocity and an effort; 1 rad/s and 1 N m are placeholders. */
-        arm->max_velocity_rad_s[i] = 1.0;
-        arm->max_effort_nm[i] = 1.0;
+        arm->max_velocity_rad_s[i] = speed_rad_s[i];
+        arm->max_acceleration_rad_s2[i] = speed_rad_s[i] / UWMP_PA10_FULL_SPEED_S;
+        arm->max_effort_nm[i] = effort_nm[i];
     }
     /* Base = B's origin; shoulder = frame 1 (joints 1, 2 axes meet there);
      * elbow = frame 3 (joint 4); wrist = frame 5 (axes 5, 6, 7 meet); tip =
@@ -71,8 +79,10 @@ uwmp_err_t uwmp_arm_validate(const uwmp_arm_t *arm, uwmp_fault_t *fault)
             (e = uwmp_check_range(fault, "lower_rad", i, arm->lower_rad[i], -2 * PI, 2 * PI)) ||
             (e = uwmp_check_range(fault, "upper_rad", i, arm->upper_rad[i], arm->lower_rad[i],
                                   2 * PI)) ||
-            (e = uwmp_check_range(fault, "max_velocity_rad_s", i, arm->max_velocity_rad_s[i], 0,
+            (e = uwmp_check_range(fault, "max_velocity_rad_s", i, arm->max_velocity_rad_s[i], 1e-6,
                                   1e6)) ||
+            (e = uwmp_check_range(fault, "max_acceleration_rad_s2", i,
+                                  arm->max_acceleration_rad_s2[i], 1e-6, 1e8)) ||
             (e = uwmp_check_range(fault, "max_effort_nm", i, arm->max_effort_nm[i], 0, 1e9)))
             return e;
     }

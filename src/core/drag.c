@@ -68,8 +68,11 @@ double uwmp_drag_link_area_m2(const double p0_mm[3], const double p1_mm[3], doub
 
 /* ---- morison: eq. (6)-(7) ---- */
 
-/* acc += Int_lo^hi |A + B s| (A + B s) ds, 8-point Gauss-Legendre. */
-static void gauss_span(const double A[3], const double B[3], double lo, double hi, double acc[3])
+/* acc += Int_lo^hi |A + B s| (A + B s) ds, and acc_s += the same with an
+ * extra factor s (the first moment, for the wrench), 8-point
+ * Gauss-Legendre. */
+static void gauss_span(const double A[3], const double B[3], double lo, double hi, double acc[3],
+                       double acc_s[3])
 {
     const double h = 0.5 * (hi - lo), m = 0.5 * (hi + lo);
     for (int i = 0; i < UWMP_DRAG_GAUSS_ORDER / 2; i++)
@@ -79,34 +82,39 @@ static void gauss_span(const double A[3], const double B[3], double lo, double h
             for (int k = 0; k < 3; k++)
                 v[k] = A[k] + B[k] * s;
             const double wn = gl_w[i] * h * sqrt(uwmp_dot3(v, v));
-            for (int k = 0; k < 3; k++)
+            for (int k = 0; k < 3; k++) {
                 acc[k] += wn * v[k];
+                acc_s[k] += wn * v[k] * s;
+            }
         }
 }
 
 /* The span between from (where |v_n| is smallest) and to, cut into
  * UWMP_DRAG_GRADED_SPANS pieces shrinking by 8 towards from. */
-static void graded_side(const double A[3], const double B[3], double from, double to, double acc[3])
+static void graded_side(const double A[3], const double B[3], double from, double to, double acc[3],
+                        double acc_s[3])
 {
     double edge = to;
     for (int i = 0; i < UWMP_DRAG_GRADED_SPANS; i++) {
         const double next = i + 1 < UWMP_DRAG_GRADED_SPANS ? from + (edge - from) / 8.0 : from;
-        gauss_span(A, B, fmin(next, edge), fmax(next, edge), acc);
+        gauss_span(A, B, fmin(next, edge), fmax(next, edge), acc, acc_s);
         edge = next;
     }
 }
 
-/* Int_0^1 |v| v ds for v(s) = A + B s, split at the minimiser s* of |v|. */
-static void integrate_cross_flow(const double A[3], const double B[3], double acc[3])
+/* Int_0^1 |v| v ds and Int_0^1 s |v| v ds for v(s) = A + B s, split at the
+ * minimiser s* of |v|. */
+static void integrate_cross_flow(const double A[3], const double B[3], double acc[3], double acc_s[3])
 {
     const double bb = uwmp_dot3(B, B);
     double s_min = bb > 0.0 ? -uwmp_dot3(A, B) / bb : 0.0;
     s_min = s_min < 0.0 ? 0.0 : (s_min > 1.0 ? 1.0 : s_min);
-    acc[0] = acc[1] = acc[2] = 0.0;
+    for (int k = 0; k < 3; k++)
+        acc[k] = acc_s[k] = 0.0;
     if (s_min > 0.0)
-        graded_side(A, B, s_min, 0.0, acc);
+        graded_side(A, B, s_min, 0.0, acc, acc_s);
     if (s_min < 1.0)
-        graded_side(A, B, s_min, 1.0, acc);
+        graded_side(A, B, s_min, 1.0, acc, acc_s);
 }
 
 /* The part of v normal to the unit axis e. */
@@ -122,7 +130,7 @@ double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3],
                                 const double current_mps[3], double density, double cd,
                                 double diameter_mm, double length_mm, double force_n[3])
 {
-    double e[3], w0[3], w1[3], dw[3], A[3], B[3], integral[3];
+    double e[3], w0[3], w1[3], dw[3], A[3], B[3], integral[3], first_moment[3];
     for (int k = 0; k < 3; k++) {
         /* axis of the mid-step link */
         e[k] = 0.5 * (b1_mm[k] + a1_mm[k]) - 0.5 * (b0_mm[k] + a0_mm[k]);
@@ -139,12 +147,66 @@ double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3],
         e[k] /= len;
     normal_part(w0, e, A);
     normal_part(dw, e, B);
-    integrate_cross_flow(A, B, integral);
+    integrate_cross_flow(A, B, integral, first_moment);
     /* eq. (6): rho/2 C_D d L Int |v_n| v_n, d and L in m */
     const double k_n = 0.5 * density * cd * diameter_mm * MM_TO_M * length_mm * MM_TO_M;
     for (int k = 0; k < 3; k++)
         force_n[k] = k_n * integral[k];
     return sqrt(uwmp_dot3(force_n, force_n));
+}
+
+void uwmp_drag_link_wrench(const double p0_mm[3], const double p1_mm[3], const double v0_mps[3],
+                           const double v1_mps[3], const double current_mps[3], double density,
+                           double cd, double diameter_mm, double length_mm, const double origin_mm[3],
+                           double force_n[3], double moment_nm[3])
+{
+    double e[3], w0[3], dw[3], A[3], B[3], integral[3], first_moment[3];
+    for (int k = 0; k < 3; k++) {
+        e[k] = p1_mm[k] - p0_mm[k];
+        w0[k] = current_mps[k] - v0_mps[k]; /* water relative to the link's first end */
+        dw[k] = v0_mps[k] - v1_mps[k];      /* w1 - w0 */
+        force_n[k] = moment_nm[k] = 0.0;
+    }
+    const double len = sqrt(uwmp_dot3(e, e));
+    if (!(len > 0.0))
+        return;
+    for (int k = 0; k < 3; k++)
+        e[k] /= len;
+    normal_part(w0, e, A);
+    normal_part(dw, e, B);
+    integrate_cross_flow(A, B, integral, first_moment);
+    const double k_n = 0.5 * density * cd * diameter_mm * MM_TO_M * length_mm * MM_TO_M; /* eq. (6) */
+    double r0[3], f_s[3], c0[3], c1[3];
+    for (int k = 0; k < 3; k++) {
+        force_n[k] = k_n * integral[k];
+        f_s[k] = k_n * first_moment[k];
+        r0[k] = (p0_mm[k] - origin_mm[k]) * MM_TO_M;
+        e[k] *= len * MM_TO_M; /* p(s) - origin = r0 + s (p1 - p0), m */
+    }
+    /* M = Int (p(s) - o) x dF = r0 x F + (p1 - p0) x Int s dF */
+    uwmp_cross3(r0, force_n, c0);
+    uwmp_cross3(e, f_s, c1);
+    for (int k = 0; k < 3; k++)
+        moment_nm[k] = c0[k] + c1[k];
+}
+
+void uwmp_drag_arm_wrench(const uwmp_arm_t *arm, const double points_mm[UWMP_ARM_POINTS][3],
+                          const double velocity_mps[UWMP_ARM_POINTS][3], const double current_mps[3],
+                          double density, const double origin_mm[3], double force_n[3],
+                          double moment_nm[3])
+{
+    for (int k = 0; k < 3; k++)
+        force_n[k] = moment_nm[k] = 0.0;
+    for (int m = 0; m < UWMP_ARM_LINKS; m++) {
+        double f[3], mo[3];
+        uwmp_drag_link_wrench(points_mm[m], points_mm[m + 1], velocity_mps[m], velocity_mps[m + 1],
+                              current_mps, density, arm->drag_cd[m], arm->drag_diameter_mm[m],
+                              arm->drag_length_mm[m], origin_mm, f, mo);
+        for (int k = 0; k < 3; k++) {
+            force_n[k] += f[k];
+            moment_nm[k] += mo[k];
+        }
+    }
 }
 
 /* ---- per posture ---- */

@@ -9,6 +9,7 @@
 
 #include "plan_internal.h"
 #include "uwmp/drag.h"
+#include "uwmp/timing.h"
 #include "uwmp/tool_pose.h"
 
 uwmp_err_t uwmp_planner_init(uwmp_planner_t *pl, const uwmp_arm_t *arm, uwmp_fault_t *fault)
@@ -168,6 +169,20 @@ static bool write_trajectory(uwmp_planner_t *pl)
     return true;
 }
 
+/* Times, velocities and the drag wrench of the waypoints (timing.h). */
+static bool time_trajectory(uwmp_planner_t *pl)
+{
+    uwmp_timing_env_t env;
+    env.base_in_w = pl->posture.base_in_w;
+    memcpy(env.current_mps, pl->scene.current_mps, sizeof env.current_mps);
+    env.fluid_density = pl->scene.fluid_density;
+    env.tip_speed_mps = pl->request.settings.tip_speed_mps;
+    if (uwmp_timing_apply(&pl->arm, &env, &pl->traj, &pl->budget))
+        return true;
+    pl->traj.num_waypoints = 0;
+    return false;
+}
+
 static void reset_trajectory(uwmp_trajectory_t *t)
 {
     memset(t, 0, offsetof(uwmp_trajectory_t, waypoint));
@@ -177,6 +192,8 @@ static void reset_trajectory(uwmp_trajectory_t *t)
     t->generations_total = 0;
     t->plan_us = t->path_us = t->posture_us = 0;
     t->nodes_entered = t->nodes_scored = t->motions_blocked = 0;
+    t->duration_s = t->peak_velocity_ratio = t->peak_acceleration_ratio = 0.0;
+    t->peak_base_force_n = t->mean_base_force_n = t->peak_base_moment_nm = t->mean_base_moment_nm = 0.0;
 }
 
 typedef struct {
@@ -220,11 +237,11 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
     t->generations_total = pl->path.generations_total;
     t->planes_cut = pl->path.planes_cut;
     if (st == UWMP_STATUS_OK) {
-        if (write_trajectory(pl))
+        if (write_trajectory(pl) && time_trajectory(pl))
             t->message[0] = '\0';
         else
             st = t->status = uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE,
-                                    "deadline of %.3f ms reached while the waypoints were written",
+                                    "deadline of %.3f ms reached while the waypoints were written and timed",
                                     (double)pl->request.deadline_us / 1000.0);
     }
     t->plan_us = (uwmp_clock_now(clock) - t0) / 1000;

@@ -35,6 +35,13 @@ static void waypoint(FILE *out, const uwmp_waypoint_t *w)
     field(out, "drag_area_m2", w->drag_area_m2);
     field(out, "drag_n", w->drag_n);
     field(out, "evaluation", w->evaluation);
+    field(out, "time_s", w->time_s);
+    fputs(",\n      \"joint_velocities_rad_s\": ", out);
+    numbers(out, w->joint_velocities_rad_s, UWMP_MAX_JOINTS);
+    fputs(", \"base_force_n\": ", out);
+    numbers(out, w->base_force_n, 3);
+    fputs(", \"base_moment_nm\": ", out);
+    numbers(out, w->base_moment_nm, 3);
     fputs(" }", out);
 }
 
@@ -55,6 +62,16 @@ int uwmp_trajectory_write_json(FILE *out, const uwmp_trajectory_t *t, const char
             (long long)t->generations_total);
     fprintf(out, "  \"backtracks\": %ld,\n  \"ik_calls\": %lld,\n  \"planes_cut\": %ld,\n",
             (long)t->backtracks, (long long)t->ik_calls, (long)t->planes_cut);
+    {
+        char b[6][UWMP_NUMBER_CHARS];
+        fprintf(out, "  \"duration_s\": %s,\n  \"peak_velocity_ratio\": %s,\n  \"peak_acceleration_ratio\": %s,\n",
+                uwmp_format_double(t->duration_s, b[0]), uwmp_format_double(t->peak_velocity_ratio, b[1]),
+                uwmp_format_double(t->peak_acceleration_ratio, b[2]));
+        fprintf(out, "  \"peak_base_force_n\": %s,\n  \"mean_base_force_n\": %s,\n", uwmp_format_double(t->peak_base_force_n, b[3]),
+                uwmp_format_double(t->mean_base_force_n, b[4]));
+        fprintf(out, "  \"peak_base_moment_nm\": %s,\n  \"mean_base_moment_nm\": %s,\n",
+                uwmp_format_double(t->peak_base_moment_nm, b[0]), uwmp_format_double(t->mean_base_moment_nm, b[1]));
+    }
     fputs("  \"waypoints\": [", out);
     for (int32_t i = 0; i < t->num_waypoints; i++) {
         fputs(i ? ",\n" : "\n", out);

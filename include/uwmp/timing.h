@@ -1,0 +1,89 @@
+/* Time parameterization of a trajectory (issue 16): when the arm is where,
+ * within its joint velocity and acceleration limits, and the drag wrench
+ * that motion puts on the vehicle.
+ *
+ * The interpolation. The executed motion is the piecewise-linear joint path
+ * through the waypoints, the very path the planner's motion check covers
+ * (posture.h: continuous check of q0 + s (q1 - q0), s in [0, 1]). Each
+ * segment is run from rest to rest with a trapezoidal profile of the path
+ * parameter s(t) (a triangle when the segment is too short to reach the
+ * cruise rate):
+ *     accelerate at s'' = a for t_a, cruise at s' = v, decelerate at -a,
+ *     v = min( tip_speed / chord, min_j vmax_j / |dq_j| ),
+ *     a = min_j amax_j / |dq_j|,
+ *     v^2 <= a: t_a = v / a, T = 1 / v + t_a      (trapezoid)
+ *     else      v = sqrt(a), t_a = 1 / v, T = 2 t_a (triangle)
+ * with dq the segment's joint change and chord the straight distance of its
+ * tip end points (mm). Joint j moves at q_j' = dq_j s' and q_j'' = dq_j s'',
+ * so |q_j'| <= vmax_j and |q_j''| <= amax_j everywhere, by construction;
+ * the tip cruises at tip_speed (its chord speed) where no joint limit
+ * binds, slower where one does. Every waypoint is passed at rest
+ * (joint_velocities_rad_s = 0): the price is that the arm stops at each
+ * waypoint, some v / a per segment (a blend would cut the corner off the
+ * checked path). Any controller that interpolates between two waypoints
+ * at rest with one scalar profile (linear, cubic, quintic in time) stays on
+ * the same checked straight joint segment.
+ *
+ * The wrench. Per waypoint, base_force_n / base_moment_nm are the drag of
+ * the motion into it (the previous segment) at the sampled instant of its
+ * largest force (UWMP_TIMING_SAMPLES + 1 instants, evenly spaced over the
+ * segment): the force and the moment, about the arm's base (the origin of B)
+ * and in W's axes (the vehicle's frame: the scene is what the vehicle sees),
+ * that the water exerts on the arm, which the mount passes to the vehicle
+ * (drag.h, uwmp_drag_arm_wrench). The start waypoint: the arm at rest in
+ * the current. Over the whole motion: peak |F| and |M|, and their time
+ * means (trapezoidal rule over the same instants).
+ *
+ * Deterministic, no allocation, every loop bounded by the waypoint count
+ * and UWMP_TIMING_SAMPLES; the budget is read once a segment. */
+#ifndef UWMP_TIMING_H
+#define UWMP_TIMING_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "uwmp/arm.h"
+#include "uwmp/budget.h"
+#include "uwmp/planner.h"
+
+#define UWMP_TIMING_SAMPLES 8 /* sub-intervals per segment for the wrench */
+
+/* The rest-to-rest profile of one straight joint segment. */
+typedef struct {
+    double duration_s; /* T; 0 when no joint moves */
+    double accel_s;    /* t_a, the acceleration (and deceleration) phase */
+    double rate_per_s; /* v: the top of s'(t), 1/s */
+    double accel_per_s2; /* a: |s''| in the ramps, 1/s^2 */
+} uwmp_segment_profile_t;
+
+/* The profile of q0 -> q1 whose tip moves chord_mm, at tip_speed_mps where
+ * the limits allow (tip_speed_mps <= 0: the joint limits alone). */
+void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double chord_mm,
+                         double tip_speed_mps, uwmp_segment_profile_t *out);
+
+/* s, s' and s'' of the profile at time t in [0, T] (clamped). */
+void uwmp_timing_profile_at(const uwmp_segment_profile_t *p, double t_s, double *s, double *s_rate,
+                            double *s_accel);
+
+/* Where the environment is: for the wrench. */
+typedef struct {
+    uwmp_pose_t base_in_w;
+    double current_mps[3]; /* W */
+    double fluid_density;  /* kg/m^3 */
+    double tip_speed_mps;
+} uwmp_timing_env_t;
+
+/* Time the trajectory's waypoints (time_s, joint_velocities_rad_s, the
+ * wrench, drag_n with the timed segment durations) and its summary
+ * (duration_s, peaks, means). False when the budget ran out first (budget
+ * NULL: never). */
+bool uwmp_timing_apply(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, uwmp_trajectory_t *traj,
+                       uwmp_budget_t *budget);
+
+/* The timed motion of traj at time t (clamped to [0, duration]): joints,
+ * velocities and accelerations (any may be NULL). traj must have been
+ * timed with the same arm and tip speed. */
+void uwmp_timing_state_at(const uwmp_arm_t *arm, const uwmp_trajectory_t *traj, double tip_speed_mps,
+                          double t_s, double q[], double qd[], double qdd[]);
+
+#endif /* UWMP_TIMING_H */

@@ -1,0 +1,244 @@
+/* Time parameterization and the drag wrench on the vehicle: see
+ * uwmp/timing.h. */
+#include <math.h>
+#include <string.h>
+
+#include "uwmp/drag.h"
+#include "uwmp/timing.h"
+#include "uwmp/vec3.h"
+
+#define MM_PER_M 1000.0
+/* Joint step of the central difference that turns joint velocities into
+ * link point velocities: dq = qd * UWMP_TIMING_DIFF_S (error O(dq^2)). */
+#define UWMP_TIMING_DIFF_S 1e-4
+
+void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double chord_mm,
+                         double tip_speed_mps, uwmp_segment_profile_t *out)
+{
+    double rate = INFINITY, accel = INFINITY;
+    for (int j = 0; j < arm->num_joints; j++) {
+        const double dq = fabs(q1[j] - q0[j]);
+        if (dq > 0.0) {
+            rate = fmin(rate, arm->max_velocity_rad_s[j] / dq);
+            accel = fmin(accel, arm->max_acceleration_rad_s2[j] / dq);
+        }
+    }
+    memset(out, 0, sizeof *out);
+    if (isinf(accel))
+        return; /* no joint moves: the segment takes no time */
+    if (tip_speed_mps > 0.0 && chord_mm > 0.0)
+        rate = fmin(rate, tip_speed_mps * MM_PER_M / chord_mm);
+    if (rate * rate > accel)
+        rate = sqrt(accel); /* a triangle: the cruise rate is never reached */
+    out->rate_per_s = rate;
+    out->accel_per_s2 = accel;
+    out->accel_s = rate / accel;
+    out->duration_s = 1.0 / rate + out->accel_s; /* area under s'(t) is 1 */
+}
+
+void uwmp_timing_profile_at(const uwmp_segment_profile_t *p, double t_s, double *s, double *s_rate,
+                            double *s_accel)
+{
+    const double T = p->duration_s, ta = p->accel_s, a = p->accel_per_s2, v = p->rate_per_s;
+    const double t = t_s < 0.0 ? 0.0 : (t_s > T ? T : t_s);
+    if (!(T > 0.0)) {
+        *s = t_s > 0.0 ? 1.0 : 0.0;
+        *s_rate = *s_accel = 0.0;
+    } else if (t < ta) { /* accelerating */
+        *s = 0.5 * a * t * t;
+        *s_rate = a * t;
+        *s_accel = a;
+    } else if (t <= T - ta) { /* cruising */
+        *s = 0.5 * a * ta * ta + v * (t - ta);
+        *s_rate = v;
+        *s_accel = 0.0;
+    } else { /* decelerating */
+        const double r = T - t;
+        *s = 1.0 - 0.5 * a * r * r;
+        *s_rate = a * r;
+        *s_accel = -a;
+    }
+}
+
+static double distance_mm(const double a[3], const double b[3])
+{
+    double d[3];
+    for (int k = 0; k < 3; k++)
+        d[k] = b[k] - a[k];
+    return sqrt(uwmp_dot3(d, d));
+}
+
+static void segment_profile(const uwmp_arm_t *arm, const uwmp_trajectory_t *traj, double tip_speed_mps,
+                            int32_t i, uwmp_segment_profile_t *p)
+{
+    const uwmp_waypoint_t *a = &traj->waypoint[i], *b = &traj->waypoint[i + 1];
+    uwmp_timing_segment(arm, a->joints_rad, b->joints_rad, distance_mm(a->tip_mm, b->tip_mm), tip_speed_mps,
+                        p);
+}
+
+/* The segment i (waypoint i -> i + 1) that holds time t: the last whose
+ * start is <= t (binary search over the waypoint times). */
+static int32_t segment_at(const uwmp_trajectory_t *traj, double t_s)
+{
+    int32_t lo = 0, hi = traj->num_waypoints - 1; /* waypoint[lo].time_s <= t < waypoint[hi].time_s */
+    for (int k = 0; k < 32 && hi - lo > 1; k++) {
+        const int32_t mid = lo + (hi - lo) / 2;
+        if (traj->waypoint[mid].time_s <= t_s)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+static void joint_state(const uwmp_arm_t *arm, const uwmp_waypoint_t *a, const uwmp_waypoint_t *b,
+                        const uwmp_segment_profile_t *p, double tau_s, double q[], double qd[], double qdd[])
+{
+    double s, sd, sdd;
+    uwmp_timing_profile_at(p, tau_s, &s, &sd, &sdd);
+    for (int j = 0; j < arm->num_joints; j++) {
+        const double dq = b->joints_rad[j] - a->joints_rad[j];
+        if (q)
+            q[j] = a->joints_rad[j] + s * dq;
+        if (qd)
+            qd[j] = sd * dq;
+        if (qdd)
+            qdd[j] = sdd * dq;
+    }
+}
+
+void uwmp_timing_state_at(const uwmp_arm_t *arm, const uwmp_trajectory_t *traj, double tip_speed_mps,
+                          double t_s, double q[], double qd[], double qdd[])
+{
+    const int n = arm->num_joints;
+    if (traj->num_waypoints < 2) {
+        for (int j = 0; j < n; j++) {
+            if (q)
+                q[j] = traj->num_waypoints ? traj->waypoint[0].joints_rad[j] : 0.0;
+            if (qd)
+                qd[j] = 0.0;
+            if (qdd)
+                qdd[j] = 0.0;
+        }
+        return;
+    }
+    const int32_t i = segment_at(traj, t_s);
+    uwmp_segment_profile_t p;
+    segment_profile(arm, traj, tip_speed_mps, i, &p);
+    joint_state(arm, &traj->waypoint[i], &traj->waypoint[i + 1], &p, t_s - traj->waypoint[i].time_s, q, qd,
+                qdd);
+}
+
+/* The drag wrench of the arm at joints q moving at qd: link point
+ * velocities by a central difference of FK along qd. */
+static void wrench_at(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const double q[], const double qd[],
+                      double force_n[3], double moment_nm[3])
+{
+    double qp[UWMP_MAX_JOINTS] = {0}, qm[UWMP_MAX_JOINTS] = {0};
+    for (int j = 0; j < arm->num_joints; j++) {
+        qp[j] = q[j] + qd[j] * UWMP_TIMING_DIFF_S;
+        qm[j] = q[j] - qd[j] * UWMP_TIMING_DIFF_S;
+    }
+    uwmp_fk_t fp, fm, f0;
+    uwmp_arm_fk(arm, qp, &env->base_in_w, &fp);
+    uwmp_arm_fk(arm, qm, &env->base_in_w, &fm);
+    uwmp_arm_fk(arm, q, &env->base_in_w, &f0);
+    double v[UWMP_ARM_POINTS][3];
+    for (int k = 0; k < UWMP_ARM_POINTS; k++)
+        for (int c = 0; c < 3; c++)
+            v[k][c] = (fp.point_mm[k][c] - fm.point_mm[k][c]) / (2.0 * UWMP_TIMING_DIFF_S * MM_PER_M);
+    uwmp_drag_arm_wrench(arm, (const double (*)[3])f0.point_mm, (const double (*)[3])v, env->current_mps,
+                         env->fluid_density, env->base_in_w.t_mm, force_n, moment_nm);
+}
+
+typedef struct {
+    double peak_f, peak_m;      /* |F|, |M| */
+    double int_f, int_m;        /* time integrals, for the means */
+    double peak_v, peak_a;      /* velocity / acceleration ratios to the limits */
+} summary_t;
+
+static void track_ratios(const uwmp_arm_t *arm, const double qd[], const double qdd[], summary_t *sum)
+{
+    for (int j = 0; j < arm->num_joints; j++) {
+        sum->peak_v = fmax(sum->peak_v, fabs(qd[j]) / arm->max_velocity_rad_s[j]);
+        sum->peak_a = fmax(sum->peak_a, fabs(qdd[j]) / arm->max_acceleration_rad_s2[j]);
+    }
+}
+
+/* Sample segment a -> b at UWMP_TIMING_SAMPLES + 1 instants: b's wrench is
+ * the one of largest |F|; the peaks and integrals into sum. */
+static void segment_wrench(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const uwmp_waypoint_t *a,
+                           uwmp_waypoint_t *b, const uwmp_segment_profile_t *p, summary_t *sum)
+{
+    const double dt = p->duration_s / UWMP_TIMING_SAMPLES;
+    double best = -1.0, prev_f = 0.0, prev_m = 0.0;
+    for (int k = 0; k <= UWMP_TIMING_SAMPLES; k++) {
+        double q[UWMP_MAX_JOINTS] = {0}, qd[UWMP_MAX_JOINTS] = {0}, qdd[UWMP_MAX_JOINTS] = {0};
+        double f[3], m[3];
+        joint_state(arm, a, b, p, k * dt, q, qd, qdd);
+        track_ratios(arm, qd, qdd, sum);
+        wrench_at(arm, env, q, qd, f, m);
+        const double nf = sqrt(uwmp_dot3(f, f)), nm = sqrt(uwmp_dot3(m, m));
+        if (nf > best) {
+            best = nf;
+            memcpy(b->base_force_n, f, sizeof b->base_force_n);
+            memcpy(b->base_moment_nm, m, sizeof b->base_moment_nm);
+        }
+        sum->peak_f = fmax(sum->peak_f, nf);
+        sum->peak_m = fmax(sum->peak_m, nm);
+        if (k > 0) {
+            sum->int_f += 0.5 * dt * (prev_f + nf);
+            sum->int_m += 0.5 * dt * (prev_m + nm);
+        }
+        prev_f = nf;
+        prev_m = nm;
+    }
+}
+
+/* The cross-flow drag of the motion into waypoint i + 1 over the timed
+ * segment (eq. 6-7 with the segment's mean velocities; no motion: the
+ * current alone). */
+static double timed_drag_n(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const uwmp_waypoint_t *a,
+                           const uwmp_waypoint_t *b, double duration_s)
+{
+    return uwmp_drag_morison_n(arm, (const double (*)[3])a->link_points_mm,
+                               (const double (*)[3])b->link_points_mm, duration_s > 0.0 ? duration_s : 1.0,
+                               env->current_mps, env->fluid_density, NULL);
+}
+
+bool uwmp_timing_apply(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, uwmp_trajectory_t *traj,
+                       uwmp_budget_t *budget)
+{
+    summary_t sum = {0};
+    const int32_t n = traj->num_waypoints;
+    traj->duration_s = 0.0;
+    if (n > 0) {
+        uwmp_waypoint_t *w0 = &traj->waypoint[0];
+        static const double still[UWMP_MAX_JOINTS] = {0};
+        w0->time_s = 0.0;
+        memset(w0->joint_velocities_rad_s, 0, sizeof w0->joint_velocities_rad_s);
+        wrench_at(arm, env, w0->joints_rad, still, w0->base_force_n, w0->base_moment_nm);
+        sum.peak_f = sqrt(uwmp_dot3(w0->base_force_n, w0->base_force_n));
+        sum.peak_m = sqrt(uwmp_dot3(w0->base_moment_nm, w0->base_moment_nm));
+    }
+    for (int32_t i = 0; i + 1 < n; i++) {
+        if (budget && uwmp_budget_spent(budget))
+            return false;
+        uwmp_segment_profile_t p;
+        segment_profile(arm, traj, env->tip_speed_mps, i, &p);
+        uwmp_waypoint_t *a = &traj->waypoint[i], *b = &traj->waypoint[i + 1];
+        b->time_s = a->time_s + p.duration_s;
+        memset(b->joint_velocities_rad_s, 0, sizeof b->joint_velocities_rad_s); /* rest to rest */
+        b->drag_n = timed_drag_n(arm, env, a, b, p.duration_s);
+        segment_wrench(arm, env, a, b, &p, &sum);
+    }
+    traj->duration_s = n > 0 ? traj->waypoint[n - 1].time_s : 0.0;
+    traj->peak_velocity_ratio = sum.peak_v;
+    traj->peak_acceleration_ratio = sum.peak_a;
+    traj->peak_base_force_n = sum.peak_f;
+    traj->peak_base_moment_nm = sum.peak_m;
+    const bool moves = traj->duration_s > 0.0;
+    traj->mean_base_force_n = moves ? sum.int_f / traj->duration_s : sum.peak_f;
+    traj->mean_base_moment_nm = moves ? sum.int_m / traj->duration_s : sum.peak_m;
+    return true;
+}
