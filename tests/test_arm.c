@@ -45,6 +45,12 @@ static void test_default_is_the_pa10(void **state)
         assert_double_equal(arm.upper_rad[i], lim[i] * DEG, TOL_RAD);
         assert_double_equal(arm.lower_rad[i], -lim[i] * DEG, TOL_RAD);
     }
+    /* Rated speeds 57, 57, 114, 114, 360, 360, 360 deg/s; full speed in 0.5 s. */
+    const double speed_deg_s[7] = {57.3, 57.3, 114.6, 114.6, 360, 360, 360};
+    for (int i = 0; i < 7; i++) {
+        assert_double_equal(arm.max_velocity_rad_s[i], speed_deg_s[i] * DEG, 0.001);
+        assert_double_equal(arm.max_acceleration_rad_s2[i], 2.0 * arm.max_velocity_rad_s[i], 1e-12);
+    }
     const double radius[4] = {60, 50, 45, 40};
     for (int m = 0; m < UWMP_ARM_LINKS; m++) {
         assert_double_equal(arm.link_radius_mm[m], radius[m], 0);
@@ -81,6 +87,17 @@ static void test_validate_rejects_bad_models(void **state)
     bad = arm;
     bad.upper_rad[4] = 7.0; /* beyond 2 pi */
     assert_int_equal(uwmp_arm_validate(&bad, &fault), UWMP_ERR_RANGE);
+
+    bad = arm;
+    bad.max_acceleration_rad_s2[6] = 0.0; /* the timing divides by it */
+    assert_int_equal(uwmp_arm_validate(&bad, &fault), UWMP_ERR_RANGE);
+    assert_string_equal(fault.field, "max_acceleration_rad_s2");
+    assert_int_equal(fault.index, 6);
+
+    bad = arm;
+    bad.max_velocity_rad_s[0] = 0.0;
+    assert_int_equal(uwmp_arm_validate(&bad, &fault), UWMP_ERR_RANGE);
+    assert_string_equal(fault.field, "max_velocity_rad_s");
 
     bad = arm;
     bad.link_radius_mm[2] = 0.0;

@@ -315,6 +315,120 @@ static void test_validation_and_tip_motion(void **state)
     assert_double_equal(v[0] + v[1] + v[2], 0.0, 0.0);
 }
 
+/* ---- the wrench on the vehicle (issue 16) ---- */
+
+static const double zero3[3] = {0, 0, 0};
+
+/* A link broadside to the flow: the textbook rho/2 C_D d L v^2 along the
+ * flow, and about the link's first end the moment of that force at mid-link. */
+static void test_wrench_broadside(void **state)
+{
+    (void)state;
+    const double current[3] = {0, 0.5, 0};
+    double f[3], m[3];
+    uwmp_drag_link_wrench(origin, along_x, zero3, zero3, current, RHO, CD, D_MM, L_MM, origin, f, m);
+    assert_double_equal(f[1], broadside_n(0.5), FORCE_TOL);
+    assert_double_equal(f[1], 7.046875, FORCE_TOL);
+    assert_double_equal(f[0], 0.0, FORCE_TOL);
+    assert_double_equal(f[2], 0.0, FORCE_TOL);
+    assert_double_equal(m[2], 0.5 * L_MM * 1e-3 * 7.046875, FORCE_TOL); /* r x F, r = L/2 along x */
+    assert_double_equal(m[0], 0.0, FORCE_TOL);
+    assert_double_equal(m[1], 0.0, FORCE_TOL);
+    /* the same link moving at -0.5 m/s in still water feels the same */
+    const double moving[3] = {0, -0.5, 0};
+    double f2[3], m2[3];
+    uwmp_drag_link_wrench(origin, along_x, moving, moving, zero3, RHO, CD, D_MM, L_MM, origin, f2, m2);
+    assert_double_equal(f2[1], f[1], FORCE_TOL);
+    assert_double_equal(m2[2], m[2], FORCE_TOL);
+}
+
+static void test_wrench_still_arm_still_water(void **state)
+{
+    (void)state;
+    uwmp_arm_t arm;
+    uwmp_arm_default_pa10(&arm);
+    const double q[UWMP_MAX_JOINTS] = {0.3, 0.7, -0.4, 1.1, 0.2, -0.5, 0.1};
+    uwmp_fk_t fk;
+    uwmp_arm_fk(&arm, q, NULL, &fk);
+    const double v[UWMP_ARM_POINTS][3] = {{0}};
+    double f[3], m[3];
+    uwmp_drag_arm_wrench(&arm, POINTS(fk), v, zero3, RHO, origin, f, m);
+    for (int k = 0; k < 3; k++) {
+        assert_double_equal(f[k], 0.0, 0.0);
+        assert_double_equal(m[k], 0.0, 0.0);
+    }
+}
+
+/* A current that dominates the flow (1 m/s against a link moving at 1 cm/s):
+ * doubling it multiplies the force, and the moment, by ~4. */
+static void test_wrench_doubling_current(void **state)
+{
+    (void)state;
+    uwmp_arm_t arm;
+    uwmp_arm_default_pa10(&arm);
+    const double q[UWMP_MAX_JOINTS] = {0.3, 0.7, -0.4, 1.1, 0.2, -0.5, 0.1};
+    uwmp_fk_t fk;
+    uwmp_arm_fk(&arm, q, NULL, &fk);
+    double v[UWMP_ARM_POINTS][3] = {{0}};
+    for (int k = 1; k < UWMP_ARM_POINTS; k++) /* a slow swing about joint 1 */
+        v[k][1] = 0.01 * fk.point_mm[k][0] * 1e-3;
+    const double c1[3] = {0.6, 0.0, 0.8}, c2[3] = {1.2, 0.0, 1.6};
+    double f1[3], m1[3], f2[3], m2[3];
+    uwmp_drag_arm_wrench(&arm, POINTS(fk), (const double (*)[3])v, c1, RHO, origin, f1, m1);
+    uwmp_drag_arm_wrench(&arm, POINTS(fk), (const double (*)[3])v, c2, RHO, origin, f2, m2);
+    const double rf = sqrt(f2[0] * f2[0] + f2[1] * f2[1] + f2[2] * f2[2]) /
+                      sqrt(f1[0] * f1[0] + f1[1] * f1[1] + f1[2] * f1[2]);
+    const double rm = sqrt(m2[0] * m2[0] + m2[1] * m2[1] + m2[2] * m2[2]) /
+                      sqrt(m1[0] * m1[0] + m1[1] * m1[1] + m1[2] * m1[2]);
+    assert_double_equal(rf, 4.0, 0.05);
+    assert_double_equal(rm, 4.0, 0.05);
+}
+
+/* A rotating, translating link: force and moment against a brute-force
+ * midpoint sum of rho/2 C_D d |w_n| w_n and (p - o) x that. */
+static void test_wrench_against_riemann_sum(void **state)
+{
+    (void)state;
+    const double p0[3] = {100, -50, 300}, p1[3] = {400, 200, 500}, o[3] = {10, 20, -30};
+    const double v0[3] = {0.05, -0.1, 0.02}, v1[3] = {-0.3, 0.25, 0.1}, current[3] = {0.2, 0.05, -0.1};
+    double f[3], m[3];
+    uwmp_drag_link_wrench(p0, p1, v0, v1, current, RHO, CD, D_MM, L_MM, o, f, m);
+    double e[3], len = 0;
+    for (int k = 0; k < 3; k++) {
+        e[k] = p1[k] - p0[k];
+        len += e[k] * e[k];
+    }
+    len = sqrt(len);
+    double fr[3] = {0}, mr[3] = {0};
+    const int steps = 200000;
+    const double kn = 0.5 * RHO * CD * D_MM * 1e-3 * L_MM * 1e-3 / steps;
+    for (int i = 0; i < steps; i++) {
+        const double s = (i + 0.5) / steps;
+        double w[3], r[3], along = 0, wn[3], nn = 0;
+        for (int k = 0; k < 3; k++) {
+            w[k] = current[k] - (v0[k] + s * (v1[k] - v0[k]));
+            along += w[k] * e[k] / len;
+        }
+        for (int k = 0; k < 3; k++) {
+            wn[k] = w[k] - along * e[k] / len;
+            nn += wn[k] * wn[k];
+            r[k] = (p0[k] + s * e[k] - o[k]) * 1e-3;
+        }
+        double df[3];
+        for (int k = 0; k < 3; k++) {
+            df[k] = kn * sqrt(nn) * wn[k];
+            fr[k] += df[k];
+        }
+        mr[0] += r[1] * df[2] - r[2] * df[1];
+        mr[1] += r[2] * df[0] - r[0] * df[2];
+        mr[2] += r[0] * df[1] - r[1] * df[0];
+    }
+    for (int k = 0; k < 3; k++) {
+        assert_double_equal(f[k], fr[k], 1e-6 * fabs(fr[k]) + 1e-9);
+        assert_double_equal(m[k], mr[k], 1e-6 * fabs(mr[k]) + 1e-9);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -327,6 +441,10 @@ int main(void)
         cmocka_unit_test(test_models_rank_differently),
         cmocka_unit_test(test_posture_eval),
         cmocka_unit_test(test_validation_and_tip_motion),
+        cmocka_unit_test(test_wrench_broadside),
+        cmocka_unit_test(test_wrench_still_arm_still_water),
+        cmocka_unit_test(test_wrench_doubling_current),
+        cmocka_unit_test(test_wrench_against_riemann_sum),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
