@@ -3,7 +3,8 @@
 
 Loads a problem file, publishes its scene and plan request over LCM, waits
 for the one trajectory_t, checks it and prints a summary. With --execute it
-"executes" the trajectory by publishing joint_state_t along it; with
+plays the trajectory in real time from its waypoints' time_s (--time-scale
+to play it faster), publishing joint_state_t at --rate-hz; with
 --moving-obstacle it shifts the first obstacle box part-way through, sends
 the new scene, asks again from the arm's current joints, and reports the
 scene-update + replan latency.
@@ -185,8 +186,14 @@ def check(traj, req, max_step, cube_mm):
             problems.append(f"waypoint {i}: joint step {step:.3f} rad > {max_step}")
             break
     for i, w in enumerate(traj.waypoints):
-        if not all(math.isfinite(v) for v in list(w.joints) + list(w.tip_mm)):
+        if not all(math.isfinite(v) for v in list(w.joints) + list(w.tip_mm) + [w.time_s]):
             problems.append(f"waypoint {i}: not finite")
+            break
+    if traj.waypoints[0].time_s != 0.0:
+        problems.append(f"waypoint 0: time_s {traj.waypoints[0].time_s} s, expected 0")
+    for i in range(1, traj.num_waypoints):
+        if traj.waypoints[i].time_s < traj.waypoints[i - 1].time_s:
+            problems.append(f"waypoint {i}: time_s {traj.waypoints[i].time_s} s goes back in time")
             break
     return problems
 
@@ -204,15 +211,41 @@ def summary(label, traj, rtt_s):
     print(line)
 
 
-def execute(ctl, traj, upto, hz):
-    """Publish joint_state_t along the trajectory up to waypoint upto; returns the last joints."""
+def joints_at(traj, t_s):
+    """The joints at time t_s of the timed trajectory (time_s of each waypoint):
+    the straight joint segment between the two waypoints around t_s, run from
+    rest to rest. The planner's profile is a trapezoid within the joint limits
+    (include/uwmp/timing.h); the mock, which does not know the limits, runs each
+    segment with the quintic smoothstep over the same time, on the same checked
+    straight segment, at rest at every waypoint."""
+    w = traj.waypoints
+    i = 0
+    while i + 1 < len(w) and w[i + 1].time_s <= t_s:
+        i += 1
+    if i + 1 >= len(w):
+        return list(w[-1].joints)
+    t0, t1 = w[i].time_s, w[i + 1].time_s
+    u = 0.0 if t1 <= t0 else min(1.0, max(0.0, (t_s - t0) / (t1 - t0)))
+    s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+    return [a + s * (b - a) for a, b in zip(w[i].joints, w[i + 1].joints)]
+
+
+def execute(ctl, traj, upto, hz, time_scale=1.0):
+    """Play the trajectory up to waypoint upto in real time from its time_s
+    (time_scale > 1 plays faster), publishing joint_state_t at hz; returns the
+    last joints (those of waypoint upto)."""
     js = joint_state_t()
-    for w in traj.waypoints[:upto + 1]:
+    end_s = traj.waypoints[upto].time_s
+    period = 1.0 / hz if hz > 0 else 0.02
+    t0 = time.monotonic()
+    while True:
+        t = min(end_s, (time.monotonic() - t0) * time_scale)
         js.utime = int(time.time() * 1e6)
-        js.joints = list(w.joints)
+        js.joints = joints_at(traj, t) if t < end_s else list(traj.waypoints[upto].joints)
         ctl.publish("JOINT_STATE", js)
-        if hz > 0:
-            ctl.spin(lambda: False, 1.0 / hz)
+        if t >= end_s:
+            break
+        ctl.spin(lambda: False, period)
     return js.joints
 
 
@@ -229,6 +262,8 @@ def save_json(path, traj, keys):
             "cube": list(w.cube), "tip_mm": list(w.tip_mm), "rpy": list(w.rpy),
             "joints_rad": list(w.joints), "clearance_mm": w.clearance_mm,
             "drag_area_m2": w.drag_area_m2, "drag_n": w.drag_n, "evaluation": w.evaluation,
+            "time_s": w.time_s, "joint_velocities_rad_s": list(w.joint_velocities_rad_s),
+            "base_force_n": list(w.base_force_n), "base_moment_nm": list(w.base_moment_nm),
         } for w in traj.waypoints],
     }
     import json
@@ -246,8 +281,11 @@ def main():
     ap.add_argument("--deadline-ms", type=float, help="override the problem's deadline")
     ap.add_argument("--scene-id", type=int, default=int(time.time()) % 1000000 * 1000,
                     help="first scene id (default: from the clock, so that reruns increase)")
-    ap.add_argument("--execute", action="store_true", help="publish joint_state_t along the trajectory")
+    ap.add_argument("--execute", action="store_true",
+                    help="play the trajectory in real time from its time_s, publishing joint_state_t")
     ap.add_argument("--rate-hz", type=float, default=50.0, help="joint_state_t rate while executing")
+    ap.add_argument("--time-scale", type=float, default=1.0,
+                    help="play the trajectory this many times faster than its time_s (default 1: real time)")
     ap.add_argument("--moving-obstacle", action="store_true",
                     help="half-way, shift the first box by --shift-mm, send the scene, replan from the current joints")
     ap.add_argument("--shift-mm", type=float, nargs=3, default=[0.0, 0.0, 30.0])
@@ -255,6 +293,8 @@ def main():
     ap.add_argument("--save-json", metavar="FILE",
                     help="write the (first) trajectory as uwmp-plan --json does, for tools/plot_plan.py")
     args = ap.parse_args()
+    if not args.time_scale > 0:
+        ap.error(f"--time-scale: expected a number > 0, got {args.time_scale}")
 
     keys = load_problem(args.problem, args.uwmp_plan)
     cube_mm = float(keys["cube_mm"][0])
@@ -286,8 +326,10 @@ def main():
 
     if args.execute or args.moving_obstacle:
         half = traj.num_waypoints // 2 if args.moving_obstacle else traj.num_waypoints - 1
-        joints = execute(ctl, traj, half, args.rate_hz)
-        print(f"execute: {half + 1} joint states published along the trajectory")
+        joints = execute(ctl, traj, half, args.rate_hz, args.time_scale)
+        print(f"execute: waypoints 0..{half} played in {traj.waypoints[half].time_s / args.time_scale:.2f} s "
+              f"(time_s {traj.waypoints[half].time_s:.2f} s, time scale {args.time_scale:g}), joint_state_t at "
+              f"{args.rate_hz:g} Hz")
         if args.moving_obstacle:
             if not keys["box_mm"]:
                 print("moving-obstacle: the problem has no box to move", file=sys.stderr)
@@ -316,7 +358,7 @@ def main():
                 print(f"check: {p}", file=sys.stderr)
             rc = rc or (1 if problems else 0)
             if args.execute:
-                execute(ctl, traj2, traj2.num_waypoints - 1, args.rate_hz)
+                execute(ctl, traj2, traj2.num_waypoints - 1, args.rate_hz, args.time_scale)
     return rc
 
 

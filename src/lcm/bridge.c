@@ -407,6 +407,10 @@ void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *t, const uwmp_bridge
         w[i].drag_area_m2 = c->drag_area_m2;
         w[i].drag_n = c->drag_n;
         w[i].evaluation = c->evaluation;
+        w[i].time_s = c->time_s; /* issue 16: the timed motion (timing.h) */
+        memcpy(w[i].joint_velocities_rad_s, c->joint_velocities_rad_s, sizeof w[i].joint_velocities_rad_s);
+        memcpy(w[i].base_force_n, c->base_force_n, sizeof w[i].base_force_n);
+        memcpy(w[i].base_moment_nm, c->base_moment_nm, sizeof w[i].base_moment_nm);
     }
     m->plan_us = clamp_i32(t->plan_us);
     m->generations_total = t->generations_total;
