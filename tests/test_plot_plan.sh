@@ -73,19 +73,21 @@ else
   bad "plot_plan.py failed: $(cat "$tmp/err")"
   finish
 fi
-expected="$out/small-fig11.png $out/small-fig11.svg $out/small-fig12.png $out/small-fig12.svg $out/small-motion.gif"
+expected="$out/small-fig11.png $out/small-fig11.svg $out/small-fig12.png $out/small-fig12.svg $out/small-timing.png $out/small-timing.svg $out/small-motion.gif"
 if [[ $(tr '\n' ' ' < "$tmp/paths") == "$expected " ]]; then ok "it prints the paths it wrote"
 else bad "printed paths: $(cat "$tmp/paths") (expected $expected)"; fi
 size_in "$out/small-fig11.png" 40000 1500000
 size_in "$out/small-fig12.png" 100000 3000000
 size_in "$out/small-fig11.svg" 30000 3000000
 size_in "$out/small-fig12.svg" 80000 6000000
+size_in "$out/small-timing.png" 40000 1500000
+size_in "$out/small-timing.svg" 30000 3000000
 size_in "$out/small-motion.gif" 20000 3000000
 if "$PY" - "$out" "$nwp" <<'EOF'
 import sys
 from PIL import Image
 out, n = sys.argv[1], int(sys.argv[2])
-for stem in ("fig11", "fig12"):
+for stem in ("fig11", "fig12", "timing"):
     im = Image.open(f"{out}/small-{stem}.png")
     assert im.format == "PNG" and im.width >= 800 and im.height >= 500, (stem, im.size)
     assert b"<svg" in open(f"{out}/small-{stem}.svg", "rb").read(2000), stem
@@ -132,6 +134,29 @@ assert err < 1e-6, err
 EOF
 then ok "link points from uwmp-arm fk match the plan's (joints-only input)"
 else bad "link points from uwmp-arm fk differ from the plan's"; fi
+
+# 4b. The timing panel's trapezoids, recomputed in Python from the limits the
+#     plan carries, give the planner's time_s, and stay within the limits.
+if "$PY" - "$tmp/small.problem" "$tmp/small.json" "$BIN/uwmp-arm" <<'EOF'
+import json, sys
+sys.path.insert(0, "tools")
+import numpy as np
+import plot_plan as pp
+prob, plan_path, arm = sys.argv[1:4]
+p = pp.load_problem(prob)
+pl = pp.load_plan(plan_path, "auto", p, arm)
+t, qd, durations = pp.timed_motion(pl, per_segment=200)
+assert len(durations) == pl.n - 1
+assert np.allclose(durations, np.diff(pl.time_s), rtol=1e-9, atol=1e-12), np.max(np.abs(durations - np.diff(pl.time_s)))
+ratio = np.abs(qd) / np.asarray(pl.vmax)[None, :]
+assert ratio.max() <= 1 + 1e-9, ratio.max()
+assert pl.time_s[0] == 0 and np.all(np.diff(pl.time_s) >= 0)
+d = json.load(open(plan_path))
+assert d["duration_s"] == pl.time_s[-1]
+assert abs(d["peak_base_force_n"] - max(np.linalg.norm(pl.force, axis=1))) < 1e-12
+EOF
+then ok "the timing panel's trapezoids give the planner's time_s, within the limits"
+else bad "the timing panel's trapezoids differ from the planner's time_s (or exceed a limit)"; fi
 
 # 5. Errors name the file, the line or field, and exit 2.
 # expect_error DESCRIPTION PATTERN COMMAND...

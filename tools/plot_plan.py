@@ -14,6 +14,11 @@ Writes, for NAME (the problem file's name without .problem, or --name):
                              with their capsule radii (60, 50, 45, 40 mm), in
                              3-D, Y-X and Y-Z; below, joint angles, clearance
                              and drag against the waypoint
+  DIR/NAME-timing.png, .svg  the timed motion (issue 16): joint speeds over time
+                             against their limits (|q_j'| / vmax_j, the
+                             trapezoids of include/uwmp/timing.h recomputed
+                             here), and the drag force and moment on the
+                             vehicle at the arm's base
   DIR/NAME-motion.gif        with --gif: the arm moving along the trajectory
 and prints each path written, one a line.
 
@@ -59,6 +64,11 @@ LINK_RADII_MM = (60.0, 50.0, 45.0, 40.0)
 LINK_NAMES = ("base-shoulder", "shoulder-elbow", "elbow-wrist", "wrist-tip")
 # Joint limits in degrees (docs/arm.md), for the joint-angle panel.
 JOINT_LIMITS_DEG = (177, 91, 174, 137, 255, 165, 255)
+# The PA-10 7C's joint speed limits (docs/arm.md) and accelerations (full
+# speed in 0.5 s), for plans that do not carry the limits they were timed
+# against (a trajectory_t over LCM).
+JOINT_SPEED_RAD_S = (1.0, 1.0, 2.0, 2.0, 2 * math.pi, 2 * math.pi, 2 * math.pi)
+JOINT_ACCEL_RAD_S2 = tuple(2.0 * v for v in JOINT_SPEED_RAD_S)
 # protocol.md's trajectory_t status constants, for numeric statuses.
 STATUS_NAMES = {0: "ok", 1: "bad_request", 2: "stale_scene", 3: "start_blocked",
                 4: "goal_blocked", 5: "unreachable", 6: "no_path", 7: "no_posture",
@@ -89,6 +99,7 @@ class Problem:
     goal_mm: np.ndarray = None
     clearance_min_mm: float = 50.0
     link_clearance_min_mm: float = 10.0
+    tip_speed_mps: float = 0.05
 
     def grid_range(self):
         """Index range [lo, hi] of the cubes whose interior overlaps bounds_mm."""
@@ -104,7 +115,7 @@ class Problem:
 # planner's business (uwmp-plan --check validates a whole file).
 _GEOMETRY_KEYS = {"cube_mm": 1, "bounds_mm": 6, "base_pose": 6, "box_mm": 6, "cube": 3,
                   "start_cube": 3, "start_mm": 3, "goal_cube": 3, "goal_mm": 3,
-                  "clearance_min_mm": 1, "link_clearance_min_mm": 1}
+                  "clearance_min_mm": 1, "link_clearance_min_mm": 1, "tip_speed_mps": 1}
 _INTEGER_KEYS = {"cube", "start_cube", "goal_cube"}
 
 
@@ -168,6 +179,8 @@ def load_problem(path, name=None):
             p.clearance_min_mm = v[0]
         elif key == "link_clearance_min_mm":
             p.link_clearance_min_mm = v[0]
+        elif key == "tip_speed_mps":
+            p.tip_speed_mps = v[0]
         else:
             setattr(p, key, v)
     if not version:
@@ -313,6 +326,12 @@ class Plan:
     drag_area: np.ndarray = None    # n m^2 (the paper's g3)
     drag_n: np.ndarray = None       # n N
     evaluation: np.ndarray = None   # n
+    time_s: np.ndarray = None       # n s (timing.h), or None
+    force: np.ndarray = None        # n x 3 N, drag on the vehicle at the arm's base
+    moment: np.ndarray = None       # n x 3 N m
+    vmax: tuple = JOINT_SPEED_RAD_S  # what the plan was timed against
+    amax: tuple = JOINT_ACCEL_RAD_S2
+    tip_speed_mps: float = None
 
     @property
     def n(self):
@@ -383,6 +402,16 @@ def load_plan_json(src, text, problem, uwmp_arm):
                       ("drag_n", "drag_n"), ("evaluation", "evaluation")):
         a = _array(src, attr, wps, key, (), required=False)
         setattr(plan, attr, a if a is not None else np.full(n, np.nan))
+    plan.time_s = _array(src, "time_s", wps, "time_s", (), required=False)
+    plan.force = _array(src, "base_force_n", wps, "base_force_n", (3,), required=False)
+    plan.moment = _array(src, "base_moment_nm", wps, "base_moment_nm", (3,), required=False)
+    for attr, key in (("vmax", "max_velocity_rad_s"), ("amax", "max_acceleration_rad_s2")):
+        if key in d:
+            v = d[key]
+            if not (isinstance(v, list) and len(v) == 7 and all(isinstance(x, (int, float)) and x > 0 for x in v)):
+                raise InputError(src, key, "expected 7 numbers > 0")
+            setattr(plan, attr, tuple(float(x) for x in v))
+    plan.tip_speed_mps = d.get("tip_speed_mps", problem.tip_speed_mps)
     return plan
 
 
@@ -894,6 +923,95 @@ def _series(fig, bot, sc, idx, cols):
         top.tick_params(labelsize=7)
 
 
+# ---- the timed motion (issue 16) ----------------------------------------------
+
+def segment_profile(q0, q1, chord_mm, tip_speed_mps, vmax, amax):
+    """The rest-to-rest trapezoid of include/uwmp/timing.h for one straight
+    joint segment: (duration T, ramp time t_a, cruise rate v, ramp a) of the
+    path parameter s in [0, 1]."""
+    dq = np.abs(np.asarray(q1) - np.asarray(q0))
+    moving = dq > 0
+    if not moving.any():
+        return 0.0, 0.0, 0.0, 0.0
+    rate = float(np.min(np.asarray(vmax)[moving] / dq[moving]))
+    accel = float(np.min(np.asarray(amax)[moving] / dq[moving]))
+    if tip_speed_mps and tip_speed_mps > 0 and chord_mm > 0:
+        rate = min(rate, tip_speed_mps * 1000.0 / chord_mm)
+    if rate * rate > accel:
+        rate = math.sqrt(accel)
+    ta = rate / accel
+    return 1.0 / rate + ta, ta, rate, accel
+
+
+def timed_motion(pl, per_segment=48):
+    """Times and joint velocities sampled over the whole motion, and the
+    durations recomputed here, one a segment."""
+    ts, qds, durations = [], [], []
+    for i in range(pl.n - 1):
+        q0, q1 = pl.joints[i], pl.joints[i + 1]
+        T, ta, v, a = segment_profile(q0, q1, float(np.linalg.norm(pl.tip[i + 1] - pl.tip[i])),
+                                      pl.tip_speed_mps, pl.vmax, pl.amax)
+        durations.append(T)
+        t0 = pl.time_s[i]
+        tau = np.linspace(0.0, T, per_segment + 1)
+        rate = np.where(tau < ta, a * tau, np.where(tau <= T - ta, v, a * (T - tau)))
+        ts.append(t0 + tau)
+        qds.append(rate[:, None] * (q1 - q0)[None, :])
+    if not ts:
+        return np.zeros(1), np.zeros((1, 7)), np.zeros(0)
+    return np.concatenate(ts), np.concatenate(qds), np.asarray(durations)
+
+
+def figtiming(sc, plt):
+    import matplotlib
+    pl = sc.plan
+    fig, axes = plt.subplots(2, 1, figsize=(14, 8.5), sharex=True,
+                             gridspec_kw=dict(hspace=0.08, left=0.07, right=0.86, top=0.9, bottom=0.08))
+    t, qd, durations = timed_motion(pl)
+    recomputed = np.diff(pl.time_s)
+    if len(durations) and not np.allclose(durations, recomputed, rtol=1e-9, atol=1e-12):
+        worst = float(np.max(np.abs(durations - recomputed)))
+        print(f"plot_plan: {pl.source}: the segment times differ from the trapezoids of the limits "
+              f"by up to {worst:.3g} s (timed with other limits?)", file=sys.stderr)
+    jc = matplotlib.colormaps["tab10"].colors
+    ax = axes[0]
+    ratio = np.abs(qd) / np.asarray(pl.vmax)[None, :]
+    for j in range(7):
+        ax.plot(t, ratio[:, j], "-", c=jc[j], lw=1.1,
+                label=f"q{j + 1}: peak {np.max(np.abs(qd[:, j])):.3f} of {pl.vmax[j]:.3g} rad/s")
+    ax.axhline(1.0, c="k", ls="--", lw=0.9, label="the limit")
+    ax.set_ylabel("|joint speed| / its limit")
+    ax.set_ylim(0, max(1.05, float(ratio.max()) * 1.05))
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.005, 0.5), frameon=False)
+    ax.set_title("rest to rest per straight joint segment (trapezoid, include/uwmp/timing.h); "
+                 f"tip at {pl.tip_speed_mps:g} m/s where the limits allow", fontsize=9)
+
+    ax = axes[1]
+    if pl.force is not None and pl.moment is not None:
+        f = np.linalg.norm(pl.force, axis=1)
+        m = np.linalg.norm(pl.moment, axis=1)
+        for k, name in enumerate("xyz"):
+            ax.step(pl.time_s, pl.force[:, k], where="pre", lw=0.9, label=f"F{name}")
+        ax.step(pl.time_s, f, where="pre", c="k", lw=1.4, label=f"|F| (peak {f.max():.3g} N)")
+        ax.set_ylabel("drag force on the vehicle [N]")
+        ax2 = ax.twinx()
+        ax2.step(pl.time_s, m, where="pre", c="tab:red", ls="--", lw=1.2, label=f"|M| (peak {m.max():.3g} N m)")
+        ax2.set_ylabel("moment about the arm's base [N m]", color="tab:red")
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="center left", bbox_to_anchor=(1.06, 0.5), frameon=False)
+        ax.set_title("each segment: the wrench at its instant of largest |F| (W axes, about the arm's base)",
+                     fontsize=9)
+    else:
+        ax.text(0.5, 0.5, "the plan carries no base_force_n / base_moment_nm", ha="center",
+                transform=ax.transAxes)
+    ax.set_xlabel("time [s]")
+    for a in axes:
+        a.grid(True, lw=0.3, alpha=0.5)
+    fig.suptitle(f"The timed motion — duration {pl.time_s[-1]:.2f} s\n" + _title(sc), fontsize=11)
+    return fig
+
+
 def motion_gif(sc, plt, path, fps):
     from matplotlib.animation import FuncAnimation, PillowWriter
     pl = sc.plan
@@ -1009,6 +1127,8 @@ def main(argv=None):
     figs = [("fig11", fig11(sc, plt))]
     if plan.n:
         figs.append(("fig12", fig12(sc, plt, args.every)))
+        if plan.time_s is not None:
+            figs.append(("timing", figtiming(sc, plt)))
     else:
         print(f"plot_plan: {plan.source}: waypoints: none (status {plan.status}); Fig. 12 not drawn",
               file=sys.stderr)

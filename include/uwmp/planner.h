@@ -79,7 +79,10 @@ typedef struct {
     int64_t nodes_entered;   /* chain search: postures entered (chain.h) */
     int64_t nodes_scored;    /* chain search: postures collision-checked */
     int64_t motions_blocked; /* chain search: motions refused */
-    /* The timed motion (timing.h). */
+    /* The timed motion (timing.h), and what it was timed against. */
+    double tip_speed_mps;
+    double max_velocity_rad_s[UWMP_MAX_JOINTS];
+    double max_acceleration_rad_s2[UWMP_MAX_JOINTS];
     double duration_s;
     double peak_velocity_ratio;     /* max over joints and time of |q_j'| / vmax_j */
     double peak_acceleration_ratio; /* max over joints and time of |q_j''| / amax_j */

@@ -192,7 +192,9 @@ static void reset_trajectory(uwmp_trajectory_t *t)
     t->generations_total = 0;
     t->plan_us = t->path_us = t->posture_us = 0;
     t->nodes_entered = t->nodes_scored = t->motions_blocked = 0;
-    t->duration_s = t->peak_velocity_ratio = t->peak_acceleration_ratio = 0.0;
+    t->duration_s = t->peak_velocity_ratio = t->peak_acceleration_ratio = t->tip_speed_mps = 0.0;
+    memset(t->max_velocity_rad_s, 0, sizeof t->max_velocity_rad_s);
+    memset(t->max_acceleration_rad_s2, 0, sizeof t->max_acceleration_rad_s2);
     t->peak_base_force_n = t->mean_base_force_n = t->peak_base_moment_nm = t->mean_base_moment_nm = 0.0;
 }
 

@@ -212,6 +212,9 @@ bool uwmp_timing_apply(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, uwmp
     summary_t sum = {0};
     const int32_t n = traj->num_waypoints;
     traj->duration_s = 0.0;
+    traj->tip_speed_mps = env->tip_speed_mps;
+    memcpy(traj->max_velocity_rad_s, arm->max_velocity_rad_s, sizeof traj->max_velocity_rad_s);
+    memcpy(traj->max_acceleration_rad_s2, arm->max_acceleration_rad_s2, sizeof traj->max_acceleration_rad_s2);
     if (n > 0) {
         uwmp_waypoint_t *w0 = &traj->waypoint[0];
         static const double still[UWMP_MAX_JOINTS] = {0};

@@ -45,6 +45,29 @@ static void waypoint(FILE *out, const uwmp_waypoint_t *w)
     fputs(" }", out);
 }
 
+/* The timed motion's summary and what it was timed against (timing.h). */
+static void timing(FILE *out, const uwmp_trajectory_t *t)
+{
+    char b[UWMP_NUMBER_CHARS];
+    fprintf(out, "  \"tip_speed_mps\": %s,\n  \"max_velocity_rad_s\": ", uwmp_format_double(t->tip_speed_mps, b));
+    numbers(out, t->max_velocity_rad_s, UWMP_MAX_JOINTS);
+    fputs(",\n  \"max_acceleration_rad_s2\": ", out);
+    numbers(out, t->max_acceleration_rad_s2, UWMP_MAX_JOINTS);
+    fputs(",\n", out);
+    const struct {
+        const char *name;
+        double v;
+    } f[] = {{"duration_s", t->duration_s},
+             {"peak_velocity_ratio", t->peak_velocity_ratio},
+             {"peak_acceleration_ratio", t->peak_acceleration_ratio},
+             {"peak_base_force_n", t->peak_base_force_n},
+             {"mean_base_force_n", t->mean_base_force_n},
+             {"peak_base_moment_nm", t->peak_base_moment_nm},
+             {"mean_base_moment_nm", t->mean_base_moment_nm}};
+    for (size_t i = 0; i < sizeof f / sizeof f[0]; i++)
+        fprintf(out, "  \"%s\": %s,\n", f[i].name, uwmp_format_double(f[i].v, b));
+}
+
 int uwmp_trajectory_write_json(FILE *out, const uwmp_trajectory_t *t, const char *arm_name,
                                uint64_t seed)
 {
@@ -62,16 +85,7 @@ int uwmp_trajectory_write_json(FILE *out, const uwmp_trajectory_t *t, const char
             (long long)t->generations_total);
     fprintf(out, "  \"backtracks\": %ld,\n  \"ik_calls\": %lld,\n  \"planes_cut\": %ld,\n",
             (long)t->backtracks, (long long)t->ik_calls, (long)t->planes_cut);
-    {
-        char b[6][UWMP_NUMBER_CHARS];
-        fprintf(out, "  \"duration_s\": %s,\n  \"peak_velocity_ratio\": %s,\n  \"peak_acceleration_ratio\": %s,\n",
-                uwmp_format_double(t->duration_s, b[0]), uwmp_format_double(t->peak_velocity_ratio, b[1]),
-                uwmp_format_double(t->peak_acceleration_ratio, b[2]));
-        fprintf(out, "  \"peak_base_force_n\": %s,\n  \"mean_base_force_n\": %s,\n", uwmp_format_double(t->peak_base_force_n, b[3]),
-                uwmp_format_double(t->mean_base_force_n, b[4]));
-        fprintf(out, "  \"peak_base_moment_nm\": %s,\n  \"mean_base_moment_nm\": %s,\n",
-                uwmp_format_double(t->peak_base_moment_nm, b[0]), uwmp_format_double(t->mean_base_moment_nm, b[1]));
-    }
+    timing(out, t);
     fputs("  \"waypoints\": [", out);
     for (int32_t i = 0; i < t->num_waypoints; i++) {
         fputs(i ? ",\n" : "\n", out);
