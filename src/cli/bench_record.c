@@ -54,6 +54,7 @@ typedef struct {
     uwmp_status_t status;
     int32_t fallbacks, backtracks, planes_cut, start_retries, waypoints;
     double min_clearance, mean_area, mean_clearance, mean_dq, length_mm;
+    double duration_s, peak_force_n, mean_force_n, peak_moment_nm, mean_moment_nm; /* timing.h */
     int64_t ik_calls;
 } plan_figs_t;
 
@@ -89,6 +90,11 @@ static plan_figs_t figures(void)
     f.mean_clearance = clr / n;
     f.mean_dq = dq / n;
     f.length_mm = len;
+    f.duration_s = t->duration_s;
+    f.peak_force_n = t->peak_base_force_n;
+    f.mean_force_n = t->mean_base_force_n;
+    f.peak_moment_nm = t->peak_base_moment_nm;
+    f.mean_moment_nm = t->mean_base_moment_nm;
     return f;
 }
 
@@ -96,11 +102,14 @@ static void print_figs(const char *name, const plan_figs_t *f)
 {
     printf(",\"%s\":{\"status\":\"%s\",\"fallbacks\":%d,\"backtracks\":%d,\"planes_cut\":%d,"
            "\"start_retries\":%d,\"waypoints\":%d,\"ik_calls\":%lld,\"min_clearance_mm\":%.3f,"
-           "\"mean_clearance_mm\":%.3f,\"mean_area_m2\":%.6f,\"mean_dq_rad\":%.5f,\"cube_path_mm\":%.3f}",
+           "\"mean_clearance_mm\":%.3f,\"mean_area_m2\":%.6f,\"mean_dq_rad\":%.5f,\"cube_path_mm\":%.3f,"
+           "\"duration_s\":%.4f,\"peak_force_n\":%.5f,\"mean_force_n\":%.5f,\"peak_moment_nm\":%.5f,"
+           "\"mean_moment_nm\":%.5f}",
            name, uwmp_status_name(f->status), f->fallbacks, f->backtracks, f->planes_cut,
            f->start_retries, f->waypoints, (long long)f->ik_calls,
            isfinite(f->min_clearance) ? f->min_clearance : -1.0, f->mean_clearance, f->mean_area,
-           f->mean_dq, f->length_mm);
+           f->mean_dq, f->length_mm, f->duration_s, f->peak_force_n, f->mean_force_n, f->peak_moment_nm,
+           f->mean_moment_nm);
 }
 
 int uwmp_bench_record(int argc, char **argv)

@@ -242,6 +242,11 @@ def summarise(records, ompl):
                      "mean_clearance_mm_k3": statistics.mean(r["plan"]["mean_clearance_mm"] for r in with_k0),
                      "mean_clearance_mm_k3_0": statistics.mean(r["plan_k3_0"]["mean_clearance_mm"] for r in with_k0),
                      "plan_ms_k3_0": stats(statistics.median(r["plan_k3_0_ms"]) for r in with_k0)}
+        # The timed motion (issue 16): duration and the drag wrench on the vehicle.
+        for key in ("duration_s", "peak_force_n", "mean_force_n", "peak_moment_nm", "mean_moment_nm"):
+            if all(key in r["plan"] and key in r["plan_k3_0"] for r in with_k0):
+                s["drag"][key + "_k3"] = stats(r["plan"][key] for r in with_k0)
+                s["drag"][key + "_k3_0"] = stats(r["plan_k3_0"][key] for r in with_k0)
     if ompl:
         ot = [t for o in ompl for t in o["ms"]]
         omed = [statistics.median(o["ms"]) for o in ompl]
@@ -456,6 +461,16 @@ def markdown(res):
                      f"{d['mean_area_m2_k3']:.4f} m² with k3, {d['mean_area_m2_k3_0']:.4f} m² with k3 = 0 "
                      f"({100 * d['area_reduction']:.1f} % lower); mean link clearance {d['mean_clearance_mm_k3']:.1f} "
                      f"vs {d['mean_clearance_mm_k3_0']:.1f} mm; k3 = 0 plans ok {d['k3_0_ok']}/{s['scenes']}.\n")
+            if "duration_s_k3" in d:
+                o.append(f"Timed motion ({name}, the same scenes; median [p99] over scenes, with k3 / with k3 = 0): "
+                         + "; ".join(f"{label} {f(d[key + '_k3']['median'], 3)} [{f(d[key + '_k3']['p99'], 3)}] / "
+                                     f"{f(d[key + '_k3_0']['median'], 3)} [{f(d[key + '_k3_0']['p99'], 3)}]"
+                                     for key, label in (("duration_s", "duration s"),
+                                                        ("peak_force_n", "peak |F| N"),
+                                                        ("mean_force_n", "mean |F| N"),
+                                                        ("peak_moment_nm", "peak |M| N m"),
+                                                        ("mean_moment_nm", "mean |M| N m")))
+                         + " (drag on the vehicle at the arm's base, include/uwmp/timing.h).\n")
     mem = res.get("memory", {})
     if mem:
         o.append(f"Memory: sizeof(uwmp_planner_t) {mem['sizeof_planner'] / 1e6:.1f} MB (workspace "
