@@ -176,6 +176,10 @@ static int setup(void **state)
         canned.waypoint[i].tip_mm[2] = 600.5 - i;
         canned.waypoint[i].joints_rad[6] = 0.125 * i;
         canned.waypoint[i].evaluation = 1.5;
+        canned.waypoint[i].time_s = 0.25 * i; /* issue 16: the timed motion */
+        canned.waypoint[i].joint_velocities_rad_s[4] = -0.5 * i;
+        canned.waypoint[i].base_force_n[1] = 2.0 + i;
+        canned.waypoint[i].base_moment_nm[2] = -1.0 - i;
     }
     canned.plan_us = 4321;
     canned.generations_total = 99;
@@ -395,6 +399,10 @@ static void test_trajectory_round_trip(void **state)
     assert_double_equal(d.waypoints[2].tip_mm[2], 598.5, TOL);
     assert_double_equal(d.waypoints[2].joints[6], 0.25, TOL);
     assert_double_equal(d.waypoints[1].evaluation, 1.5, TOL);
+    assert_double_equal(d.waypoints[2].time_s, 0.5, TOL);
+    assert_double_equal(d.waypoints[2].joint_velocities_rad_s[4], -1.0, TOL);
+    assert_double_equal(d.waypoints[2].base_force_n[1], 4.0, TOL);
+    assert_double_equal(d.waypoints[2].base_moment_nm[2], -3.0, TOL);
     assert_int_equal(d.plan_us, 4321);
     assert_int_equal(d.generations_total, 99);
     assert_int_equal(d.fallbacks, 2);

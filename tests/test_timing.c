@@ -260,6 +260,39 @@ static void test_still_arm_still_water_no_wrench(void **state)
         assert_double_equal(traj.waypoint[1].base_force_n[k], 0.0, 0.0);
 }
 
+/* The link point velocities from the joint axes against a central
+ * difference of FK, at random postures and joint rates, in W. */
+static void test_point_velocities_against_fk(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 7);
+    uwmp_pose_t base;
+    const double xyz[3] = {100, -50, 20}, rpy[3] = {0.1, -0.2, 0.7};
+    uwmp_pose_from_xyz_rpy(&base, xyz, rpy);
+    for (int trial = 0; trial < 200; trial++) {
+        double q[UWMP_MAX_JOINTS], qd[UWMP_MAX_JOINTS], qp[UWMP_MAX_JOINTS], qm[UWMP_MAX_JOINTS];
+        const double h = 1e-6; /* s */
+        for (int j = 0; j < UWMP_MAX_JOINTS; j++) {
+            q[j] = 3.0 * (2 * uwmp_rng_uniform(&rng) - 1);
+            qd[j] = arm.max_velocity_rad_s[j] * (2 * uwmp_rng_uniform(&rng) - 1);
+            qp[j] = q[j] + h * qd[j];
+            qm[j] = q[j] - h * qd[j];
+        }
+        uwmp_fk_t fk, fp, fm;
+        uwmp_arm_fk(&arm, q, &base, &fk);
+        uwmp_arm_fk(&arm, qp, &base, &fp);
+        uwmp_arm_fk(&arm, qm, &base, &fm);
+        double v[UWMP_ARM_POINTS][3];
+        uwmp_timing_point_velocities(&arm, &fk, qd, v);
+        for (int k = 0; k < UWMP_ARM_POINTS; k++)
+            for (int c = 0; c < 3; c++)
+                assert_double_equal(v[k][c], (fp.point_mm[k][c] - fm.point_mm[k][c]) / (2 * h) * 1e-3, 1e-6);
+        for (int c = 0; c < 3; c++)
+            assert_double_equal(v[0][c], 0.0, 0.0); /* the base does not move */
+    }
+}
+
 static void test_budget_spent_stops(void **state)
 {
     (void)state;
@@ -282,6 +315,7 @@ int main(void)
         cmocka_unit_test_setup(test_table1_is_timed_within_the_limits, setup),
         cmocka_unit_test_setup(test_deterministic, setup),
         cmocka_unit_test_setup(test_still_arm_still_water_no_wrench, setup),
+        cmocka_unit_test_setup(test_point_velocities_against_fk, setup),
         cmocka_unit_test_setup(test_budget_spent_stops, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -26,16 +26,21 @@
  *
  * The wrench. Per waypoint, base_force_n / base_moment_nm are the drag of
  * the motion into it (the previous segment) at the sampled instant of its
- * largest force (UWMP_TIMING_SAMPLES + 1 instants, evenly spaced over the
- * segment): the force and the moment, about the arm's base (the origin of B)
+ * largest force: the force and the moment, about the arm's base (the origin of B)
  * and in W's axes (the vehicle's frame: the scene is what the vehicle sees),
  * that the water exerts on the arm, which the mount passes to the vehicle
  * (drag.h, uwmp_drag_arm_wrench). The start waypoint: the arm at rest in
  * the current. Over the whole motion: peak |F| and |M|, and their time
- * means (trapezoidal rule over the same instants).
+ * means (trapezoidal rule over the same instants). The instants: the
+ * segment's start and end (at rest), the ends of its ramps (where the cruise
+ * starts and stops: the fastest) and the middle of each phase, 6 a segment
+ * besides its start (UWMP_TIMING_INSTANTS). The link point velocities come
+ * from the joint axes (uwmp_timing_point_velocities), exact for the rigid
+ * links; the drag is linear in s along each link's axis, as in drag.h.
  *
  * Deterministic, no allocation, every loop bounded by the waypoint count
- * and UWMP_TIMING_SAMPLES; the budget is read once a segment. */
+ * and UWMP_TIMING_INSTANTS; the budget is read once a segment. Cost: 6 us
+ * a segment, 0.3 ms for Table I's 51 waypoints (docs/collide-drag.md). */
 #ifndef UWMP_TIMING_H
 #define UWMP_TIMING_H
 
@@ -46,7 +51,7 @@
 #include "uwmp/budget.h"
 #include "uwmp/planner.h"
 
-#define UWMP_TIMING_SAMPLES 8 /* sub-intervals per segment for the wrench */
+#define UWMP_TIMING_INSTANTS 6 /* wrench samples per segment (besides its start) */
 
 /* The rest-to-rest profile of one straight joint segment. */
 typedef struct {
@@ -85,5 +90,12 @@ bool uwmp_timing_apply(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, uwmp
  * timed with the same arm and tip speed. */
 void uwmp_timing_state_at(const uwmp_arm_t *arm, const uwmp_trajectory_t *traj, double tip_speed_mps,
                           double t_s, double q[], double qd[], double qdd[]);
+
+/* The velocities (m/s, in fk's frame) of the five link points of posture fk
+ * (uwmp_arm_fk) when the joints move at qd (rad/s): sum over the joints
+ * before each point of qd_j z_j x (p - o_j), z_j and o_j the axis and origin
+ * of DH frame j (joint j + 1 turns about it). */
+void uwmp_timing_point_velocities(const uwmp_arm_t *arm, const uwmp_fk_t *fk, const double qd[],
+                                  double velocity_mps[UWMP_ARM_POINTS][3]);
 
 #endif /* UWMP_TIMING_H */

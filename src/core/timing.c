@@ -8,9 +8,6 @@
 #include "uwmp/vec3.h"
 
 #define MM_PER_M 1000.0
-/* Joint step of the central difference that turns joint velocities into
- * link point velocities: dq = qd * UWMP_TIMING_DIFF_S (error O(dq^2)). */
-#define UWMP_TIMING_DIFF_S 1e-4
 
 void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double chord_mm,
                          double tip_speed_mps, uwmp_segment_profile_t *out)
@@ -129,25 +126,35 @@ void uwmp_timing_state_at(const uwmp_arm_t *arm, const uwmp_trajectory_t *traj, 
                 qdd);
 }
 
-/* The drag wrench of the arm at joints q moving at qd: link point
- * velocities by a central difference of FK along qd. */
+void uwmp_timing_point_velocities(const uwmp_arm_t *arm, const uwmp_fk_t *fk, const double qd[],
+                                  double velocity_mps[UWMP_ARM_POINTS][3])
+{
+    for (int k = 0; k < UWMP_ARM_POINTS; k++) {
+        const int f = arm->point_frame[k];
+        const double *p = fk->point_mm[k];
+        for (int c = 0; c < 3; c++)
+            velocity_mps[k][c] = 0.0;
+        for (int j = 0; j < f && j < arm->num_joints; j++) { /* joints 1..f move frame f */
+            const uwmp_pose_t *axis = &fk->frame[j];     /* joint j + 1 turns about z of frame j */
+            const double z[3] = {axis->r[2], axis->r[5], axis->r[8]};
+            const double r[3] = {p[0] - axis->t_mm[0], p[1] - axis->t_mm[1], p[2] - axis->t_mm[2]};
+            double zxr[3];
+            uwmp_cross3(z, r, zxr);
+            for (int c = 0; c < 3; c++)
+                velocity_mps[k][c] += qd[j] * zxr[c] / MM_PER_M;
+        }
+    }
+}
+
+/* The drag wrench of the arm at joints q moving at qd. */
 static void wrench_at(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const double q[], const double qd[],
                       double force_n[3], double moment_nm[3])
 {
-    double qp[UWMP_MAX_JOINTS] = {0}, qm[UWMP_MAX_JOINTS] = {0};
-    for (int j = 0; j < arm->num_joints; j++) {
-        qp[j] = q[j] + qd[j] * UWMP_TIMING_DIFF_S;
-        qm[j] = q[j] - qd[j] * UWMP_TIMING_DIFF_S;
-    }
-    uwmp_fk_t fp, fm, f0;
-    uwmp_arm_fk(arm, qp, &env->base_in_w, &fp);
-    uwmp_arm_fk(arm, qm, &env->base_in_w, &fm);
-    uwmp_arm_fk(arm, q, &env->base_in_w, &f0);
+    uwmp_fk_t fk;
+    uwmp_arm_fk(arm, q, &env->base_in_w, &fk);
     double v[UWMP_ARM_POINTS][3];
-    for (int k = 0; k < UWMP_ARM_POINTS; k++)
-        for (int c = 0; c < 3; c++)
-            v[k][c] = (fp.point_mm[k][c] - fm.point_mm[k][c]) / (2.0 * UWMP_TIMING_DIFF_S * MM_PER_M);
-    uwmp_drag_arm_wrench(arm, (const double (*)[3])f0.point_mm, (const double (*)[3])v, env->current_mps,
+    uwmp_timing_point_velocities(arm, &fk, qd, v);
+    uwmp_drag_arm_wrench(arm, (const double (*)[3])fk.point_mm, (const double (*)[3])v, env->current_mps,
                          env->fluid_density, env->base_in_w.t_mm, force_n, moment_nm);
 }
 
@@ -155,6 +162,7 @@ typedef struct {
     double peak_f, peak_m;      /* |F|, |M| */
     double int_f, int_m;        /* time integrals, for the means */
     double peak_v, peak_a;      /* velocity / acceleration ratios to the limits */
+    double last_f, last_m;      /* |F|, |M| at the end of the previous segment */
 } summary_t;
 
 static void track_ratios(const uwmp_arm_t *arm, const double qd[], const double qdd[], summary_t *sum)
@@ -165,17 +173,21 @@ static void track_ratios(const uwmp_arm_t *arm, const double qd[], const double 
     }
 }
 
-/* Sample segment a -> b at UWMP_TIMING_SAMPLES + 1 instants: b's wrench is
- * the one of largest |F|; the peaks and integrals into sum. */
+/* Sample segment a -> b at the corners of its profile and the middle of
+ * each phase (UWMP_TIMING_INSTANTS instants; its start is the previous
+ * segment's end, sampled there, or the start waypoint): b's wrench is the
+ * one of largest |F|; the peaks and the time integrals (trapezoidal rule)
+ * into sum. */
 static void segment_wrench(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const uwmp_waypoint_t *a,
                            uwmp_waypoint_t *b, const uwmp_segment_profile_t *p, summary_t *sum)
 {
-    const double dt = p->duration_s / UWMP_TIMING_SAMPLES;
-    double best = -1.0, prev_f = 0.0, prev_m = 0.0;
-    for (int k = 0; k <= UWMP_TIMING_SAMPLES; k++) {
+    const double T = p->duration_s, ta = p->accel_s;
+    const double tau[UWMP_TIMING_INSTANTS] = {0.5 * ta, ta, 0.5 * T, T - ta, T - 0.5 * ta, T};
+    double best = -1.0, prev_t = 0.0, prev_f = sum->last_f, prev_m = sum->last_m;
+    for (int k = 0; k < UWMP_TIMING_INSTANTS; k++) {
         double q[UWMP_MAX_JOINTS] = {0}, qd[UWMP_MAX_JOINTS] = {0}, qdd[UWMP_MAX_JOINTS] = {0};
         double f[3], m[3];
-        joint_state(arm, a, b, p, k * dt, q, qd, qdd);
+        joint_state(arm, a, b, p, tau[k], q, qd, qdd);
         track_ratios(arm, qd, qdd, sum);
         wrench_at(arm, env, q, qd, f, m);
         const double nf = sqrt(uwmp_dot3(f, f)), nm = sqrt(uwmp_dot3(m, m));
@@ -186,13 +198,14 @@ static void segment_wrench(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, 
         }
         sum->peak_f = fmax(sum->peak_f, nf);
         sum->peak_m = fmax(sum->peak_m, nm);
-        if (k > 0) {
-            sum->int_f += 0.5 * dt * (prev_f + nf);
-            sum->int_m += 0.5 * dt * (prev_m + nm);
-        }
+        sum->int_f += 0.5 * (tau[k] - prev_t) * (prev_f + nf);
+        sum->int_m += 0.5 * (tau[k] - prev_t) * (prev_m + nm);
+        prev_t = tau[k];
         prev_f = nf;
         prev_m = nm;
     }
+    sum->last_f = prev_f;
+    sum->last_m = prev_m;
 }
 
 /* The cross-flow drag of the motion into waypoint i + 1 over the timed
@@ -221,8 +234,8 @@ bool uwmp_timing_apply(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, uwmp
         w0->time_s = 0.0;
         memset(w0->joint_velocities_rad_s, 0, sizeof w0->joint_velocities_rad_s);
         wrench_at(arm, env, w0->joints_rad, still, w0->base_force_n, w0->base_moment_nm);
-        sum.peak_f = sqrt(uwmp_dot3(w0->base_force_n, w0->base_force_n));
-        sum.peak_m = sqrt(uwmp_dot3(w0->base_moment_nm, w0->base_moment_nm));
+        sum.peak_f = sum.last_f = sqrt(uwmp_dot3(w0->base_force_n, w0->base_force_n));
+        sum.peak_m = sum.last_m = sqrt(uwmp_dot3(w0->base_moment_nm, w0->base_moment_nm));
     }
     for (int32_t i = 0; i + 1 < n; i++) {
         if (budget && uwmp_budget_spent(budget))

@@ -41,7 +41,7 @@
 #define UWMP_BRIDGE_MESSAGE_BYTES 256    /* trajectory_t.message, NUL included */
 
 /* Encoded sizes: trajectory_t with every waypoint and the longest message. */
-#define UWMP_BRIDGE_WAYPOINT_BYTES (3 * 4 + 17 * 8)
+#define UWMP_BRIDGE_WAYPOINT_BYTES (3 * 4 + 31 * 8) /* + time_s, 7 velocities, 3 + 3 wrench (issue 16) */
 #define UWMP_BRIDGE_TX_BYTES (64 + UWMP_BRIDGE_MESSAGE_BYTES + (size_t)UWMP_MAX_PLANES * UWMP_BRIDGE_WAYPOINT_BYTES)
 
 typedef enum {
