@@ -429,6 +429,38 @@ static void test_wrench_against_riemann_sum(void **state)
     }
 }
 
+/* The moment g3: a still arm in a current gives the |M| of the wrench; a
+ * motion gives the wrench of the mid-step posture at the step's mean point
+ * velocities. */
+static void test_motion_moment(void **state)
+{
+    (void)state;
+    uwmp_arm_t arm;
+    uwmp_arm_default_pa10(&arm);
+    const double q0[UWMP_MAX_JOINTS] = {0.3, 0.7, -0.4, 1.1, 0.2, -0.5, 0.1};
+    double q1[UWMP_MAX_JOINTS];
+    memcpy(q1, q0, sizeof q1);
+    q1[0] += 0.1;
+    uwmp_fk_t a, b;
+    uwmp_arm_fk(&arm, q0, NULL, &a);
+    uwmp_arm_fk(&arm, q1, NULL, &b);
+    const double current[3] = {0.2, -0.1, 0.05}, still[UWMP_ARM_POINTS][3] = {{0}};
+    double f[3], m[3];
+    uwmp_drag_arm_wrench(&arm, POINTS(a), still, current, RHO, origin, f, m);
+    assert_double_equal(uwmp_drag_motion_moment_nm(&arm, POINTS(a), POINTS(a), 0.5, current, RHO, origin),
+                        sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), FORCE_TOL);
+    double mid[UWMP_ARM_POINTS][3], v[UWMP_ARM_POINTS][3];
+    for (int k = 0; k < UWMP_ARM_POINTS; k++)
+        for (int c = 0; c < 3; c++) {
+            mid[k][c] = 0.5 * (a.point_mm[k][c] + b.point_mm[k][c]);
+            v[k][c] = (b.point_mm[k][c] - a.point_mm[k][c]) * 1e-3 / 0.5;
+        }
+    uwmp_drag_arm_wrench(&arm, (const double (*)[3])mid, (const double (*)[3])v, current, RHO, origin, f, m);
+    const double moving = uwmp_drag_motion_moment_nm(&arm, POINTS(a), POINTS(b), 0.5, current, RHO, origin);
+    assert_double_equal(moving, sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), FORCE_TOL);
+    assert_true(moving > 0.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -445,6 +477,7 @@ int main(void)
         cmocka_unit_test(test_wrench_still_arm_still_water),
         cmocka_unit_test(test_wrench_doubling_current),
         cmocka_unit_test(test_wrench_against_riemann_sum),
+        cmocka_unit_test(test_motion_moment),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

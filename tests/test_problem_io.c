@@ -402,7 +402,7 @@ static void test_every_key_non_default_round_trips(void **state)
                            "ga_stall 9\n"
                            "ga_rescue 0\n"
                            "max_backtracks 77\n"
-                           "drag_model morison\n"
+                           "drag_model moment\n"
                            "tip_speed_mps 0.2\n"
                            "evaluation_max 1000\n"
                            "max_fallbacks 55\n"

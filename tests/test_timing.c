@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "support/uwmp_test.h"
+#include "uwmp/drag.h"
 #include "uwmp/planner.h"
 #include "uwmp/problem_io.h"
 #include "uwmp/rng.h"
@@ -194,16 +195,26 @@ static void test_tip_speed_when_the_limits_allow(void **state)
     assert_double_equal(p.duration_s, 0.0, 0.0);
 }
 
-static void plan(const char *path)
+/* Plan path, with drag_model and a current when current is not NULL. */
+static void plan_in(const char *path, uwmp_drag_model_t model, const double *current)
 {
     uwmp_parse_error_t err;
     if (uwmp_problem_load(path, &problem, &err) != 0)
         fail_msg("%s:%ld: %s: %s", err.file, err.line, err.key, err.message);
+    if (current) {
+        memcpy(problem.scene.current_mps, current, sizeof problem.scene.current_mps);
+        problem.request.settings.drag_model = model;
+    }
     uwmp_fault_t f;
     assert_int_equal(uwmp_planner_init(&planner, NULL, &f), UWMP_OK);
     assert_int_equal(uwmp_planner_set_scene(&planner, &problem.scene, &f), UWMP_OK);
     problem.request.deadline_us = UWMP_MAX_DEADLINE_US; /* the check, not the clock, is under test */
     assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+}
+
+static void plan(const char *path)
+{
+    plan_in(path, UWMP_DRAG_PAPER, NULL);
 }
 
 static void test_table1_is_timed_within_the_limits(void **state)
@@ -230,6 +241,29 @@ static void test_table1_is_timed_within_the_limits(void **state)
     assert_true(t->peak_base_force_n > 0.0);
     assert_true(t->mean_base_force_n <= t->peak_base_force_n);
     assert_true(t->mean_base_moment_nm <= t->peak_base_moment_nm);
+}
+
+/* Every drag model in a current: planned, timed within the limits, and the
+ * wrench at the start is the current's alone (the arm at rest). */
+static void test_drag_models_in_a_current(void **state)
+{
+    (void)state;
+    const double current[3] = {0.3, 0.2, 0.0};
+    const uwmp_drag_model_t models[] = {UWMP_DRAG_PAPER, UWMP_DRAG_MORISON, UWMP_DRAG_MOMENT};
+    for (int k = 0; k < 3; k++) {
+        plan_in("tools/scenes/table1.problem", models[k], current);
+        const uwmp_trajectory_t *t = &planner.traj;
+        check_limits_densely(t, problem.request.settings.tip_speed_mps);
+        assert_true(t->peak_base_force_n >= t->mean_base_force_n && t->mean_base_force_n > 0.0);
+        double f[3], m[3];
+        const double still[UWMP_ARM_POINTS][3] = {{0}};
+        uwmp_drag_arm_wrench(&arm, (const double (*)[3])t->waypoint[0].link_points_mm, still, current,
+                             problem.scene.fluid_density, planner.posture.base_in_w.t_mm, f, m);
+        for (int c = 0; c < 3; c++) {
+            assert_double_equal(t->waypoint[0].base_force_n[c], f[c], 1e-9);
+            assert_double_equal(t->waypoint[0].base_moment_nm[c], m[c], 1e-9);
+        }
+    }
 }
 
 static void test_deterministic(void **state)
@@ -313,6 +347,7 @@ int main(void)
         cmocka_unit_test_setup(test_random_paths_keep_the_limits, setup),
         cmocka_unit_test_setup(test_tip_speed_when_the_limits_allow, setup),
         cmocka_unit_test_setup(test_table1_is_timed_within_the_limits, setup),
+        cmocka_unit_test_setup(test_drag_models_in_a_current, setup),
         cmocka_unit_test_setup(test_deterministic, setup),
         cmocka_unit_test_setup(test_still_arm_still_water_no_wrench, setup),
         cmocka_unit_test_setup(test_point_velocities_against_fk, setup),

@@ -125,6 +125,13 @@ void uwmp_drag_arm_wrench(const uwmp_arm_t *arm, const double points_mm[UWMP_ARM
 
 /* ---- per posture: points are the five link points (uwmp_fk_t point_mm, W) ---- */
 
+/* The moment g3 (drag_model moment, issue 16): |M| about origin_mm (the
+ * arm's base) of the drag of the motion before -> after in dt_s, at the
+ * mid-step posture with the step's mean point velocities, N m. */
+double uwmp_drag_motion_moment_nm(const uwmp_arm_t *arm, const double before_mm[UWMP_ARM_POINTS][3],
+                                  const double after_mm[UWMP_ARM_POINTS][3], double dt_s,
+                                  const double current_mps[3], double density, const double origin_mm[3]);
+
 /* The paper's g3 (eq. 9): sum of A_m in the relative flow, m^2; the terms
  * into area_m2 (may be NULL). */
 double uwmp_drag_paper_area_m2(const uwmp_arm_t *arm, const double points_mm[UWMP_ARM_POINTS][3],

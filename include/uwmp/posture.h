@@ -27,7 +27,10 @@
  *   g3 (eq. 6-9) by drag_model: paper, sum of A_m = a_m sin(phi_m), m^2,
  *        g3' = g3 / sum(a_m); morison, the cross-flow drag force, N,
  *        g3' = g3 / (the drag of every link broadside to the reference flow,
- *        |current| + tip speed).
+ *        |current| + tip speed); moment (issue 16), |M| about the arm's
+ *        base of that drag, N m, g3' = g3 / (the moment of the same
+ *        broadside drags with the arm stretched straight: each link's at
+ *        the distance of its middle from the base).
  * Beyond the paper, E adds k_limit g4', g4' = sum_j (1 - m_j / mu)^2 over the
  * joints whose distance m_j to the nearer limit is below mu =
  * UWMP_LIMIT_MARGIN_RAD: one joint at its limit weighs 1. Without it the
@@ -120,6 +123,7 @@ typedef struct {
     double point_reach_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS]; /* D(j, k): link point k from joint j's axis, bound */
     double drag_area_sum_m2;  /* sum a_m: the scale of the paper's g3 */
     double drag_ref_n;        /* the scale of the Morison g3 */
+    double drag_ref_nm;       /* the scale of the moment g3: drag_ref_n's links at the stretched arm's lever arms */
     uwmp_budget_t *budget;     /* the plan's time budget (NULL: never runs out) */
     bool late;                 /* a search was stopped because the budget ran out */
     int32_t num_candidates;

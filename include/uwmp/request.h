@@ -40,7 +40,8 @@ typedef enum {
 /* The drag term g3 of eq. (3) (drag.h). */
 typedef enum {
     UWMP_DRAG_PAPER = 0,  /* g3 = sum A_j, A_j = a_j sin(phi_j), eq. (8)-(9), m^2 */
-    UWMP_DRAG_MORISON = 1 /* cross-flow drag of each link, eq. (6)-(7) in full, N */
+    UWMP_DRAG_MORISON = 1, /* cross-flow drag of each link, eq. (6)-(7) in full, N */
+    UWMP_DRAG_MOMENT = 2   /* |moment| of that drag about the arm's base: what the vehicle must hold, N m (issue 16) */
 } uwmp_drag_model_t;
 
 #define UWMP_DEFAULT_TIP_SPEED_MPS 0.05 /* the tip's constant speed along the path */

@@ -29,7 +29,8 @@ static void usage(FILE *out)
           "  --json              print the result as one JSON object instead\n"
           "  --no-times          print the times (plan_us, path_us, posture_us) as 0, so\n"
           "                      that the same problem and seed give the same bytes\n"
-          "  --drag MODEL        paper (A = a sin phi, default) or morison (cross-flow force)\n"
+          "  --drag MODEL        paper (A = a sin phi, default), morison (cross-flow force)\n"
+          "                      or moment (its moment about the arm's base, N m)\n"
           "  --path-only         plan the tip path only (no postures) and print it\n"
           "  --seed N            override the problem's seed\n"
           "  --deadline-ms MS    override the problem's deadline\n"
@@ -177,7 +178,7 @@ int main(int argc, char **argv)
     static const char *const ga_modes[] = {"paper", "tuned", NULL};
     static const char *const path_modes[] = {"ga", "exact", NULL};
     static const char *const axes[] = {"x", "y", "z", "auto", NULL};
-    static const char *const drags[] = {"paper", "morison", NULL};
+    static const char *const drags[] = {"paper", "morison", "moment", NULL};
     int drag = -1;
     const char *seed_arg = NULL, *deadline_arg = NULL;
     int ga_mode = -1, path_mode = -1, sweep = -1;

@@ -22,9 +22,9 @@ uwmp_err_t uwmp_drag_input_validate(const uwmp_drag_input_t *in, uwmp_fault_t *f
     uwmp_err_t e;
     if (!in)
         return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "drag", -1, "no drag input");
-    if (in->model != UWMP_DRAG_PAPER && in->model != UWMP_DRAG_MORISON)
+    if (in->model != UWMP_DRAG_PAPER && in->model != UWMP_DRAG_MORISON && in->model != UWMP_DRAG_MOMENT)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "drag_model", -1,
-                          "unknown drag model %d, expected paper or morison", (int)in->model);
+                          "unknown drag model %d, expected paper, morison or moment", (int)in->model);
     if ((e = uwmp_check_finite(fault, "current_mps", -1, in->current_mps, 3)) ||
         (e = uwmp_check_finite(fault, "tip_velocity_mps", -1, in->tip_velocity_mps, 3)) ||
         (e = uwmp_check_range(fault, "fluid_density", -1, in->fluid_density, 0.0, 1e5)) ||
@@ -209,6 +209,20 @@ void uwmp_drag_arm_wrench(const uwmp_arm_t *arm, const double points_mm[UWMP_ARM
     }
 }
 
+double uwmp_drag_motion_moment_nm(const uwmp_arm_t *arm, const double before_mm[UWMP_ARM_POINTS][3],
+                                  const double after_mm[UWMP_ARM_POINTS][3], double dt_s,
+                                  const double current_mps[3], double density, const double origin_mm[3])
+{
+    double mid[UWMP_ARM_POINTS][3], v[UWMP_ARM_POINTS][3], f[3], m[3];
+    for (int k = 0; k < UWMP_ARM_POINTS; k++)
+        for (int c = 0; c < 3; c++) {
+            mid[k][c] = 0.5 * (before_mm[k][c] + after_mm[k][c]);
+            v[k][c] = dt_s > 0.0 ? (after_mm[k][c] - before_mm[k][c]) * MM_TO_M / dt_s : 0.0;
+        }
+    uwmp_drag_arm_wrench(arm, (const double (*)[3])mid, (const double (*)[3])v, current_mps, density, origin_mm, f, m);
+    return sqrt(uwmp_dot3(m, m));
+}
+
 /* ---- per posture ---- */
 
 double uwmp_drag_paper_area_m2(const uwmp_arm_t *arm, const double points_mm[UWMP_ARM_POINTS][3],
@@ -261,6 +275,6 @@ double uwmp_drag_eval(const uwmp_arm_t *arm, const uwmp_drag_input_t *in,
             out->drag_n += out->link_drag_n[m];
         }
     }
-    out->g3 = in->model == UWMP_DRAG_MORISON ? out->drag_n : out->drag_area_m2;
+    out->g3 = in->model == UWMP_DRAG_PAPER ? out->drag_area_m2 : out->drag_n; /* moment: posture.c */
     return out->g3;
 }

@@ -81,7 +81,7 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     uwmp_joint_weights(arm, ctx->weight);
     point_reaches(arm, ctx->point_reach_mm);
     ctx->drag_area_sum_m2 = 0.0;
-    double broadside_n = 0.0;
+    double broadside_n = 0.0, broadside_nm = 0.0, reach_mm = 0.0;
     const double v_ref = sqrt(scene->current_mps[0] * scene->current_mps[0] +
                               scene->current_mps[1] * scene->current_mps[1] +
                               scene->current_mps[2] * scene->current_mps[2]) +
@@ -89,10 +89,14 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     for (int m = 0; m < UWMP_ARM_LINKS; m++) {
         ctx->drag_area_sum_m2 += uwmp_arm_drag_area_mm2(arm, m) * 1e-6;
         /* rho/2 C_D d L v^2, eq. (6) with the link broadside to the flow */
-        broadside_n += 0.5 * scene->fluid_density * arm->drag_cd[m] * arm->drag_diameter_mm[m] *
-                       1e-3 * arm->drag_length_mm[m] * 1e-3 * v_ref * v_ref;
+        const double link_n = 0.5 * scene->fluid_density * arm->drag_cd[m] * arm->drag_diameter_mm[m] *
+                              1e-3 * arm->drag_length_mm[m] * 1e-3 * v_ref * v_ref;
+        broadside_n += link_n;
+        broadside_nm += link_n * (reach_mm + 0.5 * arm->drag_length_mm[m]) * 1e-3; /* the arm stretched */
+        reach_mm += arm->drag_length_mm[m];
     }
     ctx->drag_ref_n = broadside_n > 0.0 ? broadside_n : 1.0;
+    ctx->drag_ref_nm = broadside_nm > 0.0 ? broadside_nm : 1.0;
     ctx->num_candidates = 0;
     ctx->budget = NULL;
     ctx->late = false;
@@ -164,6 +168,11 @@ static void drag_terms(const uwmp_posture_ctx_t *ctx, const double points[UWMP_A
     if (ctx->settings->drag_model == UWMP_DRAG_MORISON) {
         *g3 = *force_n = morison_force(ctx, points, prev, segment_s);
         *area_m2 = NAN;
+    } else if (ctx->settings->drag_model == UWMP_DRAG_MOMENT) {
+        const double (*before)[3] = prev ? (const double (*)[3])prev->link_points_mm : points;
+        *g3 = uwmp_drag_motion_moment_nm(ctx->arm, before, points, prev ? segment_s : 1.0, ctx->current_mps,
+                                         ctx->fluid_density, ctx->base_in_w.t_mm);
+        *area_m2 = *force_n = NAN;
     } else {
         *g3 = *area_m2 = paper_area(ctx, points, tip_velocity_mps);
         *force_n = NAN;
@@ -183,7 +192,9 @@ static void complete_drag(const uwmp_posture_ctx_t *ctx, const uwmp_posture_t *p
 
 static double g3_scale(const uwmp_posture_ctx_t *ctx)
 {
-    return ctx->settings->drag_model == UWMP_DRAG_MORISON ? ctx->drag_ref_n : ctx->drag_area_sum_m2;
+    return ctx->settings->drag_model == UWMP_DRAG_MORISON  ? ctx->drag_ref_n
+           : ctx->settings->drag_model == UWMP_DRAG_MOMENT ? ctx->drag_ref_nm
+                                                           : ctx->drag_area_sum_m2;
 }
 
 /* True once the plan's budget is spent (then `late` is set, and every

@@ -130,8 +130,8 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "posture_search", -1, "expected greedy, chain or auto");
     if ((unsigned)s->guide > UWMP_GUIDE_AUTO)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "guide", -1, "expected off, on or auto");
-    if ((unsigned)s->drag_model > UWMP_DRAG_MORISON)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "drag_model", -1, "expected paper or morison");
+    if ((unsigned)s->drag_model > UWMP_DRAG_MOMENT)
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "drag_model", -1, "expected paper, morison or moment");
     return UWMP_OK;
 }
 

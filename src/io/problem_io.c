@@ -69,7 +69,7 @@ static const key_spec_t keys[K_COUNT] = {
     [K_GA_STALL] = {"ga_stall", 1, INTEGERS, false, "generations, 0 = off"},
     [K_GA_RESCUE] = {"ga_rescue", 1, FLAG, false, "0 or 1"},
     [K_MAX_BACKTRACKS] = {"max_backtracks", 1, INTEGERS, false, "an integer"},
-    [K_DRAG_MODEL] = {"drag_model", 1, WORD, false, "paper or morison"},
+    [K_DRAG_MODEL] = {"drag_model", 1, WORD, false, "paper, morison or moment"},
     [K_TIP_SPEED] = {"tip_speed_mps", 1, NUMBERS, false, "m/s"},
     [K_EVALUATION_MAX] = {"evaluation_max", 1, NUMBERS, false, "the largest E accepted, 0 = any"},
     [K_MAX_FALLBACKS] = {"max_fallbacks", 1, INTEGERS, false, "an integer"},
@@ -83,7 +83,7 @@ static const key_spec_t keys[K_COUNT] = {
 static const char *const sweep_words[] = {"x", "y", "z", "auto", NULL};
 static const char *const path_mode_words[] = {"ga", "exact", NULL};
 static const char *const ga_mode_words[] = {"paper", "tuned", NULL};
-static const char *const drag_words[] = {"paper", "morison", NULL};
+static const char *const drag_words[] = {"paper", "morison", "moment", NULL};
 static const char *const guide_words[] = {"off", "on", "auto", NULL};
 static const char *const search_words[] = {"greedy", "chain", "auto", "dp", NULL}; /* dp: chain, as before */
 
