@@ -139,6 +139,11 @@ static void print_plan(const uwmp_planner_t *pl, uwmp_status_t st)
                "xyz"[t->axis % 3], min_clear);
     else
         printf("waypoints    none\n");
+    if (t->num_waypoints)
+        printf("motion       %.2f s rest to rest, peak joint speed %.0f %% of its limit; drag on the vehicle "
+               "|F| peak %.3g N mean %.3g N, |M| peak %.3g N m mean %.3g N m\n",
+               t->duration_s, 100.0 * t->peak_velocity_ratio, t->peak_base_force_n, t->mean_base_force_n,
+               t->peak_base_moment_nm, t->mean_base_moment_nm);
     printf("search       %lld generations, %lld IK calls, %lld link checks, %d fallbacks, "
            "%d backtracks, %d planes cut by the deadline\n",
            (long long)t->generations_total, (long long)t->ik_calls, (long long)t->collision_checks,
