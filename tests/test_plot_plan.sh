@@ -135,28 +135,36 @@ EOF
 then ok "link points from uwmp-arm fk match the plan's (joints-only input)"
 else bad "link points from uwmp-arm fk differ from the plan's"; fi
 
-# 4b. The timing panel's trapezoids, recomputed in Python from the limits the
-#     plan carries, give the planner's time_s, and stay within the limits.
+# 4b. The timing panel's trapezoids, rebuilt in Python from the joints,
+#     time_s and the limits the plan carries: every segment is feasible, and
+#     sampled densely no joint exceeds its speed limit, the cruise reaching it
+#     only where it binds.
 if "$PY" - "$tmp/small.problem" "$tmp/small.json" "$BIN/uwmp-arm" <<'EOF'
 import json, sys
 sys.path.insert(0, "tools")
 import numpy as np
 import plot_plan as pp
 prob, plan_path, arm = sys.argv[1:4]
+def d_ratio(path):
+    return json.load(open(path))["peak_velocity_ratio"]
 p = pp.load_problem(prob)
 pl = pp.load_plan(plan_path, "auto", p, arm)
-t, qd, durations = pp.timed_motion(pl, per_segment=200)
-assert len(durations) == pl.n - 1
-assert np.allclose(durations, np.diff(pl.time_s), rtol=1e-9, atol=1e-12), np.max(np.abs(durations - np.diff(pl.time_s)))
+t, qd, feasible = pp.timed_motion(pl, per_segment=200)
+assert len(feasible) == pl.n - 1 and feasible.all(), feasible
 ratio = np.abs(qd) / np.asarray(pl.vmax)[None, :]
 assert ratio.max() <= 1 + 1e-9, ratio.max()
+assert abs(ratio.max() - d_ratio(plan_path)) < 1e-6, (ratio.max(), d_ratio(plan_path))
+# a plan made faster than the limits is caught
+fast = pp.load_plan(plan_path, "auto", p, arm)
+fast.time_s = fast.time_s / 3.0
+assert not pp.timed_motion(fast)[2].all()
 assert pl.time_s[0] == 0 and np.all(np.diff(pl.time_s) >= 0)
 d = json.load(open(plan_path))
 assert d["duration_s"] == pl.time_s[-1]
 assert abs(d["peak_base_force_n"] - max(np.linalg.norm(pl.force, axis=1))) < 1e-12
 EOF
-then ok "the timing panel's trapezoids give the planner's time_s, within the limits"
-else bad "the timing panel's trapezoids differ from the planner's time_s (or exceed a limit)"; fi
+then ok "the timing panel's trapezoids, rebuilt from time_s, are feasible, within the limits, at the planner's peak"
+else bad "the timing panel's trapezoids rebuilt from time_s are infeasible or exceed a limit"; fi
 
 # 5. Errors name the file, the line or field, and exit 2.
 # expect_error DESCRIPTION PATTERN COMMAND...

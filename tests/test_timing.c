@@ -179,20 +179,46 @@ static void test_random_paths_keep_the_limits(void **state)
     }
 }
 
-/* The tip cruises at tip_speed_mps (its chord speed) when no joint limit
- * binds: a tiny joint move with a long chord. */
+/* The tip cruises at tip_speed_mps when no joint limit binds: joint 2 turns
+ * 0.01 rad at the zero pose, the tip 1000 mm from its axis moves 10 mm at
+ * 1000 mm per unit s all the way (an arc). */
 static void test_tip_speed_when_the_limits_allow(void **state)
 {
     (void)state;
-    const double q0[UWMP_MAX_JOINTS] = {0}, q1[UWMP_MAX_JOINTS] = {0.01, 0, 0, 0, 0, 0, 0};
+    const double q0[UWMP_MAX_JOINTS] = {0}, q1[UWMP_MAX_JOINTS] = {0, 0.01, 0, 0, 0, 0, 0};
     uwmp_segment_profile_t p;
-    uwmp_timing_segment(&arm, q0, q1, 10.0, 0.05, &p); /* 10 mm at 50 mm/s: 5 per s */
-    assert_double_equal(p.rate_per_s, 5.0, 1e-12);
-    assert_double_equal(p.duration_s, 1.0 / 5.0 + 5.0 / (2.0 / 0.01), 1e-12);
-    uwmp_timing_segment(&arm, q0, q1, 10.0, 50.0, &p); /* asked too fast: the joint limits bind */
-    assert_true(p.rate_per_s * 0.01 <= arm.max_velocity_rad_s[0] * (1 + 1e-12));
-    uwmp_timing_segment(&arm, q0, q0, 10.0, 0.05, &p); /* nothing moves */
+    uwmp_timing_segment(&arm, q0, q1, 0.05, &p); /* 10 mm at 50 mm/s: 5 per s */
+    assert_double_equal(p.rate_per_s, 5.0, 1e-9);
+    assert_double_equal(p.duration_s, 1.0 / 5.0 + 5.0 / (2.0 / 0.01), 1e-9);
+    uwmp_timing_segment(&arm, q0, q1, 50.0, &p); /* asked too fast: the acceleration limit binds (a triangle) */
+    assert_double_equal(p.rate_per_s, sqrt(arm.max_acceleration_rad_s2[1] / 0.01), 1e-12);
+    const double far[UWMP_MAX_JOINTS] = {0, 0.8, 0, 0, 0, 0, 0}; /* long enough to cruise */
+    uwmp_timing_segment(&arm, q0, far, 50.0, &p);                 /* asked too fast: the speed limit binds */
+    assert_double_equal(p.rate_per_s * 0.8, arm.max_velocity_rad_s[1], 1e-12);
+    uwmp_timing_segment(&arm, q0, far, 0.0, &p); /* no tip speed: the joint limits alone */
+    assert_double_equal(p.rate_per_s * 0.8, arm.max_velocity_rad_s[1], 1e-12);
+    const double spin[UWMP_MAX_JOINTS] = {0.8, 0, 0, 0, 0, 0, 0}; /* turns the tip about its own axis */
+    uwmp_timing_segment(&arm, q0, spin, 0.05, &p);
+    assert_double_equal(p.rate_per_s * 0.8, arm.max_velocity_rad_s[0], 1e-12); /* the tip stands still */
+    uwmp_timing_segment(&arm, q0, q0, 0.05, &p); /* nothing moves */
     assert_double_equal(p.duration_s, 0.0, 0.0);
+}
+
+/* Over the whole timed Table I motion the tip is never much faster than
+ * tip_speed_mps (sampled within each segment; between the samples it may be
+ * a little faster). */
+static void check_tip_speed(const uwmp_trajectory_t *t, double tip_speed_mps, double *peak_mps)
+{
+    *peak_mps = 0.0;
+    for (int k = 0; k <= 20000; k++) {
+        double q[UWMP_MAX_JOINTS], qd[UWMP_MAX_JOINTS], v[UWMP_ARM_POINTS][3];
+        uwmp_timing_state_at(&arm, t, tip_speed_mps, t->duration_s * k / 20000.0, q, qd, NULL);
+        uwmp_fk_t fk;
+        uwmp_arm_fk(&arm, q, NULL, &fk);
+        uwmp_timing_point_velocities(&arm, &fk, qd, v);
+        const double *tip = v[UWMP_ARM_POINTS - 1];
+        *peak_mps = fmax(*peak_mps, sqrt(tip[0] * tip[0] + tip[1] * tip[1] + tip[2] * tip[2]));
+    }
 }
 
 /* Plan path, with drag_model and a current when current is not NULL. */
@@ -225,6 +251,12 @@ static void test_table1_is_timed_within_the_limits(void **state)
     assert_true(t->num_waypoints > 2);
     check_limits_densely(t, problem.request.settings.tip_speed_mps);
     assert_double_equal(t->duration_s, t->waypoint[t->num_waypoints - 1].time_s, 0.0);
+    double peak_tip;
+    check_tip_speed(t, problem.request.settings.tip_speed_mps, &peak_tip);
+    print_message("table1: peak tip speed %.4f m/s (tip_speed_mps %.3f)\n", peak_tip,
+                  problem.request.settings.tip_speed_mps);
+    assert_true(peak_tip <= 1.02 * problem.request.settings.tip_speed_mps);
+    assert_true(peak_tip >= 0.98 * problem.request.settings.tip_speed_mps); /* it does cruise at it */
     /* no segment's tip chord is faster than tip_speed_mps on average */
     for (int32_t i = 1; i < t->num_waypoints; i++) {
         const double *a = t->waypoint[i - 1].tip_mm, *b = t->waypoint[i].tip_mm;

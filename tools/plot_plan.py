@@ -16,8 +16,9 @@ Writes, for NAME (the problem file's name without .problem, or --name):
                              and drag against the waypoint
   DIR/NAME-timing.png, .svg  the timed motion (issue 16): joint speeds over time
                              against their limits (|q_j'| / vmax_j, the
-                             trapezoids of include/uwmp/timing.h recomputed
-                             here), and the drag force and moment on the
+                             trapezoids of include/uwmp/timing.h rebuilt here
+                             from the joints, time_s and the limits), and the
+                             drag force and moment on the
                              vehicle at the arm's base
   DIR/NAME-motion.gif        with --gif: the arm moving along the trajectory
 and prints each path written, one a line.
@@ -925,41 +926,43 @@ def _series(fig, bot, sc, idx, cols):
 
 # ---- the timed motion (issue 16) ----------------------------------------------
 
-def segment_profile(q0, q1, chord_mm, tip_speed_mps, vmax, amax):
-    """The rest-to-rest trapezoid of include/uwmp/timing.h for one straight
-    joint segment: (duration T, ramp time t_a, cruise rate v, ramp a) of the
-    path parameter s in [0, 1]."""
+def segment_profile(q0, q1, duration_s, vmax, amax):
+    """The rest-to-rest trapezoid of include/uwmp/timing.h that runs the
+    straight joint segment q0 -> q1 in duration_s: the ramp a = min_j
+    amax_j / |dq_j| (of the path parameter s in [0, 1]), the cruise rate v from
+    T = 1 / v + v / a (the smaller root; a triangle when T = 2 / sqrt(a)).
+    Returns (T, t_a, v, a, ok): ok is False when no profile within the
+    acceleration limits is that fast (T < 2 / sqrt(a)) or the cruise breaks a
+    velocity limit."""
     dq = np.abs(np.asarray(q1) - np.asarray(q0))
     moving = dq > 0
     if not moving.any():
-        return 0.0, 0.0, 0.0, 0.0
-    rate = float(np.min(np.asarray(vmax)[moving] / dq[moving]))
+        return duration_s, 0.0, 0.0, 0.0, duration_s >= 0
     accel = float(np.min(np.asarray(amax)[moving] / dq[moving]))
-    if tip_speed_mps and tip_speed_mps > 0 and chord_mm > 0:
-        rate = min(rate, tip_speed_mps * 1000.0 / chord_mm)
-    if rate * rate > accel:
-        rate = math.sqrt(accel)
-    ta = rate / accel
-    return 1.0 / rate + ta, ta, rate, accel
+    rate_max = float(np.min(np.asarray(vmax)[moving] / dq[moving]))
+    disc = accel * accel * duration_s * duration_s - 4.0 * accel
+    ok = disc >= -1e-9 * accel * accel * duration_s * duration_s
+    rate = 0.5 * (accel * duration_s - math.sqrt(max(disc, 0.0)))
+    ok = ok and rate <= rate_max * (1 + 1e-9)
+    return duration_s, rate / accel, rate, accel, ok
 
 
 def timed_motion(pl, per_segment=48):
-    """Times and joint velocities sampled over the whole motion, and the
-    durations recomputed here, one a segment."""
-    ts, qds, durations = [], [], []
+    """Times and joint velocities sampled over the whole motion from the
+    waypoints' joints and time_s and the joint limits, and per segment
+    whether its time is feasible within the limits."""
+    ts, qds, feasible = [], [], []
     for i in range(pl.n - 1):
         q0, q1 = pl.joints[i], pl.joints[i + 1]
-        T, ta, v, a = segment_profile(q0, q1, float(np.linalg.norm(pl.tip[i + 1] - pl.tip[i])),
-                                      pl.tip_speed_mps, pl.vmax, pl.amax)
-        durations.append(T)
-        t0 = pl.time_s[i]
+        T, ta, v, a, ok = segment_profile(q0, q1, float(pl.time_s[i + 1] - pl.time_s[i]), pl.vmax, pl.amax)
+        feasible.append(ok)
         tau = np.linspace(0.0, T, per_segment + 1)
         rate = np.where(tau < ta, a * tau, np.where(tau <= T - ta, v, a * (T - tau)))
-        ts.append(t0 + tau)
+        ts.append(pl.time_s[i] + tau)
         qds.append(rate[:, None] * (q1 - q0)[None, :])
     if not ts:
-        return np.zeros(1), np.zeros((1, 7)), np.zeros(0)
-    return np.concatenate(ts), np.concatenate(qds), np.asarray(durations)
+        return np.zeros(1), np.zeros((1, 7)), np.zeros(0, dtype=bool)
+    return np.concatenate(ts), np.concatenate(qds), np.asarray(feasible)
 
 
 def figtiming(sc, plt):
@@ -967,12 +970,11 @@ def figtiming(sc, plt):
     pl = sc.plan
     fig, axes = plt.subplots(2, 1, figsize=(14, 8.5), sharex=True,
                              gridspec_kw=dict(hspace=0.08, left=0.07, right=0.86, top=0.9, bottom=0.08))
-    t, qd, durations = timed_motion(pl)
-    recomputed = np.diff(pl.time_s)
-    if len(durations) and not np.allclose(durations, recomputed, rtol=1e-9, atol=1e-12):
-        worst = float(np.max(np.abs(durations - recomputed)))
-        print(f"plot_plan: {pl.source}: the segment times differ from the trapezoids of the limits "
-              f"by up to {worst:.3g} s (timed with other limits?)", file=sys.stderr)
+    t, qd, feasible = timed_motion(pl)
+    if not feasible.all():
+        bad = [int(i) for i in np.flatnonzero(~feasible)]
+        print(f"plot_plan: {pl.source}: segments {bad[:8]}{'...' if len(bad) > 8 else ''} are faster than the "
+              f"joint limits allow (timed with other limits?)", file=sys.stderr)
     jc = matplotlib.colormaps["tab10"].colors
     ax = axes[0]
     ratio = np.abs(qd) / np.asarray(pl.vmax)[None, :]

@@ -9,15 +9,20 @@
  * parameter s(t) (a triangle when the segment is too short to reach the
  * cruise rate):
  *     accelerate at s'' = a for t_a, cruise at s' = v, decelerate at -a,
- *     v = min( tip_speed / chord, min_j vmax_j / |dq_j| ),
+ *     v = min( tip_speed / max_s |J(q(s)) dq|, min_j vmax_j / |dq_j| ),
  *     a = min_j amax_j / |dq_j|,
  *     v^2 <= a: t_a = v / a, T = 1 / v + t_a      (trapezoid)
  *     else      v = sqrt(a), t_a = 1 / v, T = 2 t_a (triangle)
- * with dq the segment's joint change and chord the straight distance of its
- * tip end points (mm). Joint j moves at q_j' = dq_j s' and q_j'' = dq_j s'',
- * so |q_j'| <= vmax_j and |q_j''| <= amax_j everywhere, by construction;
- * the tip cruises at tip_speed (its chord speed) where no joint limit
- * binds, slower where one does. Every waypoint is passed at rest
+ * with dq the segment's joint change and |J(q(s)) dq| the tip's speed per
+ * unit s (mm), its largest value over UWMP_TIMING_TIP_SAMPLES evenly spaced s
+ * (the tip of a straight joint segment does not move straight: a step of the
+ * redundant joint swings it out and back). Joint j moves at q_j' = dq_j s'
+ * and q_j'' = dq_j s'', so |q_j'| <= vmax_j and |q_j''| <= amax_j
+ * everywhere, by construction; the tip cruises at up to tip_speed where no
+ * joint limit binds (exactly at the sampled s, within a few per cent between
+ * them), slower where one does. The profile is fixed by T and a alone
+ * (v = (a T - sqrt(a^2 T^2 - 4 a)) / 2), so a controller that knows the
+ * joint limits can rebuild it from the waypoints' joints and time_s. Every waypoint is passed at rest
  * (joint_velocities_rad_s = 0): the price is that the arm stops at each
  * waypoint, some v / a per segment (a blend would cut the corner off the
  * checked path). Any controller that interpolates between two waypoints
@@ -51,7 +56,8 @@
 #include "uwmp/budget.h"
 #include "uwmp/planner.h"
 
-#define UWMP_TIMING_INSTANTS 6 /* wrench samples per segment (besides its start) */
+#define UWMP_TIMING_INSTANTS 6    /* wrench samples per segment (besides its start) */
+#define UWMP_TIMING_TIP_SAMPLES 5 /* tip speed samples along a segment (the cruise rate) */
 
 /* The rest-to-rest profile of one straight joint segment. */
 typedef struct {
@@ -61,10 +67,10 @@ typedef struct {
     double accel_per_s2; /* a: |s''| in the ramps, 1/s^2 */
 } uwmp_segment_profile_t;
 
-/* The profile of q0 -> q1 whose tip moves chord_mm, at tip_speed_mps where
- * the limits allow (tip_speed_mps <= 0: the joint limits alone). */
-void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double chord_mm,
-                         double tip_speed_mps, uwmp_segment_profile_t *out);
+/* The profile of q0 -> q1, the tip at most at tip_speed_mps where the limits
+ * allow (tip_speed_mps <= 0: the joint limits alone). */
+void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double tip_speed_mps,
+                         uwmp_segment_profile_t *out);
 
 /* s, s' and s'' of the profile at time t in [0, T] (clamped). */
 void uwmp_timing_profile_at(const uwmp_segment_profile_t *p, double t_s, double *s, double *s_rate,

@@ -9,8 +9,37 @@
 
 #define MM_PER_M 1000.0
 
-void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double chord_mm,
-                         double tip_speed_mps, uwmp_segment_profile_t *out)
+/* The largest tip speed along q0 + s (q1 - q0) per unit s, mm: |J(q(s)) dq|
+ * at UWMP_TIMING_TIP_SAMPLES evenly spaced s (the tip of a straight joint
+ * segment does not move straight: a step of the redundant joint swings it
+ * out and back), and at least the chord of the tip's ends. */
+static double tip_rate_mm(const uwmp_arm_t *arm, const double q0[], const double q1[])
+{
+    double dq[UWMP_MAX_JOINTS] = {0}, best = 0.0, first[3] = {0, 0, 0};
+    for (int j = 0; j < arm->num_joints; j++)
+        dq[j] = q1[j] - q0[j];
+    for (int k = 0; k < UWMP_TIMING_TIP_SAMPLES; k++) {
+        const double s = (double)k / (UWMP_TIMING_TIP_SAMPLES - 1);
+        double q[UWMP_MAX_JOINTS] = {0}, v[UWMP_ARM_POINTS][3];
+        for (int j = 0; j < arm->num_joints; j++)
+            q[j] = q0[j] + s * dq[j];
+        uwmp_fk_t fk;
+        uwmp_arm_fk(arm, q, NULL, &fk);
+        uwmp_timing_point_velocities(arm, &fk, dq, v); /* m per unit s */
+        best = fmax(best, sqrt(uwmp_dot3(v[UWMP_ARM_POINTS - 1], v[UWMP_ARM_POINTS - 1])) * MM_PER_M);
+        const double *tip = fk.point_mm[UWMP_ARM_POINTS - 1];
+        if (k == 0)
+            memcpy(first, tip, sizeof first);
+        else if (k == UWMP_TIMING_TIP_SAMPLES - 1) {
+            const double chord[3] = {tip[0] - first[0], tip[1] - first[1], tip[2] - first[2]};
+            best = fmax(best, sqrt(uwmp_dot3(chord, chord)));
+        }
+    }
+    return best;
+}
+
+void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double tip_speed_mps,
+                         uwmp_segment_profile_t *out)
 {
     double rate = INFINITY, accel = INFINITY;
     for (int j = 0; j < arm->num_joints; j++) {
@@ -23,8 +52,9 @@ void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double 
     memset(out, 0, sizeof *out);
     if (isinf(accel))
         return; /* no joint moves: the segment takes no time */
-    if (tip_speed_mps > 0.0 && chord_mm > 0.0)
-        rate = fmin(rate, tip_speed_mps * MM_PER_M / chord_mm);
+    const double tip_mm = tip_speed_mps > 0.0 ? tip_rate_mm(arm, q0, q1) : 0.0;
+    if (tip_mm > 0.0)
+        rate = fmin(rate, tip_speed_mps * MM_PER_M / tip_mm);
     if (rate * rate > accel)
         rate = sqrt(accel); /* a triangle: the cruise rate is never reached */
     out->rate_per_s = rate;
@@ -57,20 +87,10 @@ void uwmp_timing_profile_at(const uwmp_segment_profile_t *p, double t_s, double 
     }
 }
 
-static double distance_mm(const double a[3], const double b[3])
-{
-    double d[3];
-    for (int k = 0; k < 3; k++)
-        d[k] = b[k] - a[k];
-    return sqrt(uwmp_dot3(d, d));
-}
-
 static void segment_profile(const uwmp_arm_t *arm, const uwmp_trajectory_t *traj, double tip_speed_mps,
                             int32_t i, uwmp_segment_profile_t *p)
 {
-    const uwmp_waypoint_t *a = &traj->waypoint[i], *b = &traj->waypoint[i + 1];
-    uwmp_timing_segment(arm, a->joints_rad, b->joints_rad, distance_mm(a->tip_mm, b->tip_mm), tip_speed_mps,
-                        p);
+    uwmp_timing_segment(arm, traj->waypoint[i].joints_rad, traj->waypoint[i + 1].joints_rad, tip_speed_mps, p);
 }
 
 /* The segment i (waypoint i -> i + 1) that holds time t: the last whose
