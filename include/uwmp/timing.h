@@ -44,8 +44,8 @@
  * links; the drag is linear in s along each link's axis, as in drag.h.
  *
  * Deterministic, no allocation, every loop bounded by the waypoint count
- * and UWMP_TIMING_INSTANTS; the budget is read once a segment. Cost: 6 us
- * a segment, 0.3 ms for Table I's 51 waypoints (docs/collide-drag.md). */
+ * and UWMP_TIMING_INSTANTS; the budget is read once a segment. Cost: 7.7 us
+ * a segment, 0.38 ms for Table I's 51 waypoints (docs/collide-drag.md). */
 #ifndef UWMP_TIMING_H
 #define UWMP_TIMING_H
 
