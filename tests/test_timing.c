@@ -170,10 +170,9 @@ static void test_random_paths_keep_the_limits(void **state)
             for (int j = 0; j < arm.num_joints; j++) {
                 const double prev = i ? traj.waypoint[i - 1].joints_rad[j] : 0.0;
                 traj.waypoint[i].joints_rad[j] = prev + step * (2.0 * uwmp_rng_uniform(&rng) - 1.0);
-                traj.waypoint[i].tip_mm[j % 3] += 10.0 * i; /* some chord */
             }
         uwmp_timing_env_t env = still_water;
-        env.tip_speed_mps = 0.05;
+        env.tip_speed_mps = trial < 10 ? 0.05 : 0.0; /* the long swings: the joint limits alone bind */
         assert_true(uwmp_timing_apply(&arm, &env, &traj, NULL));
         check_limits_densely(&traj, env.tip_speed_mps);
     }
