@@ -154,6 +154,20 @@ assert len(feasible) == pl.n - 1 and feasible.all(), feasible
 ratio = np.abs(qd) / np.asarray(pl.vmax)[None, :]
 assert ratio.max() <= 1 + 1e-9, ratio.max()
 assert abs(ratio.max() - d_ratio(plan_path)) < 1e-6, (ratio.max(), d_ratio(plan_path))
+# tools/uwmp_timing.py's playback (mock_controller --execute) passes every
+# waypoint at its time_s and stays on the straight joint segment
+import uwmp_timing as ut
+J = [list(map(float, q)) for q in pl.joints]
+T = [float(x) for x in pl.time_s]
+for i in range(pl.n):
+    assert np.allclose(ut.joints_at(J, T, T[i]), J[i], atol=1e-12), i
+for i in range(pl.n - 1):
+    for u in (0.1, 0.37, 0.5, 0.9):
+        q = np.array(ut.joints_at(J, T, T[i] + u * (T[i + 1] - T[i])))
+        d = np.array(J[i + 1]) - np.array(J[i])
+        k = int(np.argmax(np.abs(d)))
+        s_ = (q[k] - J[i][k]) / d[k] if d[k] else 0.0
+        assert 0 <= s_ <= 1 and np.allclose(q, np.array(J[i]) + s_ * d, atol=1e-9), (i, u)
 # a plan made faster than the limits is caught
 fast = pp.load_plan(plan_path, "auto", p, arm)
 fast.time_s = fast.time_s / 3.0

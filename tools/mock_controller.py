@@ -27,6 +27,8 @@ import subprocess
 import sys
 import time
 
+import uwmp_timing  # tools/uwmp_timing.py: the timed motion rebuilt from the waypoints
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "build", "lcmgen", "python"))
 
@@ -192,8 +194,13 @@ def check(traj, req, max_step, cube_mm):
     if traj.waypoints[0].time_s != 0.0:
         problems.append(f"waypoint 0: time_s {traj.waypoints[0].time_s} s, expected 0")
     for i in range(1, traj.num_waypoints):
-        if traj.waypoints[i].time_s < traj.waypoints[i - 1].time_s:
-            problems.append(f"waypoint {i}: time_s {traj.waypoints[i].time_s} s goes back in time")
+        a, b = traj.waypoints[i - 1], traj.waypoints[i]
+        if b.time_s < a.time_s:
+            problems.append(f"waypoint {i}: time_s {b.time_s} s goes back in time")
+            break
+        if not uwmp_timing.segment_profile(a.joints, b.joints, b.time_s - a.time_s)[4]:
+            problems.append(f"waypoint {i}: {b.time_s - a.time_s:.4f} s from waypoint {i - 1} is faster than "
+                            f"the PA-10's joint limits allow")
             break
     return problems
 
@@ -211,37 +218,22 @@ def summary(label, traj, rtt_s):
     print(line)
 
 
-def joints_at(traj, t_s):
-    """The joints at time t_s of the timed trajectory (time_s of each waypoint):
-    the straight joint segment between the two waypoints around t_s, run from
-    rest to rest. The planner's profile is a trapezoid within the joint limits
-    (include/uwmp/timing.h); the mock, which does not know the limits, runs each
-    segment with the quintic smoothstep over the same time, on the same checked
-    straight segment, at rest at every waypoint."""
-    w = traj.waypoints
-    i = 0
-    while i + 1 < len(w) and w[i + 1].time_s <= t_s:
-        i += 1
-    if i + 1 >= len(w):
-        return list(w[-1].joints)
-    t0, t1 = w[i].time_s, w[i + 1].time_s
-    u = 0.0 if t1 <= t0 else min(1.0, max(0.0, (t_s - t0) / (t1 - t0)))
-    s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
-    return [a + s * (b - a) for a, b in zip(w[i].joints, w[i + 1].joints)]
-
-
 def execute(ctl, traj, upto, hz, time_scale=1.0):
     """Play the trajectory up to waypoint upto in real time from its time_s
     (time_scale > 1 plays faster), publishing joint_state_t at hz; returns the
-    last joints (those of waypoint upto)."""
+    last joints (those of waypoint upto). Between waypoints the joints follow
+    the planner's rest-to-rest trapezoid on the straight joint segment, rebuilt
+    from time_s and the PA-10's limits (tools/uwmp_timing.py)."""
     js = joint_state_t()
+    joints = [list(w.joints) for w in traj.waypoints]
+    times = [w.time_s for w in traj.waypoints]
     end_s = traj.waypoints[upto].time_s
     period = 1.0 / hz if hz > 0 else 0.02
     t0 = time.monotonic()
     while True:
         t = min(end_s, (time.monotonic() - t0) * time_scale)
         js.utime = int(time.time() * 1e6)
-        js.joints = joints_at(traj, t) if t < end_s else list(traj.waypoints[upto].joints)
+        js.joints = uwmp_timing.joints_at(joints, times, t) if t < end_s else joints[upto]
         ctl.publish("JOINT_STATE", js)
         if t >= end_s:
             break

@@ -48,6 +48,8 @@ import subprocess
 import sys
 from dataclasses import dataclass, field
 
+import uwmp_timing  # tools/uwmp_timing.py: the timed motion rebuilt from the waypoints
+
 try:
     import numpy as np
     import matplotlib  # noqa: F401  (checked here, used through _mpl)
@@ -65,11 +67,10 @@ LINK_RADII_MM = (60.0, 50.0, 45.0, 40.0)
 LINK_NAMES = ("base-shoulder", "shoulder-elbow", "elbow-wrist", "wrist-tip")
 # Joint limits in degrees (docs/arm.md), for the joint-angle panel.
 JOINT_LIMITS_DEG = (177, 91, 174, 137, 255, 165, 255)
-# The PA-10 7C's joint speed limits (docs/arm.md) and accelerations (full
-# speed in 0.5 s), for plans that do not carry the limits they were timed
-# against (a trajectory_t over LCM).
-JOINT_SPEED_RAD_S = (1.0, 1.0, 2.0, 2.0, 2 * math.pi, 2 * math.pi, 2 * math.pi)
-JOINT_ACCEL_RAD_S2 = tuple(2.0 * v for v in JOINT_SPEED_RAD_S)
+# The PA-10 7C's joint speed and acceleration limits, for plans that do not
+# carry the limits they were timed against (a trajectory_t over LCM).
+JOINT_SPEED_RAD_S = uwmp_timing.PA10_SPEED_RAD_S
+JOINT_ACCEL_RAD_S2 = uwmp_timing.PA10_ACCEL_RAD_S2
 # protocol.md's trajectory_t status constants, for numeric statuses.
 STATUS_NAMES = {0: "ok", 1: "bad_request", 2: "stale_scene", 3: "start_blocked",
                 4: "goal_blocked", 5: "unreachable", 6: "no_path", 7: "no_posture",
@@ -926,27 +927,6 @@ def _series(fig, bot, sc, idx, cols):
 
 # ---- the timed motion (issue 16) ----------------------------------------------
 
-def segment_profile(q0, q1, duration_s, vmax, amax):
-    """The rest-to-rest trapezoid of include/uwmp/timing.h that runs the
-    straight joint segment q0 -> q1 in duration_s: the ramp a = min_j
-    amax_j / |dq_j| (of the path parameter s in [0, 1]), the cruise rate v from
-    T = 1 / v + v / a (the smaller root; a triangle when T = 2 / sqrt(a)).
-    Returns (T, t_a, v, a, ok): ok is False when no profile within the
-    acceleration limits is that fast (T < 2 / sqrt(a)) or the cruise breaks a
-    velocity limit."""
-    dq = np.abs(np.asarray(q1) - np.asarray(q0))
-    moving = dq > 0
-    if not moving.any():
-        return duration_s, 0.0, 0.0, 0.0, duration_s >= 0
-    accel = float(np.min(np.asarray(amax)[moving] / dq[moving]))
-    rate_max = float(np.min(np.asarray(vmax)[moving] / dq[moving]))
-    disc = accel * accel * duration_s * duration_s - 4.0 * accel
-    ok = disc >= -1e-9 * accel * accel * duration_s * duration_s
-    rate = 0.5 * (accel * duration_s - math.sqrt(max(disc, 0.0)))
-    ok = ok and rate <= rate_max * (1 + 1e-9)
-    return duration_s, rate / accel, rate, accel, ok
-
-
 def timed_motion(pl, per_segment=48):
     """Times and joint velocities sampled over the whole motion from the
     waypoints' joints and time_s and the joint limits, and per segment
@@ -954,7 +934,8 @@ def timed_motion(pl, per_segment=48):
     ts, qds, feasible = [], [], []
     for i in range(pl.n - 1):
         q0, q1 = pl.joints[i], pl.joints[i + 1]
-        T, ta, v, a, ok = segment_profile(q0, q1, float(pl.time_s[i + 1] - pl.time_s[i]), pl.vmax, pl.amax)
+        T, ta, v, a, ok = uwmp_timing.segment_profile(q0, q1, float(pl.time_s[i + 1] - pl.time_s[i]),
+                                                      pl.vmax, pl.amax)
         feasible.append(ok)
         tau = np.linspace(0.0, T, per_segment + 1)
         rate = np.where(tau < ta, a * tau, np.where(tau <= T - ta, v, a * (T - tau)))
