@@ -297,6 +297,54 @@ static void test_drag_models_in_a_current(void **state)
     }
 }
 
+/* The peak and the time mean of |F| and |M| against a dense sampling of the
+ * timed motion (20000 instants, trapezoidal rule), in a current and in still
+ * water. */
+static void check_wrench_summary(const uwmp_trajectory_t *t, const double current[3], double *err_peak,
+                                 double *err_mean)
+{
+    const int steps = 20000;
+    double peak_f = 0, peak_m = 0, int_f = 0, int_m = 0, prev_f = 0, prev_m = 0;
+    const double dt = t->duration_s / steps;
+    for (int k = 0; k <= steps; k++) {
+        double q[UWMP_MAX_JOINTS], qd[UWMP_MAX_JOINTS], v[UWMP_ARM_POINTS][3], f[3], m[3];
+        uwmp_timing_state_at(&arm, t, problem.request.settings.tip_speed_mps, k * dt, q, qd, NULL);
+        uwmp_fk_t fk;
+        uwmp_arm_fk(&arm, q, &planner.posture.base_in_w, &fk);
+        uwmp_timing_point_velocities(&arm, &fk, qd, v);
+        uwmp_drag_arm_wrench(&arm, (const double (*)[3])fk.point_mm, (const double (*)[3])v, current,
+                             problem.scene.fluid_density, planner.posture.base_in_w.t_mm, f, m);
+        const double nf = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+        const double nm = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+        peak_f = fmax(peak_f, nf);
+        peak_m = fmax(peak_m, nm);
+        if (k) {
+            int_f += 0.5 * dt * (nf + prev_f);
+            int_m += 0.5 * dt * (nm + prev_m);
+        }
+        prev_f = nf;
+        prev_m = nm;
+    }
+    *err_peak = fmax(fabs(t->peak_base_force_n / peak_f - 1), fabs(t->peak_base_moment_nm / peak_m - 1));
+    *err_mean = fmax(fabs(t->mean_base_force_n * t->duration_s / int_f - 1),
+                     fabs(t->mean_base_moment_nm * t->duration_s / int_m - 1));
+}
+
+static void test_wrench_summary_against_dense_sampling(void **state)
+{
+    (void)state;
+    const double still[3] = {0, 0, 0}, current[3] = {0.3, 0.2, 0.0};
+    double ep, em;
+    plan("tools/scenes/table1.problem");
+    check_wrench_summary(&planner.traj, still, &ep, &em);
+    print_message("table1, still water: peak off by %.2g, mean by %.2g (relative)\n", ep, em);
+    assert_true(ep < 1e-3 && em < 1e-4); /* measured: 6e-5 and 2e-6 */
+    plan_in("tools/scenes/table1.problem", UWMP_DRAG_PAPER, current);
+    check_wrench_summary(&planner.traj, current, &ep, &em);
+    print_message("table1, current: peak off by %.2g, mean by %.2g (relative)\n", ep, em);
+    assert_true(ep < 1e-3 && em < 1e-4); /* measured: 6e-5 and 2e-6 */
+}
+
 static void test_deterministic(void **state)
 {
     (void)state;
@@ -379,6 +427,7 @@ int main(void)
         cmocka_unit_test_setup(test_tip_speed_when_the_limits_allow, setup),
         cmocka_unit_test_setup(test_table1_is_timed_within_the_limits, setup),
         cmocka_unit_test_setup(test_drag_models_in_a_current, setup),
+        cmocka_unit_test_setup(test_wrench_summary_against_dense_sampling, setup),
         cmocka_unit_test_setup(test_deterministic, setup),
         cmocka_unit_test_setup(test_still_arm_still_water_no_wrench, setup),
         cmocka_unit_test_setup(test_point_velocities_against_fk, setup),

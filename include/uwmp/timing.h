@@ -36,7 +36,7 @@
  * that the water exerts on the arm, which the mount passes to the vehicle
  * (drag.h, uwmp_drag_arm_wrench). The start waypoint: the arm at rest in
  * the current. Over the whole motion: peak |F| and |M|, and their time
- * means (trapezoidal rule over the same instants). The instants: the
+ * means (Simpson's rule on each phase of each segment). The instants: the
  * segment's start and end (at rest), the ends of its ramps (where the cruise
  * starts and stops: the fastest) and the middle of each phase, 6 a segment
  * besides its start (UWMP_TIMING_INSTANTS). The link point velocities come

@@ -196,36 +196,42 @@ static void track_ratios(const uwmp_arm_t *arm, const double qd[], const double 
 /* Sample segment a -> b at the corners of its profile and the middle of
  * each phase (UWMP_TIMING_INSTANTS instants; its start is the previous
  * segment's end, sampled there, or the start waypoint): b's wrench is the
- * one of largest |F|; the peaks and the time integrals (trapezoidal rule)
- * into sum. */
+ * one of largest |F|; the peaks into sum, and the time integrals of |F| and
+ * |M| by Simpson's rule on each phase (ramp, cruise, ramp: start, middle,
+ * end; exact where |F| is quadratic in time, as in a ramp of a link in still
+ * water, where F ~ v^2 ~ t^2). */
 static void segment_wrench(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const uwmp_waypoint_t *a,
                            uwmp_waypoint_t *b, const uwmp_segment_profile_t *p, summary_t *sum)
 {
     const double T = p->duration_s, ta = p->accel_s;
     const double tau[UWMP_TIMING_INSTANTS] = {0.5 * ta, ta, 0.5 * T, T - ta, T - 0.5 * ta, T};
-    double best = -1.0, prev_t = 0.0, prev_f = sum->last_f, prev_m = sum->last_m;
+    double nf[UWMP_TIMING_INSTANTS + 1], nm[UWMP_TIMING_INSTANTS + 1], best = -1.0;
+    nf[0] = sum->last_f;
+    nm[0] = sum->last_m;
     for (int k = 0; k < UWMP_TIMING_INSTANTS; k++) {
         double q[UWMP_MAX_JOINTS] = {0}, qd[UWMP_MAX_JOINTS] = {0}, qdd[UWMP_MAX_JOINTS] = {0};
         double f[3], m[3];
         joint_state(arm, a, b, p, tau[k], q, qd, qdd);
         track_ratios(arm, qd, qdd, sum);
         wrench_at(arm, env, q, qd, f, m);
-        const double nf = sqrt(uwmp_dot3(f, f)), nm = sqrt(uwmp_dot3(m, m));
-        if (nf > best) {
-            best = nf;
+        nf[k + 1] = sqrt(uwmp_dot3(f, f));
+        nm[k + 1] = sqrt(uwmp_dot3(m, m));
+        if (nf[k + 1] > best) {
+            best = nf[k + 1];
             memcpy(b->base_force_n, f, sizeof b->base_force_n);
             memcpy(b->base_moment_nm, m, sizeof b->base_moment_nm);
         }
-        sum->peak_f = fmax(sum->peak_f, nf);
-        sum->peak_m = fmax(sum->peak_m, nm);
-        sum->int_f += 0.5 * (tau[k] - prev_t) * (prev_f + nf);
-        sum->int_m += 0.5 * (tau[k] - prev_t) * (prev_m + nm);
-        prev_t = tau[k];
-        prev_f = nf;
-        prev_m = nm;
+        sum->peak_f = fmax(sum->peak_f, nf[k + 1]);
+        sum->peak_m = fmax(sum->peak_m, nm[k + 1]);
     }
-    sum->last_f = prev_f;
-    sum->last_m = prev_m;
+    const double phase_s[3] = {ta, T - 2.0 * ta, ta};
+    for (int ph = 0; ph < 3; ph++) {
+        const int i = 2 * ph; /* start, middle, end: i, i + 1, i + 2 */
+        sum->int_f += phase_s[ph] / 6.0 * (nf[i] + 4.0 * nf[i + 1] + nf[i + 2]);
+        sum->int_m += phase_s[ph] / 6.0 * (nm[i] + 4.0 * nm[i + 1] + nm[i + 2]);
+    }
+    sum->last_f = nf[UWMP_TIMING_INSTANTS];
+    sum->last_m = nm[UWMP_TIMING_INSTANTS];
 }
 
 /* The cross-flow drag of the motion into waypoint i + 1 over the timed
