@@ -90,10 +90,10 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_p
     statuses++;
 }
 
+/* Everything published so far, through the receive side and the planner side. */
 static void pump(void)
 {
-    while (lcm_handle_timeout(lcm, 0) > 0)
-        ;
+    uwmp_bridge_poll(&bridge);
 }
 
 static void table_scene(uwmp_scene_t *s)
@@ -603,7 +603,10 @@ static void test_garbage_is_counted(void **state)
     assert_int_equal(st.bad_messages, 6);
     assert_int_equal(replies.count, 0); /* not requests: nobody to answer */
     assert_true(st.have_scene);           /* bytes that are not a scene leave it alone */
-    assert_int_equal(st.requests, 2);
+    /* Bytes without a request_id are not requests (they cannot be answered):
+     * requests = replies_ok + replies_failed + queued holds. */
+    assert_int_equal(st.requests, 0);
+    assert_int_equal(st.requests, st.replies_ok + st.replies_failed + st.queued);
     /* A truncated plan_request_t still names its request: answered. */
     uwmp_lcm_plan_request_t m;
     const uwmp_bridge_ids_t ids = {1, 31337, 4};
@@ -626,10 +629,8 @@ static void test_shutdown_answers_deadline(void **state)
 {
     (void)state;
     publish_scene(&scene, 4);
-    volatile int stop = 1;
-    bridge.stop = &stop;
+    uwmp_bridge_stop(&bridge);
     publish_request(&req, 5, 4);
-    bridge.stop = NULL;
     assert_int_equal(plans, 0);
     assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_DEADLINE);
     assert_int_equal(last_status.deadline_misses, 1);

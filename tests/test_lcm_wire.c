@@ -107,7 +107,7 @@ static const uwmp_trajectory_t *fake_plan(void *ctx, uwmp_request_t *r, const do
         memcpy(planned_joints, joints, sizeof planned_joints);
     /* The bridge plans against its own copy of the scene: it must be the one
      * the planner was last given, not a bad scene's leftovers. */
-    if (!scene_same(&bridge.scene, &planner_scene))
+    if (!scene_same(&(*bridge.active), &planner_scene))
         plan_scene_mismatch++;
     return &canned;
 }
@@ -150,8 +150,7 @@ static void on_status(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_p
 
 static void pump(void)
 {
-    while (lcm_handle_timeout(lcm, 0) > 0)
-        ;
+    uwmp_bridge_poll(&bridge);
 }
 
 static void publish(uwmp_channel_t c, const void *data, size_t n)
@@ -287,7 +286,7 @@ static void expect_plans(const uwmp_scene_t *want, int32_t scene_id)
     assert_int_equal(plans, p + 1);
     assert_int_equal(plan_scene_mismatch, 0);
     assert_true(scene_same(&planner_scene, want));
-    assert_true(scene_same(&bridge.scene, want));
+    assert_true(scene_same(&(*bridge.active), want));
 }
 
 static void publish_good(void)
@@ -454,6 +453,7 @@ static int setup(void **state)
     assert_non_null(lcm);
     const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL};
     assert_int_equal(uwmp_bridge_init(&bridge, lcm, "W_", 25000, &p), 0);
+    bridge.max_deadline_us = UWMP_MAX_DEADLINE_US; /* these tests ask with 10 s deadlines */
     bridge.log = open_memstream(&log_buf, &log_size);
     assert_non_null(bridge.log);
     traj_sub = uwmp_lcm_trajectory_t_subscribe(lcm, bridge.channel[UWMP_CH_TRAJECTORY], on_traj, NULL);
@@ -822,7 +822,8 @@ static void test_invalid_scene_is_never_planned(void **state)
  * byte long, trailing bytes and two requests in one datagram are refused.
  * From 28 bytes on (fingerprint, utime, request_id, scene_id) the request
  * is answered BAD_REQUEST naming plan_request_t with its request_id; below,
- * there is nobody to answer: counted only. Fails on a crash, an accepted or
+ * there is nobody to answer: counted as a bad message only, not as a
+ * request (issue 14: requests = replies_ok + replies_failed + queued). Fails on a crash, an accepted or
  * planned malformed request, a missing, extra or misaddressed reply, or a
  * message not counted. */
 static void test_request_lengths(void **state)
@@ -859,7 +860,9 @@ static void test_request_lengths(void **state)
         const int replies = reply.count;
         publish(UWMP_CH_PLAN_REQUEST, buf2, len);
         const uwmp_bridge_stats_t after = stats();
-        assert_int_equal(after.requests, before.requests + 1);
+        /* requests counts what carries a request_id (it is answered); every one is a bad message. */
+        assert_int_equal(after.requests, before.requests + (len >= 28));
+        assert_int_equal(after.requests, after.replies_ok + after.replies_failed + after.queued);
         assert_int_equal(after.bad_messages, before.bad_messages + 1);
         if (len >= 28) {
             if (reply.count != replies + 1)

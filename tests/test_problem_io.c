@@ -258,7 +258,7 @@ static void test_settings_errors(void **state)
     expect_error(HEAD ENDS "population 1\n", 6, "population", "1 is outside 2..");
     expect_error(HEAD ENDS "crossover_p 1.5\n", 6, "crossover_p", "1.5 is outside [0, 1]");
     expect_error(HEAD ENDS "alpha 1 -1 1\n", 6, "alpha", "-1 is outside");
-    expect_error(HEAD ENDS "max_joint_step_rad 0\n", 6, "max_joint_step_rad", "expected a value in (0, 2*pi]");
+    expect_error(HEAD ENDS "max_joint_step_rad 0\n", 6, "max_joint_step_rad", "is outside (0, 6.28");
     expect_error(HEAD ENDS "deadline_ms 0\n", 6, "deadline_ms", "expected a value in (0, 60000]");
     expect_error(HEAD ENDS "start_rpy 0 100 0\n", 6, "start_rpy", "outside");
 }

@@ -28,6 +28,7 @@ typedef enum {
     UWMP_STATUS_NO_POSTURE = 7,
     UWMP_STATUS_DEADLINE = 8,
     UWMP_STATUS_INTERNAL = 9,
+    UWMP_STATUS_OVERLOADED = 10, /* the daemon's request queue was full (never planned) */
     UWMP_STATUS_COUNT_
 } uwmp_status_t;
 

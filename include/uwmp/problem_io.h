@@ -40,6 +40,14 @@ int uwmp_problem_load(const char *path, uwmp_problem_t *problem, uwmp_parse_erro
  * key is written, settings included. Returns 0, or -1 on a write error. */
 int uwmp_problem_write(FILE *out, const uwmp_problem_t *problem);
 
+/* A settings file (uwmpd --settings): the first line 'uwmp-settings 1',
+ * then any of the setting keys of a problem file (the rows of request.h's
+ * UWMP_SETTINGS) and ga_mode, in the problem file's syntax; keys not given
+ * keep their defaults. Returns 0, or -1 with err filled (file:line: key). */
+#define UWMP_SETTINGS_VERSION 1
+int uwmp_settings_read(FILE *in, const char *name, uwmp_settings_t *settings, uwmp_parse_error_t *err);
+int uwmp_settings_load(const char *path, uwmp_settings_t *settings, uwmp_parse_error_t *err);
+
 /* "file:line: key: message" (the form of every problem-file error). */
 void uwmp_parse_error_format(const uwmp_parse_error_t *err, char *buf, size_t size);
 

@@ -5,6 +5,7 @@
 
 #include "uwmp/config.h"
 #include "uwmp/error.h"
+#include "uwmp/version.h"
 #include "uwmp/rng.h"
 #include "uwmp/scene.h"
 #include "uwmp/request.h"

@@ -21,6 +21,7 @@ static const char *const status_name[UWMP_STATUS_COUNT_] = {
     [UWMP_STATUS_NO_POSTURE] = "no_posture",
     [UWMP_STATUS_DEADLINE] = "deadline",
     [UWMP_STATUS_INTERNAL] = "internal",
+    [UWMP_STATUS_OVERLOADED] = "overloaded",
 };
 
 const char *uwmp_strerror(uwmp_err_t err)

@@ -17,40 +17,105 @@ void uwmp_ga_options_paper(uwmp_ga_options_t *ga)
 
 void uwmp_ga_options_tuned(uwmp_ga_options_t *ga)
 {
-    ga->elitism = true;
-    ga->seed_near_fraction = 0.25;
-    ga->refine = true;
-    ga->stall_generations = 5;
-    ga->rescue_scan = true;
+    ga->elitism = UWMP_DEFAULT_GA_ELITISM;
+    ga->seed_near_fraction = UWMP_DEFAULT_GA_SEED_NEAR;
+    ga->refine = UWMP_DEFAULT_GA_REFINE;
+    ga->stall_generations = UWMP_DEFAULT_GA_STALL;
+    ga->rescue_scan = UWMP_DEFAULT_GA_RESCUE;
+}
+
+/* ---- the table (request.h, UWMP_SETTINGS) ---- */
+
+/* The words of the WORD settings, in enum order. */
+static const char *const uwmp_sweep_words[] = {"x", "y", "z", "auto", NULL};
+static const char *const uwmp_path_mode_words[] = {"ga", "exact", NULL};
+static const char *const uwmp_drag_words[] = {"paper", "morison", NULL};
+static const char *const uwmp_guide_words[] = {"off", "on", "auto", NULL};
+static const char *const uwmp_search_words[] = {"greedy", "chain", "auto", NULL};
+
+/* Old words still read: {row key, old word, the word it means}. */
+static const char *const word_aliases[][3] = {{"posture_search", "dp", "chain"}};
+
+_Static_assert(sizeof(uwmp_sweep_t) == sizeof(int32_t) && sizeof(uwmp_path_mode_t) == sizeof(int32_t) &&
+                   sizeof(uwmp_drag_model_t) == sizeof(int32_t) && sizeof(uwmp_guide_mode_t) == sizeof(int32_t) &&
+                   sizeof(uwmp_posture_search_t) == sizeof(int32_t),
+               "WORD settings are stored as 32-bit enums");
+
+#define UWMP_SETTING_ROW_(key, member, kind, def, lo, hi, lo_open, capacity, words, wire, meaning) \
+    {#key, UWMP_SETTING_##kind, (unsigned)offsetof(uwmp_settings_t, member), (double)(def), (double)(lo),    \
+     (double)(hi), (lo_open) != 0, capacity, words, UWMP_WIRE_##wire, meaning},
+const uwmp_setting_t uwmp_settings_table[UWMP_SETTINGS_COUNT] = {UWMP_SETTINGS(UWMP_SETTING_ROW_)};
+
+static int str_equal(const char *a, const char *b)
+{
+    while (*a && *a == *b)
+        a++, b++;
+    return *a == *b;
+}
+
+const uwmp_setting_t *uwmp_setting_find(const char *key)
+{
+    for (int i = 0; i < UWMP_SETTINGS_COUNT; i++)
+        if (str_equal(uwmp_settings_table[i].key, key))
+            return &uwmp_settings_table[i];
+    return NULL;
+}
+
+int uwmp_setting_word(const uwmp_setting_t *row, const char *word)
+{
+    if (!row->words)
+        return -1;
+    for (size_t a = 0; a < sizeof word_aliases / sizeof word_aliases[0]; a++)
+        if (str_equal(word_aliases[a][0], row->key) && str_equal(word_aliases[a][1], word))
+            word = word_aliases[a][2];
+    for (int w = 0; w <= (int)row->hi && row->words[w]; w++)
+        if (str_equal(row->words[w], word))
+            return w;
+    return -1;
+}
+
+int uwmp_setting_count(const uwmp_setting_t *row)
+{
+    return row->kind == UWMP_SETTING_VEC3 ? 3 : 1;
+}
+
+double uwmp_setting_get(const uwmp_settings_t *s, const uwmp_setting_t *row, int i)
+{
+    const unsigned char *p = (const unsigned char *)s + row->offset;
+    switch (row->kind) {
+    case UWMP_SETTING_INT:
+    case UWMP_SETTING_WORD: return (double)*(const int32_t *)(const void *)p;
+    case UWMP_SETTING_FLAG: return *(const bool *)(const void *)p ? 1.0 : 0.0;
+    case UWMP_SETTING_VEC3: return ((const double *)(const void *)p)[i];
+    case UWMP_SETTING_REAL: break;
+    }
+    return *(const double *)(const void *)p;
+}
+
+void uwmp_setting_set(uwmp_settings_t *s, const uwmp_setting_t *row, int i, double v)
+{
+    unsigned char *p = (unsigned char *)s + row->offset;
+    switch (row->kind) {
+    case UWMP_SETTING_INT:
+    case UWMP_SETTING_WORD: *(int32_t *)(void *)p = (int32_t)v; return;
+    case UWMP_SETTING_FLAG: *(bool *)(void *)p = v != 0.0; return;
+    case UWMP_SETTING_VEC3: ((double *)(void *)p)[i] = v; return;
+    case UWMP_SETTING_REAL: break;
+    }
+    *(double *)(void *)p = v;
+}
+
+bool uwmp_setting_is_ga_option(const uwmp_setting_t *row)
+{
+    return row->offset >= offsetof(uwmp_settings_t, ga) &&
+           row->offset < offsetof(uwmp_settings_t, ga) + sizeof(uwmp_ga_options_t);
 }
 
 void uwmp_settings_default(uwmp_settings_t *s)
 {
-    s->population = UWMP_DEFAULT_POPULATION;
-    s->generations = UWMP_DEFAULT_GENERATIONS;
-    s->crossover_p = UWMP_DEFAULT_CROSSOVER_P;
-    s->mutation_p = UWMP_DEFAULT_MUTATION_P;
-    for (int i = 0; i < 3; i++) {
-        s->alpha[i] = UWMP_DEFAULT_ALPHA;
-        s->k[i] = UWMP_DEFAULT_K;
-    }
-    s->fitness_stop = UWMP_DEFAULT_FITNESS_STOP;
-    s->theta3_samples = UWMP_DEFAULT_THETA3_SAMPLES;
-    s->clearance_min_mm = UWMP_DEFAULT_CLEARANCE_MIN_MM;
-    s->link_clearance_min_mm = UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM;
-    s->max_joint_step_rad = UWMP_DEFAULT_MAX_JOINT_STEP_RAD;
-    s->sweep_axis = UWMP_SWEEP_Y;
-    s->path_mode = UWMP_PATH_GA;
-    uwmp_ga_options_tuned(&s->ga);
-    s->max_backtracks = UWMP_DEFAULT_MAX_BACKTRACKS;
-    s->guide = UWMP_GUIDE_AUTO;
-    s->drag_model = UWMP_DRAG_PAPER;
-    s->tip_speed_mps = UWMP_DEFAULT_TIP_SPEED_MPS;
-    s->evaluation_max = 0.0;
-    s->max_fallbacks = UWMP_DEFAULT_MAX_FALLBACKS;
-    s->k_limit = UWMP_DEFAULT_K_LIMIT;
-    s->posture_beam = UWMP_DEFAULT_POSTURE_BEAM;
-    s->posture_search = UWMP_SEARCH_AUTO;
+    for (int r = 0; r < UWMP_SETTINGS_COUNT; r++)
+        for (int i = 0; i < uwmp_setting_count(&uwmp_settings_table[r]); i++)
+            uwmp_setting_set(s, &uwmp_settings_table[r], i, uwmp_settings_table[r].def);
 }
 
 void uwmp_request_default(uwmp_request_t *r)
@@ -68,70 +133,46 @@ void uwmp_request_default(uwmp_request_t *r)
     uwmp_settings_default(&r->settings);
 }
 
-static uwmp_err_t check_count(uwmp_fault_t *fault, const char *field, int32_t v, int32_t lo,
-                              int32_t hi, const char *capacity)
+uwmp_err_t uwmp_setting_validate(const uwmp_settings_t *s, const uwmp_setting_t *row, uwmp_fault_t *fault)
 {
-    if (v < lo || v > hi)
-        return uwmp_fault(fault, v > hi ? UWMP_ERR_CAPACITY : UWMP_ERR_RANGE, field, -1,
-                          "%ld is outside %ld..%ld%s%s", (long)v, (long)lo, (long)hi,
-                          capacity ? " " : "", capacity ? capacity : "");
-    return UWMP_OK;
-}
-
-static uwmp_err_t check_weights(uwmp_fault_t *fault, const char *field, const double w[3])
-{
-    for (int i = 0; i < 3; i++) {
-        uwmp_err_t e = uwmp_check_range(fault, field, -1, w[i], 0.0, 1.0e9);
-        if (e)
-            return e;
+    const double lo = row->lo, hi = row->hi;
+    for (int i = 0; i < uwmp_setting_count(row); i++) {
+        const double v = uwmp_setting_get(s, row, i);
+        switch (row->kind) {
+        case UWMP_SETTING_INT:
+            if (v < lo || v > hi)
+                return uwmp_fault(fault, v > hi ? UWMP_ERR_CAPACITY : UWMP_ERR_RANGE, row->key, -1,
+                                  "%ld is outside %ld..%ld%s%s", (long)v, (long)lo, (long)hi,
+                                  row->capacity ? " " : "", row->capacity ? row->capacity : "");
+            break;
+        case UWMP_SETTING_WORD:
+        case UWMP_SETTING_FLAG:
+            if (v < lo || v > hi)
+                return uwmp_fault(fault, UWMP_ERR_RANGE, row->key, -1, "expected %s", row->meaning);
+            break;
+        case UWMP_SETTING_REAL:
+        case UWMP_SETTING_VEC3:
+            if (row->lo_open && isfinite(v) && !(v > lo))
+                return uwmp_fault(fault, UWMP_ERR_RANGE, row->key, -1, "value %.17g is outside (%.17g, %.17g]", v,
+                                  lo, hi);
+            {
+                const uwmp_err_t e = uwmp_check_range(fault, row->key, -1, v, lo, hi);
+                if (e)
+                    return e;
+            }
+            break;
+        }
     }
     return UWMP_OK;
 }
 
 uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
 {
-    uwmp_err_t e;
-    if ((e = check_count(fault, "population", s->population, 2, UWMP_MAX_POPULATION,
-                         "(UWMP_MAX_POPULATION)")) ||
-        (e = check_count(fault, "generations", s->generations, 1, UWMP_MAX_GENERATIONS,
-                         "(UWMP_MAX_GENERATIONS)")) ||
-        (e = uwmp_check_range(fault, "crossover_p", -1, s->crossover_p, 0.0, 1.0)) ||
-        (e = uwmp_check_range(fault, "mutation_p", -1, s->mutation_p, 0.0, 1.0)) ||
-        (e = check_weights(fault, "alpha", s->alpha)) ||
-        (e = uwmp_check_range(fault, "fitness_stop", -1, s->fitness_stop, 0.0, 1.0e9)) ||
-        (e = check_count(fault, "theta3_samples", s->theta3_samples, 1, UWMP_MAX_THETA3_SAMPLES,
-                         "(UWMP_MAX_THETA3_SAMPLES)")) ||
-        (e = check_weights(fault, "k", s->k)) ||
-        (e = uwmp_check_range(fault, "clearance_min_mm", -1, s->clearance_min_mm, 0.0, 1.0e4)) ||
-        (e = uwmp_check_range(fault, "link_clearance_min_mm", -1, s->link_clearance_min_mm, 0.0,
-                              UWMP_MAX_LINK_CLEARANCE_MM)))
-        return e;
-    if (!isfinite(s->max_joint_step_rad) || !(s->max_joint_step_rad > 0.0) ||
-        s->max_joint_step_rad > 2.0 * PI)
-        return uwmp_fault(fault, isfinite(s->max_joint_step_rad) ? UWMP_ERR_RANGE : UWMP_ERR_NOT_FINITE,
-                          "max_joint_step_rad", -1, "%.17g, expected a value in (0, 2*pi]",
-                          s->max_joint_step_rad);
-    if ((unsigned)s->sweep_axis > UWMP_SWEEP_AUTO)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "sweep_axis", -1, "expected x, y, z or auto");
-    if ((unsigned)s->path_mode > UWMP_PATH_EXACT)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "path_mode", -1, "expected ga or exact");
-    if ((e = uwmp_check_range(fault, "ga_seed_near", -1, s->ga.seed_near_fraction, 0.0, 1.0)) ||
-        (e = check_count(fault, "ga_stall", s->ga.stall_generations, 0, UWMP_MAX_GENERATIONS,
-                         "(UWMP_MAX_GENERATIONS)")) ||
-        (e = check_count(fault, "max_backtracks", s->max_backtracks, 0, UWMP_MAX_BACKTRACKS_LIMIT, NULL)) ||
-        (e = check_count(fault, "max_fallbacks", s->max_fallbacks, 0, UWMP_MAX_BACKTRACKS_LIMIT, NULL)) ||
-        (e = uwmp_check_range(fault, "tip_speed_mps", -1, s->tip_speed_mps, 1e-4, 10.0)) ||
-        (e = uwmp_check_range(fault, "evaluation_max", -1, s->evaluation_max, 0.0, 1e9)) ||
-        (e = uwmp_check_range(fault, "k_limit", -1, s->k_limit, 0.0, 1e9)) ||
-        (e = check_count(fault, "posture_beam", s->posture_beam, 1, UWMP_MAX_POSTURE_BEAM,
-                         "(UWMP_MAX_POSTURE_BEAM)")))
-        return e;
-    if ((unsigned)s->posture_search > UWMP_SEARCH_AUTO)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "posture_search", -1, "expected greedy, chain or auto");
-    if ((unsigned)s->guide > UWMP_GUIDE_AUTO)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "guide", -1, "expected off, on or auto");
-    if ((unsigned)s->drag_model > UWMP_DRAG_MORISON)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "drag_model", -1, "expected paper or morison");
+    for (int r = 0; r < UWMP_SETTINGS_COUNT; r++) {
+        const uwmp_err_t e = uwmp_setting_validate(s, &uwmp_settings_table[r], fault);
+        if (e)
+            return e;
+    }
     return UWMP_OK;
 }
 

@@ -18,11 +18,10 @@ typedef enum { NUMBERS, INTEGERS, SEED, WORD, FLAG } value_kind_t;
 typedef enum {
     K_CUBE_MM, K_BOUNDS, K_BASE_POSE, K_CURRENT, K_DENSITY, K_BOX, K_CUBE,
     K_START_CUBE, K_START_MM, K_GOAL_CUBE, K_GOAL_MM, K_START_RPY, K_GOAL_RPY, K_START_JOINTS,
-    K_SEED, K_DEADLINE, K_POPULATION, K_GENERATIONS, K_CROSSOVER, K_MUTATION, K_ALPHA,
-    K_FITNESS_STOP, K_THETA3, K_K, K_CLEARANCE, K_LINK_CLEARANCE, K_JOINT_STEP, K_SWEEP, K_PATH_MODE,
-    K_GA_MODE, K_GA_ELITISM, K_GA_SEED_NEAR, K_GA_REFINE, K_GA_STALL, K_GA_RESCUE, K_MAX_BACKTRACKS,
-    K_DRAG_MODEL, K_TIP_SPEED, K_EVALUATION_MAX, K_MAX_FALLBACKS, K_K_LIMIT, K_GUIDE, K_BEAM, K_SEARCH, K_COUNT
+    K_SEED, K_DEADLINE, K_GA_MODE, K_COUNT
 } key_id_t;
+/* The settings' keys (population, ..., posture_search) are the rows of
+ * request.h's one table (UWMP_SETTINGS), read and written from it. */
 
 typedef struct {
     const char *name;
@@ -49,48 +48,17 @@ static const key_spec_t keys[K_COUNT] = {
     [K_START_JOINTS] = {"start_joints", UWMP_MAX_JOINTS, NUMBERS, false, "joint angles in rad"},
     [K_SEED] = {"seed", 1, SEED, false, "an integer in 0..9223372036854775807"},
     [K_DEADLINE] = {"deadline_ms", 1, NUMBERS, false, "milliseconds"},
-    [K_POPULATION] = {"population", 1, INTEGERS, false, "an integer"},
-    [K_GENERATIONS] = {"generations", 1, INTEGERS, false, "an integer"},
-    [K_CROSSOVER] = {"crossover_p", 1, NUMBERS, false, "a probability"},
-    [K_MUTATION] = {"mutation_p", 1, NUMBERS, false, "a probability"},
-    [K_ALPHA] = {"alpha", 3, NUMBERS, false, "the weights alpha1 alpha2 alpha3"},
-    [K_FITNESS_STOP] = {"fitness_stop", 1, NUMBERS, false, "a cost in mm"},
-    [K_THETA3] = {"theta3_samples", 1, INTEGERS, false, "an integer"},
-    [K_K] = {"k", 3, NUMBERS, false, "the weights k1 k2 k3"},
-    [K_CLEARANCE] = {"clearance_min_mm", 1, NUMBERS, false, "mm"},
-    [K_LINK_CLEARANCE] = {"link_clearance_min_mm", 1, NUMBERS, false, "mm"},
-    [K_JOINT_STEP] = {"max_joint_step_rad", 1, NUMBERS, false, "rad"},
-    [K_SWEEP] = {"sweep_axis", 1, WORD, false, "x, y, z or auto"},
-    [K_PATH_MODE] = {"path_mode", 1, WORD, false, "ga or exact"},
     [K_GA_MODE] = {"ga_mode", 1, WORD, false, "paper or tuned (the preset of the ga_* options)"},
-    [K_GA_ELITISM] = {"ga_elitism", 1, FLAG, false, "0 or 1"},
-    [K_GA_SEED_NEAR] = {"ga_seed_near", 1, NUMBERS, false, "a fraction of the population"},
-    [K_GA_REFINE] = {"ga_refine", 1, FLAG, false, "0 or 1"},
-    [K_GA_STALL] = {"ga_stall", 1, INTEGERS, false, "generations, 0 = off"},
-    [K_GA_RESCUE] = {"ga_rescue", 1, FLAG, false, "0 or 1"},
-    [K_MAX_BACKTRACKS] = {"max_backtracks", 1, INTEGERS, false, "an integer"},
-    [K_DRAG_MODEL] = {"drag_model", 1, WORD, false, "paper or morison"},
-    [K_TIP_SPEED] = {"tip_speed_mps", 1, NUMBERS, false, "m/s"},
-    [K_EVALUATION_MAX] = {"evaluation_max", 1, NUMBERS, false, "the largest E accepted, 0 = any"},
-    [K_MAX_FALLBACKS] = {"max_fallbacks", 1, INTEGERS, false, "an integer"},
-    [K_K_LIMIT] = {"k_limit", 1, NUMBERS, false, "the weight of the joint-limit term"},
-    [K_GUIDE] = {"guide", 1, WORD, false, "off, on or auto"},
-    [K_BEAM] = {"posture_beam", 1, INTEGERS, false, "1 (the beam search was removed)"},
-    [K_SEARCH] = {"posture_search", 1, WORD, false, "greedy, chain or auto (dp = chain)"},
 };
 
-/* The words of the WORD keys, in enum order. */
-static const char *const sweep_words[] = {"x", "y", "z", "auto", NULL};
-static const char *const path_mode_words[] = {"ga", "exact", NULL};
 static const char *const ga_mode_words[] = {"paper", "tuned", NULL};
-static const char *const drag_words[] = {"paper", "morison", NULL};
-static const char *const guide_words[] = {"off", "on", "auto", NULL};
-static const char *const search_words[] = {"greedy", "chain", "auto", "dp", NULL}; /* dp: chain, as before */
 
 typedef struct {
     const char *name;
     long line;
     long line_of[K_COUNT]; /* where each singular key was given */
+    long line_of_setting[UWMP_SETTINGS_COUNT];
+    bool settings_only;    /* a settings file: setting keys and ga_mode only */
     int ga_mode;           /* -1 none, 0 paper, 1 tuned */
     uwmp_problem_t *p;
     uwmp_parse_error_t *err;
@@ -166,7 +134,6 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     const key_spec_t *spec = &keys[k];
     uwmp_scene_t *s = &ps->p->scene;
     uwmp_request_t *r = &ps->p->request;
-    uwmp_settings_t *st = &r->settings;
     double v[MAX_TOKENS] = {0};
     long long n[MAX_TOKENS] = {0};
     if (ntok != spec->count)
@@ -174,14 +141,8 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
                     spec->count == 1 ? "" : "s", spec->meaning, ntok);
     int word = -1;
     if (spec->kind == WORD) {
-        const char *const *words = k == K_SWEEP       ? sweep_words
-                                 : k == K_PATH_MODE ? path_mode_words
-                                 : k == K_GA_MODE   ? ga_mode_words
-                                 : k == K_GUIDE     ? guide_words
-                                 : k == K_SEARCH    ? search_words
-                                                    : drag_words;
-        for (int w = 0; words[w]; w++)
-            if (strcmp(tok[0], words[w]) == 0)
+        for (int w = 0; ga_mode_words[w]; w++) /* the one WORD key beyond the settings */
+            if (strcmp(tok[0], ga_mode_words[w]) == 0)
                 word = w;
         if (word < 0)
             return fail(ps, ps->line, spec->name, "'%s', expected %s", tok[0], spec->meaning);
@@ -250,35 +211,46 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
                         UWMP_MAX_DEADLINE_US / 1000);
         r->deadline_us = llround(v[0] * 1000.0);
         break;
-    case K_POPULATION: st->population = (int32_t)n[0]; break;
-    case K_GENERATIONS: st->generations = (int32_t)n[0]; break;
-    case K_CROSSOVER: st->crossover_p = v[0]; break;
-    case K_MUTATION: st->mutation_p = v[0]; break;
-    case K_ALPHA: set3(st->alpha, v); break;
-    case K_FITNESS_STOP: st->fitness_stop = v[0]; break;
-    case K_THETA3: st->theta3_samples = (int32_t)n[0]; break;
-    case K_K: set3(st->k, v); break;
-    case K_CLEARANCE: st->clearance_min_mm = v[0]; break;
-    case K_LINK_CLEARANCE: st->link_clearance_min_mm = v[0]; break;
-    case K_JOINT_STEP: st->max_joint_step_rad = v[0]; break;
-    case K_SWEEP: st->sweep_axis = (uwmp_sweep_t)word; break;
-    case K_PATH_MODE: st->path_mode = (uwmp_path_mode_t)word; break;
     case K_GA_MODE: ps->ga_mode = word; break;
-    case K_GA_ELITISM: st->ga.elitism = n[0] != 0; break;
-    case K_GA_SEED_NEAR: st->ga.seed_near_fraction = v[0]; break;
-    case K_GA_REFINE: st->ga.refine = n[0] != 0; break;
-    case K_GA_STALL: st->ga.stall_generations = (int32_t)n[0]; break;
-    case K_GA_RESCUE: st->ga.rescue_scan = n[0] != 0; break;
-    case K_MAX_BACKTRACKS: st->max_backtracks = (int32_t)n[0]; break;
-    case K_DRAG_MODEL: st->drag_model = (uwmp_drag_model_t)word; break;
-    case K_TIP_SPEED: st->tip_speed_mps = v[0]; break;
-    case K_EVALUATION_MAX: st->evaluation_max = v[0]; break;
-    case K_MAX_FALLBACKS: st->max_fallbacks = (int32_t)n[0]; break;
-    case K_K_LIMIT: st->k_limit = v[0]; break;
-    case K_GUIDE: st->guide = (uwmp_guide_mode_t)word; break;
-    case K_BEAM: st->posture_beam = (int32_t)n[0]; break;
-    case K_SEARCH: st->posture_search = word == 3 ? UWMP_SEARCH_CHAIN : (uwmp_posture_search_t)word; break;
     case K_COUNT: break;
+    }
+    return 0;
+}
+
+/* One line of a setting key: its values by the row's kind, then stored. */
+static int apply_setting(parser_t *ps, const uwmp_setting_t *row, char **tok, int ntok)
+{
+    const int count = uwmp_setting_count(row);
+    if (ntok != count)
+        return fail(ps, ps->line, row->key, "expected %d number%s (%s), got %d", count, count == 1 ? "" : "s",
+                    row->meaning, ntok);
+    uwmp_settings_t *st = &ps->p->request.settings;
+    for (int i = 0; i < count; i++) {
+        double v = 0.0;
+        long long n = 0;
+        switch (row->kind) {
+        case UWMP_SETTING_WORD:
+            if ((n = uwmp_setting_word(row, tok[i])) < 0)
+                return fail(ps, ps->line, row->key, "'%s', expected %s", tok[i], row->meaning);
+            v = (double)n;
+            break;
+        case UWMP_SETTING_FLAG:
+            if (strcmp(tok[i], "0") && strcmp(tok[i], "1"))
+                return fail(ps, ps->line, row->key, "'%s', expected 0 or 1", tok[i]);
+            v = tok[i][0] == '1';
+            break;
+        case UWMP_SETTING_INT:
+            if (parse_integer(ps, row->key, tok[i], i, 0, INT32_MAX, &n))
+                return -1;
+            v = (double)n;
+            break;
+        case UWMP_SETTING_REAL:
+        case UWMP_SETTING_VEC3:
+            if (parse_number(ps, row->key, tok[i], i, &v))
+                return -1;
+            break;
+        }
+        uwmp_setting_set(st, row, i, v);
     }
     return 0;
 }
@@ -334,6 +306,15 @@ static int tokenize(char *line, char **tok, int max)
 
 static int read_version(parser_t *ps, char **tok, int ntok)
 {
+    if (ps->settings_only) {
+        if (strcmp(tok[0], "uwmp-settings") != 0)
+            return fail(ps, ps->line, tok[0], "the first line must be 'uwmp-settings %d' (the format and its version)",
+                        UWMP_SETTINGS_VERSION);
+        if (ntok != 2 || strcmp(tok[1], "1") != 0)
+            return fail(ps, ps->line, "uwmp-settings", "unsupported version '%s', expected %d", ntok > 1 ? tok[1] : "",
+                        UWMP_SETTINGS_VERSION);
+        return 0;
+    }
     if (strcmp(tok[0], "uwmp-problem") != 0)
         return fail(ps, ps->line, tok[0],
                     "the first line must be 'uwmp-problem %d' (the format and its version)",
@@ -347,8 +328,16 @@ static int read_version(parser_t *ps, char **tok, int ntok)
 static int read_body_line(parser_t *ps, char **tok, int ntok)
 {
     const int k = find_key(tok[0]);
-    if (k < 0)
-        return fail(ps, ps->line, tok[0], "unknown key");
+    const uwmp_setting_t *row = uwmp_setting_find(tok[0]);
+    if (row) {
+        long *line_of = &ps->line_of_setting[row - uwmp_settings_table];
+        if (*line_of)
+            return fail(ps, ps->line, tok[0], "given twice (first on line %ld)", *line_of);
+        *line_of = ps->line;
+        return apply_setting(ps, row, tok + 1, ntok - 1);
+    }
+    if (k < 0 || (ps->settings_only && k != K_GA_MODE))
+        return fail(ps, ps->line, tok[0], ps->settings_only ? "not a setting key (a settings file holds the setting keys of a problem file and ga_mode)" : "unknown key");
     if (!keys[k].repeatable) {
         if (ps->line_of[k])
             return fail(ps, ps->line, tok[0], "given twice (first on line %ld)", ps->line_of[k]);
@@ -391,8 +380,9 @@ static int read_lines(parser_t *ps, FILE *in)
     if (ferror(in))
         return fail(ps, ps->line, "file", "read error");
     if (!have_version)
-        return fail(ps, 0, "uwmp-problem", "empty file; expected 'uwmp-problem %d' first",
-                    UWMP_PROBLEM_VERSION);
+        return fail(ps, 0, ps->settings_only ? "uwmp-settings" : "uwmp-problem", "empty file; expected '%s %d' first",
+                    ps->settings_only ? "uwmp-settings" : "uwmp-problem",
+                    ps->settings_only ? UWMP_SETTINGS_VERSION : UWMP_PROBLEM_VERSION);
     return 0;
 }
 
@@ -428,12 +418,32 @@ static int fail_at_field(parser_t *ps, const uwmp_fault_t *f)
                                  : (ps->p->goal_as_cube ? K_GOAL_CUBE : K_GOAL_MM);
         key = keys[k].name;
         line = ps->line_of[k];
+    } else if (uwmp_setting_find(f->field)) {
+        line = ps->line_of_setting[uwmp_setting_find(f->field) - uwmp_settings_table];
     } else {
         const int k = find_key(f->field);
         if (k >= 0)
             line = ps->line_of[k];
     }
     return fail(ps, line, key, "%s", f->message);
+}
+
+/* ga_mode: the preset, under the ga_* keys given explicitly. */
+static void apply_ga_preset(parser_t *ps)
+{
+    if (ps->ga_mode < 0)
+        return;
+    uwmp_settings_t *st = &ps->p->request.settings, preset = *st;
+    if (ps->ga_mode == 0)
+        uwmp_ga_options_paper(&preset.ga);
+    else
+        uwmp_ga_options_tuned(&preset.ga);
+    for (int r = 0; r < UWMP_SETTINGS_COUNT; r++) {
+        const uwmp_setting_t *row = &uwmp_settings_table[r];
+        if (uwmp_setting_is_ga_option(row) && !ps->line_of_setting[r])
+            for (int i = 0; i < uwmp_setting_count(row); i++)
+                uwmp_setting_set(st, row, i, uwmp_setting_get(&preset, row, i));
+    }
 }
 
 static int finish(parser_t *ps)
@@ -443,23 +453,7 @@ static int finish(parser_t *ps)
         (rc = require(ps, K_GOAL_CUBE, K_GOAL_MM)))
         return rc;
     uwmp_problem_t *p = ps->p;
-    if (ps->ga_mode >= 0) { /* the preset, under the ga_* keys given explicitly */
-        uwmp_ga_options_t preset, *ga = &p->request.settings.ga;
-        if (ps->ga_mode == 0)
-            uwmp_ga_options_paper(&preset);
-        else
-            uwmp_ga_options_tuned(&preset);
-        if (!ps->line_of[K_GA_ELITISM])
-            ga->elitism = preset.elitism;
-        if (!ps->line_of[K_GA_SEED_NEAR])
-            ga->seed_near_fraction = preset.seed_near_fraction;
-        if (!ps->line_of[K_GA_REFINE])
-            ga->refine = preset.refine;
-        if (!ps->line_of[K_GA_STALL])
-            ga->stall_generations = preset.stall_generations;
-        if (!ps->line_of[K_GA_RESCUE])
-            ga->rescue_scan = preset.rescue_scan;
-    }
+    apply_ga_preset(ps);
     uwmp_fault_t fault;
     if (uwmp_scene_validate(&p->scene, &fault) != UWMP_OK)
         return fail_at_field(ps, &fault);
@@ -520,6 +514,28 @@ static void put_cube(FILE *out, const char *key, const int32_t c[3])
     fprintf(out, "%s %ld %ld %ld\n", key, (long)c[0], (long)c[1], (long)c[2]);
 }
 
+/* Every setting, one line each, in the table's order. */
+static void put_settings(FILE *out, const uwmp_settings_t *st)
+{
+    for (int r = 0; r < UWMP_SETTINGS_COUNT; r++) {
+        const uwmp_setting_t *row = &uwmp_settings_table[r];
+        const double v = uwmp_setting_get(st, row, 0);
+        switch (row->kind) {
+        case UWMP_SETTING_REAL:
+        case UWMP_SETTING_VEC3: {
+            double vals[3];
+            for (int i = 0; i < uwmp_setting_count(row); i++)
+                vals[i] = uwmp_setting_get(st, row, i);
+            put_numbers(out, row->key, vals, uwmp_setting_count(row));
+            break;
+        }
+        case UWMP_SETTING_WORD: fprintf(out, "%s %s\n", row->key, row->words[(int)v]); break;
+        case UWMP_SETTING_INT:
+        case UWMP_SETTING_FLAG: fprintf(out, "%s %ld\n", row->key, (long)v); break;
+        }
+    }
+}
+
 int uwmp_problem_write(FILE *out, const uwmp_problem_t *p)
 {
     const uwmp_scene_t *s = &p->scene;
@@ -557,30 +573,39 @@ int uwmp_problem_write(FILE *out, const uwmp_problem_t *p)
     fprintf(out, "seed %llu\n", (unsigned long long)r->seed);
     const double deadline_ms = (double)r->deadline_us / 1000.0;
     put_numbers(out, "deadline_ms", &deadline_ms, 1);
-    fprintf(out, "population %ld\ngenerations %ld\n", (long)st->population, (long)st->generations);
-    put_numbers(out, "crossover_p", &st->crossover_p, 1);
-    put_numbers(out, "mutation_p", &st->mutation_p, 1);
-    put_numbers(out, "alpha", st->alpha, 3);
-    put_numbers(out, "fitness_stop", &st->fitness_stop, 1);
-    fprintf(out, "theta3_samples %ld\n", (long)st->theta3_samples);
-    put_numbers(out, "k", st->k, 3);
-    put_numbers(out, "clearance_min_mm", &st->clearance_min_mm, 1);
-    put_numbers(out, "link_clearance_min_mm", &st->link_clearance_min_mm, 1);
-    put_numbers(out, "max_joint_step_rad", &st->max_joint_step_rad, 1);
-    fprintf(out, "sweep_axis %s\npath_mode %s\n", sweep_words[st->sweep_axis],
-            path_mode_words[st->path_mode]);
-    fprintf(out, "ga_elitism %d\n", st->ga.elitism ? 1 : 0);
-    put_numbers(out, "ga_seed_near", &st->ga.seed_near_fraction, 1);
-    fprintf(out, "ga_refine %d\nga_stall %ld\nga_rescue %d\nmax_backtracks %ld\n",
-            st->ga.refine ? 1 : 0, (long)st->ga.stall_generations, st->ga.rescue_scan ? 1 : 0,
-            (long)st->max_backtracks);
-    fprintf(out, "drag_model %s\n", drag_words[st->drag_model]);
-    put_numbers(out, "tip_speed_mps", &st->tip_speed_mps, 1);
-    put_numbers(out, "evaluation_max", &st->evaluation_max, 1);
-    fprintf(out, "max_fallbacks %ld\n", (long)st->max_fallbacks);
-    put_numbers(out, "k_limit", &st->k_limit, 1);
-    fprintf(out, "guide %s\n", guide_words[st->guide]);
-    fprintf(out, "posture_beam %ld\nposture_search %s\n", (long)st->posture_beam,
-            search_words[st->posture_search]);
+    put_settings(out, st);
     return ferror(out) ? -1 : 0;
+}
+
+/* ---- settings files (uwmpd --settings) ---- */
+
+int uwmp_settings_read(FILE *in, const char *name, uwmp_settings_t *settings, uwmp_parse_error_t *err)
+{
+    static uwmp_problem_t holder; /* the parser's target; only its settings are used (not reentrant) */
+    parser_t ps = {.name = name, .p = &holder, .err = err, .ga_mode = -1, .settings_only = true};
+    memset(err, 0, sizeof *err);
+    uwmp_request_default(&holder.request);
+    if (read_lines(&ps, in))
+        return -1;
+    apply_ga_preset(&ps);
+    uwmp_fault_t fault;
+    if (uwmp_settings_validate(&holder.request.settings, &fault) != UWMP_OK)
+        return fail_at_field(&ps, &fault);
+    *settings = holder.request.settings;
+    return 0;
+}
+
+int uwmp_settings_load(const char *path, uwmp_settings_t *settings, uwmp_parse_error_t *err)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        memset(err, 0, sizeof *err);
+        snprintf(err->file, sizeof err->file, "%s", path);
+        snprintf(err->key, sizeof err->key, "file");
+        snprintf(err->message, sizeof err->message, "cannot open: %s", strerror(errno));
+        return -1;
+    }
+    const int rc = uwmp_settings_read(f, path, settings, err);
+    fclose(f);
+    return rc;
 }

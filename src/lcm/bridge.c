@@ -5,6 +5,7 @@
 #include <time.h>
 
 #include "bridge.h"
+#include "uwmp/version.h"
 
 /* The wire and the core must agree on every capacity and on the joints. */
 _Static_assert(UWMP_LCM_SCENE_T_MAX_BOXES == UWMP_MAX_SCENE_BOXES, "scene_t.MAX_BOXES != UWMP_MAX_SCENE_BOXES");
@@ -263,10 +264,51 @@ static bool any_nonzero(const double v[3])
     return v[0] != 0.0 || v[1] != 0.0 || v[2] != 0.0; /* NaN counts as given, and fails validation */
 }
 
+/* The wire column of request.h's table, as code: a row marked WIRE or
+ * WIRE_NEG0 is the plan_request_t field of its member's name. */
+#define SETTING_FROM_WIRE(key, member, kind, def, lo, hi, lo_open, cap, words, wire, meaning) \
+    FROM_WIRE_##wire(member, kind)
+#define FROM_WIRE_NOWIRE(member, kind)
+#define FROM_WIRE_WIRE(member, kind) FROM_WIRE_##kind(member)
+/* A real zero (contact only) is asked for with a negative value; -inf and
+ * NaN are nonsense and go on to validation, which names the field. */
+#define FROM_WIRE_WIRE_NEG0(member, kind)                        \
+    if (m->member < 0.0 && isfinite(m->member))                  \
+        s->member = 0.0;                                         \
+    else if (m->member != 0.0)                                   \
+        s->member = m->member;
+#define FROM_WIRE_INT(member)                                    \
+    if (m->member)                                               \
+        s->member = m->member;
+#define FROM_WIRE_REAL(member)                                   \
+    if (m->member != 0.0)                                        \
+        s->member = m->member;
+#define FROM_WIRE_VEC3(member)                                   \
+    if (any_nonzero(m->member))                                  \
+        memcpy(s->member, m->member, sizeof s->member);
+
+#define SETTING_TO_WIRE(key, member, kind, def, lo, hi, lo_open, cap, words, wire, meaning) \
+    TO_WIRE_##wire(member, kind)
+#define TO_WIRE_NOWIRE(member, kind)
+#define TO_WIRE_WIRE(member, kind) TO_WIRE_##kind(member)
+/* 0 on the wire is the default: a real 0 goes as a negative value. */
+#define TO_WIRE_WIRE_NEG0(member, kind) m->member = s->member == 0.0 ? -1.0 : s->member;
+#define TO_WIRE_INT(member) m->member = s->member;
+#define TO_WIRE_REAL(member) m->member = s->member;
+#define TO_WIRE_VEC3(member) memcpy(m->member, s->member, sizeof m->member);
+
 uwmp_err_t uwmp_bridge_request_from_msg(const uwmp_lcm_plan_request_t *m, int64_t default_deadline_us,
                                         uwmp_request_t *r, uwmp_fault_t *fault)
 {
+    return uwmp_bridge_request_from_msg_with(m, NULL, default_deadline_us, r, fault);
+}
+
+uwmp_err_t uwmp_bridge_request_from_msg_with(const uwmp_lcm_plan_request_t *m, const uwmp_settings_t *defaults,
+                                             int64_t default_deadline_us, uwmp_request_t *r, uwmp_fault_t *fault)
+{
     uwmp_request_default(r);
+    if (defaults)
+        r->settings = *defaults;
     memcpy(r->start_mm, m->start_mm, sizeof r->start_mm);
     memcpy(r->goal_mm, m->goal_mm, sizeof r->goal_mm);
     memcpy(r->start_rpy, m->start_rpy, sizeof r->start_rpy);
@@ -276,34 +318,9 @@ uwmp_err_t uwmp_bridge_request_from_msg(const uwmp_lcm_plan_request_t *m, int64_
         memcpy(r->start_joints, m->start_joints, sizeof r->start_joints);
     r->seed = (uint64_t)m->seed; /* the 64 bits as they are */
     r->deadline_us = m->deadline_us ? m->deadline_us : default_deadline_us;
-    /* protocol.md: a zero setting means "use the default". */
+    /* protocol.md: a zero setting means "use the default" (request.h's table, the wire column). */
     uwmp_settings_t *s = &r->settings;
-    if (m->population)
-        s->population = m->population;
-    if (m->generations)
-        s->generations = m->generations;
-    if (m->crossover_p != 0.0)
-        s->crossover_p = m->crossover_p;
-    if (m->mutation_p != 0.0)
-        s->mutation_p = m->mutation_p;
-    if (any_nonzero(m->alpha))
-        memcpy(s->alpha, m->alpha, sizeof s->alpha);
-    if (m->fitness_stop != 0.0)
-        s->fitness_stop = m->fitness_stop;
-    if (m->theta3_samples)
-        s->theta3_samples = m->theta3_samples;
-    if (any_nonzero(m->k))
-        memcpy(s->k, m->k, sizeof s->k);
-    if (m->clearance_min_mm != 0.0)
-        s->clearance_min_mm = m->clearance_min_mm;
-    /* A real zero (contact only) is asked for with a negative value; -inf
-     * and NaN are nonsense and go on to validation, which names the field. */
-    if (m->link_clearance_min_mm < 0.0 && isfinite(m->link_clearance_min_mm))
-        s->link_clearance_min_mm = 0.0;
-    else if (m->link_clearance_min_mm != 0.0)
-        s->link_clearance_min_mm = m->link_clearance_min_mm;
-    if (m->max_joint_step_rad != 0.0)
-        s->max_joint_step_rad = m->max_joint_step_rad;
+    UWMP_SETTINGS(SETTING_FROM_WIRE)
     pthread_once(&unbounded_once, unbounded_init);
     const uwmp_err_t e = uwmp_request_validate(r, &unbounded, fault);
     if (e)
@@ -326,6 +343,13 @@ uwmp_err_t uwmp_bridge_request_decode(const void *data, size_t size, int64_t def
                                       uwmp_request_t *out, uwmp_bridge_ids_t *ids, bool *have_ids,
                                       uwmp_fault_t *fault)
 {
+    return uwmp_bridge_request_decode_with(data, size, NULL, default_deadline_us, out, ids, have_ids, fault);
+}
+
+uwmp_err_t uwmp_bridge_request_decode_with(const void *data, size_t size, const uwmp_settings_t *defaults,
+                                           int64_t default_deadline_us, uwmp_request_t *out, uwmp_bridge_ids_t *ids,
+                                           bool *have_ids, uwmp_fault_t *fault)
+{
     *have_ids = uwmp_bridge_request_peek(data, size, ids);
     if (!*have_ids)
         return fail(fault, UWMP_ERR_BAD_ARG, "plan_request_t", -1, "%zu bytes that are not a plan_request_t", size);
@@ -334,7 +358,7 @@ uwmp_err_t uwmp_bridge_request_decode(const void *data, size_t size, int64_t def
     if (n < 0 || (size_t)n != size)
         return fail(fault, UWMP_ERR_BAD_ARG, "plan_request_t", -1, "%zu bytes, expected %d",
                     size, uwmp_lcm_plan_request_t_encoded_size(&msg));
-    return uwmp_bridge_request_from_msg(&msg, default_deadline_us, out, fault);
+    return uwmp_bridge_request_from_msg_with(&msg, defaults, default_deadline_us, out, fault);
 }
 
 uwmp_err_t uwmp_bridge_request_check_scene(const uwmp_request_t *r, const uwmp_scene_t *scene, uwmp_fault_t *fault)
@@ -360,18 +384,7 @@ void uwmp_bridge_request_to_msg(const uwmp_request_t *r, const uwmp_bridge_ids_t
     m->seed = (int64_t)r->seed;
     m->deadline_us = (int32_t)(r->deadline_us > INT32_MAX ? INT32_MAX : r->deadline_us);
     const uwmp_settings_t *s = &r->settings;
-    m->population = s->population;
-    m->generations = s->generations;
-    m->crossover_p = s->crossover_p;
-    m->mutation_p = s->mutation_p;
-    memcpy(m->alpha, s->alpha, sizeof m->alpha);
-    m->fitness_stop = s->fitness_stop;
-    m->theta3_samples = s->theta3_samples;
-    memcpy(m->k, s->k, sizeof m->k);
-    m->clearance_min_mm = s->clearance_min_mm;
-    /* 0 on the wire is the default: a real 0 goes as a negative value. */
-    m->link_clearance_min_mm = s->link_clearance_min_mm == 0.0 ? -1.0 : s->link_clearance_min_mm;
-    m->max_joint_step_rad = s->max_joint_step_rad;
+    UWMP_SETTINGS(SETTING_TO_WIRE)
 }
 
 /* ---- trajectory, joint state ----------------------------------------------------- */
@@ -426,14 +439,74 @@ uwmp_err_t uwmp_bridge_joint_state_decode(const void *data, size_t size, uwmp_lc
     return UWMP_OK;
 }
 
-/* ---- the endpoint ------------------------------------------------------------------ */
+/* ---- clocks, error rate ---------------------------------------------------------- */
+
+int64_t uwmp_bridge_mono_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static int64_t wall_us(const uwmp_bridge_t *b)
+{
+    return b->clock.wall_us ? b->clock.wall_us(b->clock.ctx) : uwmp_bridge_wall_us();
+}
+
+static int64_t mono_ns(const uwmp_bridge_t *b)
+{
+    return b->clock.mono_ns ? b->clock.mono_ns(b->clock.ctx) : uwmp_bridge_mono_ns();
+}
+
+int64_t uwmp_bridge_recv_to_mono_ns(int64_t recv_utime, int64_t now_wall_us, int64_t now_mono_ns)
+{
+    int64_t held_us = now_wall_us - recv_utime;
+    if (held_us < 0 || held_us > UWMP_BRIDGE_LCM_HOLD_MAX_US)
+        held_us = 0; /* the wall clock stepped between LCM's receipt and now */
+    return now_mono_ns - held_us * 1000;
+}
+
+/* Both clocks read now, and LCM's receipt time converted with them. */
+static int64_t receipt_ns(const uwmp_bridge_t *b, const lcm_recv_buf_t *rbuf)
+{
+    const int64_t mono = mono_ns(b);
+    return uwmp_bridge_recv_to_mono_ns(rbuf->recv_utime, wall_us(b), mono);
+}
+
+void uwmp_bridge_error_rate_init(uwmp_bridge_error_rate_t *r, int64_t window_ns, int max)
+{
+    memset(r, 0, sizeof *r);
+    r->window_ns = window_ns > UWMP_BRIDGE_ERROR_SLOTS ? window_ns : UWMP_BRIDGE_ERROR_SLOTS;
+    r->max = max;
+    for (int i = 0; i < UWMP_BRIDGE_ERROR_SLOTS; i++)
+        r->slot_start_ns[i] = INT64_MIN;
+}
+
+bool uwmp_bridge_error_rate_exceeded(uwmp_bridge_error_rate_t *r, int64_t now_ns)
+{
+    const int64_t slot_ns = r->window_ns / UWMP_BRIDGE_ERROR_SLOTS;
+    const int64_t start = now_ns - ((now_ns % slot_ns) + slot_ns) % slot_ns;
+    const int i = (int)((((start / slot_ns) % UWMP_BRIDGE_ERROR_SLOTS) + UWMP_BRIDGE_ERROR_SLOTS) % UWMP_BRIDGE_ERROR_SLOTS);
+    if (r->slot_start_ns[i] != start) {
+        r->slot_start_ns[i] = start;
+        r->count[i] = 0;
+    }
+    r->count[i]++;
+    int64_t total = 0;
+    for (int k = 0; k < UWMP_BRIDGE_ERROR_SLOTS; k++)
+        if (r->slot_start_ns[k] != INT64_MIN && now_ns - r->slot_start_ns[k] < r->window_ns)
+            total += r->count[k];
+    return total > r->max;
+}
+
+/* ---- the endpoint: status and replies ------------------------------------------------- */
 
 static int8_t state_of(const uwmp_bridge_stats_t *s)
 {
-    if (s->state == UWMP_LCM_PLANNER_STATUS_T_PLANNING)
-        return s->state;
     if (s->fault)
         return UWMP_LCM_PLANNER_STATUS_T_FAULT;
+    if (s->state == UWMP_LCM_PLANNER_STATUS_T_PLANNING)
+        return s->state;
     return s->have_scene ? UWMP_LCM_PLANNER_STATUS_T_IDLE : UWMP_LCM_PLANNER_STATUS_T_NO_SCENE;
 }
 
@@ -442,7 +515,7 @@ static int publish_status_locked(uwmp_bridge_t *b)
 {
     const uwmp_bridge_stats_t *s = &b->stats;
     uwmp_lcm_planner_status_t m = {
-        .utime = uwmp_bridge_wall_us(),
+        .utime = wall_us(b),
         .state = state_of(s),
         .scene_id = s->have_scene ? s->scene_id : -1,
         .last_request_id = s->last_request_id,
@@ -451,12 +524,16 @@ static int publish_status_locked(uwmp_bridge_t *b)
         .replies_failed = s->replies_failed,
         .bad_messages = s->bad_messages,
         .deadline_misses = s->deadline_misses,
+        .overloaded = s->overloaded,
+        .queued = s->queued,
+        .scenes_superseded = s->scenes_superseded,
         .last_plan_us = s->last_plan_us,
         .max_plan_us = s->max_plan_us,
+        .version = (char *)uwmp_version(),
     };
-    uint8_t buf[128];
+    uint8_t buf[256];
     const int n = uwmp_lcm_planner_status_t_encode(buf, 0, (int)sizeof buf, &m);
-    return n < 0 ? -1 : lcm_publish(b->lcm, b->channel[UWMP_CH_STATUS], buf, (unsigned)n);
+    return n < 0 ? -1 : b->publish(b->lcm, b->channel[UWMP_CH_STATUS], buf, (unsigned)n);
 }
 
 int uwmp_bridge_publish_status(uwmp_bridge_t *b)
@@ -482,61 +559,93 @@ static void count_bad(uwmp_bridge_t *b)
     pthread_mutex_unlock(&b->lock);
 }
 
-/* Publish the one reply to a request, update the counters, publish the
- * status, log one line. */
-static void reply(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, const uwmp_trajectory_t *t, int64_t recv_utime,
-                  int64_t deadline_us)
+/* What one reply is, for the counters and the log. */
+typedef struct {
+    const uwmp_bridge_ids_t *ids;
+    uwmp_status_t status;
+    int32_t plan_us;
+    int32_t num_waypoints;
+    int64_t recv_ns;
+    int64_t deadline_us; /* 0: none (the request did not decode) */
+    const char *message;
+} reply_info_t;
+
+/* Publish the encoded reply, count it (the request leaves `queued` in the
+ * same locked step in which it enters replies_ok/replies_failed), publish
+ * the status, log one line. */
+static void send_reply(uwmp_bridge_t *b, const reply_info_t *ri, const uint8_t *tx, int n)
 {
-    uwmp_lcm_trajectory_t m;
-    const int64_t now = uwmp_bridge_wall_us();
-    uwmp_bridge_trajectory_to_msg(t, ids, now, b->waypoints, &m);
-    const int n = uwmp_lcm_trajectory_t_encode(b->tx, 0, (int)sizeof b->tx, &m);
     pthread_mutex_lock(&b->lock);
-    if (n < 0 || lcm_publish(b->lcm, b->channel[UWMP_CH_TRAJECTORY], b->tx, (unsigned)n) < 0)
-        b->stats.fault = true;
+    const bool sent = n >= 0 && b->publish(b->lcm, b->channel[UWMP_CH_TRAJECTORY], tx, (unsigned)n) == 0;
     uwmp_bridge_stats_t *s = &b->stats;
+    const int64_t reply_us = (mono_ns(b) - ri->recv_ns) / 1000;
     s->state = UWMP_LCM_PLANNER_STATUS_T_IDLE;
-    if (t->status == UWMP_STATUS_OK)
+    s->queued--;
+    if (ri->status == UWMP_STATUS_OK)
         s->replies_ok++;
     else
         s->replies_failed++;
-    s->fault = t->status == UWMP_STATUS_INTERNAL || n < 0;
-    const int64_t reply_us = now - recv_utime;
-    if (t->status == UWMP_STATUS_DEADLINE || (deadline_us > 0 && reply_us > deadline_us))
+    if (ri->status == UWMP_STATUS_OVERLOADED)
+        s->overloaded++;
+    /* FAULT: the last reply was INTERNAL or could not be sent; the next
+     * good reply clears it. */
+    s->fault = ri->status == UWMP_STATUS_INTERNAL || !sent;
+    if (ri->status == UWMP_STATUS_DEADLINE || (ri->deadline_us > 0 && reply_us > ri->deadline_us))
         s->deadline_misses++;
-    s->last_request_id = ids->request_id;
-    s->last_plan_us = clamp_i32(t->plan_us);
+    s->last_request_id = ri->ids->request_id;
+    s->last_plan_us = ri->plan_us;
     if (s->last_plan_us > s->max_plan_us)
         s->max_plan_us = s->last_plan_us;
-    const int32_t plan_us = s->last_plan_us;
-    b->last_reply = (uwmp_bridge_reply_t){*ids, t->status, plan_us, m.num_waypoints, reply_us, t->message};
+    b->last_reply = (uwmp_bridge_reply_t){*ri->ids, ri->status, ri->plan_us, ri->num_waypoints, reply_us};
     publish_status_locked(b);
     pthread_mutex_unlock(&b->lock);
     if (b->log)
-        fprintf(b->log, "uwmpd: request %lld scene %ld: %s plan_us %ld reply_us %lld waypoints %ld%s%s\n",
-                (long long)ids->request_id, (long)ids->scene_id, uwmp_status_name(t->status),
-                (long)plan_us, (long long)reply_us, (long)m.num_waypoints, t->message[0] ? ": " : "",
-                t->message);
+        fprintf(b->log, "uwmpd: request %lld scene %ld: %s plan_us %ld reply_us %lld waypoints %ld%s%s%s\n",
+                (long long)ri->ids->request_id, (long)ri->ids->scene_id, uwmp_status_name(ri->status),
+                (long)ri->plan_us, (long long)reply_us, (long)ri->num_waypoints, ri->message[0] ? ": " : "",
+                ri->message, sent ? "" : " (publish FAILED)");
 }
 
+/* The reply to a planned request (planner side: b->waypoints, b->tx). */
+static void reply_planned(uwmp_bridge_t *b, const uwmp_bridge_job_t *job, const uwmp_trajectory_t *t)
+{
+    uwmp_lcm_trajectory_t m;
+    uwmp_bridge_trajectory_to_msg(t, &job->ids, wall_us(b), b->waypoints, &m);
+    const int n = uwmp_lcm_trajectory_t_encode(b->tx, 0, (int)sizeof b->tx, &m);
+    const reply_info_t ri = {&job->ids, t->status, m.plan_us, m.num_waypoints, job->recv_ns,
+                             job->request.deadline_us, t->message};
+    send_reply(b, &ri, b->tx, n);
+}
+
+/* A reply without waypoints, made without planning; usable from either
+ * side (its buffers are on the stack). */
 #if defined(__GNUC__)
 __attribute__((format(printf, 6, 7)))
 #endif
-static void answer(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, uwmp_status_t st, int64_t recv_utime,
+static void answer(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, uwmp_status_t st, int64_t recv_ns,
                    int64_t deadline_us, const char *fmt, ...)
 {
-    uwmp_trajectory_t *t = &b->reply;
-    t->status = st;
-    t->num_waypoints = 0;
-    t->plan_us = 0;
-    t->generations_total = 0;
-    t->fallbacks = 0;
+    char message[UWMP_BRIDGE_MESSAGE_BYTES];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(t->message, sizeof t->message, fmt, ap);
+    vsnprintf(message, sizeof message, fmt, ap);
     va_end(ap);
-    reply(b, ids, t, recv_utime, deadline_us);
+    uwmp_lcm_trajectory_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = wall_us(b);
+    m.request_id = ids->request_id;
+    m.scene_id = ids->scene_id;
+    m.status = (int8_t)st;
+    m.message = message;
+    uint8_t tx[128 + UWMP_BRIDGE_MESSAGE_BYTES];
+    const int n = uwmp_lcm_trajectory_t_encode(tx, 0, (int)sizeof tx, &m);
+    const reply_info_t ri = {ids, st, 0, 0, recv_ns, deadline_us, message};
+    send_reply(b, &ri, tx, n);
 }
+
+static const char shutting_down[] = "the daemon is shutting down";
+
+/* ---- the receive side: decode, check, enqueue -------------------------------------------- */
 
 static void on_scene(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
@@ -544,138 +653,307 @@ static void on_scene(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     uwmp_bridge_t *b = user;
     uwmp_fault_t fault;
     int32_t id = -1;
-    bool decoded = false;
     uwmp_err_t e = uwmp_bridge_scene_precheck(rbuf->data, rbuf->data_size, &fault);
-    if (!e) {
-        decoded = true;
-        e = uwmp_bridge_scene_decode(rbuf->data, rbuf->data_size, &b->scene, &id, &fault);
+    if (e) { /* bytes that are not a scene_t: counted, the current scene stays */
+        count_bad(b);
+        if (b->log) {
+            char why[UWMP_BRIDGE_MESSAGE_BYTES];
+            uwmp_bridge_fault_format(&fault, why, sizeof why);
+            fprintf(b->log, "uwmpd: %u bytes on %s rejected: %s\n", (unsigned)rbuf->data_size, channel, why);
+        }
+        return;
     }
-    if (!e && b->planner.set_scene)
-        e = b->planner.set_scene(b->planner.ctx, &b->scene, &fault);
+    e = uwmp_bridge_scene_decode(rbuf->data, rbuf->data_size, b->incoming, &id, &fault);
     pthread_mutex_lock(&b->lock);
+    if (b->pending_event != UWMP_SCENE_NONE)
+        b->stats.scenes_superseded++; /* newest wins; counted, never silently lost */
+    b->pending_id = id;
     if (e) {
         b->stats.bad_messages++;
-        /* Bytes that are not a scene_t leave the current scene alone; a scene_t
-         * that does not validate replaces it by nothing: the controller's
-         * picture changed, and the old one is no longer it. */
-        if (decoded) {
-            b->stats.have_scene = false;
-            b->stats.scene_id = -1;
-            b->scene_rejected = true;
-            b->rejected_scene_id = id;
-            uwmp_bridge_fault_format(&fault, b->rejected_why, sizeof b->rejected_why);
-        }
+        b->pending_event = UWMP_SCENE_REJECTED;
+        uwmp_bridge_fault_format(&fault, b->pending_why, sizeof b->pending_why);
     } else {
-        b->stats.have_scene = true;
-        b->stats.scene_id = id;
-        b->stats.scenes++;
-        b->scene_rejected = false;
+        uwmp_scene_t *t = b->pending;
+        b->pending = b->incoming;
+        b->incoming = t;
+        b->pending_event = UWMP_SCENE_GOOD;
     }
+    b->scene_seq++;
+    pthread_cond_signal(&b->work);
     pthread_mutex_unlock(&b->lock);
-    if (b->log && e) {
-        char why[UWMP_BRIDGE_MESSAGE_BYTES];
-        uwmp_bridge_fault_format(&fault, why, sizeof why);
-        fprintf(b->log, "uwmpd: scene %ld rejected: %s\n", (long)id, why);
-    } else if (b->log) {
-        fprintf(b->log, "uwmpd: scene %ld: %ld boxes, %ld cubes\n", (long)id, (long)b->scene.num_boxes,
-                (long)b->scene.num_cubes);
+}
+
+/* Enqueue, or answer at once when the queue is full. */
+static void enqueue(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, int64_t recv_ns, const uwmp_request_t *r)
+{
+    pthread_mutex_lock(&b->lock);
+    if (b->job_count == UWMP_BRIDGE_QUEUE_CAPACITY) {
+        const int32_t queued = b->job_count;
+        pthread_mutex_unlock(&b->lock);
+        answer(b, ids, UWMP_STATUS_OVERLOADED, recv_ns, r->deadline_us,
+               "the daemon's request queue is full (%ld requests waiting): ask again later", (long)queued);
+        return;
     }
+    uwmp_bridge_job_t *job = &b->jobs[(b->job_head + b->job_count++) % UWMP_BRIDGE_QUEUE_CAPACITY];
+    job->ids = *ids;
+    job->recv_ns = recv_ns;
+    job->scene_seq = b->scene_seq;
+    job->request = *r;
+    pthread_cond_signal(&b->work);
+    pthread_mutex_unlock(&b->lock);
 }
 
 static void on_request(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    (void)channel;
     uwmp_bridge_t *b = user;
-    const int64_t recv = rbuf->recv_utime;
+    const int64_t recv_ns = receipt_ns(b, rbuf);
     uwmp_bridge_ids_t ids = {0, -1, -1};
-    bool have_ids = false;
-    uwmp_fault_t fault;
+    if (!uwmp_bridge_request_peek(rbuf->data, rbuf->data_size, &ids)) { /* nobody to answer */
+        count_bad(b);
+        if (b->log)
+            fprintf(b->log, "uwmpd: %u bytes on %s are not a plan_request_t; counted, not answered\n",
+                    (unsigned)rbuf->data_size, channel);
+        return;
+    }
     pthread_mutex_lock(&b->lock);
     b->stats.requests++;
-    const bool have_scene = b->stats.have_scene;
-    const int32_t scene_id = b->stats.scene_id;
-    const bool rejected = b->scene_rejected;
+    b->stats.queued++; /* until its reply: requests = replies_ok + replies_failed + queued */
+    const uwmp_settings_t defaults = b->defaults;
+    const bool stopping = b->stopping;
     pthread_mutex_unlock(&b->lock);
 
-    uwmp_request_t *r = &b->request;
-    uwmp_err_t e = uwmp_bridge_request_decode(rbuf->data, rbuf->data_size, b->default_deadline_us, r, &ids,
-                                              &have_ids, &fault);
-    if (e) {
-        count_bad(b);
-        if (!have_ids) { /* not a plan_request_t: nobody to answer */
-            if (b->log)
-                fprintf(b->log, "uwmpd: %u bytes on %s are not a plan_request_t; counted, not answered\n",
-                        (unsigned)rbuf->data_size, channel);
-            return;
-        }
-        char why[UWMP_BRIDGE_MESSAGE_BYTES];
-        uwmp_bridge_fault_format(&fault, why, sizeof why);
-        answer(b, &ids, UWMP_STATUS_BAD_REQUEST, recv, 0, "%s", why);
-        return;
-    }
-    const int64_t deadline_us = r->deadline_us;
-    if (!have_scene) {
-        if (rejected)
-            answer(b, &ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
-                   "the last scene (scene_id %ld) was rejected: %s", (long)b->rejected_scene_id, b->rejected_why);
-        else
-            answer(b, &ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
-                   "no scene yet: publish a scene_t on %s first", b->channel[UWMP_CH_SCENE]);
-        return;
-    }
-    if (ids.scene_id != scene_id) {
-        answer(b, &ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
-               "made for scene_id %ld, the current scene is %ld: ask again for it", (long)ids.scene_id,
-               (long)scene_id);
-        return;
-    }
-    if ((e = uwmp_bridge_request_check_scene(r, &b->scene, &fault))) {
+    uwmp_request_t r;
+    uwmp_fault_t fault;
+    bool have_ids;
+    if (uwmp_bridge_request_decode_with(rbuf->data, rbuf->data_size, &defaults, b->default_deadline_us, &r, &ids,
+                                        &have_ids, &fault)) {
         count_bad(b);
         char why[UWMP_BRIDGE_MESSAGE_BYTES];
         uwmp_bridge_fault_format(&fault, why, sizeof why);
-        answer(b, &ids, UWMP_STATUS_BAD_REQUEST, recv, deadline_us, "%s", why);
+        answer(b, &ids, UWMP_STATUS_BAD_REQUEST, recv_ns, 0, "%s", why);
         return;
     }
-    const int64_t now = uwmp_bridge_wall_us();
-    int64_t waited = now - recv;
-    if (waited < 0)
-        waited = 0; /* a wall-clock step */
-    if (b->stop && *b->stop) {
-        answer(b, &ids, UWMP_STATUS_DEADLINE, recv, deadline_us, "the daemon is shutting down");
+    if (r.deadline_us > b->max_deadline_us) {
+        count_bad(b);
+        answer(b, &ids, UWMP_STATUS_BAD_REQUEST, recv_ns, 0,
+               "deadline_us: %lld us is over this daemon's maximum of %lld us (--max-deadline-ms %g)",
+               (long long)r.deadline_us, (long long)b->max_deadline_us, (double)b->max_deadline_us / 1000.0);
         return;
     }
-    if (waited >= deadline_us) {
-        answer(b, &ids, UWMP_STATUS_DEADLINE, recv, deadline_us,
-               "waited %.1f ms in the queue, past its deadline of %.1f ms", (double)waited / 1000.0,
-               (double)deadline_us / 1000.0);
+    if (stopping) {
+        answer(b, &ids, UWMP_STATUS_DEADLINE, recv_ns, r.deadline_us, "%s", shutting_down);
         return;
     }
-    r->deadline_us = deadline_us - waited;
-    const bool fresh = b->have_joints && now - b->joints_recv_utime <= UWMP_BRIDGE_JOINT_STATE_MAX_AGE_US;
-    pthread_mutex_lock(&b->lock);
-    b->stats.state = UWMP_LCM_PLANNER_STATUS_T_PLANNING;
-    pthread_mutex_unlock(&b->lock);
-    const uwmp_trajectory_t *t = b->planner.plan ? b->planner.plan(b->planner.ctx, r, fresh ? b->joints : NULL) : NULL;
-    if (!t) {
-        answer(b, &ids, UWMP_STATUS_INTERNAL, recv, deadline_us, "no planner");
-        return;
-    }
-    reply(b, &ids, t, recv, deadline_us);
+    enqueue(b, &ids, recv_ns, &r);
 }
 
 static void on_joint_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     (void)channel;
     uwmp_bridge_t *b = user;
+    const int64_t recv_ns = receipt_ns(b, rbuf);
     uwmp_lcm_joint_state_t m;
     uwmp_fault_t fault;
     if (uwmp_bridge_joint_state_decode(rbuf->data, rbuf->data_size, &m, &fault)) {
         count_bad(b);
         return;
     }
+    pthread_mutex_lock(&b->lock);
     memcpy(b->joints, m.joints, sizeof b->joints);
-    b->joints_recv_utime = rbuf->recv_utime;
+    b->joints_recv_ns = recv_ns;
     b->have_joints = true;
+    pthread_mutex_unlock(&b->lock);
+}
+
+int uwmp_bridge_handle(uwmp_bridge_t *b, int timeout_ms)
+{
+    return lcm_handle_timeout(b->lcm, timeout_ms);
+}
+
+/* ---- the planner side ----------------------------------------------------------------- */
+
+/* Take the pending scene (the newest received): build it, or record why not. */
+static void take_scene(uwmp_bridge_t *b)
+{
+    pthread_mutex_lock(&b->lock);
+    const uwmp_bridge_scene_event_t ev = b->pending_event;
+    const int32_t id = b->pending_id;
+    char why[UWMP_BRIDGE_MESSAGE_BYTES];
+    snprintf(why, sizeof why, "%s", b->pending_why);
+    if (ev == UWMP_SCENE_GOOD) {
+        uwmp_scene_t *t = b->active;
+        b->active = b->pending;
+        b->pending = t;
+    }
+    b->pending_event = UWMP_SCENE_NONE;
+    pthread_mutex_unlock(&b->lock);
+    if (ev == UWMP_SCENE_NONE)
+        return;
+    uwmp_fault_t fault;
+    bool ok = ev == UWMP_SCENE_GOOD;
+    if (ok && b->planner.set_scene && b->planner.set_scene(b->planner.ctx, b->active, &fault)) {
+        ok = false;
+        uwmp_bridge_fault_format(&fault, why, sizeof why);
+    }
+    pthread_mutex_lock(&b->lock);
+    if (ok) {
+        b->stats.have_scene = true;
+        b->stats.scene_id = id;
+        b->stats.scenes++;
+        b->scene_rejected = false;
+    } else {
+        /* A scene_t that does not validate replaces the current one by
+         * nothing: the controller's picture changed, and the old one is no
+         * longer it. */
+        if (ev == UWMP_SCENE_GOOD)
+            b->stats.bad_messages++; /* the workspace could not hold it */
+        b->stats.have_scene = false;
+        b->stats.scene_id = -1;
+        b->scene_rejected = true;
+        b->rejected_scene_id = id;
+        snprintf(b->rejected_why, sizeof b->rejected_why, "%s", why);
+    }
+    publish_status_locked(b); /* a status when a scene is taken or rejected */
+    pthread_mutex_unlock(&b->lock);
+    if (b->log && !ok)
+        fprintf(b->log, "uwmpd: scene %ld rejected: %s\n", (long)id, why);
+    else if (b->log)
+        fprintf(b->log, "uwmpd: scene %ld: %ld boxes, %ld cubes\n", (long)id, (long)b->active->num_boxes,
+                (long)b->active->num_cubes);
+}
+
+/* Answer one queued request: plan it, or say why not. */
+static void serve_job(uwmp_bridge_t *b, uwmp_bridge_job_t *job)
+{
+    const uwmp_bridge_ids_t *ids = &job->ids;
+    uwmp_request_t *r = &job->request;
+    const int64_t deadline_us = r->deadline_us, recv = job->recv_ns;
+    pthread_mutex_lock(&b->lock);
+    const bool have_scene = b->stats.have_scene, rejected = b->scene_rejected, stopping = b->stopping;
+    const int32_t scene_id = b->stats.scene_id;
+    pthread_mutex_unlock(&b->lock);
+    uwmp_fault_t fault;
+    if (stopping) {
+        answer(b, ids, UWMP_STATUS_DEADLINE, recv, deadline_us, "%s", shutting_down);
+    } else if (!have_scene && rejected) {
+        answer(b, ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us, "the last scene (scene_id %ld) was rejected: %s",
+               (long)b->rejected_scene_id, b->rejected_why);
+    } else if (!have_scene) {
+        answer(b, ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us, "no scene yet: publish a scene_t on %s first",
+               b->channel[UWMP_CH_SCENE]);
+    } else if (ids->scene_id != scene_id) {
+        answer(b, ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
+               "made for scene_id %ld, the current scene is %ld: ask again for it", (long)ids->scene_id,
+               (long)scene_id);
+    } else if (uwmp_bridge_request_check_scene(r, b->active, &fault)) {
+        count_bad(b);
+        char why[UWMP_BRIDGE_MESSAGE_BYTES];
+        uwmp_bridge_fault_format(&fault, why, sizeof why);
+        answer(b, ids, UWMP_STATUS_BAD_REQUEST, recv, deadline_us, "%s", why);
+    } else {
+        const int64_t now = mono_ns(b);
+        const int64_t waited_us = (now - recv) / 1000;
+        if (waited_us >= deadline_us) {
+            answer(b, ids, UWMP_STATUS_DEADLINE, recv, deadline_us,
+                   "waited %.1f ms in the queue, past its deadline of %.1f ms", (double)waited_us / 1000.0,
+                   (double)deadline_us / 1000.0);
+            return;
+        }
+        r->deadline_us = deadline_us - (waited_us > 0 ? waited_us : 0);
+        double joints[UWMP_MAX_JOINTS];
+        pthread_mutex_lock(&b->lock);
+        const int64_t age_ns = now - b->joints_recv_ns;
+        const bool fresh = b->have_joints && age_ns >= 0 && age_ns <= (int64_t)UWMP_BRIDGE_JOINT_STATE_MAX_AGE_US * 1000;
+        memcpy(joints, b->joints, sizeof joints);
+        b->stats.state = UWMP_LCM_PLANNER_STATUS_T_PLANNING;
+        pthread_mutex_unlock(&b->lock);
+        const uwmp_trajectory_t *t = b->planner.plan ? b->planner.plan(b->planner.ctx, r, fresh ? joints : NULL) : NULL;
+        r->deadline_us = deadline_us; /* the request's own, for the deadline-miss count */
+        if (!t)
+            answer(b, ids, UWMP_STATUS_INTERNAL, recv, deadline_us, "no planner");
+        else
+            reply_planned(b, job, t);
+    }
+}
+
+int uwmp_bridge_serve(uwmp_bridge_t *b, int timeout_ms)
+{
+    pthread_mutex_lock(&b->lock);
+    if (timeout_ms > 0 && b->job_count == 0 && b->pending_event == UWMP_SCENE_NONE) {
+        struct timespec until;
+        clock_gettime(CLOCK_MONOTONIC, &until);
+        const int64_t ns = until.tv_nsec + (int64_t)timeout_ms * 1000000;
+        until.tv_sec += (time_t)(ns / 1000000000);
+        until.tv_nsec = (long)(ns % 1000000000);
+        pthread_cond_timedwait(&b->work, &b->lock, &until);
+    }
+    /* Arrival order: a scene is taken before the first request that came
+     * after it, not before those that came before it. */
+    const bool scene_first = b->pending_event != UWMP_SCENE_NONE &&
+                             (b->job_count == 0 || b->jobs[b->job_head].scene_seq >= b->scene_seq);
+    pthread_mutex_unlock(&b->lock);
+    if (scene_first) {
+        take_scene(b);
+        return 1;
+    }
+    pthread_mutex_lock(&b->lock);
+    const bool have_job = b->job_count > 0;
+    if (have_job) {
+        b->current = b->jobs[b->job_head];
+        b->job_head = (b->job_head + 1) % UWMP_BRIDGE_QUEUE_CAPACITY;
+        b->job_count--;
+    }
+    pthread_mutex_unlock(&b->lock);
+    if (have_job)
+        serve_job(b, &b->current);
+    return have_job;
+}
+
+void uwmp_bridge_poll(uwmp_bridge_t *b)
+{
+    for (int busy = 1; busy;) {
+        busy = 0;
+        while (lcm_handle_timeout(b->lcm, 0) > 0)
+            busy = 1;
+        while (uwmp_bridge_serve(b, 0))
+            busy = 1;
+    }
+}
+
+void uwmp_bridge_stop(uwmp_bridge_t *b)
+{
+    pthread_mutex_lock(&b->lock);
+    b->stopping = true;
+    pthread_cond_broadcast(&b->work);
+    pthread_mutex_unlock(&b->lock);
+}
+
+bool uwmp_bridge_stopping(uwmp_bridge_t *b)
+{
+    pthread_mutex_lock(&b->lock);
+    const bool s = b->stopping;
+    pthread_mutex_unlock(&b->lock);
+    return s;
+}
+
+uwmp_err_t uwmp_bridge_set_defaults(uwmp_bridge_t *b, const uwmp_settings_t *defaults, uwmp_fault_t *fault)
+{
+    const uwmp_err_t e = uwmp_settings_validate(defaults, fault);
+    if (e)
+        return e;
+    pthread_mutex_lock(&b->lock);
+    b->defaults = *defaults;
+    pthread_mutex_unlock(&b->lock);
+    return UWMP_OK;
+}
+
+static int subscribe(uwmp_bridge_t *b, uwmp_channel_t ch, lcm_msg_handler_t handler)
+{
+    lcm_subscription_t *sub = lcm_subscribe(b->lcm, b->channel[ch], handler, b);
+    if (!sub)
+        return -1;
+    lcm_subscription_set_queue_capacity(sub, UWMP_BRIDGE_LCM_QUEUE);
+    return 0;
 }
 
 int uwmp_bridge_init(uwmp_bridge_t *b, lcm_t *lcm, const char *prefix, int64_t default_deadline_us,
@@ -686,29 +964,40 @@ int uwmp_bridge_init(uwmp_bridge_t *b, lcm_t *lcm, const char *prefix, int64_t d
         if (uwmp_bridge_channel_name(b->channel[c], sizeof b->channel[c], prefix, (uwmp_channel_t)c))
             return -1;
     b->default_deadline_us = default_deadline_us;
+    b->max_deadline_us = UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US;
     b->planner = *planner;
+    b->clock = (uwmp_bridge_clock_t){NULL, NULL, NULL};
+    b->publish = lcm_publish;
+    b->log = NULL;
     pthread_mutex_init(&b->lock, NULL);
+    pthread_condattr_t ca;
+    pthread_condattr_init(&ca);
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    pthread_cond_init(&b->work, &ca);
+    pthread_condattr_destroy(&ca);
     memset(&b->stats, 0, sizeof b->stats);
     b->stats.scene_id = -1;
     b->stats.last_request_id = -1;
     b->stats.state = UWMP_LCM_PLANNER_STATUS_T_NO_SCENE;
+    uwmp_settings_default(&b->defaults);
+    b->stopping = false;
     b->have_joints = false;
+    b->job_head = b->job_count = 0;
+    b->incoming = &b->scene_buf[0];
+    b->pending = &b->scene_buf[1];
+    b->active = &b->scene_buf[2];
+    b->pending_event = UWMP_SCENE_NONE;
+    b->scene_seq = 0;
     b->scene_rejected = false;
     b->rejected_why[0] = '\0';
-    lcm_subscription_t *sub;
-    if (!(sub = lcm_subscribe(lcm, b->channel[UWMP_CH_SCENE], on_scene, b)))
+    if (subscribe(b, UWMP_CH_SCENE, on_scene) || subscribe(b, UWMP_CH_PLAN_REQUEST, on_request) ||
+        subscribe(b, UWMP_CH_JOINT_STATE, on_joint_state))
         return -1;
-    lcm_subscription_set_queue_capacity(sub, UWMP_BRIDGE_SCENE_QUEUE);
-    if (!(sub = lcm_subscribe(lcm, b->channel[UWMP_CH_PLAN_REQUEST], on_request, b)))
-        return -1;
-    lcm_subscription_set_queue_capacity(sub, UWMP_BRIDGE_REQUEST_QUEUE);
-    if (!(sub = lcm_subscribe(lcm, b->channel[UWMP_CH_JOINT_STATE], on_joint_state, b)))
-        return -1;
-    lcm_subscription_set_queue_capacity(sub, UWMP_BRIDGE_SCENE_QUEUE);
     return 0;
 }
 
 void uwmp_bridge_fini(uwmp_bridge_t *b)
 {
+    pthread_cond_destroy(&b->work);
     pthread_mutex_destroy(&b->lock);
 }

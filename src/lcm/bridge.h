@@ -35,8 +35,15 @@
 
 #define UWMP_BRIDGE_DEFAULT_PREFIX "UWMP_"
 #define UWMP_BRIDGE_MAX_CHANNEL 64       /* bytes of a channel name, prefix included */
-#define UWMP_BRIDGE_REQUEST_QUEUE 4096   /* requests LCM may queue before it drops one */
-#define UWMP_BRIDGE_SCENE_QUEUE 64
+/* The receive side (issue 14): a thread of its own drains LCM into the
+ * bridge's queue of UWMP_BRIDGE_QUEUE_CAPACITY requests; a request that
+ * finds it full is answered OVERLOADED at once. LCM's own per-subscription
+ * queue (default 64) sits before it and drops silently when full: it is
+ * sized far beyond what the receive side lets accumulate. */
+#define UWMP_BRIDGE_QUEUE_CAPACITY 1024  /* requests received and waiting for the planner */
+#define UWMP_BRIDGE_LCM_QUEUE 65536      /* LCM's queue per subscription (messages) */
+#define UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US 200000 /* --max-deadline-ms 200 */
+#define UWMP_BRIDGE_LCM_HOLD_MAX_US 1000000 /* longer between LCM's receipt and ours: a clock step */
 #define UWMP_BRIDGE_JOINT_STATE_MAX_AGE_US 1000000 /* older joint states are not used as a start */
 #define UWMP_BRIDGE_MESSAGE_BYTES 256    /* trajectory_t.message, NUL included */
 
@@ -92,6 +99,7 @@ void uwmp_bridge_scene_to_msg(const uwmp_scene_t *scene, int32_t scene_id, int64
                               uwmp_lcm_box_t *boxes, int32_t **cube_rows, uwmp_lcm_scene_t *msg);
 
 /* Message -> core request: the protocol's zero = default for every setting
+ * (the defaults are *defaults, or uwmp_settings_default when NULL)
  * (alpha and k: all three zero), a negative link_clearance_min_mm = exactly
  * 0, deadline 0 = default_deadline_us, every other field the
  * uwmp_settings_default value. Then every check of
@@ -99,12 +107,17 @@ void uwmp_bridge_scene_to_msg(const uwmp_scene_t *scene, int32_t scene_id, int64
  * bounds are checked by uwmp_bridge_request_check_scene). */
 uwmp_err_t uwmp_bridge_request_from_msg(const uwmp_lcm_plan_request_t *msg, int64_t default_deadline_us,
                                         uwmp_request_t *out, uwmp_fault_t *fault);
+uwmp_err_t uwmp_bridge_request_from_msg_with(const uwmp_lcm_plan_request_t *msg, const uwmp_settings_t *defaults,
+                                             int64_t default_deadline_us, uwmp_request_t *out, uwmp_fault_t *fault);
 
 /* Decode + from_msg. ids is filled whenever they can be recovered (return
  * value of uwmp_bridge_request_peek). */
 uwmp_err_t uwmp_bridge_request_decode(const void *data, size_t size, int64_t default_deadline_us,
                                       uwmp_request_t *out, uwmp_bridge_ids_t *ids, bool *have_ids,
                                       uwmp_fault_t *fault);
+uwmp_err_t uwmp_bridge_request_decode_with(const void *data, size_t size, const uwmp_settings_t *defaults,
+                                           int64_t default_deadline_us, uwmp_request_t *out, uwmp_bridge_ids_t *ids,
+                                           bool *have_ids, uwmp_fault_t *fault);
 bool uwmp_bridge_request_peek(const void *data, size_t size, uwmp_bridge_ids_t *ids);
 
 /* The scene-dependent part of uwmp_request_validate (start and goal inside the bounds). */
@@ -143,16 +156,31 @@ typedef struct {
     void *ctx;
 } uwmp_bridge_planner_t;
 
-/* The counters of planner_status_t. */
+/* The bridge's clocks, injected so that tests can step the wall clock:
+ * deadlines, queue waits and joint-state ages run on mono_ns; wall_us
+ * only stamps utime on what is published and converts LCM's recv_utime
+ * (a wall-clock time) once, at receipt. NULL members: the real clocks. */
+typedef struct {
+    int64_t (*wall_us)(void *ctx); /* microseconds since the epoch (CLOCK_REALTIME) */
+    int64_t (*mono_ns)(void *ctx); /* CLOCK_MONOTONIC nanoseconds */
+    void *ctx;
+} uwmp_bridge_clock_t;
+
+/* The counters of planner_status_t. At every instant (every copy taken
+ * under the lock) requests = replies_ok + replies_failed + queued. */
 typedef struct {
     int8_t state;             /* UWMP_LCM_PLANNER_STATUS_T_* */
     bool have_scene;
     int32_t scene_id;         /* -1 when none */
     int64_t last_request_id;  /* -1 before the first request */
-    int64_t requests, replies_ok, replies_failed, bad_messages, deadline_misses;
+    int64_t requests;         /* messages on PLAN_REQUEST that carry a request_id */
+    int64_t replies_ok, replies_failed, bad_messages, deadline_misses;
+    int64_t overloaded;       /* answered OVERLOADED: the queue was full */
+    int64_t queued;           /* received, not yet answered (in the queue or being planned) */
     int64_t scenes;           /* scenes accepted */
+    int64_t scenes_superseded; /* replaced by a newer scene before the planner took them */
     int32_t last_plan_us, max_plan_us;
-    bool fault;               /* the last plan ended INTERNAL */
+    bool fault;               /* the last reply was INTERNAL, or its publish failed */
 } uwmp_bridge_stats_t;
 
 /* One reply, as logged. */
@@ -161,44 +189,98 @@ typedef struct {
     uwmp_status_t status;
     int32_t plan_us;
     int32_t num_waypoints;
-    int64_t reply_us;         /* receipt to publish, wall clock */
-    const char *message;
+    int64_t reply_us;         /* receipt to publish, monotonic */
 } uwmp_bridge_reply_t;
+
+/* A request waiting for the planner. */
+typedef struct {
+    uwmp_bridge_ids_t ids;
+    int64_t recv_ns;          /* monotonic time of LCM's receipt */
+    uint64_t scene_seq;       /* scene events received before it */
+    uwmp_request_t request;   /* decoded and validated (all but the scene's bounds) */
+} uwmp_bridge_job_t;
+
+typedef enum { UWMP_SCENE_NONE = 0, UWMP_SCENE_GOOD, UWMP_SCENE_REJECTED } uwmp_bridge_scene_event_t;
+
+typedef int (*uwmp_bridge_publish_fn)(lcm_t *lcm, const char *channel, const void *data, unsigned size);
 
 typedef struct {
     lcm_t *lcm;
     char channel[UWMP_CH_COUNT_][UWMP_BRIDGE_MAX_CHANNEL];
     int64_t default_deadline_us;
+    int64_t max_deadline_us;  /* a larger deadline_us is BAD_REQUEST (--max-deadline-ms) */
     uwmp_bridge_planner_t planner;
+    uwmp_bridge_clock_t clock;
+    uwmp_bridge_publish_fn publish; /* lcm_publish; tests make it fail */
     FILE *log;                /* one line per request; NULL: quiet */
-    volatile int *stop;       /* when set, requests are answered DEADLINE without planning */
 
-    pthread_mutex_t lock;     /* guards stats and every publish (the heartbeat runs on its own thread) */
+    /* lock guards everything below that two threads touch: stats, queue,
+     * pending scene, joints, defaults, stopping, and every publish. */
+    pthread_mutex_t lock;
+    pthread_cond_t work;      /* signalled on a new job, a new scene, stop */
     uwmp_bridge_stats_t stats;
     uwmp_bridge_reply_t last_reply;
+    uwmp_settings_t defaults; /* what a zero on the wire means (uwmpd --settings) */
+    bool stopping;            /* shutting down: every request is answered DEADLINE at once */
 
     bool have_joints;
     double joints[UWMP_MAX_JOINTS];
-    int64_t joints_recv_utime;
+    int64_t joints_recv_ns;   /* monotonic */
+
+    /* The request queue: a ring of UWMP_BRIDGE_QUEUE_CAPACITY jobs. */
+    uwmp_bridge_job_t jobs[UWMP_BRIDGE_QUEUE_CAPACITY];
+    int32_t job_head, job_count;
+
+    /* Scenes, newest wins: the receive side decodes into *incoming, then
+     * swaps it with *pending; the planner swaps *pending with *active.
+     * Three buffers, so that neither side waits for the other's copy. */
+    uwmp_scene_t scene_buf[3];
+    uwmp_scene_t *incoming, *pending, *active;
+    uwmp_bridge_scene_event_t pending_event;
+    uint64_t scene_seq;       /* scene events received so far */
+    int32_t pending_id;
+    char pending_why[UWMP_BRIDGE_MESSAGE_BYTES];
 
     bool scene_rejected;      /* the last scene was bad: say why in STALE_SCENE replies */
     int32_t rejected_scene_id;
     char rejected_why[UWMP_BRIDGE_MESSAGE_BYTES];
 
-    /* Storage: a static bridge means nothing here is allocated per message. */
-    uwmp_scene_t scene;
-    uwmp_request_t request;
-    uwmp_trajectory_t reply;  /* for answers made without planning */
+    /* The planner side's storage (one thread): nothing is allocated per message. */
+    uwmp_bridge_job_t current;
     uwmp_lcm_waypoint_t waypoints[UWMP_MAX_PLANES];
-    char message[UWMP_BRIDGE_MESSAGE_BYTES];
     uint8_t tx[UWMP_BRIDGE_TX_BYTES];
 } uwmp_bridge_t;
 
-/* Subscribe to SCENE, PLAN_REQUEST and JOINT_STATE under prefix.
- * Returns 0, or -1 (bad prefix, subscription failed). */
+/* Subscribe to SCENE, PLAN_REQUEST and JOINT_STATE under prefix, with LCM's
+ * queue of each sized UWMP_BRIDGE_LCM_QUEUE. max_deadline_us 0: the
+ * default (UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US). Returns 0, or -1 (bad
+ * prefix, default deadline above the maximum, subscription failed). */
 int uwmp_bridge_init(uwmp_bridge_t *b, lcm_t *lcm, const char *prefix, int64_t default_deadline_us,
                      const uwmp_bridge_planner_t *planner);
 void uwmp_bridge_fini(uwmp_bridge_t *b);
+
+/* The receive side: one lcm_handle_timeout. Its handlers only decode,
+ * check and enqueue (or answer at once: BAD_REQUEST, OVERLOADED, and
+ * DEADLINE when stopping). Returns lcm_handle_timeout's value. */
+int uwmp_bridge_handle(uwmp_bridge_t *b, int timeout_ms);
+
+/* The planner side: wait up to timeout_ms for work, then take the newest
+ * scene if one came, and answer one queued request (planning it, or
+ * DEADLINE when it waited past its deadline or the bridge is stopping).
+ * Returns 1 when it did something, 0 when there was nothing to do. */
+int uwmp_bridge_serve(uwmp_bridge_t *b, int timeout_ms);
+
+/* Everything received and queued, now, on one thread (tests): handle what
+ * LCM holds, then serve until the queue is empty. */
+void uwmp_bridge_poll(uwmp_bridge_t *b);
+
+/* Stop taking requests: from now on every request, queued or arriving, is
+ * answered DEADLINE "the daemon is shutting down" without planning. */
+void uwmp_bridge_stop(uwmp_bridge_t *b);
+bool uwmp_bridge_stopping(uwmp_bridge_t *b);
+
+/* Replace what a zero setting on the wire means (validated first). */
+uwmp_err_t uwmp_bridge_set_defaults(uwmp_bridge_t *b, const uwmp_settings_t *defaults, uwmp_fault_t *fault);
 
 /* Publish planner_status_t now (heartbeat, after each reply, at shutdown). */
 int uwmp_bridge_publish_status(uwmp_bridge_t *b);
@@ -206,7 +288,27 @@ int uwmp_bridge_publish_status(uwmp_bridge_t *b);
 /* A consistent copy of the counters. */
 void uwmp_bridge_stats(uwmp_bridge_t *b, uwmp_bridge_stats_t *out);
 
-/* Wall clock, microseconds since the epoch. */
+/* Wall clock, microseconds since the epoch; monotonic clock, nanoseconds. */
 int64_t uwmp_bridge_wall_us(void);
+int64_t uwmp_bridge_mono_ns(void);
+
+/* recv_utime (LCM's wall-clock receipt time) as a monotonic time, given
+ * both clocks read now: now_mono less the time LCM held the message, that
+ * time taken as 0 when it is negative or over UWMP_BRIDGE_LCM_HOLD_MAX_US
+ * (a wall-clock step between receipt and now, not a real wait). */
+int64_t uwmp_bridge_recv_to_mono_ns(int64_t recv_utime, int64_t now_wall_us, int64_t now_mono_ns);
+
+/* A rate limit of errors (uwmpd's lcm_handle failures): true when more than
+ * max errors fell in the last window_ns (a sliding window of
+ * UWMP_BRIDGE_ERROR_SLOTS buckets). */
+#define UWMP_BRIDGE_ERROR_SLOTS 10
+typedef struct {
+    int64_t window_ns;
+    int max;
+    int64_t slot_start_ns[UWMP_BRIDGE_ERROR_SLOTS];
+    int count[UWMP_BRIDGE_ERROR_SLOTS];
+} uwmp_bridge_error_rate_t;
+void uwmp_bridge_error_rate_init(uwmp_bridge_error_rate_t *r, int64_t window_ns, int max);
+bool uwmp_bridge_error_rate_exceeded(uwmp_bridge_error_rate_t *r, int64_t now_ns);
 
 #endif /* UWMP_LCM_BRIDGE_H */

@@ -1,0 +1,6 @@
+#include "uwmp/version.h"
+
+const char *uwmp_version(void)
+{
+    return UWMP_VERSION;
+}
