@@ -259,7 +259,14 @@ $(LCM_TEST_OBJ): $(OBJ)/tests/%.o: tests/%.c $(LCMGEN_STAMP) | check-libs
 	$(Q)$(CC) $(CPPFLAGS) -Isrc/core -Isrc/lcm -Itests $(LCM_INC) $(POSIX) $(call pkg_cflags,cmocka) \
 	  -DUWMP_TEST_UWMPD='"$(BIN)/uwmpd"' $(CFLAGS) $(DEPFLAGS) -c $< -o $@
 
-$(LCM_TEST_BINS): $(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LIBLCMBRIDGE) $(LIBIO) $(LIBCORE) | $(BIN)/uwmpd
+# tests/support/lcm/: the one harness of the tests that run uwmpd over udpm (issue 14).
+LCM_HARNESS_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(sort $(wildcard tests/support/lcm/*.c)))
+$(LCM_HARNESS_OBJ): $(OBJ)/tests/support/lcm/%.o: tests/support/lcm/%.c $(LCMGEN_STAMP) | check-libs
+	@mkdir -p $(@D)
+	$(Q)$(CC) $(CPPFLAGS) -Isrc/core -Isrc/lcm -Itests $(LCM_INC) $(POSIX) $(call pkg_cflags,cmocka) \
+	  -DUWMP_TEST_UWMPD='"$(BIN)/uwmpd"' $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(LCM_TEST_BINS): $(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LCM_HARNESS_OBJ) $(LIBLCMBRIDGE) $(LIBIO) $(LIBCORE) | $(BIN)/uwmpd
 	@mkdir -p $(@D)
 	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LCM_LDLIBS) $(LDLIBS_CORE) -o $@
 
@@ -392,7 +399,7 @@ $(OBJ)/tests/test_faults_daemon.o: tests/test_faults_daemon.c $(LCMGEN_STAMP) | 
 	@mkdir -p $(@D)
 	$(Q)$(CC) $(CPPFLAGS) -Isrc/core -Isrc/lcm -Itests $(LCM_INC) $(POSIX) $(call pkg_cflags,cmocka) \
 	  -DUWMP_TEST_UWMPD='"$(BIN)/uwmpd"' $(CFLAGS) $(DEPFLAGS) -c $< -o $@
-$(BUILD)/tests/test_faults_daemon: $(OBJ)/tests/test_faults_daemon.o $(TEST_SUPPORT_OBJ) $(LIBLCMBRIDGE) $(LIBIO) $(LIBCORE) | $(BIN)/uwmpd
+$(BUILD)/tests/test_faults_daemon: $(OBJ)/tests/test_faults_daemon.o $(TEST_SUPPORT_OBJ) $(LCM_HARNESS_OBJ) $(LIBLCMBRIDGE) $(LIBIO) $(LIBCORE) | $(BIN)/uwmpd
 	@mkdir -p $(@D)
 	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LCM_LDLIBS) $(LDLIBS_CORE) -o $@
 
