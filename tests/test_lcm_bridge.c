@@ -165,6 +165,8 @@ static int setup(void **state)
     assert_int_equal(uwmp_bridge_init(&bridge, lcm, "T_", 25000, &p), 0);
     traj_sub = uwmp_lcm_trajectory_t_subscribe(lcm, bridge.channel[UWMP_CH_TRAJECTORY], on_traj, NULL);
     status_sub = uwmp_lcm_planner_status_t_subscribe(lcm, bridge.channel[UWMP_CH_STATUS], on_status, NULL);
+    uwmp_lcm_trajectory_t_subscription_set_queue_capacity(traj_sub, 2 * UWMP_BRIDGE_QUEUE_CAPACITY);
+    uwmp_lcm_planner_status_t_subscription_set_queue_capacity(status_sub, 4 * UWMP_BRIDGE_QUEUE_CAPACITY);
     memset(&replies, 0, sizeof replies);
     scenes_set = plans = statuses = 0;
     scene_result = UWMP_OK;
@@ -673,6 +675,229 @@ static void test_wall_clock_and_reply_utime(void **state)
     assert_true(last_status.utime >= t0 && last_status.utime <= t1);
 }
 
+/* ---- issue 14: queue, scenes, clocks, faults, settings ------------------------- */
+
+/* Only the receive side: LCM's handlers decode and enqueue, nothing is planned. */
+static void receive_only(void)
+{
+    while (lcm_handle_timeout(lcm, 0) > 0)
+        ;
+}
+
+static void publish_request_unserved(const uwmp_request_t *r, int64_t id, int32_t scene_id)
+{
+    uwmp_lcm_plan_request_t m;
+    const uwmp_bridge_ids_t ids = {1, id, scene_id};
+    uwmp_bridge_request_to_msg(r, &ids, &m);
+    const int n = uwmp_lcm_plan_request_t_encode(buf, 0, (int)sizeof buf, &m);
+    lcm_publish(lcm, bridge.channel[UWMP_CH_PLAN_REQUEST], buf, (unsigned)n);
+    receive_only();
+}
+
+static void expect_invariant(void)
+{
+    uwmp_bridge_stats_t st;
+    uwmp_bridge_stats(&bridge, &st);
+    if (st.requests != st.replies_ok + st.replies_failed + st.queued)
+        fail_msg("requests %lld != ok %lld + failed %lld + queued %lld", (long long)st.requests,
+                 (long long)st.replies_ok, (long long)st.replies_failed, (long long)st.queued);
+}
+
+/* A queue of UWMP_BRIDGE_QUEUE_CAPACITY: the ones beyond it are answered
+ * OVERLOADED at once (before anything is planned) and counted; the queued
+ * ones are planned later; the invariant holds throughout. Fails if a
+ * request beyond the capacity is queued or dropped, or one within it is
+ * refused. */
+static void test_full_queue_is_overloaded(void **state)
+{
+    (void)state;
+    publish_scene(&scene, 4);
+    const int extra = 5;
+    for (int i = 0; i < UWMP_BRIDGE_QUEUE_CAPACITY + extra; i++) {
+        publish_request_unserved(&req, 10000 + i, 4);
+        if (i % 97 == 0)
+            expect_invariant();
+    }
+    uwmp_bridge_stats_t st;
+    uwmp_bridge_stats(&bridge, &st);
+    assert_int_equal(st.queued, UWMP_BRIDGE_QUEUE_CAPACITY);
+    assert_int_equal(st.overloaded, extra);
+    assert_int_equal(replies.count, extra);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OVERLOADED);
+    assert_int_equal(replies.request_id, 10000 + UWMP_BRIDGE_QUEUE_CAPACITY + extra - 1);
+    assert_non_null(strstr(replies.message, "queue is full"));
+    assert_int_equal(plans, 0);
+    expect_invariant();
+    pump();
+    uwmp_bridge_stats(&bridge, &st);
+    assert_int_equal(plans, UWMP_BRIDGE_QUEUE_CAPACITY);
+    assert_int_equal(st.queued, 0);
+    assert_int_equal(st.requests, UWMP_BRIDGE_QUEUE_CAPACITY + extra);
+    assert_int_equal(replies.count, UWMP_BRIDGE_QUEUE_CAPACITY + extra);
+    assert_int_equal(last_status.overloaded, extra);
+    expect_invariant();
+}
+
+/* Scenes that arrive while the planner is busy: the newest wins, the
+ * others are counted as superseded, the workspace is built once, and a
+ * status is published when it is taken. A request queued before the new
+ * scenes is answered against the scene it was made for. */
+static void test_newest_scene_wins(void **state)
+{
+    (void)state;
+    publish_scene(&scene, 4);
+    const int built = scenes_set;
+    publish_request_unserved(&req, 1, 4); /* before the new scenes: for scene 4 */
+    for (int32_t id = 5; id <= 8; id++) {
+        const int n = encode_scene(&scene, id);
+        lcm_publish(lcm, bridge.channel[UWMP_CH_SCENE], buf, (unsigned)n);
+    }
+    receive_only();
+    publish_request_unserved(&req, 2, 8);
+    const int st0 = statuses;
+    pump();
+    uwmp_bridge_stats_t st;
+    uwmp_bridge_stats(&bridge, &st);
+    assert_int_equal(scenes_set, built + 1);
+    assert_int_equal(st.scenes_superseded, 3);
+    assert_int_equal(st.scene_id, 8);
+    assert_int_equal(plans, 2); /* request 1 on scene 4, request 2 on scene 8 */
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+    assert_true(statuses >= st0 + 3); /* two replies and the scene taken */
+    assert_int_equal(last_status.scenes_superseded, 3);
+}
+
+/* The injected wall clock: it steps by an hour either way between LCM's
+ * receipt and the bridge's; deadlines, queue waits and the joint state's
+ * age run on the monotonic clock, so nothing changes: OK, planned from
+ * the fresh joint state with (nearly) the whole deadline, no deadline miss. */
+static int64_t wall_offset_us;
+static int64_t stepped_wall_us(void *ctx)
+{
+    (void)ctx;
+    return uwmp_bridge_wall_us() + wall_offset_us;
+}
+
+static void test_wall_clock_step_changes_no_status(void **state)
+{
+    (void)state;
+    bridge.clock.wall_us = stepped_wall_us;
+    publish_scene(&scene, 4);
+    const int64_t steps[] = {0, 3600000000LL, -3600000000LL, 1500000, -1500000};
+    for (int i = 0; i < 5; i++) {
+        wall_offset_us = 0;
+        uwmp_lcm_joint_state_t js = {.utime = 5, .joints = {0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6}};
+        const int n = uwmp_lcm_joint_state_t_encode(buf, 0, (int)sizeof buf, &js);
+        wall_offset_us = steps[i];
+        lcm_publish(lcm, bridge.channel[UWMP_CH_JOINT_STATE], buf, (unsigned)n);
+        publish_request(&req, 500 + i, 4);
+        if (replies.status != UWMP_LCM_TRAJECTORY_T_OK)
+            fail_msg("wall clock stepped %lld us: status %d '%s'", (long long)steps[i], replies.status, replies.message);
+        assert_true(planned_with_joints);
+        if (planned.deadline_us < req.deadline_us - 20000)
+            fail_msg("wall clock stepped %lld us: planned with %lld of %lld us", (long long)steps[i],
+                     (long long)planned.deadline_us, (long long)req.deadline_us);
+    }
+    uwmp_bridge_stats_t st;
+    uwmp_bridge_stats(&bridge, &st);
+    assert_int_equal(st.deadline_misses, 0);
+    assert_int_equal(st.replies_ok, 5);
+    wall_offset_us = 0;
+    /* The conversion itself, at its edges. */
+    assert_int_equal(uwmp_bridge_recv_to_mono_ns(1000, 1500, 7000000), 7000000 - 500000);
+    assert_int_equal(uwmp_bridge_recv_to_mono_ns(2000, 1500, 7000000), 7000000); /* backwards step */
+    assert_int_equal(uwmp_bridge_recv_to_mono_ns(0, UWMP_BRIDGE_LCM_HOLD_MAX_US + 1, 7000000), 7000000);
+}
+
+/* A reply that cannot be published shows as FAULT (in the counters and in
+ * the status, which still goes out), and the next good reply clears it. */
+static int failing_publish(lcm_t *l, const char *channel, const void *data, unsigned size)
+{
+    if (strstr(channel, "TRAJECTORY"))
+        return -1;
+    return lcm_publish(l, channel, data, size);
+}
+
+static void test_failed_publish_shows_fault(void **state)
+{
+    (void)state;
+    publish_scene(&scene, 4);
+    bridge.publish = failing_publish;
+    publish_request(&req, 77, 4);
+    assert_int_equal(replies.count, 0);
+    uwmp_bridge_stats_t st;
+    uwmp_bridge_stats(&bridge, &st);
+    assert_int_equal(st.state, UWMP_LCM_PLANNER_STATUS_T_FAULT);
+    assert_int_equal(last_status.state, UWMP_LCM_PLANNER_STATUS_T_FAULT);
+    assert_int_equal(st.replies_ok, 1); /* it was answered, the answer was lost */
+    bridge.publish = lcm_publish;
+    publish_request(&req, 78, 4);
+    assert_int_equal(replies.count, 1);
+    assert_int_equal(last_status.state, UWMP_LCM_PLANNER_STATUS_T_IDLE);
+}
+
+/* The error counter is a rate: 100 errors over 100 s never trip a limit of
+ * 100 per 10 s; 101 within 10 s do. */
+static void test_error_rate_is_a_window(void **state)
+{
+    (void)state;
+    uwmp_bridge_error_rate_t r;
+    uwmp_bridge_error_rate_init(&r, 10000000000LL, 100);
+    int64_t t = 5000000000LL;
+    for (int i = 0; i < 1000; i++, t += 1000000000LL) /* one a second for 1000 s */
+        assert_false(uwmp_bridge_error_rate_exceeded(&r, t));
+    bool tripped = false;
+    for (int i = 0; i < 101; i++, t += 10000000LL) /* then 101 in 1 s */
+        tripped = uwmp_bridge_error_rate_exceeded(&r, t);
+    assert_true(tripped);
+    uwmp_bridge_error_rate_init(&r, 10000000000LL, 100);
+    for (int i = 0; i < 100; i++)
+        assert_false(uwmp_bridge_error_rate_exceeded(&r, t + i));
+    assert_true(uwmp_bridge_error_rate_exceeded(&r, t + 100));
+}
+
+/* The daemon's settings (uwmpd --settings) are what a zero on the wire
+ * means, and the settings the wire lacks; a bad one is refused naming it. */
+static void test_defaults_from_settings(void **state)
+{
+    (void)state;
+    uwmp_settings_t d;
+    uwmp_settings_default(&d);
+    d.clearance_min_mm = 77.0;
+    d.drag_model = UWMP_DRAG_MORISON;
+    d.link_clearance_min_mm = 0.0;
+    uwmp_ga_options_paper(&d.ga);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_bridge_set_defaults(&bridge, &d, &f), UWMP_OK);
+    publish_scene(&scene, 4);
+    req.settings.clearance_min_mm = 0.0;      /* 0 on the wire: the daemon's */
+    req.settings.link_clearance_min_mm = 25.0; /* given: the request's */
+    publish_request(&req, 90, 4);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+    assert_double_equal(planned.settings.clearance_min_mm, 77.0, 0.0);
+    assert_double_equal(planned.settings.link_clearance_min_mm, 25.0, 0.0);
+    assert_int_equal(planned.settings.drag_model, UWMP_DRAG_MORISON);
+    assert_false(planned.settings.ga.elitism);
+    d.theta3_samples = UWMP_MAX_THETA3_SAMPLES + 1;
+    assert_int_not_equal(uwmp_bridge_set_defaults(&bridge, &d, &f), UWMP_OK);
+    assert_string_equal(f.field, "theta3_samples");
+}
+
+/* A deadline above the daemon's maximum is refused naming deadline_us. */
+static void test_deadline_over_the_maximum(void **state)
+{
+    (void)state;
+    publish_scene(&scene, 4);
+    req.deadline_us = bridge.max_deadline_us + 1;
+    publish_request(&req, 91, 4);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_BAD_REQUEST);
+    assert_int_equal(strncmp(replies.message, "deadline_us:", 12), 0);
+    assert_int_equal(plans, 0);
+    req.deadline_us = bridge.max_deadline_us;
+    publish_request(&req, 92, 4);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+}
+
 int main(void)
 {
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
@@ -693,6 +918,13 @@ int main(void)
         T(test_garbage_is_counted),
         T(test_shutdown_answers_deadline),
         T(test_wall_clock_and_reply_utime),
+        T(test_full_queue_is_overloaded),
+        T(test_newest_scene_wins),
+        T(test_wall_clock_step_changes_no_status),
+        T(test_failed_publish_shows_fault),
+        T(test_error_rate_is_a_window),
+        T(test_defaults_from_settings),
+        T(test_deadline_over_the_maximum),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -68,7 +68,10 @@ static void on_status(const lcm_recv_buf_t *rb, const char *c, const uwmp_lcm_pl
     (void)c;
     (void)u;
     uwmp_h.status = *m;
-    uwmp_h.status.version = NULL; /* LCM frees it after the handler */
+    snprintf(uwmp_h.version, sizeof uwmp_h.version, "%s", m->version ? m->version : "");
+    uwmp_h.status.version = uwmp_h.version; /* LCM frees its copy after the handler */
+    if (m->requests != m->replies_ok + m->replies_failed + m->queued)
+        uwmp_h.invariant_violations++;
     uwmp_h.statuses++;
 }
 
@@ -96,6 +99,30 @@ void uwmp_h_drain(int ms)
     const int64_t end = uwmp_h_now_us() + (int64_t)ms * 1000;
     for (int64_t left; (left = (end - uwmp_h_now_us()) / 1000) > 0;)
         lcm_handle_timeout(uwmp_h.lcm, (int)left);
+}
+
+int uwmp_h_log_count(const char *needle)
+{
+    FILE *f = fopen(uwmp_h.log_path, "r");
+    if (!f)
+        return 0;
+    char line[1024];
+    int n = 0;
+    while (fgets(line, sizeof line, f))
+        n += strstr(line, needle) != NULL;
+    fclose(f);
+    return n;
+}
+
+bool uwmp_h_wait_log(const char *needle, int than, int timeout_ms)
+{
+    const int64_t end = uwmp_h_now_us() + (int64_t)timeout_ms * 1000;
+    while (uwmp_h_log_count(needle) <= than) {
+        if (uwmp_h_now_us() >= end)
+            return false;
+        lcm_handle_timeout(uwmp_h.lcm, 10);
+    }
+    return true;
 }
 
 void uwmp_h_print_daemon_log(void)

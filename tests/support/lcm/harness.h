@@ -41,7 +41,10 @@ typedef struct {
     int reply_timeout_ms;         /* UWMP_REPLY_TIMEOUT_MS, default 5000 */
     int64_t replies, statuses;    /* counted as they arrive */
     uwmp_h_reply_t last;
-    uwmp_lcm_planner_status_t status; /* the last one (its version string is not kept) */
+    uwmp_lcm_planner_status_t status; /* the last one (version: points to version below) */
+    char version[64];
+    /* Statuses seen with requests != replies_ok + replies_failed + queued. */
+    int64_t invariant_violations;
     /* Called for every reply, after the counters (may be NULL). */
     void (*on_reply)(const uwmp_lcm_trajectory_t *m, const lcm_recv_buf_t *rb);
 } uwmp_h_t;
@@ -68,6 +71,10 @@ void uwmp_h_print_daemon_log(void);
 long uwmp_h_daemon_rss_kib(void);
 
 int64_t uwmp_h_now_us(void); /* monotonic */
+/* How many lines of the daemon's log contain needle; wait (handling LCM)
+ * until more than `than` do. */
+int uwmp_h_log_count(const char *needle);
+bool uwmp_h_wait_log(const char *needle, int than, int timeout_ms);
 /* Handle messages until *counter reaches want or timeout_ms passes. */
 bool uwmp_h_wait_for(const int64_t *counter, int64_t want, int timeout_ms);
 /* Handle whatever arrives for ms milliseconds. */
