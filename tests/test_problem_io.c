@@ -475,6 +475,57 @@ static void test_version_line_has_exactly_two_tokens(void **state)
                      0);
 }
 
+/* Read a settings file from text. */
+static int read_settings_text(const char *text, uwmp_settings_t *st, uwmp_parse_error_t *err)
+{
+    FILE *in = fmemopen((void *)text, strlen(text), "r");
+    assert_non_null(in);
+    const int rc = uwmp_settings_read(in, "s.settings", st, err);
+    fclose(in);
+    return rc;
+}
+
+static void expect_settings_error(const char *text, long line, const char *key, const char *words)
+{
+    uwmp_settings_t st;
+    uwmp_parse_error_t err;
+    assert_int_equal(read_settings_text(text, &st, &err), -1);
+    if (err.line != line || strcmp(err.key, key) != 0 || !strstr(err.message, words))
+        fail_msg("got 's.settings:%ld: %s: %s', expected line %ld, key %s, words '%s'", err.line, err.key,
+                 err.message, line, key, words);
+}
+
+/* uwmpd --settings: the setting keys of a problem file after 'uwmp-settings
+ * 1'; keys not given keep their defaults; ga_mode's preset under explicit
+ * ga_* keys; a problem key, an unknown key, a duplicate, a bad value or a
+ * missing first line is an error naming the line and the key. */
+static void test_settings_file(void **state)
+{
+    (void)state;
+    uwmp_settings_t st, d;
+    uwmp_parse_error_t err;
+    uwmp_settings_default(&d);
+    assert_int_equal(read_settings_text("uwmp-settings 1\n# margins\nlink_clearance_min_mm 20\ndrag_model morison\n"
+                                        "k 1 2 0.5\nga_mode paper\nga_refine 1\nposture_search dp\n",
+                                        &st, &err), 0);
+    assert_double_equal(st.link_clearance_min_mm, 20.0, 0.0);
+    assert_int_equal(st.drag_model, UWMP_DRAG_MORISON);
+    assert_double_equal(st.k[1], 2.0, 0.0);
+    assert_false(st.ga.elitism); /* the paper preset */
+    assert_true(st.ga.refine);   /* explicit wins */
+    assert_int_equal(st.posture_search, UWMP_SEARCH_CHAIN);
+    assert_int_equal(st.population, d.population);
+    assert_double_equal(st.clearance_min_mm, d.clearance_min_mm, 0.0);
+    expect_settings_error("uwmp-problem 1\n", 1, "uwmp-problem", "uwmp-settings 1");
+    expect_settings_error("uwmp-settings 2\n", 1, "uwmp-settings", "unsupported version");
+    expect_settings_error("uwmp-settings 1\nbounds_mm 0 0 0 1 1 1\n", 2, "bounds_mm", "not a setting key");
+    expect_settings_error("uwmp-settings 1\nfoo 1\n", 2, "foo", "not a setting key");
+    expect_settings_error("uwmp-settings 1\npopulation 10\n\npopulation 20\n", 4, "population", "given twice");
+    expect_settings_error("uwmp-settings 1\nguide sometimes\n", 2, "guide", "off, on or auto");
+    expect_settings_error("uwmp-settings 1\n\nlink_clearance_min_mm 500\n", 3, "link_clearance_min_mm", "outside");
+    expect_settings_error("", 0, "uwmp-settings", "empty file");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -495,6 +546,7 @@ int main(void)
         cmocka_unit_test(test_bad_lines),
         cmocka_unit_test(test_missing_file),
         cmocka_unit_test(test_every_key_non_default_round_trips),
+        cmocka_unit_test(test_settings_file),
         cmocka_unit_test(test_version_line_has_exactly_two_tokens),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

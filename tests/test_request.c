@@ -92,12 +92,62 @@ static void test_deadline_bound_in_the_message(void **state)
     }
 }
 
+/* The one table of settings (request.h, UWMP_SETTINGS): every row's
+ * default is what uwmp_settings_default gives and validates; each bound
+ * is valid and just beyond it is a fault naming the row's key (lo itself
+ * not, for an open bound); keys are unique and found; the GA defaults are
+ * the tuned preset. Fails if a row's range, default or key drifts from
+ * what validation does. */
+static void test_settings_table(void **state)
+{
+    (void)state;
+    uwmp_settings_t d;
+    uwmp_settings_default(&d);
+    assert_int_equal(uwmp_settings_validate(&d, NULL), UWMP_OK);
+    uwmp_ga_options_t tuned;
+    uwmp_ga_options_tuned(&tuned);
+    assert_true(d.ga.elitism == tuned.elitism && d.ga.refine == tuned.refine && d.ga.rescue_scan == tuned.rescue_scan);
+    assert_double_equal(d.ga.seed_near_fraction, tuned.seed_near_fraction, 0.0);
+    assert_int_equal(d.ga.stall_generations, tuned.stall_generations);
+    for (int i = 0; i < UWMP_SETTINGS_COUNT; i++) {
+        const uwmp_setting_t *row = &uwmp_settings_table[i];
+        assert_ptr_equal(uwmp_setting_find(row->key), row);
+        for (int v = 0; v < uwmp_setting_count(row); v++)
+            assert_double_equal(uwmp_setting_get(&d, row, v), row->def, 0.0);
+        const bool integral = row->kind != UWMP_SETTING_REAL && row->kind != UWMP_SETTING_VEC3;
+        const double step_lo = integral ? 1.0 : fmax(fabs(row->lo) * 1e-9, 1e-12);
+        const double step_hi = integral ? 1.0 : fmax(fabs(row->hi) * 1e-9, 1e-12);
+        const double probes[4][2] = {{row->lo, !row->lo_open}, {row->hi, 1}, {row->lo - step_lo, 0}, {row->hi + step_hi, 0}};
+        for (int p = 0; p < 4; p++) {
+            if (row->kind == UWMP_SETTING_FLAG && p >= 2)
+                continue; /* a bool holds 0 or 1 only */
+            uwmp_settings_t t = d;
+            uwmp_setting_set(&t, row, uwmp_setting_count(row) - 1, probes[p][0]);
+            uwmp_fault_t f;
+            const uwmp_err_t e = uwmp_settings_validate(&t, &f);
+            if (probes[p][1] && e != UWMP_OK)
+                fail_msg("%s = %.17g: refused (%s), expected valid", row->key, probes[p][0], f.message);
+            if (!probes[p][1]) {
+                if (e == UWMP_OK)
+                    fail_msg("%s = %.17g: accepted, expected a fault", row->key, probes[p][0]);
+                assert_string_equal(f.field, row->key);
+            }
+        }
+    }
+    assert_null(uwmp_setting_find("no_such_setting"));
+    const uwmp_setting_t *search = uwmp_setting_find("posture_search");
+    assert_int_equal(uwmp_setting_word(search, "dp"), UWMP_SEARCH_CHAIN);
+    assert_int_equal(uwmp_setting_word(search, "greedy"), UWMP_SEARCH_GREEDY);
+    assert_int_equal(uwmp_setting_word(search, "beam"), -1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults),
         cmocka_unit_test(test_fields),
         cmocka_unit_test(test_deadline_bound_in_the_message),
+        cmocka_unit_test(test_settings_table),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
