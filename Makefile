@@ -107,13 +107,13 @@ DEMO := build/demo
 demo: deps
 	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-plan $(BIN)/uwmp-arm $(BIN)/uwmpd venv lcm-python
 	$(Q)$(BIN)/uwmp-plan --summary tools/scenes/table1.problem
-	$(Q)DEMO=$(DEMO) tools/demo.sh tools/scenes/table1.problem
+	$(Q)DEMO=$(DEMO) tools/netns.sh tools/demo.sh tools/scenes/table1.problem
 
 # The C tests, then tools/plot_plan.py's test, which needs build/venv. When
 # the venv cannot be built the C tests still run, and the plot test fails
 # saying why (it does not skip).
 run-tests: $(TEST_BINS) check-nomalloc $(BIN)/uwmp-plan $(BIN)/uwmp-arm test-venv
-	$(Q)UWMP_BUILD=$(BUILD) tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh tests/test_fuzz_regressions.sh
+	$(Q)UWMP_BUILD=$(BUILD) tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh tests/test_fuzz_regressions.sh tests/test_replay.sh
 
 test-venv:
 	$(Q)$(MAKE) --no-print-directory venv || \
@@ -205,7 +205,8 @@ $(BUILD)/tests/%: $(OBJ)/tests/%.o $(TEST_SUPPORT_OBJ) $(LIBIO) $(LIBCORE)
 #   make lcm-python       -> build/lcmgen/python/uwmp/ (tools/mock_controller.py)
 #   make lcm-java         -> build/lcmgen/uwmp_types.jar (lcm-spy)
 #   make spy              lcm-spy with the uwmp types (needs a display)
-#   make record | replay LOG=FILE   lcm-logger / lcm-logplayer on the uwmp channels
+#   make record           lcm-logger on the uwmp channels into build/logs/
+#   make replay LOG=FILE  play its controller side into a fresh uwmpd, diff the replies (tools/replay.py)
 LCM_GEN ?= lcm-gen
 UWMP_PREFIX ?= UWMP_
 LCM_DEFS := $(sort $(wildcard lcm_types/uwmp/*.lcm))
@@ -293,9 +294,17 @@ record:
 	@mkdir -p build/logs
 	lcm-logger -c '$(UWMP_PREFIX).*' -s build/logs/uwmp-%Y%m%d-%H%M%S.lcmlog
 
-replay:
-	@test -n "$(LOG)" || { echo "usage: make replay LOG=build/logs/FILE.lcmlog" >&2; exit 2; }
-	lcm-logplayer $(LOG)
+# make replay LOG=FILE [REPLAY_ARGS=...]: tools/replay.py: the log filtered to the
+# controller's channels, played into a fresh uwmpd (in a private network
+# namespace when the machine allows it), its replies diffed against the
+# recorded ones, times aside; exit 1 on any difference.
+REPLAY_ARGS ?=
+replay: $(BIN)/uwmpd
+	@test -n "$(LOG)" || { echo "usage: make replay LOG=build/logs/FILE.lcmlog [REPLAY_ARGS=...]" >&2; exit 2; }
+	$(Q)$(MAKE) --no-print-directory venv lcm-python
+	$(Q)tools/netns.sh $(VENV)/bin/python tools/replay.py $(REPLAY_ARGS) $(LOG)
+# tests/test_replay.sh (in run-tests) records a session and replays it.
+run-tests: lcm-python $(BIN)/uwmpd
 # ==== end of the LCM block ==========================================================
 
 # ---- benchmark peers (never needed by `make` or `make test`) -------------------
@@ -404,7 +413,7 @@ $(BUILD)/tests/test_faults_daemon: $(OBJ)/tests/test_faults_daemon.o $(TEST_SUPP
 	$(Q)$(CXX) $(LDSAN) $^ $(call pkg_libs,cmocka) $(LCM_LDLIBS) $(LDLIBS_CORE) -o $@
 
 flood-long: $(BUILD)/tests/test_faults_daemon
-	$(Q)UWMP_FLOOD_SECONDS=10 UWMP_FLOOD_HZ=10000 $(BUILD)/tests/test_faults_daemon
+	$(Q)UWMP_FLOOD_SECONDS=10 UWMP_FLOOD_HZ=10000 tools/netns.sh $(BUILD)/tests/test_faults_daemon
 
 # valgrind memcheck: uwmp-plan on Table I, then the daemon end to end
 # (tests/test_lcm_e2e.c drives a uwmpd started under valgrind). Fails on

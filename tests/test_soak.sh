@@ -4,4 +4,5 @@
 # Arguments go to soak.py, e.g. `make soak SOAK_ARGS="--requests 200"`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-exec build/venv/bin/python tools/soak.py "$@"
+# In a private network namespace when the machine allows it (tools/netns.sh).
+exec tools/netns.sh build/venv/bin/python tools/soak.py "$@"
