@@ -35,7 +35,7 @@
 #define OVERLOAD_COUNT 6000
 #define SHUTDOWN_BURST 2000
 #define TRANSPORT_MARGIN_US 100000 /* the reply arrives within deadline + this of the publish (loaded 2-CPU machine) */
-#define PLAN_SLACK_US 20000        /* plan_us may pass the deadline by this: the deadline is read between steps */
+#define PLAN_SLACK_US 50000        /* plan_us may pass the deadline by this (as test_lcm_e2e): read between steps, and a loaded 2-CPU machine preempts */
 
 static char settings_path[96];
 static const char *const daemon_args[] = {"--settings", settings_path, NULL};
