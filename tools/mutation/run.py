@@ -46,7 +46,7 @@ INVALID_WARNINGS = ("implicit-function-declaration", "implicit-int", "int-conver
                     "incompatible-pointer-types", "-Wpedantic")
 TARGET_HIGH = {"src/core/" + f for f in ("collide.c", "posture.c", "path.c", "planner.c", "chain.c")}
 LCM_TESTS = ("test_lcm_bridge", "test_lcm_e2e")
-EXCLUDED_TESTS = ("test_faults_daemon",)   # the daemon fault tests (issue 9): not per mutant
+EXCLUDED_TESTS = ("test_faults_daemon", "test_lcm_daemon")   # the daemon fault and pressure tests (issues 9, 14): not per mutant
 MIN_TIMEOUT_S = 5.0
 MAKE_ENV_DROP = ("MAKEFLAGS", "MFLAGS", "MAKELEVEL", "MAKEOVERRIDES", "GNUMAKEFLAGS")
 
