@@ -9,6 +9,35 @@ typedef struct {
     int (*run)(int argc, char **argv); /* argv[0] is the subcommand */
 } uwmp_bench_command_t;
 
+/* One option of a subcommand, for uwmp_bench_options: --NAME stores into
+ * dest (a long, int, unsigned long long, an int set to 1 for a FLAG, or a
+ * char[size] for a STRING), integers checked whole and within lo..hi. */
+#include <stdio.h>
+#include <unistd.h> /* optind: the first operand after uwmp_bench_options */
+typedef enum {
+    UWMP_BENCH_LONG,
+    UWMP_BENCH_INT,
+    UWMP_BENCH_U64,
+    UWMP_BENCH_FLAG,
+    UWMP_BENCH_STRING
+} uwmp_bench_kind_t;
+typedef struct {
+    const char *name; /* without the leading "--"; NULL ends the table */
+    uwmp_bench_kind_t kind;
+    void *dest;
+    long long lo, hi; /* integers */
+    size_t size;      /* STRING: the size of dest */
+} uwmp_bench_option_t;
+
+/* Parse argv (argv[0] is the subcommand) against opts (plus --help).
+ * Returns 0 with optind at the first operand; 1 after printing usage on
+ * stdout for --help (exit 0); -1 after printing why and usage on stderr
+ * (exit 2). */
+int uwmp_bench_options(int argc, char **argv, const uwmp_bench_option_t *opts,
+                       void (*usage)(FILE *out));
+/* What a subcommand returns for uwmp_bench_options's result r != 0. */
+#define UWMP_BENCH_OPTIONS_EXIT(r) ((r) > 0 ? 0 : 2)
+
 int uwmp_bench_scene(int argc, char **argv);
 int uwmp_bench_ik(int argc, char **argv);
 int uwmp_bench_path(int argc, char **argv);

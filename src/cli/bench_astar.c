@@ -14,7 +14,6 @@
  * planner with straight segments could reach near the grid optimum.
  *
  * A benchmark program, not the core: it allocates. */
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -300,24 +299,12 @@ int uwmp_bench_astar(int argc, char **argv)
 {
     long runs = 5;
     int jsonl = 0;
-    static const struct option opts[] = {{"runs", required_argument, NULL, 'n'},
-                                         {"jsonl", no_argument, NULL, 'j'},
-                                         {"help", no_argument, NULL, 'h'},
-                                         {NULL, 0, NULL, 0}};
-    int c;
-    while ((c = getopt_long(argc, argv, "n:jh", opts, NULL)) != -1) {
-        if (c == 'n')
-            runs = strtol(optarg, NULL, 10);
-        else if (c == 'j')
-            jsonl = 1;
-        else if (c == 'h') {
-            usage(stdout);
-            return 0;
-        } else {
-            usage(stderr);
-            return 2;
-        }
-    }
+    const uwmp_bench_option_t opts[] = {{"runs", UWMP_BENCH_LONG, &runs, 1, MAX_RUNS, 0},
+                                        {"jsonl", UWMP_BENCH_FLAG, &jsonl, 0, 0, 0},
+                                        {NULL, 0, NULL, 0, 0, 0}};
+    const int parsed = uwmp_bench_options(argc, argv, opts, usage);
+    if (parsed)
+        return UWMP_BENCH_OPTIONS_EXIT(parsed);
     const long files = argc - optind;
     if (runs < 1 || runs > MAX_RUNS || files < 1) {
         usage(stderr);

@@ -6,7 +6,6 @@
  * 1e-9 mm. Time per call (all branches), median over repetitions. Peer:
  * KDL's LMA solver on the same arm and poses (tools/peers/kdl_ik.cpp), run
  * in the same invocation; without the peer binary, uwmp alone. */
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,6 +50,8 @@ static void usage(FILE *out)
           out);
 }
 
+/* The KDL peer: next to this program (the build tree, build/bin/), else in
+ * ../libexec/uwmp/ beside its bin/ directory (an installed uwmp). */
 static void default_peer_path(char *path, size_t size)
 {
     char exe[2048];
@@ -64,6 +65,8 @@ static void default_peer_path(char *path, size_t size)
     if (slash)
         *slash = '\0';
     snprintf(path, size, "%s/uwmp-kdl-ik", exe);
+    if (access(path, X_OK) != 0)
+        snprintf(path, size, "%s/../libexec/uwmp/uwmp-kdl-ik", exe);
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -178,25 +181,16 @@ int uwmp_bench_ik(int argc, char **argv)
     int reps = 5;
     unsigned long long seed = 1;
     char peer[4096] = "";
-    static const struct option opts[] = {{"poses", required_argument, NULL, 'n'},
-                                         {"reps", required_argument, NULL, 'r'},
-                                         {"seed", required_argument, NULL, 's'},
-                                         {"peer", required_argument, NULL, 'p'},
-                                         {"peer-poses", required_argument, NULL, 'm'},
-                                         {"help", no_argument, NULL, 'h'},
-                                         {NULL, 0, NULL, 0}};
-    int c;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'n': n = strtol(optarg, NULL, 10); break;
-        case 'r': reps = (int)strtol(optarg, NULL, 10); break;
-        case 's': seed = strtoull(optarg, NULL, 10); break;
-        case 'p': snprintf(peer, sizeof peer, "%s", optarg); break;
-        case 'm': peer_poses = strtol(optarg, NULL, 10); break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
-        }
-    }
+    const uwmp_bench_option_t opts[] = {
+        {"poses", UWMP_BENCH_LONG, &n, 1, MAX_POSES, 0},
+        {"reps", UWMP_BENCH_INT, &reps, 1, MAX_REPS, 0},
+        {"seed", UWMP_BENCH_U64, &seed, 0, INT64_MAX, 0},
+        {"peer", UWMP_BENCH_STRING, peer, 0, 0, sizeof peer},
+        {"peer-poses", UWMP_BENCH_LONG, &peer_poses, 0, MAX_POSES, 0},
+        {NULL, 0, NULL, 0, 0, 0}};
+    const int parsed = uwmp_bench_options(argc, argv, opts, usage);
+    if (parsed)
+        return UWMP_BENCH_OPTIONS_EXIT(parsed);
     if (n < 1 || n > MAX_POSES || reps < 1 || reps > MAX_REPS || peer_poses < 0 || optind != argc) {
         fprintf(stderr, "uwmp-bench ik: --poses 1..%d, --reps 1..%d, --peer-poses >= 0\n",
                 MAX_POSES, MAX_REPS);

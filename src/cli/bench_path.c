@@ -1,7 +1,6 @@
 /* uwmp-bench path: the GA tip path against the exhaustive per-plane
  * minimum of the same F, in the same run: time, per-plane optimality gap,
  * and the benefit of each option beyond the paper. */
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -114,24 +113,12 @@ static void usage(FILE *out)
 int uwmp_bench_path(int argc, char **argv)
 {
     long runs = 20, seeds = 5;
-    static const struct option opts[] = {{"runs", required_argument, NULL, 'n'},
-                                         {"seeds", required_argument, NULL, 'k'},
-                                         {"help", no_argument, NULL, 'h'},
-                                         {NULL, 0, NULL, 0}};
-    int c;
-    while ((c = getopt_long(argc, argv, "n:k:h", opts, NULL)) != -1) {
-        if (c == 'n')
-            runs = strtol(optarg, NULL, 10);
-        else if (c == 'k')
-            seeds = strtol(optarg, NULL, 10);
-        else if (c == 'h') {
-            usage(stdout);
-            return 0;
-        } else {
-            usage(stderr);
-            return 2;
-        }
-    }
+    const uwmp_bench_option_t opts[] = {{"runs", UWMP_BENCH_LONG, &runs, 1, MAX_RUNS, 0},
+                                        {"seeds", UWMP_BENCH_LONG, &seeds, 1, 1000, 0},
+                                        {NULL, 0, NULL, 0, 0, 0}};
+    const int parsed = uwmp_bench_options(argc, argv, opts, usage);
+    if (parsed)
+        return UWMP_BENCH_OPTIONS_EXIT(parsed);
     const long files = argc - optind;
     if (runs < 1 || runs > MAX_RUNS || seeds < 1 || seeds > 1000 || files < 1 || files > MAX_FILES) {
         usage(stderr);

@@ -1,7 +1,6 @@
 /* uwmp-bench plan: whole plans (tip path + postures) on Table I and random
  * scenes: success, fallbacks, link clearance, time; and the drag-aware
  * choice (k3 > 0) against the same plan with k3 = 0. */
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -94,21 +93,11 @@ static void print_row(const char *name, tally_t *t)
 int uwmp_bench_plan(int argc, char **argv)
 {
     long runs = 20;
-    static const struct option opts[] = {{"runs", required_argument, NULL, 'n'},
-                                         {"help", no_argument, NULL, 'h'},
-                                         {NULL, 0, NULL, 0}};
-    int c;
-    while ((c = getopt_long(argc, argv, "n:h", opts, NULL)) != -1) {
-        if (c == 'n')
-            runs = strtol(optarg, NULL, 10);
-        else if (c == 'h') {
-            usage(stdout);
-            return 0;
-        } else {
-            usage(stderr);
-            return 2;
-        }
-    }
+    const uwmp_bench_option_t opts[] = {{"runs", UWMP_BENCH_LONG, &runs, 1, MAX_RUNS, 0},
+                                        {NULL, 0, NULL, 0, 0, 0}};
+    const int parsed = uwmp_bench_options(argc, argv, opts, usage);
+    if (parsed)
+        return UWMP_BENCH_OPTIONS_EXIT(parsed);
     const long files = argc - optind;
     if (runs < 1 || runs > MAX_RUNS || files < 1) {
         usage(stderr);

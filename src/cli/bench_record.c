@@ -9,7 +9,6 @@
  * (planner.c zeroes them), so the path stage is timed here on its own with
  * uwmp_path_plan on the same workspace and request, and the posture stage
  * is reported by the aggregator as plan - path. */
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -107,31 +106,21 @@ int uwmp_bench_record(int argc, char **argv)
 {
     long runs = 5, load_runs = 3, theta3 = 0, pop = 0, gens = 0, deadline_ms = 0;
     int k3_zero = 0, astar = 1;
-    static const struct option opts[] = {{"runs", required_argument, NULL, 'n'},
-                                         {"load-runs", required_argument, NULL, 'l'},
-                                         {"k3-zero", no_argument, NULL, 'k'},
-                                         {"no-astar", no_argument, NULL, 'a'},
-                                         {"theta3", required_argument, NULL, 't'},
-                                         {"population", required_argument, NULL, 'p'},
-                                         {"generations", required_argument, NULL, 'g'},
-                                         {"deadline-ms", required_argument, NULL, 'd'},
-                                         {"help", no_argument, NULL, 'h'},
-                                         {NULL, 0, NULL, 0}};
-    int c;
-    while ((c = getopt_long(argc, argv, "n:l:kat:p:g:d:h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'n': runs = strtol(optarg, NULL, 10); break;
-        case 'l': load_runs = strtol(optarg, NULL, 10); break;
-        case 'k': k3_zero = 1; break;
-        case 'a': astar = 0; break;
-        case 't': theta3 = strtol(optarg, NULL, 10); break;
-        case 'p': pop = strtol(optarg, NULL, 10); break;
-        case 'g': gens = strtol(optarg, NULL, 10); break;
-        case 'd': deadline_ms = strtol(optarg, NULL, 10); break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
-        }
-    }
+    int no_astar = 0;
+    const uwmp_bench_option_t opts[] = {
+        {"runs", UWMP_BENCH_LONG, &runs, 1, MAX_RUNS, 0},
+        {"load-runs", UWMP_BENCH_LONG, &load_runs, 1, MAX_RUNS, 0},
+        {"k3-zero", UWMP_BENCH_FLAG, &k3_zero, 0, 0, 0},
+        {"no-astar", UWMP_BENCH_FLAG, &no_astar, 0, 0, 0},
+        {"theta3", UWMP_BENCH_LONG, &theta3, 0, INT32_MAX, 0},
+        {"population", UWMP_BENCH_LONG, &pop, 0, INT32_MAX, 0},
+        {"generations", UWMP_BENCH_LONG, &gens, 0, INT32_MAX, 0},
+        {"deadline-ms", UWMP_BENCH_LONG, &deadline_ms, 0, UWMP_MAX_DEADLINE_US / 1000, 0},
+        {NULL, 0, NULL, 0, 0, 0}};
+    const int parsed = uwmp_bench_options(argc, argv, opts, usage);
+    if (parsed)
+        return UWMP_BENCH_OPTIONS_EXIT(parsed);
+    astar = !no_astar;
     const long files = argc - optind;
     if (runs < 1 || runs > MAX_RUNS || load_runs < 1 || load_runs > MAX_RUNS || files < 1) {
         usage(stderr);

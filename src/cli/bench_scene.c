@@ -1,6 +1,5 @@
 /* uwmp-bench scene: how long a scene takes to load (validate, mark, find
  * the domains, build the distance and penalty fields), median over runs. */
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -24,21 +23,12 @@ static void usage(FILE *out)
 int uwmp_bench_scene(int argc, char **argv)
 {
     long runs = 50;
-    static const struct option opts[] = {{"runs", required_argument, NULL, 'n'},
-                                         {"help", no_argument, NULL, 'h'},
-                                         {NULL, 0, NULL, 0}};
-    int c;
-    while ((c = getopt_long(argc, argv, "n:h", opts, NULL)) != -1) {
-        if (c == 'n')
-            runs = strtol(optarg, NULL, 10);
-        else if (c == 'h') {
-            usage(stdout);
-            return 0;
-        } else {
-            usage(stderr);
-            return 2;
-        }
-    }
+    const uwmp_bench_option_t opts[] = {
+        {"runs", UWMP_BENCH_LONG, &runs, 1, (long long)(sizeof samples / sizeof samples[0]), 0},
+        {NULL, 0, NULL, 0, 0, 0}};
+    const int parsed = uwmp_bench_options(argc, argv, opts, usage);
+    if (parsed)
+        return UWMP_BENCH_OPTIONS_EXIT(parsed);
     if (runs < 1 || runs > (long)(sizeof samples / sizeof samples[0])) {
         fprintf(stderr, "uwmp-bench scene: --runs must be in 1..%zu\n",
                 sizeof samples / sizeof samples[0]);
