@@ -247,7 +247,7 @@ static void test_degenerate_cube_mm(void **state)
 {
     (void)state;
     expect_error("uwmp-problem 1\ncube_mm 0\nbounds_mm 0 0 0 100 100 100\nstart_mm 1 1 1\ngoal_mm 2 2 2\n", 2,
-                 "cube_mm", "outside [0.10000000000000001");
+                 "cube_mm", "outside [0.1, 100000]");
     expect_error("uwmp-problem 1\ncube_mm -10\nbounds_mm 0 0 0 100 100 100\nstart_mm 1 1 1\ngoal_mm 2 2 2\n", 2,
                  "cube_mm", "-10 is outside");
 }

@@ -120,19 +120,20 @@ static void test_json_round_trip(void **state)
 }
 
 /* uwmp_format_double: the decimal reads back as exactly v, and it is the
- * shortest %.{p}g that does; non-finite values are JSON's null. Fails if
- * a value is rounded or carries needless digits. */
+ * first of %.15g, %.16g, %.17g that does; values with a short decimal
+ * print as that decimal, never in exponent form; non-finite values are
+ * JSON's null. Fails if a value is rounded or carries needless digits. */
 static void test_format_double_round_trips_shortest(void **state)
 {
     (void)state;
     const double v[] = {0.0, -0.0, 1.0, -1.5, 0.1, 0.30000000000000004, 1e-7, 123.456, 1e300, -2.2250738585072014e-308,
-                        5e-324, 3.141592653589793, 9007199254740993.0, 60000.001};
+                        5e-324, 3.141592653589793, 9007199254740993.0, 60000.001, 10.0, -1000.0, 1200.0, 50.0};
     char buf[UWMP_NUMBER_CHARS];
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
         const char *s = uwmp_format_double(v[i], buf);
         assert_ptr_equal(s, buf);
-        assert_true(strtod(s, NULL) == v[i]);
-        for (int p = 1; p <= 17; p++) { /* 17 digits always round-trip */
+        assert_true(memcmp(&(double){strtod(s, NULL)}, &v[i], sizeof v[i]) == 0); /* bit for bit */
+        for (int p = 15; p <= 17; p++) { /* 17 digits always round-trip */
             char shorter[UWMP_NUMBER_CHARS];
             snprintf(shorter, sizeof shorter, "%.*g", p, v[i]);
             if (strtod(shorter, NULL) == v[i]) {
@@ -141,7 +142,13 @@ static void test_format_double_round_trips_shortest(void **state)
             }
         }
     }
-    assert_string_equal(uwmp_format_double(0.5, buf), "0.5");
+    const struct {
+        double v;
+        const char *text;
+    } plain[] = {{10.0, "10"}, {-1000.0, "-1000"}, {1200.0, "1200"}, {50.0, "50"}, {0.1, "0.1"},
+                 {0.5, "0.5"}, {100000.0, "100000"}, {1025.0, "1025"}, {0.05, "0.05"}};
+    for (size_t i = 0; i < sizeof plain / sizeof plain[0]; i++)
+        assert_string_equal(uwmp_format_double(plain[i].v, buf), plain[i].text);
     assert_string_equal(uwmp_format_double(NAN, buf), "null");
     assert_string_equal(uwmp_format_double(INFINITY, buf), "null");
     assert_string_equal(uwmp_format_double(-INFINITY, buf), "null");

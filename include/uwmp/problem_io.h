@@ -12,6 +12,7 @@
 #include "uwmp/scene.h"
 
 #define UWMP_PROBLEM_VERSION 1
+#define UWMP_PROBLEM_MAX_KEYS 96 /* room for the line of every singular key */
 
 typedef struct {
     uwmp_scene_t scene;
@@ -22,6 +23,7 @@ typedef struct {
     /* Source lines, for error messages (0 = not from a file). */
     int32_t line_of_box[UWMP_MAX_SCENE_BOXES];
     int32_t line_of_cube[UWMP_MAX_SCENE_CUBES];
+    int32_t line_of_key[UWMP_PROBLEM_MAX_KEYS]; /* uwmp_problem_key_line */
 } uwmp_problem_t;
 
 typedef struct {
@@ -34,13 +36,21 @@ typedef struct {
 /* Parse a problem from a stream; name is used in errors. Returns 0, or -1
  * with err filled. The problem is fully validated (scene and request). */
 int uwmp_problem_read(FILE *in, const char *name, uwmp_problem_t *problem, uwmp_parse_error_t *err);
+/* path "-" reads standard input (named "stdin" in errors). A leading UTF-8
+ * byte order mark is skipped. */
 int uwmp_problem_load(const char *path, uwmp_problem_t *problem, uwmp_parse_error_t *err);
+
+/* The line on which a singular key (e.g. "start_joints") was given; 0 when
+ * it was not given or the key is unknown. For errors found after reading,
+ * such as a plan's bad_request naming its field. */
+long uwmp_problem_key_line(const uwmp_problem_t *problem, const char *key);
 
 /* Write a problem that uwmp_problem_read gives back identically. Every
  * key is written, settings included. Returns 0, or -1 on a write error. */
 int uwmp_problem_write(FILE *out, const uwmp_problem_t *problem);
 
-/* "file:line: key: message" (the form of every problem-file error). */
+/* "file:line: key: message" (the form of every problem-file error), with
+ * control characters shown as \xNN. */
 void uwmp_parse_error_format(const uwmp_parse_error_t *err, char *buf, size_t size);
 
 #endif /* UWMP_PROBLEM_IO_H */

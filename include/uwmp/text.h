@@ -6,8 +6,10 @@
 
 #define UWMP_NUMBER_CHARS 32
 
-/* The shortest decimal that reads back as exactly v (round trip), into
- * buf[UWMP_NUMBER_CHARS]; returns buf. Non-finite values give "null". */
+/* The first of %.15g, %.16g, %.17g that reads back as exactly v (a bit-exact
+ * round trip, and the shortest form for any value that has a decimal of up
+ * to 15 digits: 10, 0.1, -1000, 1200), into buf[UWMP_NUMBER_CHARS]; returns
+ * buf. Non-finite values give "null". */
 const char *uwmp_format_double(double v, char buf[UWMP_NUMBER_CHARS]);
 
 /* s as a JSON string literal, quotes included. */

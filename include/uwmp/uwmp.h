@@ -4,6 +4,7 @@
 #define UWMP_UWMP_H
 
 #include "uwmp/config.h"
+#include "uwmp/version.h"
 #include "uwmp/error.h"
 #include "uwmp/rng.h"
 #include "uwmp/scene.h"

@@ -84,8 +84,11 @@ static void print_row(const char *name, tally_t *t)
     const uwmp_stats_t med = uwmp_stats(t->median_ms, (size_t)t->timed);
     const uwmp_stats_t mx = uwmp_stats(t->max_ms, (size_t)t->timed);
     const double n = t->waypoints ? (double)t->waypoints : 1.0;
-    printf("%-12s %8ld/%-5ld %9ld %11.1f %10.3f %9.3f %11.5f %9.3f %10.1f %11.4f\n", name, t->ok,
-           t->plans, t->fallbacks, t->ok ? t->min_clearance : 0.0, med.median, mx.max,
+    char clearance[16] = "-"; /* no OK plan: no clearance to report */
+    if (t->ok)
+        snprintf(clearance, sizeof clearance, "%.1f", t->min_clearance);
+    printf("%-12s %8ld/%-5ld %9ld %11s %10.3f %9.3f %11.5f %9.3f %10.1f %11.4f\n", name, t->ok,
+           t->plans, t->fallbacks, clearance, med.median, mx.max,
            t->sum_drag_area / n, t->sum_drag_n / n, t->sum_clearance / n,
            t->sum_joint_motion / n);
 }

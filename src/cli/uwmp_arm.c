@@ -46,6 +46,7 @@ static void usage(FILE *out)
           "\n"
           "  --base-pose P  B in W: x y z mm, roll pitch yaw rad (one argument)\n"
           "  -h, --help     this text\n"
+          "  --version      the version of uwmp\n"
           "\n"
           "Exit status: 0 when every line was good, 2 when any line was bad or the\n"
           "command line was wrong.\n",
@@ -214,6 +215,7 @@ int main(int argc, char **argv)
 {
     static const struct option opts[] = {{"base-pose", required_argument, NULL, 'b'},
                                          {"help", no_argument, NULL, 'h'},
+                                         {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     uwmp_pose_t base;
     int have_base = 0;
@@ -232,6 +234,7 @@ int main(int argc, char **argv)
             break;
         }
         case 'h': usage(stdout); return 0;
+        case 'V': printf("uwmp-arm %s\n", uwmp_version()); return 0;
         default: usage(stderr); return 2;
         }
     }

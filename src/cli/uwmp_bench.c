@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "bench.h"
+#include "uwmp/version.h"
 
 static const uwmp_bench_command_t commands[] = {
     {"scene", "scene-load time: validation, domains, distance and penalty fields", uwmp_bench_scene},
@@ -18,7 +19,9 @@ static void usage(FILE *out)
     fputs("usage: uwmp-bench COMMAND [options]\n\ncommands:\n", out);
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         fprintf(out, "  %-8s %s\n", commands[i].name, commands[i].summary);
-    fputs("\n`uwmp-bench COMMAND --help` describes each one.\n", out);
+    fputs("\n`uwmp-bench COMMAND --help` describes each one; `uwmp-bench --version`\n"
+          "prints the version.\n",
+          out);
 }
 
 int main(int argc, char **argv)
@@ -26,6 +29,10 @@ int main(int argc, char **argv)
     if (argc < 2 || !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help")) {
         usage(argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("uwmp-bench %s\n", uwmp_version());
+        return 0;
     }
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name))

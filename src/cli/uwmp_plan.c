@@ -1,6 +1,6 @@
 /* uwmp-plan: plan one problem file: the tip path (GA per plane, paper §3)
  * and the posture at every point (§4), printed for a person or, with
- * --json, as the object of ../shared/docs/problem-format.md. */
+ * --json, as the object of docs/problem-format.md. */
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
@@ -12,6 +12,7 @@
 
 #include "uwmp/uwmp.h"
 #include "util.h"
+#include "uwmp/text.h"
 
 static uwmp_problem_t problem; /* large: static, never on the stack */
 static uwmp_planner_t planner;
@@ -20,7 +21,7 @@ static void usage(FILE *out)
 {
     fputs("usage: uwmp-plan [options] FILE.problem\n"
           "\n"
-          "Load a problem file (scene + plan request, see ../shared/docs/problem-format.md),\n"
+          "Load a problem file (scene + plan request; FILE - reads standard input),\n"
           "build the workspace of cubes, plan the tip path (one GA per plane along the\n"
           "sweep axis, paper section 3) and the arm's posture at every point (theta3\n"
           "sweep, E = k1 g1 + k2 g2 + k3 g3, section 4). Prints a summary and one line\n"
@@ -36,15 +37,19 @@ static void usage(FILE *out)
           "  --ga-mode MODE      paper (the paper's GA, no extras) or tuned (default)\n"
           "  --path-mode MODE    ga (default) or exact (exhaustive minimum per plane)\n"
           "  --sweep-axis AXIS   x, y (default, as in the paper), z or auto\n"
-          "  --summary           print the workspace summary instead of planning\n"
+          "  --summary           print the workspace summary instead of planning (--json: as JSON)\n"
           "  --check             validate only; print nothing on success\n"
           "  --write             print the problem back in canonical form (every key)\n"
           "  -h, --help          this text\n"
+          "  --version           the version of uwmp\n"
           "\n"
           "Exit status: 0 ok, 2 bad input (the message names file:line: key) or\n"
           "bad_request, 3 any other failure (start_blocked, goal_blocked, unreachable,\n"
           "no_path, no_posture, deadline). With --json the object is printed in every\n"
-          "case where the file parsed.\n",
+          "case where the file parsed.\n"
+          "\n"
+          "The problem file and the JSON are described in problem-format.md: docs/ of\n"
+          "the source tree, share/doc/uwmp/ of an installed uwmp.\n",
           out);
 }
 
@@ -89,6 +94,36 @@ static void print_summary(const char *path, const uwmp_problem_t *p, const uwmp_
            r->settings.population, r->settings.generations, r->settings.theta3_samples,
            (unsigned long long)r->seed, (double)r->deadline_us / 1000.0);
     printf("scene load   %.3f ms\n", load_ms);
+}
+
+/* The workspace summary as one JSON object (--summary --json). */
+static void print_summary_json(const uwmp_problem_t *p, const uwmp_workspace_t *ws, double load_ms)
+{
+    const uwmp_request_t *r = &p->request;
+    char b[3][UWMP_NUMBER_CHARS];
+    printf("{\n  \"grid\": [%d, %d, %d],\n  \"grid_lo\": [%d, %d, %d],\n  \"cube_mm\": %s,\n",
+           ws->grid_hi[0] - ws->grid_lo[0] + 1, ws->grid_hi[1] - ws->grid_lo[1] + 1,
+           ws->grid_hi[2] - ws->grid_lo[2] + 1, ws->grid_lo[0], ws->grid_lo[1], ws->grid_lo[2],
+           uwmp_format_double(ws->cube_mm, b[0]));
+    printf("  \"obstacle_cubes\": %d,\n  \"domains\": %d,\n  \"outer_cubes\": %d,\n"
+           "  \"boxes\": %d,\n  \"cubes\": %d,\n  \"boxes_outside\": %d,\n",
+           ws->num_cubes, ws->num_domains, ws->num_surface, p->scene.num_boxes, p->scene.num_cubes,
+           ws->num_boxes_outside);
+    printf("  \"field\": [%d, %d, %d],\n  \"range_mm\": %s,\n", ws->field_dims[0],
+           ws->field_dims[1], ws->field_dims[2], uwmp_format_double(ws->options.range_mm, b[0]));
+    const char *names[2] = {"start", "goal"};
+    const double *pts[2] = {r->start_mm, r->goal_mm};
+    for (int i = 0; i < 2; i++) {
+        int32_t c[3];
+        uwmp_ws_cube_of_point(ws, pts[i], c);
+        printf("  \"%s\": { \"mm\": [%s, %s, %s], \"cube\": [%d, %d, %d], ", names[i],
+               uwmp_format_double(pts[i][0], b[0]), uwmp_format_double(pts[i][1], b[1]),
+               uwmp_format_double(pts[i][2], b[2]), c[0], c[1], c[2]);
+        printf("\"clearance_mm\": %s },\n", uwmp_format_double(uwmp_ws_clearance_mm(ws, c), b[0]));
+    }
+    printf("  \"seed\": %llu,\n  \"deadline_ms\": %s,\n  \"load_us\": %lld\n}\n",
+           (unsigned long long)r->seed, uwmp_format_double((double)r->deadline_us / 1000.0, b[0]),
+           (long long)(load_ms * 1000.0));
 }
 
 static void print_path(const uwmp_path_t *p, uwmp_status_t st, double plan_ms)
@@ -137,7 +172,7 @@ static void print_plan(const uwmp_planner_t *pl, uwmp_status_t st)
         printf("waypoints    %d along %c; smallest link clearance %.1f mm\n", t->num_waypoints,
                "xyz"[t->axis % 3], min_clear);
     else
-        printf("waypoints    none\n");
+        printf("waypoints    none (no link clearance to report)\n");
     printf("search       %lld generations, %lld IK calls, %lld link checks, %d fallbacks, "
            "%d backtracks, %d planes cut by the deadline\n",
            (long long)t->generations_total, (long long)t->ik_calls, (long long)t->collision_checks,
@@ -145,6 +180,22 @@ static void print_plan(const uwmp_planner_t *pl, uwmp_status_t st)
     printf("postures     %lld entered, %lld scored, %lld motions blocked (chain search)\n",
            (long long)t->nodes_entered, (long long)t->nodes_scored, (long long)t->motions_blocked);
     printf("plan time    %.3f ms\n", (double)t->plan_us / 1000.0);
+}
+
+/* A plan refused as bad_request names its field ("start_joints: joint 1
+ * ..."): say it on stderr as every problem-file error is said,
+ * file:line: key: message (the line where the key was given, if it was). */
+static void report_bad_request(const char *path, const uwmp_problem_t *p, const char *message)
+{
+    char key[32] = "";
+    const char *colon = strchr(message, ':');
+    if (colon && (size_t)(colon - message) < sizeof key)
+        memcpy(key, message, (size_t)(colon - message));
+    const long line = key[0] ? uwmp_problem_key_line(p, key) : 0;
+    if (line > 0)
+        fprintf(stderr, "%s:%ld: %s\n", path, line, message);
+    else
+        fprintf(stderr, "%s: %s\n", path, message);
 }
 
 static int parse_word(const char *opt, const char *arg, const char *const *words)
@@ -173,6 +224,7 @@ int main(int argc, char **argv)
                                          {"path-mode", required_argument, NULL, 'P'},
                                          {"sweep-axis", required_argument, NULL, 'A'},
                                          {"help", no_argument, NULL, 'h'},
+                                         {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     static const char *const ga_modes[] = {"paper", "tuned", NULL};
     static const char *const path_modes[] = {"ga", "exact", NULL};
@@ -197,6 +249,7 @@ int main(int argc, char **argv)
         case 'P': path_mode = parse_word("--path-mode", optarg, path_modes); break;
         case 'A': sweep = parse_word("--sweep-axis", optarg, axes); break;
         case 'h': usage(stdout); return 0;
+        case 'V': printf("uwmp-plan %s\n", uwmp_version()); return 0;
         default: usage(stderr); return 2;
         }
     }
@@ -205,8 +258,13 @@ int main(int argc, char **argv)
         usage(stderr);
         return 2;
     }
-    const char *path = argv[optind];
-    if (uwmp_cli_load_problem(path, &problem) != 0)
+    if (json && mode != PLAN && mode != SUMMARY) {
+        fprintf(stderr, "uwmp-plan: --json prints a plan or, with --summary, the summary; "
+                        "not with --path-only, --check or --write\n");
+        return 2;
+    }
+    const char *path = strcmp(argv[optind], "-") ? argv[optind] : "stdin"; /* as in errors */
+    if (uwmp_cli_load_problem(argv[optind], &problem) != 0)
         return 2;
     uwmp_request_t *req = &problem.request;
     if (seed_arg) {
@@ -253,7 +311,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s: %s: %s\n", path, fault.field, fault.message);
         return 2;
     }
-    if (mode == SUMMARY)
+    if (mode == SUMMARY && json)
+        print_summary_json(&problem, &planner.ws, load_ms);
+    else if (mode == SUMMARY)
         print_summary(path, &problem, &planner.ws, load_ms);
     if (mode == SUMMARY || mode == CHECK)
         return 0;
@@ -272,5 +332,7 @@ int main(int argc, char **argv)
         else
             print_plan(&planner, st);
     }
+    if (st == UWMP_STATUS_BAD_REQUEST)
+        report_bad_request(path, &problem, planner.traj.message);
     return st == UWMP_STATUS_OK ? 0 : st == UWMP_STATUS_BAD_REQUEST ? 2 : 3;
 }

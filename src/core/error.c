@@ -41,6 +41,7 @@ const char *uwmp_status_name(uwmp_status_t status)
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fault.h"
@@ -71,6 +72,23 @@ uwmp_err_t uwmp_check_finite(uwmp_fault_t *fault, const char *field, long index,
     return UWMP_OK;
 }
 
+/* The first of %.15g, %.16g, %.17g that reads back as exactly x: "0.1",
+ * not "0.10000000000000001", in messages a person reads. */
+typedef struct {
+    char s[32];
+} number_text_t;
+
+static number_text_t number_text(double x)
+{
+    number_text_t n;
+    for (int prec = 15; prec <= 17; prec++) {
+        snprintf(n.s, sizeof n.s, "%.*g", prec, x);
+        if (strtod(n.s, NULL) == x)
+            break;
+    }
+    return n;
+}
+
 uwmp_err_t uwmp_check_range(uwmp_fault_t *fault, const char *field, long index, double v,
                             double lo, double hi)
 {
@@ -79,6 +97,7 @@ uwmp_err_t uwmp_check_range(uwmp_fault_t *fault, const char *field, long index, 
                           "value is %s, expected a finite number", isnan(v) ? "NaN" : "infinite");
     if (v < lo || v > hi)
         return uwmp_fault(fault, UWMP_ERR_RANGE, field, index,
-                          "value %.17g is outside [%.17g, %.17g]", v, lo, hi);
+                          "value %s is outside [%s, %s]", number_text(v).s, number_text(lo).s,
+                          number_text(hi).s);
     return UWMP_OK;
 }

@@ -58,7 +58,7 @@ static void usage(FILE *out)
             "\n"
             "The uwmp planner daemon: subscribes to PREFIX SCENE, PLAN_REQUEST and\n"
             "JOINT_STATE, publishes exactly one PREFIX TRAJECTORY per request and a\n"
-            "PREFIX STATUS heartbeat (../shared/docs/protocol.md, docs/daemon.md).\n"
+            "PREFIX STATUS heartbeat (protocol.md, daemon.md: docs/ of the source, share/doc/uwmp/ installed).\n"
             "\n"
             "  --lcm-url URL            LCM URL (default %s: this host only)\n"
             "  --channel-prefix P       prefix of every channel (default %s; [A-Za-z0-9_-])\n"
@@ -69,6 +69,7 @@ static void usage(FILE *out)
             "  --mlock                  lock all memory (mlockall current and future)\n"
             "  --quiet                  no per-request log lines\n"
             "  -h, --help               this text\n"
+            "  --version                the version of uwmp\n"
             "\n"
             "Logs one line per request on stderr (request id, status, plan_us). SIGTERM or\n"
             "SIGINT ends the current plan, publishes a final status and exits 0.\n"
@@ -192,6 +193,7 @@ int main(int argc, char **argv)
                                          {"mlock", no_argument, NULL, 'm'},
                                          {"quiet", no_argument, NULL, 'q'},
                                          {"help", no_argument, NULL, 'h'},
+                                         {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
@@ -205,6 +207,7 @@ int main(int argc, char **argv)
         case 'm': lock_memory = true; break;
         case 'q': quiet = true; break;
         case 'h': usage(stdout); return 0;
+        case 'V': printf("uwmpd %s\n", uwmp_version()); return 0;
         default: usage(stderr); return 2;
         }
     }

@@ -112,12 +112,31 @@ static int fail(parser_t *ps, long line, const char *key, const char *fmt, ...)
     return -1;
 }
 
+/* s with every control character as \xNN, so that an echoed line cannot
+ * drive the terminal; into out[size]. */
+static const char *escape_controls(const char *s, char *out, size_t size)
+{
+    size_t n = 0;
+    for (const unsigned char *c = (const unsigned char *)s; *c && n + 5 < size; c++) {
+        if (*c < 0x20 || *c == 0x7f)
+            n += (size_t)snprintf(out + n, size - n, "\\x%02x", *c);
+        else
+            out[n++] = (char)*c;
+    }
+    out[n] = '\0';
+    return out;
+}
+
 void uwmp_parse_error_format(const uwmp_parse_error_t *e, char *buf, size_t size)
 {
+    char file[4 * sizeof e->file], key[4 * sizeof e->key], message[4 * sizeof e->message];
+    escape_controls(e->file, file, sizeof file);
+    escape_controls(e->key, key, sizeof key);
+    escape_controls(e->message, message, sizeof message);
     if (e->line > 0)
-        snprintf(buf, size, "%s:%ld: %s: %s", e->file, e->line, e->key, e->message);
+        snprintf(buf, size, "%s:%ld: %s: %s", file, e->line, key, message);
     else
-        snprintf(buf, size, "%s: %s: %s", e->file, e->key, e->message);
+        snprintf(buf, size, "%s: %s: %s", file, key, message);
 }
 
 /* ---- values ---- */
@@ -297,7 +316,7 @@ typedef enum { LINE_OK, LINE_EOF, LINE_TOO_LONG, LINE_NUL } line_status_t;
 
 /* One line into buf (UWMP_MAX_LINE + 1 bytes), without its newline and
  * without a trailing CR. An over-long line is consumed to its end. */
-static line_status_t read_line(FILE *in, char *buf)
+static line_status_t read_line(FILE *in, char *buf, int *read_errno)
 {
     size_t len = 0;
     bool too_long = false, nul = false;
@@ -310,6 +329,8 @@ static line_status_t read_line(FILE *in, char *buf)
         else
             too_long = true;
     }
+    if (c == EOF && ferror(in))
+        *read_errno = errno;
     if (c == EOF && len == 0 && !too_long)
         return LINE_EOF;
     if (len > 0 && buf[len - 1] == '\r')
@@ -368,11 +389,15 @@ static int read_lines(parser_t *ps, FILE *in)
     char buf[UWMP_MAX_LINE + 1];
     char *tok[MAX_TOKENS];
     bool have_version = false;
+    int read_errno = 0;
     for (;;) {
-        const line_status_t st = read_line(in, buf);
+        const line_status_t st = read_line(in, buf, &read_errno);
         if (st == LINE_EOF)
             break;
         ps->line++;
+        static const char bom[] = "\xef\xbb\xbf"; /* a UTF-8 byte order mark: skipped */
+        if (ps->line == 1 && strncmp(buf, bom, 3) == 0)
+            memmove(buf, buf + 3, strlen(buf + 3) + 1);
         if (st == LINE_NUL)
             return fail(ps, ps->line, "line", "contains a NUL byte; the file is not text");
         const int ntok = tokenize(buf, tok, MAX_TOKENS);
@@ -389,7 +414,8 @@ static int read_lines(parser_t *ps, FILE *in)
         have_version = true;
     }
     if (ferror(in))
-        return fail(ps, ps->line, "file", "read error");
+        return fail(ps, ps->line, "file", "cannot read: %s",
+                    read_errno ? strerror(read_errno) : "read error");
     if (!have_version)
         return fail(ps, 0, "uwmp-problem", "empty file; expected 'uwmp-problem %d' first",
                     UWMP_PROBLEM_VERSION);
@@ -460,6 +486,8 @@ static int finish(parser_t *ps)
         if (!ps->line_of[K_GA_RESCUE])
             ga->rescue_scan = preset.rescue_scan;
     }
+    for (int k = 0; k < K_COUNT; k++)
+        p->line_of_key[k] = (int32_t)ps->line_of[k];
     uwmp_fault_t fault;
     if (uwmp_scene_validate(&p->scene, &fault) != UWMP_OK)
         return fail_at_field(ps, &fault);
@@ -484,8 +512,18 @@ int uwmp_problem_read(FILE *in, const char *name, uwmp_problem_t *problem, uwmp_
     return finish(&ps);
 }
 
+_Static_assert(K_COUNT <= UWMP_PROBLEM_MAX_KEYS, "uwmp_problem_t.line_of_key is too small");
+
+long uwmp_problem_key_line(const uwmp_problem_t *p, const char *key)
+{
+    const int k = find_key(key);
+    return k >= 0 ? p->line_of_key[k] : 0;
+}
+
 int uwmp_problem_load(const char *path, uwmp_problem_t *problem, uwmp_parse_error_t *err)
 {
+    if (strcmp(path, "-") == 0)
+        return uwmp_problem_read(stdin, "stdin", problem, err);
     FILE *f = fopen(path, "r");
     if (!f) {
         memset(err, 0, sizeof *err);

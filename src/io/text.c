@@ -9,7 +9,9 @@ const char *uwmp_format_double(double v, char buf[UWMP_NUMBER_CHARS])
         snprintf(buf, UWMP_NUMBER_CHARS, "null");
         return buf;
     }
-    for (int prec = 1; prec <= 17; prec++) {
+    /* 15 significant digits hold any decimal of up to 15 digits exactly
+     * (DBL_DIG), so "10" stays "10" (not "1e+01"); 17 always read back. */
+    for (int prec = 15; prec <= 17; prec++) {
         snprintf(buf, UWMP_NUMBER_CHARS, "%.*g", prec, v);
         if (strtod(buf, NULL) == v)
             break;
