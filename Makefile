@@ -4,7 +4,11 @@
 #   make test       install what is missing, build, run every test
 #   make demo       install what is missing, build, run the Table I loop over LCM, draw it (build/demo/)
 #   make venv       the Python tools' venv at build/venv (pinned tools/requirements.txt)
-#   make install    PREFIX=/usr/local DESTDIR=
+#   make install    PREFIX=/usr/local DESTDIR= (programs, libraries, headers, uwmp.pc, man pages, docs,
+#                   LCM types, peers under libexec/uwmp/, uwmpd.service)
+#   make deb        a Debian package (dpkg-deb) of the same staged install, build/deb/
+#   make lint       clang-tidy and cppcheck over src/ (.clang-tidy, tools/cppcheck.supp)
+#   make format     clang-format -i over src/ include/ tests/ fuzz/ (.clang-format); make format-check
 #   make clean
 #
 # Knobs: DEBUG=1 (no optimisation), SANITIZE=address,undefined (objects go
@@ -40,24 +44,35 @@ deb_cmocka := libcmocka-dev
 deb_lcm := liblcm-dev libglib2.0-dev
 HAVE_PKG_CONFIG := $(shell command -v pkg-config >/dev/null 2>&1 && echo yes)
 MISSING := $(strip $(if $(HAVE_PKG_CONFIG),$(foreach p,$(PKGS),$(if $(shell pkg-config --exists $(p) && echo y),,$(p))),pkg-config))
-pkg_cflags = $(if $(HAVE_PKG_CONFIG),$(shell pkg-config --cflags $(1) 2>/dev/null))
+# Dependency headers come in as system headers (-isystem), so that -Werror
+# covers our code only (Eigen's AVX-512 headers under -march=native).
+pkg_cflags = $(if $(HAVE_PKG_CONFIG),$(patsubst -I%,-isystem %,$(shell pkg-config --cflags $(1) 2>/dev/null)))
 pkg_libs = $(if $(HAVE_PKG_CONFIG),$(shell pkg-config --libs $(1) 2>/dev/null))
 
 # ---- flags -------------------------------------------------------------------
 WARN := -Wall -Wextra -Wpedantic -Werror
 ifeq ($(DEBUG),1)
-OPT := -O0 -g3
+OPT ?= -O0 -g3
 else
-OPT := -O2 -g
+OPT ?= -O2 -g
 endif
 ifneq ($(SANITIZE),)
 OPT += -fsanitize=$(SANITIZE) -fno-omit-frame-pointer -fno-sanitize-recover=all
 LDSAN := -fsanitize=$(SANITIZE)
 endif
 DEPFLAGS = -MMD -MP
-CPPFLAGS += -Iinclude
-CFLAGS += -std=c11 $(WARN) $(OPT)
-CXXFLAGS += -std=c++17 $(WARN) $(OPT) -fno-exceptions -fno-rtti
+# One source of the version: the VERSION file -> $(BUILD)/gen/version_gen.h
+# (uwmp_version()), uwmp.pc, the man pages and the Debian package.
+VERSION := $(shell cat VERSION)
+GEN := $(BUILD)/gen
+VERSION_H := $(GEN)/version_gen.h
+CPPFLAGS += -Iinclude -I$(GEN)
+# No floating-point contraction (FMA), whatever the compiler's default:
+# gcc keeps it off under -std=c11, clang does not, and with -march=native
+# clang's FMAs changed Table I's plan in the last bits (tests/test_builds.sh).
+FPFLAGS := -ffp-contract=off
+CFLAGS += -std=c11 $(WARN) $(FPFLAGS) $(OPT)
+CXXFLAGS += -std=c++17 $(WARN) $(FPFLAGS) $(OPT) -fno-exceptions -fno-rtti
 # Programs and tests may use POSIX (clocks, getopt); the core may not.
 POSIX := -D_POSIX_C_SOURCE=200809L
 
@@ -105,15 +120,16 @@ test: deps
 # of the trajectory the daemon sent, under build/demo/. Nothing is left running.
 DEMO := build/demo
 demo: deps
-	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmp-plan $(BIN)/uwmp-arm $(BIN)/uwmpd venv lcm-python
+	$(Q)$(MAKE) --no-print-directory $(PROGRAM_BINS) venv lcm-python
 	$(Q)$(BIN)/uwmp-plan --summary tools/scenes/table1.problem
 	$(Q)DEMO=$(DEMO) tools/demo.sh tools/scenes/table1.problem
 
 # The C tests, then tools/plot_plan.py's test, which needs build/venv. When
 # the venv cannot be built the C tests still run, and the plot test fails
 # saying why (it does not skip).
-run-tests: $(TEST_BINS) check-nomalloc $(BIN)/uwmp-plan $(BIN)/uwmp-arm test-venv
-	$(Q)UWMP_BUILD=$(BUILD) tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh tests/test_fuzz_regressions.sh
+run-tests: $(TEST_BINS) check-nomalloc $(PROGRAM_BINS) test-venv
+	$(Q)UWMP_BUILD=$(BUILD) UWMP_SANITIZE=$(SANITIZE) tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh \
+	  tests/test_fuzz_regressions.sh tests/test_install.sh
 
 test-venv:
 	$(Q)$(MAKE) --no-print-directory venv || \
@@ -140,10 +156,6 @@ $(VENV)/.stamp: tools/requirements.txt
 	$(Q)$(VENV)/bin/pip install -q --disable-pip-version-check -r tools/requirements.txt
 	$(Q)touch $@
 
-install: $(PROGRAM_BINS)
-	install -d $(DESTDIR)$(PREFIX)/bin
-	install -m 755 $(PROGRAM_BINS) $(DESTDIR)$(PREFIX)/bin/
-
 clean:
 	rm -rf build
 
@@ -167,6 +179,11 @@ $(OBJ)/src/cli/%.o: src/cli/%.c | check-libs
 $(OBJ)/tests/%.o: tests/%.c | check-libs
 	@mkdir -p $(@D)
 	$(Q)$(CC) $(CPPFLAGS) -Isrc/core -Itests $(POSIX) $(call pkg_cflags,cmocka) $(CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+$(VERSION_H): VERSION
+	@mkdir -p $(@D)
+	$(Q)printf '#define UWMP_VERSION_STRING "%s"\n' "$(VERSION)" > $@
+$(OBJ)/src/core/version.o: $(VERSION_H)
 
 $(LIBCORE): $(CORE_OBJ)
 	@mkdir -p $(@D)
@@ -330,7 +347,8 @@ FUZZ_BINS := $(addprefix $(FUZZ)/,$(FUZZ_TARGETS))
 FUZZ_LIB_C := $(CORE_C) $(IO_C) $(sort $(wildcard src/lcm/*.c))
 FUZZ_LIB_OBJ := $(patsubst %.c,$(FUZZ_OBJ)/%.o,$(FUZZ_LIB_C)) $(patsubst %.cpp,$(FUZZ_OBJ)/%.o,$(CORE_CXX)) \
   $(patsubst $(LCMGEN)/c/%.c,$(FUZZ_OBJ)/lcmgen/%.o,$(LCMGEN_C))
-FUZZ_INC = -Iinclude -Isrc/core -Isrc/lcm -Ifuzz $(LCM_INC) $(call pkg_cflags,ccd)
+FUZZ_INC = -Iinclude -I$(GEN) -Isrc/core -Isrc/lcm -Ifuzz $(LCM_INC) $(call pkg_cflags,ccd)
+$(FUZZ_OBJ)/src/core/version.o: $(VERSION_H)
 
 .PHONY: fuzz fuzz-build fuzz-deps fuzz-corpus fuzz-regress valgrind flood-long soak
 fuzz-deps:
@@ -479,3 +497,63 @@ mutation: deps
 # ==== end of the mutation block =================================================
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
+
+# ==== packaging: install, pkg-config, man pages, systemd, deb (issue 15) ============
+# Owned by the packaging work; keep its rules inside this block.
+#   make install [PREFIX=/usr/local] [DESTDIR=]   programs, static libraries, headers, uwmp.pc,
+#                 man pages, docs, LCM types, peers (libexec/uwmp/), uwmpd.service
+#   make stage    the same into $(STAGE) with PREFIX=/usr (tests/test_install.sh, make deb)
+#   make deb      build/deb/uwmp_$(VERSION)_ARCH.deb from that staged tree (dpkg-deb)
+DOCDIR = $(PREFIX)/share/doc/uwmp
+MANDIR = $(PREFIX)/share/man/man1
+LIBEXECDIR = $(PREFIX)/libexec/uwmp
+UNITDIR = $(PREFIX)/lib/systemd/system
+MAN := $(BUILD)/man
+MAN_PAGES := $(addprefix $(MAN)/,$(addsuffix .1,$(PROGRAMS)))
+PEER_NAMES := uwmp-kdl-ik uwmp-ompl-tip uwmp-ompl-arm
+INSTALL_DOCS := README.md $(sort $(wildcard docs/*.md))
+STAGE := $(BUILD)/stage
+.PHONY: man stage deb test-builds
+
+man: $(MAN_PAGES)
+# help2man (Debian) from each program's --help and --version.
+$(MAN)/%.1: $(BIN)/% VERSION
+	@mkdir -p $(@D)
+	$(Q)help2man --no-info --no-discard-stderr --name="$(man_name_$*)" --output=$@ $< || \
+	  { echo "man: help2man failed for $< (tools/install-deps.sh installs it)" >&2; exit 1; }
+man_name_uwmpd := the uwmp motion planner daemon, over LCM
+man_name_uwmp-plan := plan an underwater manipulator's motion from a problem file
+man_name_uwmp-arm := the arm model: URDF, forward and inverse kinematics
+man_name_uwmp-bench := benchmarks of the uwmp planner against its peers
+
+# Substitute @PREFIX@ @DOCDIR@ @VERSION@ into a packaging/*.in file.
+subst = sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@DOCDIR@|$(DOCDIR)|g' -e 's|@VERSION@|$(VERSION)|g'
+
+install: $(PROGRAM_BINS) $(LIBCORE) $(LIBIO) $(LIBLCMBRIDGE) $(MAN_PAGES)
+	$(Q)install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/include/uwmp/lcm \
+	  $(DESTDIR)$(PREFIX)/share/uwmp/lcm_types $(DESTDIR)$(DOCDIR) $(DESTDIR)$(MANDIR) $(DESTDIR)$(LIBEXECDIR) \
+	  $(DESTDIR)$(UNITDIR)
+	$(Q)install -m 755 $(PROGRAM_BINS) $(DESTDIR)$(PREFIX)/bin/
+	$(Q)install -m 644 $(LIBCORE) $(LIBIO) $(LIBLCMBRIDGE) $(DESTDIR)$(PREFIX)/lib/
+	$(Q)install -m 644 include/uwmp/*.h $(DESTDIR)$(PREFIX)/include/uwmp/
+	$(Q)install -m 644 src/lcm/bridge.h $(LCMGEN_H) $(DESTDIR)$(PREFIX)/include/uwmp/lcm/
+	$(Q)install -m 644 $(LCM_DEFS) $(DESTDIR)$(PREFIX)/share/uwmp/lcm_types/
+	$(Q)install -m 644 $(INSTALL_DOCS) $(DESTDIR)$(DOCDIR)/
+	$(Q)install -m 644 $(MAN_PAGES) $(DESTDIR)$(MANDIR)/
+	$(Q)for p in $(PEER_NAMES); do if [ -x $(BIN)/$$p ]; then install -m 755 $(BIN)/$$p $(DESTDIR)$(LIBEXECDIR)/; fi; done
+	$(Q)$(subst) packaging/uwmp.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/uwmp.pc
+	$(Q)$(subst) packaging/uwmpd.service.in > $(DESTDIR)$(UNITDIR)/uwmpd.service
+	@echo "install: uwmp $(VERSION) under $(DESTDIR)$(PREFIX)"
+
+# tests/test_builds.sh: gcc -O0/-O2/-march=native and clang -O2/-march=native
+# builds under build/xb/, Table I's bytes compared across them (.ci/run).
+test-builds:
+	$(Q)tests/test_builds.sh
+
+stage:
+	$(Q)rm -rf $(STAGE)
+	$(Q)$(MAKE) --no-print-directory install PREFIX=/usr DESTDIR=$(abspath $(STAGE)) >/dev/null
+
+deb: stage
+	$(Q)tools/make-deb.sh $(STAGE) build/deb $(VERSION)
+# ==== end of the packaging block ====================================================

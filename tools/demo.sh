@@ -12,7 +12,7 @@ PY=build/venv/bin/python
 PREFIX="UWMPDEMO$$_"
 mkdir -p "$OUT"
 
-build/bin/uwmpd --channel-prefix "$PREFIX" --quiet 2> "$OUT/uwmpd.log" &
+build/bin/uwmpd --channel-prefix "$PREFIX" 2> "$OUT/uwmpd.log" &   # one log line per request
 daemon=$!
 trap 'kill -TERM $daemon 2>/dev/null; wait $daemon 2>/dev/null' EXIT
 

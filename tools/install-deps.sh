@@ -17,6 +17,7 @@ PKGS=(
   liblcm-bin          # lcm-gen, lcm-logger
   default-jdk-headless # lcm-spy (Java) and lcm-gen --java
   python3-venv        # build/venv for the Python tools
+  help2man            # make install: man pages from --help
 )
 # shellcheck disable=SC2206
 PKGS+=( ${UWMP_EXTRA_PKGS:-} )

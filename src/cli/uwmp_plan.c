@@ -128,9 +128,9 @@ static void print_summary_json(const uwmp_problem_t *p, const uwmp_workspace_t *
 
 static void print_path(const uwmp_path_t *p, uwmp_status_t st, double plan_ms)
 {
-    const char *axis = "xyz" + p->axis;
+    const char axis = "xyz"[p->axis % 3];
     printf("status       %s%s%s\n", uwmp_status_name(st), p->message[0] ? ": " : "", p->message);
-    printf("sweep axis   %c, %d points\n", *axis, p->depth);
+    printf("sweep axis   %c, %d points\n", axis, p->depth);
     printf("%5s %16s %22s %10s %5s\n", "point", "cube", "tip_mm", "F_mm", "rank");
     for (int32_t i = 0; i < p->depth; i++) {
         double mm[3];
