@@ -13,12 +13,14 @@ for f in tests/fuzz-regressions/*; do
   case $name in README*|*.md) continue ;; esac
   target=${name%%-*}
   bin=$bindir/replay_$target
-  if [ ! -x "$bin" ]; then echo "test_fuzz_regressions: $name: no $bin" >&2; bad=$((bad + 1)); continue; fi
+  if [ ! -x "$bin" ]; then echo "[  FAILED  ] $name: no $bin"; bad=$((bad + 1)); continue; fi
   n=$((n + 1))
   if ! "$bin" "$f" >/dev/null 2>"${TMPDIR:-/tmp}/uwmp-replay.$$"; then
-    echo "test_fuzz_regressions: $name: FAILED" >&2
-    head -20 "${TMPDIR:-/tmp}/uwmp-replay.$$" >&2
+    echo "[  FAILED  ] $name"
+    head -20 "${TMPDIR:-/tmp}/uwmp-replay.$$"
     bad=$((bad + 1))
+  else
+    echo "[       OK ] $name"
   fi
 done
 rm -f "${TMPDIR:-/tmp}/uwmp-replay.$$"
