@@ -39,6 +39,8 @@ import subprocess
 import sys
 import tempfile
 
+from progress import Progress  # tools/progress.py
+
 MASK = (1 << 64) - 1
 
 
@@ -380,20 +382,21 @@ def main():
                       start, goal, cubes=cubes)
         return
     os.makedirs(args.out, exist_ok=True)
-    tty = sys.stderr.isatty()
+    bar = Progress(args.count, f"solvable {args.kind}", "scene") if args.cmd == "solvable" else None
     for i in range(args.count):
         if args.cmd == "solvable":
             start, goal, boxes = solvable_scene(args.kind, rng, args.planner)
-            if tty:
-                print(f"\r{i + 1}/{args.count}", end="", file=sys.stderr)
+            bar.update(1)
         else:
             start, goal, boxes = family_scene(args.kind, rng)
         path = os.path.join(args.out, f"{args.kind}-{i:04d}.problem")
         with open(path, "w") as out:
             write_problem(out, f"gen_scenes.py {args.cmd} {args.kind} --seed {args.seed}, scene {i}", start,
                           goal, boxes=boxes, seed=i + 1)
-    if tty and args.cmd == "solvable":
-        print(file=sys.stderr)
+    if bar is not None:
+        bar.close()
+        print(f"gen_scenes.py: {args.count} solvable {args.kind} scenes in {args.out} "
+              f"({bar.elapsed():.1f} s, each checked by {args.planner})", file=sys.stderr)
 
 
 if __name__ == "__main__":

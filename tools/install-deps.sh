@@ -18,6 +18,7 @@ PKGS=(
   default-jdk-headless # lcm-spy (Java) and lcm-gen --java
   python3-venv        # build/venv for the Python tools
   help2man            # make install: man pages from --help
+  python3-tqdm        # progress bars of the long Python tools run by the system python3
 )
 # shellcheck disable=SC2206
 PKGS+=( ${UWMP_EXTRA_PKGS:-} )

@@ -63,6 +63,7 @@ sys.path.insert(0, os.path.join(ROOT, "tools"))
 # mock_controller checks lcm and the generated types, and holds the one
 # problem -> scene_t / plan_request_t conversion of the tools.
 from mock_controller import DEFAULT_URL, STATUS_NAMES, load_problem, make_request, make_scene  # noqa: E402
+from progress import Progress  # noqa: E402  (tools/progress.py)
 
 import lcm  # noqa: E402
 from uwmp import planner_status_t, trajectory_t  # noqa: E402
@@ -398,27 +399,20 @@ def percentile(values, p):
     return v[min(len(v) - 1, int(math.ceil(p / 100.0 * len(v))) - 1)]
 
 
-class Progress:
+class SoakProgress:
+    """tools/progress.py's bar over the requests, with the running counts."""
+
     def __init__(self, total):
-        self.on = sys.stderr.isatty()
-        self.total, self.t0, self.last = total, time.monotonic(), 0.0
+        self.bar = Progress(total, "soak", "req")
+        self.done_n = 0
 
     def show(self, i, stats, force=False):
-        if not self.on:
-            return
-        now = time.monotonic()
-        if not force and now - self.last < 0.5:
-            return
-        self.last = now
-        el = now - self.t0
-        eta = el / i * (self.total - i) if i else 0
-        sys.stderr.write(f"\rsoak: {i}/{self.total} {el:6.0f} s (eta {eta:4.0f} s) ok {stats['ok']} "
-                         f"lost {stats['lost']} crashes {stats['crashes']} violations {stats['violations']}   ")
-        sys.stderr.flush()
+        self.bar.update(i - self.done_n, ok=stats["ok"], lost=stats["lost"], crashes=stats["crashes"],
+                        violations=stats["violations"])
+        self.done_n = i
 
     def done(self):
-        if self.on:
-            sys.stderr.write("\n")
+        self.bar.close()
 
 
 def main():
@@ -501,7 +495,7 @@ def main():
     sent = 0
     t0 = time.monotonic()
     client = Client(args.lcm_url, prefix)
-    progress = Progress(args.requests)
+    progress = SoakProgress(args.requests)
     order = []
     scene_id = 0
     keys = path = None
@@ -686,6 +680,8 @@ def main():
         lines.append(f"SCENE NOT TAKEN {s}")
     lines.append(f"result: {'every target met' if ok_all else 'TARGET MISSED'}")
     print("\n".join(lines), flush=True)
+    print(f"soak: {sent} requests in {wall:.0f} s: ok {stats['ok']}, lost {stats['lost']}, crashes {stats['crashes']}, "
+          f"violations {stats['violations']}; {'every target met' if ok_all else 'TARGET MISSED'}", file=sys.stderr)
 
     summary = {
         "requests": sent, "scenes": scene_id, "wall_s": wall, "crashes": stats["crashes"], "crash_log": crash_log,

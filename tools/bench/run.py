@@ -31,17 +31,24 @@ import sys
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-TTY = sys.stderr.isatty()
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+from progress import Progress, wanted  # noqa: E402  (tools/progress.py)
+
+TTY = wanted()
 T0 = time.time()
+# One step per program run; the total is not known ahead (it follows the
+# scenes found and the peers built), so the bar counts steps and time.
+BAR = Progress(None, "bench", "step")
 
 
 def log(msg):
     if TTY:
-        print(f"[bench {time.time() - T0:6.1f}s] {msg}", file=sys.stderr, flush=True)
+        BAR.write(f"[bench {time.time() - T0:6.1f}s] {msg}")
 
 
 def run(cmd, **kw):
     log(" ".join(cmd[:4]) + (" ..." if len(cmd) > 4 else ""))
+    BAR.update(1)
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, **kw)
     if out.returncode != 0:
         sys.stderr.write(out.stderr)
@@ -690,6 +697,10 @@ def main():
         fh.write(md)
     print(md)
     log(f"wrote {a.out}/results.json, results.md" + (", scaling.png" if os.path.exists(os.path.join(out, "scaling.png")) else ""))
+    BAR.close()
+    met = sum(1 for t in T if t["met"])
+    print(f"bench: {BAR.n} runs in {time.time() - T0:.0f} s, {met} of {len(T)} targets met; "
+          f"{a.out}/results.md", file=sys.stderr)
 
 
 if __name__ == "__main__":
