@@ -557,3 +557,39 @@ stage:
 deb: stage
 	$(Q)tools/make-deb.sh $(STAGE) build/deb $(VERSION)
 # ==== end of the packaging block ====================================================
+
+# ==== lint and format (issue 15) ======================================================
+#   make lint           clang-tidy (.clang-tidy) and cppcheck (tools/cppcheck.supp) over src/:
+#                       every finding is an error; tools from Debian (make lint-deps)
+#   make format         clang-format -i (.clang-format) over the C/C++ sources
+#   make format-check   fail, listing the files, where clang-format would change a line
+LINT_PKGS := clang-tidy cppcheck clang-format
+LINT_C := $(sort $(wildcard src/*/*.c))
+LINT_CXX := $(sort $(wildcard src/*/*.cpp))
+LINT_INC = -Iinclude -I$(GEN) -Isrc/core -Isrc/lcm -Isrc/cli -isystem $(LCMGEN)/c \
+  $(call pkg_cflags,ccd lcm eigen3) $(POSIX)
+FORMAT_FILES := $(sort $(wildcard src/*/*.c src/*/*.h src/*/*.cpp include/uwmp/*.h tests/*.c tests/*/*.c \
+  tests/*/*.h fuzz/*.c fuzz/*.h tools/peers/*.cpp tools/peers/*.h))
+.PHONY: lint lint-deps format format-check
+lint-deps:
+	$(Q)UWMP_EXTRA_PKGS="$(LINT_PKGS)" tools/install-deps.sh
+
+lint: lint-deps
+	$(Q)$(MAKE) --no-print-directory -s $(VERSION_H) $(LCMGEN_STAMP) >/dev/null
+	$(Q)fail=0; for f in $(LINT_C); do clang-tidy --quiet $$f -- -std=c11 $(LINT_INC) 2>/dev/null || fail=1; done; \
+	for f in $(LINT_CXX); do clang-tidy --quiet $$f -- -std=c++17 -fno-exceptions $(LINT_INC) 2>/dev/null || fail=1; done; \
+	if [ $$fail -ne 0 ]; then echo "lint: clang-tidy found the problems above (.clang-tidy)" >&2; exit 1; fi
+	$(Q)cppcheck --quiet --std=c11 --enable=warning,performance,portability --inline-suppr --error-exitcode=1 \
+	  --suppressions-list=tools/cppcheck.supp --template='{file}:{line}: {severity}: {message} [{id}]' \
+	  -Iinclude -I$(GEN) -Isrc/core -Isrc/lcm -Isrc/cli -I$(LCMGEN)/c -D_POSIX_C_SOURCE=200809L -D__GNUC__ src || \
+	  { echo "lint: cppcheck found the problems above (tools/cppcheck.supp)" >&2; exit 1; }
+	@echo "lint: clang-tidy and cppcheck: $(words $(LINT_C) $(LINT_CXX)) files of src/ clean"
+
+format: lint-deps
+	$(Q)clang-format -i $(FORMAT_FILES)
+
+format-check: lint-deps
+	$(Q)bad=$$(for f in $(FORMAT_FILES); do clang-format --dry-run -Werror $$f >/dev/null 2>&1 || echo $$f; done); \
+	if [ -n "$$bad" ]; then echo "format-check: clang-format (.clang-format) would change:" $$bad \
+	  "— run make format" >&2; exit 1; fi; echo "format-check: $(words $(FORMAT_FILES)) files follow .clang-format"
+# ==== end of the lint block ============================================================

@@ -320,7 +320,7 @@ int uwmp_bench_astar(int argc, char **argv)
                "short_mm", "ga/A*", "ga/short", "astar_ms");
     for (int f = optind; f < argc; f++) {
         if (tty)
-            fprintf(stderr, "\r%ld/%ld %s ", (long)(f - optind + 1), files, argv[f]);
+            fprintf(stderr, "\r%ld/%ld %s ", (long)f - optind + 1, files, argv[f]);
         if (uwmp_cli_load_problem(argv[f], &problem) != 0)
             return 2;
         uwmp_fault_t fault;

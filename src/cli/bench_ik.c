@@ -78,7 +78,7 @@ static int cmp_double(const void *a, const void *b)
 /* Time `count` IK calls over poses [0, count), reps times; median ns/call. */
 static double time_ik(const uwmp_arm_t *arm, long count, int reps, long *sink)
 {
-    double rep_ns[MAX_REPS];
+    double rep_ns[MAX_REPS] = {0};
     for (long k = 0; k < count; k++) { /* warm-up pass, untimed */
         uwmp_ik_result_t res;
         uwmp_ik_solve(arm, &poses[k], joints[k][2], NULL, &res);

@@ -54,7 +54,7 @@ int uwmp_bench_options(int argc, char **argv, const uwmp_bench_option_t *opts,
 {
     struct option longs[MAX_OPTIONS + 2];
     int n = 0;
-    for (; opts[n].name && n < MAX_OPTIONS; n++)
+    for (; n < MAX_OPTIONS && opts[n].name; n++)
         longs[n] = (struct option){opts[n].name,
                                    opts[n].kind == UWMP_BENCH_FLAG ? no_argument : required_argument,
                                    NULL, 256 + n};

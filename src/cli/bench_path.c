@@ -131,7 +131,7 @@ int uwmp_bench_path(int argc, char **argv)
         if (load(argv[f]) != 0)
             return 2;
         if (tty)
-            fprintf(stderr, "\r%ld/%ld %s ", (long)(f - optind + 1), files, argv[f]);
+            fprintf(stderr, "\r%ld/%ld %s ", (long)f - optind + 1, files, argv[f]);
         uwmp_request_t req = problem.request;
         /* The exhaustive reference path. */
         req.settings.path_mode = UWMP_PATH_EXACT;

@@ -12,6 +12,7 @@
 #include "uwmp/uwmp.h"
 
 #define MAX_RUNS 1000
+#define MAX_FILES 4096
 
 static uwmp_problem_t problem;
 static uwmp_planner_t planner;
@@ -21,7 +22,7 @@ typedef struct {
     long plans, ok, fallbacks;
     double min_clearance, sum_drag_area, sum_drag_n, sum_joint_motion, sum_clearance;
     long waypoints;
-    double *median_ms, *max_ms;
+    double median_ms[MAX_FILES], max_ms[MAX_FILES]; /* per file */
     long timed;
     long status[UWMP_STATUS_COUNT_];
 } tally_t;
@@ -102,18 +103,16 @@ int uwmp_bench_plan(int argc, char **argv)
     if (parsed)
         return UWMP_BENCH_OPTIONS_EXIT(parsed);
     const long files = argc - optind;
-    if (runs < 1 || runs > MAX_RUNS || files < 1) {
+    if (runs < 1 || runs > MAX_RUNS || files < 1 || files > MAX_FILES) {
         usage(stderr);
         return 2;
     }
     uwmp_fault_t fault;
     if (uwmp_planner_init(&planner, NULL, &fault) != UWMP_OK)
         return 3;
-    tally_t with = {.min_clearance = INFINITY}, without = {.min_clearance = INFINITY};
-    with.median_ms = calloc((size_t)files, sizeof(double));
-    with.max_ms = calloc((size_t)files, sizeof(double));
-    without.median_ms = calloc((size_t)files, sizeof(double));
-    without.max_ms = calloc((size_t)files, sizeof(double));
+    static tally_t with, without; /* large (per-file times): static */
+    with = (tally_t){.min_clearance = INFINITY};
+    without = (tally_t){.min_clearance = INFINITY};
     const int tty = isatty(2);
     for (int f = optind; f < argc; f++) {
         if (uwmp_cli_load_problem(argv[f], &problem) != 0)
@@ -123,7 +122,7 @@ int uwmp_bench_plan(int argc, char **argv)
             return 2;
         }
         if (tty)
-            fprintf(stderr, "\r%ld/%ld %s ", (long)(f - optind + 1), files, argv[f]);
+            fprintf(stderr, "\r%ld/%ld %s ", (long)f - optind + 1, files, argv[f]);
         run(&problem.request, runs, &with);
         uwmp_request_t req = problem.request;
         req.settings.k[2] = 0.0;
@@ -146,9 +145,5 @@ int uwmp_bench_plan(int argc, char **argv)
                100.0 * (1.0 - (with.sum_drag_area / with.waypoints) / (without.sum_drag_area / without.waypoints)),
                with.sum_clearance / with.waypoints - without.sum_clearance / without.waypoints,
                100.0 * ((with.sum_joint_motion / with.waypoints) / (without.sum_joint_motion / without.waypoints) - 1.0));
-    free(with.median_ms);
-    free(with.max_ms);
-    free(without.median_ms);
-    free(without.max_ms);
     return 0;
 }

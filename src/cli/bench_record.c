@@ -133,7 +133,7 @@ int uwmp_bench_record(int argc, char **argv)
     const uwmp_clock_t clock = uwmp_monotonic_clock();
     for (int f = optind; f < argc; f++) {
         if (tty)
-            fprintf(stderr, "\r%ld/%ld %s ", (long)(f - optind + 1), files, argv[f]);
+            fprintf(stderr, "\r%ld/%ld %s ", (long)f - optind + 1, files, argv[f]);
         if (uwmp_cli_load_problem(argv[f], &problem) != 0)
             return 2;
         uwmp_request_t req = problem.request;

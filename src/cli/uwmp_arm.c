@@ -199,7 +199,7 @@ static int run_lines(const char *cmd, const uwmp_arm_t *arm, const uwmp_pose_t *
             p++;
         if (*p == '#' || *p == '\n' || *p == '\r' || *p == '\0')
             continue;
-        double v[UWMP_MAX_JOINTS > 7 ? UWMP_MAX_JOINTS : 7];
+        double v[UWMP_MAX_JOINTS + 7]; /* room for either: the joints (fk) or pose and theta3 (ik) */
         if (parse_numbers(p, v, want, msg, sizeof msg) != 0 ||
             (is_fk ? do_fk(arm, base, v, line, msg, sizeof msg)
                    : do_ik(arm, base, v, line, msg, sizeof msg)) != 0) {

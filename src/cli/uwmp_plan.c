@@ -280,7 +280,7 @@ int main(int argc, char **argv)
     if (deadline_arg) {
         char *end;
         const double ms = strtod(deadline_arg, &end);
-        if (*end || !(ms > 0 && ms <= UWMP_MAX_DEADLINE_US / 1000)) {
+        if (*end || !(ms > 0 && ms <= UWMP_MAX_DEADLINE_US / 1000.0)) {
             fprintf(stderr, "uwmp-plan: --deadline-ms: expected a number in (0, %d]\n",
                     UWMP_MAX_DEADLINE_US / 1000);
             return 2;

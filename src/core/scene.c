@@ -108,7 +108,7 @@ static uwmp_err_t validate_cubes(const uwmp_scene_t *s, uwmp_fault_t *fault)
         return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube", -1,
                           "%ld cubes, capacity is %ld (UWMP_MAX_SCENE_CUBES)", (long)s->num_cubes,
                           (long)UWMP_MAX_SCENE_CUBES);
-    int32_t lo[3], hi[3];
+    int32_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
     uwmp_scene_grid_range(s, lo, hi); /* validate_frame checked it */
     for (int32_t i = 0; i < s->num_cubes; i++)
         for (int a = 0; a < 3; a++)

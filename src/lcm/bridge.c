@@ -629,7 +629,7 @@ static void on_request(const lcm_recv_buf_t *rbuf, const char *channel, void *us
                (long)scene_id);
         return;
     }
-    if ((e = uwmp_bridge_request_check_scene(r, &b->scene, &fault))) {
+    if (uwmp_bridge_request_check_scene(r, &b->scene, &fault) != UWMP_OK) {
         count_bad(b);
         char why[UWMP_BRIDGE_MESSAGE_BYTES];
         uwmp_bridge_fault_format(&fault, why, sizeof why);
