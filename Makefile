@@ -129,7 +129,7 @@ demo: deps
 # saying why (it does not skip).
 run-tests: $(TEST_BINS) check-nomalloc $(PROGRAM_BINS) test-venv
 	$(Q)UWMP_BUILD=$(BUILD) UWMP_SANITIZE=$(SANITIZE) tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh \
-	  tests/test_fuzz_regressions.sh tests/test_install.sh
+	  tests/test_fuzz_regressions.sh tests/test_install.sh tests/test_readme.sh
 
 test-venv:
 	$(Q)$(MAKE) --no-print-directory venv || \
