@@ -27,4 +27,6 @@ wait $daemon 2>/dev/null
 status=$?
 trap - EXIT
 echo "== uwmpd stopped (exit $status); its log: $OUT/uwmpd.log"
+# The log the demo points at must say what uwmpd did (one line per scene and request).
+if [ ! -s "$OUT/uwmpd.log" ]; then echo "demo: $OUT/uwmpd.log is empty" >&2; rc=1; fi
 exit $rc

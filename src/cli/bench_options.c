@@ -13,8 +13,8 @@ enum { MAX_OPTIONS = 32 };
 static int bad_value(const char *command, const uwmp_bench_option_t *o, const char *arg)
 {
     if (o->kind == UWMP_BENCH_STRING)
-        fprintf(stderr, "uwmp-bench %s: --%s: '%s' is longer than %zu bytes\n", command, o->name,
-                arg, o->size - 1);
+        fprintf(stderr, "uwmp-bench %s: --%s: '%s' is longer than %zu bytes\n", command, o->name, arg,
+                o->size - 1);
     else
         fprintf(stderr, "uwmp-bench %s: --%s: '%s', expected an integer in %lld..%lld\n", command,
                 o->name, arg, o->lo, o->hi);
@@ -49,8 +49,7 @@ static int store(const char *command, const uwmp_bench_option_t *o, const char *
     return 0;
 }
 
-int uwmp_bench_options(int argc, char **argv, const uwmp_bench_option_t *opts,
-                       void (*usage)(FILE *out))
+int uwmp_bench_options(int argc, char **argv, const uwmp_bench_option_t *opts, void (*usage)(FILE *out))
 {
     struct option longs[MAX_OPTIONS + 2];
     int n = 0;

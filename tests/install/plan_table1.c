@@ -42,7 +42,7 @@ int main(int argc, char **argv)
     problem.request.deadline_us = 10 * 1000 * 1000; /* not a timing test: 10 s */
     const uwmp_clock_t clock = {monotonic_ns, NULL};
     const uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, &clock);
-    printf("status %s waypoints %d version %s\n", uwmp_status_name(st),
-           (int)planner.traj.num_waypoints, uwmp_version());
+    printf("status %s waypoints %d version %s\n", uwmp_status_name(st), (int)planner.traj.num_waypoints,
+           uwmp_version());
     return st == UWMP_STATUS_OK ? 0 : 3;
 }
