@@ -7,6 +7,9 @@
 # block needs a running daemon: no traffic leaves this machine.
 set -u
 cd "$(dirname "$0")/.."
+# As a person types them: not with the settings of the make that runs this
+# test (make test SANITIZE=... would pass SANITIZE on to every README make).
+unset MAKEFLAGS MFLAGS MAKELEVEL MAKEOVERRIDES
 pass=0 fail=0
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 python3 tests/readme_commands.py README.md > "$tmp/cmds.jsonl" || {
