@@ -132,7 +132,7 @@ run-tests: $(TEST_BINS) check-nomalloc $(PROGRAM_BINS) test-venv
 	  tests/test_fuzz_regressions.sh tests/test_install.sh tests/test_readme.sh
 
 test-venv:
-	$(Q)$(MAKE) --no-print-directory venv || \
+	$(Q)$(MAKE) --no-print-directory -s venv || \
 	  echo "run-tests: could not build $(VENV) (\`make venv\` failed above); tests/test_plot_plan.sh will fail" >&2
 
 # The core never allocates: no object of the core library may reference an
