@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # make test's runner: every test program given (cmocka binaries and shell
 # scripts), from the repository root. One line per program with its case
-# count and time; the program's whole output (cmocka's messages and its
-# stderr, in order) in build/tests/logs/NAME.log, shown when it fails;
+# count and time; the program's whole output (its stdout and stderr, in
+# order) in build/tests/logs/NAME.log, shown when it fails, a failed cmocka
+# program run once more with cmocka's messages on stdout into that log;
 # JUnit XML per program in build/tests/junit/NAME.xml (cmocka's own
 # CMOCKA_MESSAGE_OUTPUT=xml for the C tests; the scripts' [ OK ] / [ FAILED ]
 # lines for the others); a last line "N cases in M programs passed".
@@ -55,7 +56,10 @@ for t in "$@"; do
   if ((rc != 0 || nf != 0 || n == 0)); then
     failed+=("$name") failed_cases=$((failed_cases + (nf > 0 ? nf : 1)))
     printf 'FAIL  %-26s %4d cases, %d failed  %6.1f s  (exit %d)\n' "$name" "$n" "$nf" "$secs" "$rc"
-    echo "---- $log"; tail -n 60 "$log"; echo "----"
+    if [[ $t != *.sh ]]; then # once more, cmocka's own messages on stdout (the tests are deterministic)
+      { echo "---- again, CMOCKA_MESSAGE_OUTPUT=stdout:"; CMOCKA_MESSAGE_OUTPUT=stdout $linebuf "$t" 2>&1; } >> "$log"
+    fi
+    echo "---- $log"; tail -n 80 "$log"; echo "----"
     [[ -s $xml ]] && grep -B1 -A2 '<failure' "$xml" | head -40
   else
     printf 'ok    %-26s %4d cases  %6.1f s\n' "$name" "$n" "$secs"
