@@ -910,6 +910,8 @@ typedef struct {
 static void test_request_double_limits(void **state)
 {
     (void)state;
+    /* The table's macros: clang-format 14 does not settle on one layout for them. */
+    /* clang-format off */
     const double_field_t fields[] = { /* not static: up() and down() are calls */
 #define XYZ(name, core)                                                                                  \
     {#name, RQ(name[0]), -1000, 1000, down(-1000), up(1000), CR(core[0]), NAN},                          \
@@ -938,6 +940,7 @@ static void test_request_double_limits(void **state)
 #undef XYZ
 #undef ANG
     };
+    /* clang-format on */
     static const double non_finite[] = {NAN, INFINITY, -INFINITY};
     int64_t id = 5000;
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
