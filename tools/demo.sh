@@ -12,7 +12,7 @@ PY=build/venv/bin/python
 PREFIX="UWMPDEMO$$_"
 mkdir -p "$OUT"
 
-build/bin/uwmpd --channel-prefix "$PREFIX" --quiet 2> "$OUT/uwmpd.log" &
+build/bin/uwmpd --channel-prefix "$PREFIX" 2> "$OUT/uwmpd.log" &   # one log line per request
 daemon=$!
 trap 'kill -TERM $daemon 2>/dev/null; wait $daemon 2>/dev/null' EXIT
 
@@ -27,4 +27,6 @@ wait $daemon 2>/dev/null
 status=$?
 trap - EXIT
 echo "== uwmpd stopped (exit $status); its log: $OUT/uwmpd.log"
+# The log the demo points at must say what uwmpd did (one line per scene and request).
+if [ ! -s "$OUT/uwmpd.log" ]; then echo "demo: $OUT/uwmpd.log is empty" >&2; rc=1; fi
 exit $rc

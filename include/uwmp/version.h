@@ -1,11 +1,9 @@
-/* The version of uwmp: one string, carried by planner_status_t.version
- * (protocol.md) and printed by uwmpd --version. */
+/* The library's version, as osqp_version() gives OSQP's. */
 #ifndef UWMP_VERSION_H
 #define UWMP_VERSION_H
 
-#define UWMP_VERSION "0.14.0"
-
-/* UWMP_VERSION as compiled into the library (which may differ from the header a program was built with). */
+/* "MAJOR.MINOR.PATCH", from the VERSION file of the source tree: the same
+ * string as `pkg-config --modversion uwmp` and every program's --version. */
 const char *uwmp_version(void);
 
 #endif /* UWMP_VERSION_H */

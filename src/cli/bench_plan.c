@@ -1,7 +1,6 @@
 /* uwmp-bench plan: whole plans (tip path + postures) on Table I and random
  * scenes: success, fallbacks, link clearance, time; and the drag-aware
  * choice (k3 > 0) against the same plan with k3 = 0. */
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +12,7 @@
 #include "uwmp/uwmp.h"
 
 #define MAX_RUNS 1000
+#define MAX_FILES 4096
 
 static uwmp_problem_t problem;
 static uwmp_planner_t planner;
@@ -22,7 +22,7 @@ typedef struct {
     long plans, ok, fallbacks;
     double min_clearance, sum_drag_area, sum_drag_n, sum_joint_motion, sum_clearance;
     long waypoints;
-    double *median_ms, *max_ms;
+    double median_ms[MAX_FILES], max_ms[MAX_FILES]; /* per file */
     long timed;
     long status[UWMP_STATUS_COUNT_];
 } tally_t;
@@ -85,8 +85,11 @@ static void print_row(const char *name, tally_t *t)
     const uwmp_stats_t med = uwmp_stats(t->median_ms, (size_t)t->timed);
     const uwmp_stats_t mx = uwmp_stats(t->max_ms, (size_t)t->timed);
     const double n = t->waypoints ? (double)t->waypoints : 1.0;
-    printf("%-12s %8ld/%-5ld %9ld %11.1f %10.3f %9.3f %11.5f %9.3f %10.1f %11.4f\n", name, t->ok,
-           t->plans, t->fallbacks, t->ok ? t->min_clearance : 0.0, med.median, mx.max,
+    char clearance[16] = "-"; /* no OK plan: no clearance to report */
+    if (t->ok)
+        snprintf(clearance, sizeof clearance, "%.1f", t->min_clearance);
+    printf("%-12s %8ld/%-5ld %9ld %11s %10.3f %9.3f %11.5f %9.3f %10.1f %11.4f\n", name, t->ok,
+           t->plans, t->fallbacks, clearance, med.median, mx.max,
            t->sum_drag_area / n, t->sum_drag_n / n, t->sum_clearance / n,
            t->sum_joint_motion / n);
 }
@@ -94,34 +97,22 @@ static void print_row(const char *name, tally_t *t)
 int uwmp_bench_plan(int argc, char **argv)
 {
     long runs = 20;
-    static const struct option opts[] = {{"runs", required_argument, NULL, 'n'},
-                                         {"help", no_argument, NULL, 'h'},
-                                         {NULL, 0, NULL, 0}};
-    int c;
-    while ((c = getopt_long(argc, argv, "n:h", opts, NULL)) != -1) {
-        if (c == 'n')
-            runs = strtol(optarg, NULL, 10);
-        else if (c == 'h') {
-            usage(stdout);
-            return 0;
-        } else {
-            usage(stderr);
-            return 2;
-        }
-    }
+    const uwmp_bench_option_t opts[] = {{"runs", UWMP_BENCH_LONG, &runs, 1, MAX_RUNS, 0},
+                                        {NULL, 0, NULL, 0, 0, 0}};
+    const int parsed = uwmp_bench_options(argc, argv, opts, usage);
+    if (parsed)
+        return UWMP_BENCH_OPTIONS_EXIT(parsed);
     const long files = argc - optind;
-    if (runs < 1 || runs > MAX_RUNS || files < 1) {
+    if (runs < 1 || runs > MAX_RUNS || files < 1 || files > MAX_FILES) {
         usage(stderr);
         return 2;
     }
     uwmp_fault_t fault;
     if (uwmp_planner_init(&planner, NULL, &fault) != UWMP_OK)
         return 3;
-    tally_t with = {.min_clearance = INFINITY}, without = {.min_clearance = INFINITY};
-    with.median_ms = calloc((size_t)files, sizeof(double));
-    with.max_ms = calloc((size_t)files, sizeof(double));
-    without.median_ms = calloc((size_t)files, sizeof(double));
-    without.max_ms = calloc((size_t)files, sizeof(double));
+    static tally_t with, without; /* large (per-file times): static */
+    with = (tally_t){.min_clearance = INFINITY};
+    without = (tally_t){.min_clearance = INFINITY};
     const int tty = isatty(2);
     for (int f = optind; f < argc; f++) {
         if (uwmp_cli_load_problem(argv[f], &problem) != 0)
@@ -131,7 +122,7 @@ int uwmp_bench_plan(int argc, char **argv)
             return 2;
         }
         if (tty)
-            fprintf(stderr, "\r%ld/%ld %s ", (long)(f - optind + 1), files, argv[f]);
+            fprintf(stderr, "\r%ld/%ld %s ", (long)f - optind + 1, files, argv[f]);
         run(&problem.request, runs, &with);
         uwmp_request_t req = problem.request;
         req.settings.k[2] = 0.0;
@@ -154,9 +145,5 @@ int uwmp_bench_plan(int argc, char **argv)
                100.0 * (1.0 - (with.sum_drag_area / with.waypoints) / (without.sum_drag_area / without.waypoints)),
                with.sum_clearance / with.waypoints - without.sum_clearance / without.waypoints,
                100.0 * ((with.sum_joint_motion / with.waypoints) / (without.sum_joint_motion / without.waypoints) - 1.0));
-    free(with.median_ms);
-    free(with.max_ms);
-    free(without.median_ms);
-    free(without.max_ms);
     return 0;
 }

@@ -46,6 +46,7 @@ static void usage(FILE *out)
           "\n"
           "  --base-pose P  B in W: x y z mm, roll pitch yaw rad (one argument)\n"
           "  -h, --help     this text\n"
+          "  --version      the version of uwmp\n"
           "\n"
           "Exit status: 0 when every line was good, 2 when any line was bad or the\n"
           "command line was wrong.\n",
@@ -198,7 +199,7 @@ static int run_lines(const char *cmd, const uwmp_arm_t *arm, const uwmp_pose_t *
             p++;
         if (*p == '#' || *p == '\n' || *p == '\r' || *p == '\0')
             continue;
-        double v[UWMP_MAX_JOINTS > 7 ? UWMP_MAX_JOINTS : 7];
+        double v[UWMP_MAX_JOINTS + 7]; /* room for either: the joints (fk) or pose and theta3 (ik) */
         if (parse_numbers(p, v, want, msg, sizeof msg) != 0 ||
             (is_fk ? do_fk(arm, base, v, line, msg, sizeof msg)
                    : do_ik(arm, base, v, line, msg, sizeof msg)) != 0) {
@@ -214,6 +215,7 @@ int main(int argc, char **argv)
 {
     static const struct option opts[] = {{"base-pose", required_argument, NULL, 'b'},
                                          {"help", no_argument, NULL, 'h'},
+                                         {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     uwmp_pose_t base;
     int have_base = 0;
@@ -232,6 +234,7 @@ int main(int argc, char **argv)
             break;
         }
         case 'h': usage(stdout); return 0;
+        case 'V': printf("uwmp-arm %s\n", uwmp_version()); return 0;
         default: usage(stderr); return 2;
         }
     }

@@ -58,7 +58,7 @@ static void usage(FILE *out)
             "\n"
             "The uwmp planner daemon: subscribes to PREFIX SCENE, PLAN_REQUEST and\n"
             "JOINT_STATE, publishes exactly one PREFIX TRAJECTORY per request and a\n"
-            "PREFIX STATUS heartbeat (../shared/docs/protocol.md, docs/daemon.md).\n"
+            "PREFIX STATUS heartbeat (protocol.md, daemon.md: docs/ of the source, share/doc/uwmp/ installed).\n"
             "\n"
             "  --lcm-url URL            LCM URL (default %s: this host only)\n"
             "  --channel-prefix P       prefix of every channel (default %s; [A-Za-z0-9_-])\n"
@@ -75,6 +75,7 @@ static void usage(FILE *out)
             "  --quiet                  no per-request log lines\n"
             "  --version                print the version\n"
             "  -h, --help               this text\n"
+            "  --version                the version of uwmp\n"
             "\n"
             "Requests wait in a queue of %d; one that finds it full is answered OVERLOADED.\n"
             "Logs one line per request on stderr (request id, status, plan_us).\n"
@@ -352,6 +353,7 @@ static int parse_options(int argc, char **argv, options_t *o)
                                          {"quiet", no_argument, NULL, 'q'},
                                          {"version", no_argument, NULL, 'V'},
                                          {"help", no_argument, NULL, 'h'},
+                                         {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
@@ -368,6 +370,7 @@ static int parse_options(int argc, char **argv, options_t *o)
         case 'q': o->quiet = true; break;
         case 'V': printf("uwmpd %s\n", uwmp_version()); return 0;
         case 'h': usage(stdout); return 0;
+        case 'V': printf("uwmpd %s\n", uwmp_version()); return 0;
         default: usage(stderr); return 2;
         }
     }
