@@ -353,7 +353,6 @@ static int parse_options(int argc, char **argv, options_t *o)
                                          {"quiet", no_argument, NULL, 'q'},
                                          {"version", no_argument, NULL, 'V'},
                                          {"help", no_argument, NULL, 'h'},
-                                         {"version", no_argument, NULL, 'V'},
                                          {NULL, 0, NULL, 0}};
     int c;
     while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
@@ -370,7 +369,6 @@ static int parse_options(int argc, char **argv, options_t *o)
         case 'q': o->quiet = true; break;
         case 'V': printf("uwmpd %s\n", uwmp_version()); return 0;
         case 'h': usage(stdout); return 0;
-        case 'V': printf("uwmpd %s\n", uwmp_version()); return 0;
         default: usage(stderr); return 2;
         }
     }
