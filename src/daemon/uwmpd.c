@@ -75,7 +75,6 @@ static void usage(FILE *out)
             "  --quiet                  no per-request log lines\n"
             "  --version                print the version\n"
             "  -h, --help               this text\n"
-            "  --version                the version of uwmp\n"
             "\n"
             "Requests wait in a queue of %d; one that finds it full is answered OVERLOADED.\n"
             "Logs one line per request on stderr (request id, status, plan_us).\n"
