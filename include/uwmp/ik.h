@@ -83,7 +83,32 @@ typedef struct {
     uint32_t flags;           /* UWMP_IK_* flags above */
     int num_outside_limits;   /* branch candidates dropped: some joint outside its limits */
     uwmp_ik_solution_t solution[UWMP_IK_MAX_SOLUTIONS]; /* ordered by branch tag */
+    /* The elbow (origin of DH frames 3 and 4) in B of each shoulder/elbow
+     * pair, index branch & 3, from the solver's own sines and cosines; set
+     * for the pairs that have a solution (uwmp_ik_link_points reads it). */
+    double elbow_mm[4][3];
 } uwmp_ik_result_t;
+
+/* The part of the solution that depends on the tool pose alone (wrist
+ * centre, theta4, flange): worked out once per pose by uwmp_ik_prepare and
+ * reused for every theta3 sample. */
+typedef struct {
+    double rp[9];        /* R_07 Rx(-alpha7): the flange rotation with the last twist undone */
+    double w_mm[3];      /* wrist centre W minus shoulder S, in B */
+    double flange_mm[3]; /* flange origin (DH frame 7) in B */
+    double tool_mm[3];   /* tool point in B */
+    double c4, s4_abs;   /* cos theta4, |sin theta4| */
+    double t4_rad;       /* theta4 of the first elbow branch (the other: -theta4) */
+    double r2, r;        /* squared and plain distance of W from the axis of joint 1, mm^2, mm */
+    int num_elbow;       /* elbow branches: 2, 1 (singular), 0 (out of reach) */
+    uint32_t flags;      /* UWMP_IK_OUT_OF_REACH, UWMP_IK_SINGULAR_ELBOW */
+} uwmp_ik_pose_t;
+
+/* A theta3 value with its cosine and sine (c = cos(rad), s = sin(rad)
+ * exactly as libm gives them): a table of these is built once per plan. */
+typedef struct {
+    double rad, c, s;
+} uwmp_ik_theta3_t;
 
 /* Whether the closed form applies to this arm: 7 joints, the redundant joint
  * is joint 3, a_i = 0, d2 = d4 = d6 = 0, d3 > 0, d5 > 0, alpha1..6 =
@@ -100,6 +125,33 @@ uwmp_err_t uwmp_ik_closed_form_check(const uwmp_arm_t *arm, uwmp_fault_t *fault)
  * UWMP_OK with out filled (possibly 0 solutions). */
 uwmp_err_t uwmp_ik_solve(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, double theta3_rad,
                          const double hint_rad[], uwmp_ik_result_t *out);
+
+/* The same in parts, with bit-identical results: the pose part once per
+ * tool pose (UWMP_ERR_BAD_ARG, UWMP_ERR_NOT_FINITE as above), then every
+ * branch for one theta3 (UWMP_ERR_NOT_FINITE: theta3 or the hint;
+ * UWMP_ERR_RANGE: theta3 outside its limits). uwmp_ik_solve is
+ * uwmp_ik_prepare + uwmp_ik_theta3 + uwmp_ik_solve_prepared. */
+uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, uwmp_ik_pose_t *pose);
+void uwmp_ik_theta3(double theta3_rad, uwmp_ik_theta3_t *theta3);
+uwmp_err_t uwmp_ik_solve_prepared(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
+                                  const uwmp_ik_theta3_t *theta3, const double hint_rad[],
+                                  uwmp_ik_result_t *out);
+
+/* One branch only (tag `branch`, 0..7): the solutions of the all-branch
+ * call that carry this tag, in the same order and bit for bit, with the
+ * same flags for that branch's shoulder/elbow pair, and its elbow_mm. For
+ * the posture stage, which knows the branch it wants. */
+uwmp_err_t uwmp_ik_solve_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
+                                const uwmp_ik_theta3_t *theta3, uint32_t branch,
+                                const double hint_rad[], uwmp_ik_result_t *out);
+
+/* The link points (arm.h: base, shoulder, elbow, wrist, tip) of solution
+ * branch `branch` of `res`, from the solver's own trigonometry instead of
+ * a second FK: the same points as uwmp_arm_fk within 1e-9 mm. In W when
+ * base_in_w is given (as uwmp_arm_fk), else in B. */
+void uwmp_ik_link_points(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_result_t *res,
+                         uint32_t branch, const uwmp_pose_t *base_in_w,
+                         double points_mm[UWMP_ARM_POINTS][3]);
 
 /* The branch tag of a joint vector (what uwmp_ik_solve tags it with, away
  * from the singularities). */

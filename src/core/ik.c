@@ -57,8 +57,19 @@ uwmp_err_t uwmp_ik_closed_form_check(const uwmp_arm_t *arm, uwmp_fault_t *fault)
  * approximation (the Cephes atan: reduction at tan(3 pi/8) and 0.66,
  * P(z)/Q(z) of degree 4/5 in z = t^2). Within 1 ulp-ish of libm (the test
  * bounds it by 1e-15 rad) and about twice as fast: the IK spends most of
- * its time here. Zeros, infinities and NaN go to libm. */
-static inline double fast_atan2(double y, double x)
+ * its time here. Zeros, infinities and NaN go to libm.
+ *
+ * In two parts, so that the solver can reuse the first for a mirrored
+ * branch: the angle of (|y|, |x|) in [0, pi/2], then the quadrant. The
+ * reduction picks its case with selects, not branches (the case is
+ * random from call to call, so a branch mispredicts half the time). */
+static inline bool atan2_fast_path(double y, double x)
+{
+    const double ax = fabs(x), ay = fabs(y);
+    return ax > 0.0 && ax < INFINITY && ay < INFINITY;
+}
+
+static inline double atan2_first_quadrant(double ay, double ax)
 {
     static const double p0 = -8.750608600031904122785e-1, p1 = -1.615753718733365076637e1,
                         p2 = -7.500855792314704667340e1, p3 = -1.228866684490136173410e2,
@@ -67,21 +78,29 @@ static inline double fast_atan2(double y, double x)
                         q2 = 4.328810604912902668951e2, q3 = 4.853903996359136964868e2,
                         q4 = 1.945506571482613964425e2;
     static const double tan_3pi_8 = 2.41421356237309504880, more_bits = 6.123233995736765886130e-17;
-    const double ax = fabs(x), ay = fabs(y);
-    if (!(ax > 0.0) || !(ax < INFINITY) || !(ay < INFINITY))
-        return atan2(y, x);
-    double num = ay, den = ax, base = 0.0, more = 0.0;
-    if (ay > tan_3pi_8 * ax) /* atan(t) = pi/2 - atan(1/t) */
-        num = -ax, den = ay, base = PI / 2, more = more_bits;
-    else if (ay > 0.66 * ax) /* atan(t) = pi/4 + atan((t-1)/(t+1)) */
-        num = ay - ax, den = ay + ax, base = PI / 4, more = 0.5 * more_bits;
+    const bool big = ay > tan_3pi_8 * ax; /* atan(t) = pi/2 - atan(1/t) */
+    const bool mid = ay > 0.66 * ax;      /* atan(t) = pi/4 + atan((t-1)/(t+1)) */
+    const double num = big ? -ax : mid ? ay - ax : ay;
+    const double den = big ? ay : mid ? ay + ax : ax;
+    const double base = big ? PI / 2 : mid ? PI / 4 : 0.0;
+    const double more = big ? more_bits : mid ? 0.5 * more_bits : 0.0;
     const double t = num / den, z = t * t;
     const double p = (((p0 * z + p1) * z + p2) * z + p3) * z + p4;
     const double q = ((((z + q0) * z + q1) * z + q2) * z + q3) * z + q4;
-    double a = base + (t * (z * p / q) + t + more);
-    if (x < 0.0)
-        a = PI - a;
-    return copysign(a, y);
+    return base + (t * (z * p / q) + t + more);
+}
+
+/* atan2(y, x) from a = the first-quadrant angle of (|y|, |x|). */
+static inline double atan2_quadrant(double a, double y, double x)
+{
+    return copysign(x < 0.0 ? PI - a : a, y);
+}
+
+static inline double fast_atan2(double y, double x)
+{
+    if (!atan2_fast_path(y, x))
+        return atan2(y, x);
+    return atan2_quadrant(atan2_first_quadrant(fabs(y), fabs(x)), y, x);
 }
 
 double uwmp_ik_atan2(double y, double x)
@@ -98,62 +117,19 @@ static inline double wrap_pi(double a) /* a in (-2 pi, 2 pi] -> (-pi, pi] */
     return a;
 }
 
-/* The values theta + 2 pi k (k = -1, 0, 1) within [lo, hi], ascending. */
+/* The values theta + 2 pi k (k = -1, 0, 1) within [lo, hi], ascending.
+ * Without branches (whether a turn more fits is random from call to call):
+ * each value is stored at the index of the ones before it that fit. */
 static inline int variants(double theta, double lo, double hi, double out[IK_VARIANTS])
 {
-    int n = 0;
     const double below = theta - TWO_PI, above = theta + TWO_PI;
-    if (below >= lo && below <= hi)
-        out[n++] = below;
-    if (theta >= lo && theta <= hi)
-        out[n++] = theta;
-    if (above >= lo && above <= hi)
-        out[n++] = above;
-    return n;
-}
-
-/* Append every combination of in-limit variants of one branch candidate
- * (joints 1, 2, 4, 5, 6, 7 solved, joint 3 given): the block of solutions
- * so far is copied once per extra variant of each joint in turn. */
-static void emit(const uwmp_arm_t *arm, const double q[7], uint32_t branch, uwmp_ik_result_t *out)
-{
-    static const int joint[IK_SOLVED_JOINTS] = {0, 1, 3, 4, 5, 6};
-    double v[IK_SOLVED_JOINTS][IK_VARIANTS];
-    int nv[IK_SOLVED_JOINTS];
-    for (int k = 0; k < IK_SOLVED_JOINTS; k++) {
-        const int j = joint[k];
-        nv[k] = variants(q[j], arm->lower_rad[j], arm->upper_rad[j], v[k]);
-        if (nv[k] == 0) {
-            out->num_outside_limits++;
-            return;
-        }
-    }
-    if (out->count == UWMP_IK_MAX_SOLUTIONS) {
-        out->flags |= UWMP_IK_TRUNCATED;
-        return;
-    }
-    const int first = out->count;
-    uwmp_ik_solution_t *s = &out->solution[out->count++];
-    s->branch = branch;
-    for (int j = 0; j < 7; j++)
-        s->joints_rad[j] = q[j];
-    for (int k = 0; k < IK_SOLVED_JOINTS; k++)
-        s->joints_rad[joint[k]] = v[k][0];
-    for (int k = 0; k < IK_SOLVED_JOINTS; k++) {
-        if (nv[k] == 1)
-            continue;
-        const int block = out->count - first;
-        for (int x = 1; x < nv[k]; x++)
-            for (int i = 0; i < block; i++) {
-                if (out->count == UWMP_IK_MAX_SOLUTIONS) {
-                    out->flags |= UWMP_IK_TRUNCATED;
-                    return;
-                }
-                uwmp_ik_solution_t *c = &out->solution[out->count++];
-                *c = out->solution[first + i];
-                c->joints_rad[joint[k]] = v[k][x];
-            }
-    }
+    const int nb = (below >= lo) & (below <= hi);
+    const int nt = (theta >= lo) & (theta <= hi);
+    const int na = (above >= lo) & (above <= hi);
+    out[0] = below;
+    out[nb] = theta;
+    out[nb + nt] = above;
+    return nb + nt + na;
 }
 
 /* Whether some theta + 2 pi k lies within joint j's limits. */
@@ -161,6 +137,576 @@ static inline bool in_limits(const uwmp_arm_t *arm, int j, double theta)
 {
     double v[IK_VARIANTS];
     return variants(theta, arm->lower_rad[j], arm->upper_rad[j], v) > 0;
+}
+
+/* ---- the pose part ---- */
+
+uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, uwmp_ik_pose_t *pose)
+{
+    if (!arm || !tool_in_b || !pose)
+        return UWMP_ERR_BAD_ARG;
+    pose->num_elbow = 0;
+    pose->flags = 0;
+    if (uwmp_ik_closed_form_check(arm, NULL) != UWMP_OK)
+        return UWMP_ERR_BAD_ARG;
+    if (uwmp_check_finite(NULL, "pose", -1, tool_in_b->r, 9) ||
+        uwmp_check_finite(NULL, "pose", -1, tool_in_b->t_mm, 3))
+        return UWMP_ERR_NOT_FINITE;
+
+    const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm,
+                 d7 = arm->dh[6].d_mm;
+    const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5); /* mm */
+
+    /* Flange pose T_07 = T_tool_in_b * tool^-1, then R' = R_07 Rx(-alpha7). */
+    uwmp_pose_t inv, f;
+    uwmp_pose_inverse(&arm->tool, &inv);
+    uwmp_pose_mul(tool_in_b, &inv, &f);
+    const double alpha7 = arm->dh[6].alpha_rad;
+    const bool no_twist = alpha7 == 0.0 && !signbit(alpha7); /* cos, sin give exactly 1, 0 */
+    const double ca7 = no_twist ? 1.0 : cos(alpha7), sa7 = no_twist ? 0.0 : sin(alpha7);
+    double *rp = pose->rp;
+    for (int i = 0; i < 3; i++) {
+        const double c1 = f.r[3 * i + 1], c2 = f.r[3 * i + 2];
+        rp[3 * i] = f.r[3 * i];
+        rp[3 * i + 1] = ca7 * c1 - sa7 * c2;
+        rp[3 * i + 2] = sa7 * c1 + ca7 * c2;
+    }
+    /* Wrist centre: d7 back along z6 (= R' z). */
+    double *w = pose->w_mm;
+    w[0] = f.t_mm[0] - d7 * rp[2];
+    w[1] = f.t_mm[1] - d7 * rp[5];
+    w[2] = f.t_mm[2] - d7 * rp[8] - d1;
+    for (int i = 0; i < 3; i++) {
+        pose->flange_mm[i] = f.t_mm[i];
+        pose->tool_mm[i] = tool_in_b->t_mm[i];
+    }
+
+    /* theta4: law of cosines on |W - S|. */
+    const double dist2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+    double c4 = (dist2 - d3 * d3 - d5 * d5) / (2.0 * d3 * d5);
+    const double tol_c4 = eps_len * (d3 + d5) / (d3 * d5);
+    if (c4 > 1.0 + tol_c4 || c4 < -1.0 - tol_c4) {
+        pose->flags |= UWMP_IK_OUT_OF_REACH;
+        return UWMP_OK;
+    }
+    c4 = c4 > 1.0 ? 1.0 : c4 < -1.0 ? -1.0 : c4;
+    /* s4^2 carries the rounding of |W - S|^2 (~1e-16 of it), so at full
+     * extension s4 comes out ~1e-8, not 0: merge below s4^2 = 1e-12. Snapping
+     * s4 to 0 there changes |p| by ~ d3 d5 / (d3 + d5) * 1e-12 < 1e-9 mm. */
+    double s4_sq = (1.0 - c4) * (1.0 + c4);
+    pose->num_elbow = 2;
+    if (s4_sq <= UWMP_IK_SINGULAR_SIN2) {
+        pose->flags |= UWMP_IK_SINGULAR_ELBOW;
+        pose->num_elbow = 1;
+        s4_sq = 0.0;
+        c4 = c4 < 0 ? -1.0 : 1.0;
+    }
+    pose->c4 = c4;
+    pose->s4_abs = sqrt(s4_sq);
+    /* The second elbow branch is -theta4 exactly: fast_atan2 is odd in y. */
+    pose->t4_rad = fast_atan2(pose->s4_abs, c4);
+    pose->r2 = w[0] * w[0] + w[1] * w[1];
+    pose->r = sqrt(pose->r2);
+    return UWMP_OK;
+}
+
+void uwmp_ik_theta3(double theta3_rad, uwmp_ik_theta3_t *theta3)
+{
+    theta3->rad = theta3_rad;
+    theta3->c = cos(theta3_rad);
+    theta3->s = sin(theta3_rad);
+}
+
+/* ---- one theta3: the shoulder/elbow pairs and their wrists ---- */
+
+/* What one theta3 and one elbow branch share. */
+typedef struct {
+    double s4, t4, px, py, pz;
+    double h;          /* half-gap of the two theta1 roots */
+    int num_shoulder;  /* 2, 1 (merged or on the axis), 0 (unreachable) */
+    bool on_axis;
+} elbow_t;
+
+/* One shoulder/elbow pair: its sines and cosines, its joints, and what a
+ * mirror needs. */
+typedef struct {
+    double c1, s1, c2, s2;
+    double a1, a5;     /* first-quadrant angles of (s1, c1) and (M12, M02) */
+    double m2, m5;     /* M02, M12 */
+    double q[7];
+    bool mirrorable;   /* the mirror of this pair may be derived from it (see mirror_pair) */
+} pair_t;
+
+/* Everything solve_pair needs besides the pair. */
+typedef struct {
+    const uwmp_arm_t *arm;
+    const uwmp_ik_pose_t *pose;
+    double theta3, c3, s3;
+    double eps_len;
+    const double *hint;
+    uwmp_ik_result_t *out;
+    double cand[UWMP_IK_NUM_BRANCHES][7]; /* candidates by branch tag, emitted in tag order */
+    bool have[UWMP_IK_NUM_BRANCHES];
+    int wide[IK_SOLVED_JOINTS], narrow[IK_SOLVED_JOINTS]; /* solved joints whose limits reach beyond +-pi, and the rest */
+    int num_wide, num_narrow;
+} solver_t;
+
+static void solver_begin(solver_t *sv, const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
+                         const uwmp_ik_theta3_t *theta3, const double hint_rad[], uwmp_ik_result_t *out)
+{
+    sv->arm = arm;
+    sv->pose = pose;
+    sv->theta3 = theta3->rad;
+    sv->c3 = theta3->c;
+    sv->s3 = theta3->s;
+    sv->eps_len = UWMP_IK_SINGULAR_REL * (arm->dh[2].d_mm + arm->dh[4].d_mm);
+    sv->hint = hint_rad;
+    sv->out = out;
+    for (int b = 0; b < UWMP_IK_NUM_BRANCHES; b++)
+        sv->have[b] = false;
+    static const int solved[IK_SOLVED_JOINTS] = {0, 1, 3, 4, 5, 6};
+    sv->num_wide = sv->num_narrow = 0;
+    for (int k = 0; k < IK_SOLVED_JOINTS; k++) {
+        const int j = solved[k];
+        if (arm->lower_rad[j] <= -PI || arm->upper_rad[j] >= PI)
+            sv->wide[sv->num_wide++] = j;
+        else
+            sv->narrow[sv->num_narrow++] = j;
+    }
+}
+
+/* Elbow branch e: p and the shoulder's two roots (-s1 wx + c1 wy = py,
+ * Ry keeps y); num_shoulder 0 when this theta3 cannot reach W. */
+static void elbow_branch(solver_t *sv, int e, elbow_t *el)
+{
+    const uwmp_ik_pose_t *pose = sv->pose;
+    const double d3 = sv->arm->dh[2].d_mm, d5 = sv->arm->dh[4].d_mm, eps_len = sv->eps_len;
+    el->s4 = e ? -pose->s4_abs : pose->s4_abs;
+    el->t4 = e ? -pose->t4_rad : pose->t4_rad;
+    el->px = d5 * sv->c3 * el->s4, el->py = d5 * sv->s3 * el->s4, el->pz = d3 + d5 * pose->c4;
+    const double py = el->py, r2 = pose->r2;
+    el->h = 0.0;
+    el->num_shoulder = 2;
+    el->on_axis = false;
+    if (pose->r <= eps_len) {
+        if (fabs(py) > eps_len) {
+            sv->out->flags |= UWMP_IK_THETA3_UNREACHABLE;
+            el->num_shoulder = 0;
+            return;
+        }
+        sv->out->flags |= UWMP_IK_SINGULAR_AXIS;
+        el->on_axis = true;
+        el->num_shoulder = 1;
+        return;
+    }
+    const double h2 = r2 - py * py;
+    if (h2 < 0.0 && fabs(py) - pose->r > eps_len) {
+        sv->out->flags |= UWMP_IK_THETA3_UNREACHABLE;
+        el->num_shoulder = 0;
+        return;
+    }
+    /* Same reasoning: h^2 is a difference of squares; merge the two
+     * roots below (h / r)^2 = 1e-12, where forcing h = 0 misses the
+     * constraint by only h^2 / (2 |py|). */
+    el->h = h2 > 0.0 ? sqrt(h2) : 0.0;
+    if (h2 <= UWMP_IK_SINGULAR_SIN2 * r2) {
+        sv->out->flags |= UWMP_IK_SINGULAR_SHOULDER;
+        el->num_shoulder = 1;
+        el->h = 0.0;
+    }
+}
+
+static inline uint32_t pair_tag(int e, int s)
+{
+    return (s ? UWMP_IK_BRANCH_SHOULDER : 0u) | (e ? UWMP_IK_BRANCH_ELBOW : 0u);
+}
+
+static void set_elbow_point(solver_t *sv, uint32_t tag, double c1, double s1, double c2, double s2)
+{
+    const double d1 = sv->arm->dh[0].d_mm, d3 = sv->arm->dh[2].d_mm;
+    double *p = sv->out->elbow_mm[tag & 3u];
+    p[0] = d3 * (c1 * s2); /* S + d3 z2, z2 = Rz(t1) Ry(t2) z */
+    p[1] = d3 * (s1 * s2);
+    p[2] = d1 + d3 * c2;
+}
+
+/* The candidate(s) of pair tag from joints q: wrist branch 0, and its flip
+ * unless the wrist is singular. */
+static void put_candidates(solver_t *sv, uint32_t tag, const double q[7], bool wrist_flip)
+{
+    double *c = sv->cand[tag];
+    for (int j = 0; j < 7; j++)
+        c[j] = q[j];
+    sv->have[tag] = true;
+    if (wrist_flip) {
+        /* Rz(t5 + pi) Ry(-t6) Rz(t7 + pi) = Rz(t5) Ry(t6) Rz(t7). */
+        double *qf = sv->cand[tag | UWMP_IK_BRANCH_WRIST];
+        for (int j = 0; j < 4; j++)
+            qf[j] = q[j];
+        qf[4] = wrap_pi(q[4] + PI);
+        qf[5] = -q[5];
+        qf[6] = wrap_pi(q[6] + PI);
+        sv->have[tag | UWMP_IK_BRANCH_WRIST] = true;
+    }
+}
+
+/* Pair (e, s) in full: theta1, theta2, then the wrist from
+ * M = R_04^T R' = Rz(t5) Ry(t6) Rz(t7). */
+static void solve_pair(solver_t *sv, int e, int s, const elbow_t *el, pair_t *pr)
+{
+    const double *w = sv->pose->w_mm, *rp = sv->pose->rp;
+    const double r2 = sv->pose->r2, eps_len = sv->eps_len, c3 = sv->c3, s3 = sv->s3;
+    const double px = el->px, py = el->py, pz = el->pz, s4 = el->s4, c4 = sv->pose->c4, t4 = el->t4;
+    pr->mirrorable = false;
+    double c1, s1;
+    if (el->on_axis) {
+        const double t1 = sv->hint ? wrap_pi(remainder(sv->hint[0], TWO_PI)) : 0.0;
+        c1 = cos(t1), s1 = sin(t1);
+    } else {
+        const double sh = s ? -el->h : el->h;
+        c1 = (py * w[1] + sh * w[0]) / r2;
+        s1 = (-py * w[0] + sh * w[1]) / r2;
+        const double n1 = 1.0 / sqrt(c1 * c1 + s1 * s1);
+        c1 *= n1, s1 *= n1;
+    }
+    const bool t1_fast = atan2_fast_path(s1, c1);
+    pr->a1 = t1_fast ? atan2_first_quadrant(fabs(s1), fabs(c1)) : 0.0;
+    const double t1 = t1_fast ? atan2_quadrant(pr->a1, s1, c1) : atan2(s1, c1);
+
+    /* theta2: Ry(t2) (px, pz) = (ux, uz), u = Rz(-t1) w. */
+    const double ux = c1 * w[0] + s1 * w[1], uz = w[2];
+    double c2, s2;
+    const double n2 = px * px + pz * pz;
+    const bool folded = n2 <= eps_len * eps_len;
+    if (folded) { /* W on the shoulder: folded, theta2 free */
+        const double t2h = sv->hint ? sv->hint[1] : 0.0;
+        c2 = cos(t2h), s2 = sin(t2h);
+        sv->out->flags |= UWMP_IK_SINGULAR_ELBOW;
+    } else {
+        c2 = ux * px + uz * pz;
+        s2 = ux * pz - uz * px;
+        const double nn = 1.0 / sqrt(c2 * c2 + s2 * s2);
+        c2 *= nn, s2 *= nn;
+    }
+    const double t2 = fast_atan2(s2, c2);
+    const uint32_t tag = pair_tag(e, s);
+    pr->c1 = c1, pr->s1 = s1, pr->c2 = c2, pr->s2 = s2;
+    if (!in_limits(sv->arm, 0, t1) || !in_limits(sv->arm, 1, t2) || !in_limits(sv->arm, 3, t4)) {
+        sv->out->num_outside_limits += 2; /* both wrist branches of this pair */
+        return;
+    }
+    set_elbow_point(sv, tag, c1, s1, c2, s2);
+
+    /* R_04 = Rz(t1) Ry(t2) Rz(t3) Ry(t4); M = R_04^T R' = Rz(t5) Ry(t6) Rz(t7). */
+    const double a[9] = {c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2};
+    const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
+    double r04[9], m[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            r04[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            m[3 * i + j] = r04[i] * rp[j] + r04[3 + i] * rp[3 + j] + r04[6 + i] * rp[6 + j];
+
+    /* Wrist, ZYZ: M02 = c5 s6, M12 = s5 s6, M22 = c6. */
+    const double s6_abs = sqrt(m[2] * m[2] + m[5] * m[5]);
+    double c5, s5, c6, s6, t5, t6;
+    /* M02, M12 come straight from products, so s6 is accurate to
+     * ~1e-16 here; but snapping theta5 is a first-order change, so
+     * the threshold is tight. */
+    const bool wrist_singular = s6_abs < UWMP_IK_SINGULAR_SIN;
+    if (wrist_singular) {
+        /* Only t5 + t7 is defined: keep t5 at the hint. */
+        sv->out->flags |= UWMP_IK_SINGULAR_WRIST;
+        t5 = sv->hint ? wrap_pi(remainder(sv->hint[4], TWO_PI)) : 0.0;
+        c5 = cos(t5), s5 = sin(t5);
+        s6 = 0.0, c6 = m[8] < 0 ? -1.0 : 1.0;
+        t6 = fast_atan2(0.0, c6);
+    } else {
+        c5 = m[2] / s6_abs, s5 = m[5] / s6_abs;
+        s6 = s6_abs, c6 = m[8];
+        const bool t5_fast = atan2_fast_path(m[5], m[2]);
+        pr->a5 = t5_fast ? atan2_first_quadrant(fabs(m[5]), fabs(m[2])) : 0.0;
+        t5 = t5_fast ? atan2_quadrant(pr->a5, m[5], m[2]) : atan2(m[5], m[2]);
+        t6 = fast_atan2(s6_abs, m[8]);
+    }
+    /* t7 from N = Ry(-t6) Rz(-t5) M = Rz(t7): consistent with t5, t6
+     * (so the product reproduces M even when s6 is small). */
+    const double n00 = c6 * (c5 * m[0] + s5 * m[3]) - s6 * m[6];
+    const double n10 = -s5 * m[0] + c5 * m[3];
+    const double t7 = fast_atan2(n10, n00);
+    double *q = pr->q;
+    q[0] = t1, q[1] = t2, q[2] = sv->theta3, q[3] = t4, q[4] = t5, q[5] = t6, q[6] = t7;
+    put_candidates(sv, tag, q, !wrist_singular);
+    pr->m2 = m[2], pr->m5 = m[5];
+    /* The mirror is exact only away from every special case, and where
+     * no sum it relies on is an exact zero (whose sign could differ). */
+    pr->mirrorable = !el->on_axis && !folded && !wrist_singular && c1 != 0.0 && s1 != 0.0 &&
+                     s2 != 0.0 && m[2] != 0.0 && m[5] != 0.0 && n00 != 0.0 && n10 != 0.0;
+}
+
+/* Both theta1 roots of elbow branch e at once, in the general case: the
+ * arithmetic of solve_pair, written as loops over the two roots so that
+ * their chains of divisions and square roots overlap (and may run as one
+ * vector operation each). Every value is computed exactly as solve_pair
+ * computes it. Returns false, having changed nothing, when some root
+ * meets a special case (W on the axis, merged roots, folded, wrist
+ * singular, an exact zero where atan2 or a mirror needs a sign): the
+ * caller then solves each root with solve_pair. */
+static bool solve_roots(solver_t *sv, int e, const elbow_t *el, pair_t pr[2])
+{
+    const double *w = sv->pose->w_mm, *rp = sv->pose->rp;
+    const double r2 = sv->pose->r2, c3 = sv->c3, s3 = sv->s3, c4 = sv->pose->c4;
+    const double px = el->px, py = el->py, pz = el->pz, s4 = el->s4, t4 = el->t4;
+    if (el->on_axis || el->num_shoulder != 2 || px * px + pz * pz <= sv->eps_len * sv->eps_len)
+        return false;
+    double c1[2], s1[2], c2[2], s2[2], a1[2], t1[2], t2[2];
+    for (int i = 0; i < 2; i++) {
+        const double sh = i ? -el->h : el->h;
+        c1[i] = (py * w[1] + sh * w[0]) / r2;
+        s1[i] = (-py * w[0] + sh * w[1]) / r2;
+    }
+    for (int i = 0; i < 2; i++) {
+        const double n1 = 1.0 / sqrt(c1[i] * c1[i] + s1[i] * s1[i]);
+        c1[i] *= n1, s1[i] *= n1;
+    }
+    for (int i = 0; i < 2; i++) {
+        const double ux = c1[i] * w[0] + s1[i] * w[1], uz = w[2];
+        c2[i] = ux * px + uz * pz;
+        s2[i] = ux * pz - uz * px;
+    }
+    for (int i = 0; i < 2; i++) {
+        const double nn = 1.0 / sqrt(c2[i] * c2[i] + s2[i] * s2[i]);
+        c2[i] *= nn, s2[i] *= nn;
+    }
+    for (int i = 0; i < 2; i++)
+        if (!(c1[i] != 0.0 && s1[i] != 0.0 && c2[i] != 0.0 && s2[i] != 0.0))
+            return false;
+    for (int i = 0; i < 2; i++)
+        a1[i] = atan2_first_quadrant(fabs(s1[i]), fabs(c1[i]));
+    for (int i = 0; i < 2; i++)
+        t2[i] = atan2_first_quadrant(fabs(s2[i]), fabs(c2[i]));
+    for (int i = 0; i < 2; i++) {
+        t1[i] = atan2_quadrant(a1[i], s1[i], c1[i]);
+        t2[i] = atan2_quadrant(t2[i], s2[i], c2[i]);
+    }
+
+    /* R_04 = Rz(t1) Ry(t2) Rz(t3) Ry(t4); M = R_04^T R' = Rz(t5) Ry(t6) Rz(t7). */
+    const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
+    double m[2][9], s6[2];
+    for (int i = 0; i < 2; i++) {
+        const double a[9] = {c1[i] * c2[i], -s1[i], c1[i] * s2[i], s1[i] * c2[i], c1[i],
+                             s1[i] * s2[i], -s2[i], 0.0, c2[i]};
+        double r04[9];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++)
+                r04[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++)
+                m[i][3 * r + c] = r04[r] * rp[c] + r04[3 + r] * rp[3 + c] + r04[6 + r] * rp[6 + c];
+    }
+    for (int i = 0; i < 2; i++)
+        s6[i] = sqrt(m[i][2] * m[i][2] + m[i][5] * m[i][5]);
+    for (int i = 0; i < 2; i++)
+        if (!(s6[i] >= UWMP_IK_SINGULAR_SIN && m[i][2] != 0.0 && m[i][5] != 0.0 && m[i][8] != 0.0))
+            return false;
+    double c5[2], s5[2], n00[2], n10[2], a5[2], t6[2], t7[2];
+    for (int i = 0; i < 2; i++) {
+        c5[i] = m[i][2] / s6[i], s5[i] = m[i][5] / s6[i];
+        n00[i] = m[i][8] * (c5[i] * m[i][0] + s5[i] * m[i][3]) - s6[i] * m[i][6];
+        n10[i] = -s5[i] * m[i][0] + c5[i] * m[i][3];
+    }
+    for (int i = 0; i < 2; i++)
+        if (!(n00[i] != 0.0 && n10[i] != 0.0))
+            return false;
+    for (int i = 0; i < 2; i++)
+        a5[i] = atan2_first_quadrant(fabs(m[i][5]), fabs(m[i][2]));
+    for (int i = 0; i < 2; i++)
+        t6[i] = atan2_first_quadrant(s6[i], fabs(m[i][8]));
+    for (int i = 0; i < 2; i++)
+        t7[i] = atan2_first_quadrant(fabs(n10[i]), fabs(n00[i]));
+
+    /* Commit: what solve_pair would have done for each root. */
+    for (int i = 0; i < 2; i++) {
+        pair_t *p = &pr[i];
+        p->c1 = c1[i], p->s1 = s1[i], p->c2 = c2[i], p->s2 = s2[i];
+        p->mirrorable = false;
+        if (!in_limits(sv->arm, 0, t1[i]) || !in_limits(sv->arm, 1, t2[i]) || !in_limits(sv->arm, 3, t4)) {
+            sv->out->num_outside_limits += 2;
+            continue;
+        }
+        const uint32_t tag = pair_tag(e, i);
+        set_elbow_point(sv, tag, c1[i], s1[i], c2[i], s2[i]);
+        p->a1 = a1[i], p->a5 = a5[i], p->m2 = m[i][2], p->m5 = m[i][5];
+        double *q = p->q;
+        q[0] = t1[i], q[1] = t2[i], q[2] = sv->theta3, q[3] = t4;
+        q[4] = atan2_quadrant(a5[i], m[i][5], m[i][2]);
+        q[5] = atan2_quadrant(t6[i], s6[i], m[i][8]);
+        q[6] = atan2_quadrant(t7[i], n10[i], n00[i]);
+        put_candidates(sv, tag, q, true);
+        p->mirrorable = true; /* every zero test above passed */
+    }
+    return true;
+}
+
+/* The mirror of a pair: the other elbow branch and the other theta1 root,
+ * (t1 + pi, -t2, t3, -t4). Its s4 and the root's sign flip, so c1, s1, s2
+ * flip exactly and c2 is the same: A' = A D, B' = D B D with D = Rz(pi),
+ * so R_04' = R_04 D and M' = D M: M02, M12, M00, M10 flip, the rest stays.
+ * Hence t5' = atan2(-M12, -M02), t6' = t6 and (N being the same) t7' = t7,
+ * and the elbow point is the same. IEEE arithmetic is symmetric under
+ * negation, so every value equals what solve_pair would compute for the
+ * mirror, bit for bit, provided no sum on the way is an exact zero (then
+ * its sign could differ): pr->mirrorable says so. Two of the four pairs
+ * thus cost no atan2 of theta1, theta2, theta6, theta7 and no matrix. */
+static void mirror_pair(solver_t *sv, int e, int s, const elbow_t *el, const pair_t *src, pair_t *pr)
+{
+    const double c1 = -src->c1, s1 = -src->s1, c2 = src->c2, s2 = -src->s2;
+    const double t1 = atan2_quadrant(src->a1, s1, c1);
+    const double t2 = -src->q[1], t4 = el->t4;
+    const uint32_t tag = pair_tag(e, s);
+    pr->c1 = c1, pr->s1 = s1, pr->c2 = c2, pr->s2 = s2;
+    pr->mirrorable = false;
+    if (!in_limits(sv->arm, 0, t1) || !in_limits(sv->arm, 1, t2) || !in_limits(sv->arm, 3, t4)) {
+        sv->out->num_outside_limits += 2;
+        return;
+    }
+    set_elbow_point(sv, tag, c1, s1, c2, s2);
+    const double t5 = atan2_quadrant(src->a5, -src->m5, -src->m2);
+    double *q = pr->q;
+    q[0] = t1, q[1] = t2, q[2] = sv->theta3, q[3] = t4, q[4] = t5, q[5] = src->q[5], q[6] = src->q[6];
+    put_candidates(sv, tag, q, true);
+}
+
+/* Append every combination of in-limit variants of one branch candidate
+ * (joints 1, 2, 4, 5, 6, 7 solved, joint 3 given), in the order of a
+ * mixed-radix count with the earlier joint's variant changing fastest;
+ * beyond UWMP_IK_MAX_SOLUTIONS the rest is dropped and flagged. The solved
+ * angles lie in [-pi, pi], so only a joint whose limits reach beyond
+ * +-pi (sv->wide) can have a second variant. */
+static void emit(const solver_t *sv, const double q[7], uint32_t branch)
+{
+    const uwmp_arm_t *arm = sv->arm;
+    uwmp_ik_result_t *out = sv->out;
+    double v[IK_SOLVED_JOINTS][IK_VARIANTS];
+    int nv[IK_SOLVED_JOINTS], digit[IK_SOLVED_JOINTS];
+    double first[7];
+    int total = 1;
+    for (int j = 0; j < 7; j++)
+        first[j] = q[j];
+    for (int w = 0; w < sv->num_wide; w++) {
+        const int j = sv->wide[w];
+        nv[w] = variants(q[j], arm->lower_rad[j], arm->upper_rad[j], v[w]);
+        digit[w] = 0;
+        first[j] = v[w][0];
+        total *= nv[w];
+    }
+    for (int k = 0; k < sv->num_narrow; k++) {
+        const int j = sv->narrow[k];
+        total *= q[j] >= arm->lower_rad[j] && q[j] <= arm->upper_rad[j];
+    }
+    if (total == 0) {
+        out->num_outside_limits++;
+        return;
+    }
+    const int room = UWMP_IK_MAX_SOLUTIONS - out->count;
+    if (total > room) {
+        out->flags |= UWMP_IK_TRUNCATED;
+        total = room;
+    }
+    for (int i = 0; i < total; i++) {
+        uwmp_ik_solution_t *s = &out->solution[out->count++];
+        s->branch = branch;
+        for (int j = 0; j < 7; j++)
+            s->joints_rad[j] = first[j];
+        for (int w = 0; w < sv->num_wide; w++)
+            s->joints_rad[sv->wide[w]] = v[w][digit[w]];
+        for (int w = 0; w < sv->num_wide && ++digit[w] == nv[w]; w++)
+            digit[w] = 0; /* the odometer: carry into the next wide joint */
+    }
+}
+
+static void emit_candidates(solver_t *sv, uint32_t only, bool one)
+{
+    for (uint32_t b = 0; b < UWMP_IK_NUM_BRANCHES; b++)
+        if (sv->have[b] && (!one || b == only))
+            emit(sv, sv->cand[b], b);
+}
+
+static uwmp_err_t begin_result(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
+                               const uwmp_ik_theta3_t *theta3, const double hint_rad[],
+                               uwmp_ik_result_t *out)
+{
+    if (!arm || !pose || !theta3 || !out)
+        return UWMP_ERR_BAD_ARG;
+    out->count = 0;
+    out->flags = 0;
+    out->num_outside_limits = 0;
+    if (!isfinite(theta3->rad) ||
+        (hint_rad && (!isfinite(hint_rad[0]) || !isfinite(hint_rad[1]) || !isfinite(hint_rad[4]))))
+        return UWMP_ERR_NOT_FINITE;
+    if (!(theta3->rad >= arm->lower_rad[2] && theta3->rad <= arm->upper_rad[2]))
+        return UWMP_ERR_RANGE;
+    out->flags = pose->flags;
+    return UWMP_OK;
+}
+
+uwmp_err_t uwmp_ik_solve_prepared(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
+                                  const uwmp_ik_theta3_t *theta3, const double hint_rad[],
+                                  uwmp_ik_result_t *out)
+{
+    const uwmp_err_t err = begin_result(arm, pose, theta3, hint_rad, out);
+    if (err != UWMP_OK)
+        return err;
+    solver_t sv;
+    solver_begin(&sv, arm, pose, theta3, hint_rad, out);
+    pair_t pair[2][2];
+    for (int e = 0; e < pose->num_elbow; e++) {
+        elbow_t el;
+        elbow_branch(&sv, e, &el);
+        if (e == 0 && solve_roots(&sv, e, &el, pair[0]))
+            continue;
+        for (int s = 0; s < el.num_shoulder; s++) {
+            /* The mirror of (1, s) is (0, 1 - s), or (0, 0) when the roots merged. */
+            const pair_t *src = e == 1 ? &pair[0][el.num_shoulder == 2 ? 1 - s : 0] : NULL;
+            if (src && src->mirrorable)
+                mirror_pair(&sv, e, s, &el, src, &pair[e][s]);
+            else
+                solve_pair(&sv, e, s, &el, &pair[e][s]);
+        }
+        if (el.num_shoulder < 2)
+            for (int s = el.num_shoulder; s < 2; s++)
+                pair[e][s].mirrorable = false;
+    }
+    emit_candidates(&sv, 0, false);
+    return UWMP_OK;
+}
+
+uwmp_err_t uwmp_ik_solve_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
+                                const uwmp_ik_theta3_t *theta3, uint32_t branch,
+                                const double hint_rad[], uwmp_ik_result_t *out)
+{
+    if (branch >= UWMP_IK_NUM_BRANCHES)
+        return UWMP_ERR_RANGE;
+    const uwmp_err_t err = begin_result(arm, pose, theta3, hint_rad, out);
+    if (err != UWMP_OK)
+        return err;
+    const int e = (branch & UWMP_IK_BRANCH_ELBOW) != 0, s = (branch & UWMP_IK_BRANCH_SHOULDER) != 0;
+    if (e >= pose->num_elbow)
+        return UWMP_OK;
+    solver_t sv;
+    solver_begin(&sv, arm, pose, theta3, hint_rad, out);
+    elbow_t el;
+    elbow_branch(&sv, e, &el);
+    if (s >= el.num_shoulder)
+        return UWMP_OK;
+    pair_t pr;
+    const int outside = out->num_outside_limits;
+    solve_pair(&sv, e, s, &el, &pr);
+    if (out->num_outside_limits > outside)
+        out->num_outside_limits = outside + 1; /* this branch only, not its wrist twin */
+    emit_candidates(&sv, branch, true);
+    return UWMP_OK;
 }
 
 uwmp_err_t uwmp_ik_solve(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, double theta3_rad,
@@ -171,188 +717,45 @@ uwmp_err_t uwmp_ik_solve(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, do
     out->count = 0;
     out->flags = 0;
     out->num_outside_limits = 0;
-    if (uwmp_ik_closed_form_check(arm, NULL) != UWMP_OK)
-        return UWMP_ERR_BAD_ARG;
-    if (uwmp_check_finite(NULL, "pose", -1, tool_in_b->r, 9) ||
-        uwmp_check_finite(NULL, "pose", -1, tool_in_b->t_mm, 3) || !isfinite(theta3_rad) ||
-        (hint_rad && (!isfinite(hint_rad[0]) || !isfinite(hint_rad[1]) || !isfinite(hint_rad[4]))))
-        return UWMP_ERR_NOT_FINITE;
-    if (!(theta3_rad >= arm->lower_rad[2] && theta3_rad <= arm->upper_rad[2]))
-        return UWMP_ERR_RANGE;
+    uwmp_ik_pose_t pose;
+    const uwmp_err_t err = uwmp_ik_prepare(arm, tool_in_b, &pose);
+    if (err != UWMP_OK)
+        return err;
+    uwmp_ik_theta3_t theta3;
+    uwmp_ik_theta3(theta3_rad, &theta3);
+    return uwmp_ik_solve_prepared(arm, &pose, &theta3, hint_rad, out);
+}
 
-    const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm,
-                 d7 = arm->dh[6].d_mm;
-    const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5); /* mm */
-
-    /* Flange pose T_07 = T_tool_in_b * tool^-1, then R' = R_07 Rx(-alpha7). */
-    uwmp_pose_t inv, f;
-    uwmp_pose_inverse(&arm->tool, &inv);
-    uwmp_pose_mul(tool_in_b, &inv, &f);
-    const double ca7 = cos(arm->dh[6].alpha_rad), sa7 = sin(arm->dh[6].alpha_rad);
-    double rp[9];
-    for (int i = 0; i < 3; i++) {
-        const double c1 = f.r[3 * i + 1], c2 = f.r[3 * i + 2];
-        rp[3 * i] = f.r[3 * i];
-        rp[3 * i + 1] = ca7 * c1 - sa7 * c2;
-        rp[3 * i + 2] = sa7 * c1 + ca7 * c2;
-    }
-    /* Wrist centre: d7 back along z6 (= R' z). */
-    const double w[3] = {f.t_mm[0] - d7 * rp[2], f.t_mm[1] - d7 * rp[5],
-                         f.t_mm[2] - d7 * rp[8] - d1};
-
-    /* theta4: law of cosines on |W - S|. */
-    const double dist2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-    double c4 = (dist2 - d3 * d3 - d5 * d5) / (2.0 * d3 * d5);
-    const double tol_c4 = eps_len * (d3 + d5) / (d3 * d5);
-    if (c4 > 1.0 + tol_c4 || c4 < -1.0 - tol_c4) {
-        out->flags |= UWMP_IK_OUT_OF_REACH;
-        return UWMP_OK;
-    }
-    c4 = c4 > 1.0 ? 1.0 : c4 < -1.0 ? -1.0 : c4;
-    /* s4^2 carries the rounding of |W - S|^2 (~1e-16 of it), so at full
-     * extension s4 comes out ~1e-8, not 0: merge below s4^2 = 1e-12. Snapping
-     * s4 to 0 there changes |p| by ~ d3 d5 / (d3 + d5) * 1e-12 < 1e-9 mm. */
-    double s4_sq = (1.0 - c4) * (1.0 + c4);
-    int num_elbow = 2;
-    if (s4_sq <= UWMP_IK_SINGULAR_SIN2) {
-        out->flags |= UWMP_IK_SINGULAR_ELBOW;
-        num_elbow = 1;
-        s4_sq = 0.0;
-        c4 = c4 < 0 ? -1.0 : 1.0;
-    }
-    const double s4_abs = sqrt(s4_sq);
-    /* Candidates by branch tag, emitted in tag order at the end. */
-    double cand[UWMP_IK_NUM_BRANCHES][7];
-    bool have[UWMP_IK_NUM_BRANCHES] = {false};
-    const double c3 = cos(theta3_rad), s3 = sin(theta3_rad);
-    const double r2 = w[0] * w[0] + w[1] * w[1], r = sqrt(r2);
-
-    for (int e = 0; e < num_elbow; e++) {
-        const double s4 = e ? -s4_abs : s4_abs;
-        const double t4 = fast_atan2(s4, c4);
-        const double px = d5 * c3 * s4, py = d5 * s3 * s4, pz = d3 + d5 * c4;
-
-        /* Shoulder: -s1 wx + c1 wy = py (Ry keeps y), two roots +-h. */
-        double h = 0.0;
-        int num_shoulder = 2;
-        bool on_axis = false;
-        if (r <= eps_len) {
-            if (fabs(py) > eps_len) {
-                out->flags |= UWMP_IK_THETA3_UNREACHABLE;
-                continue;
-            }
-            out->flags |= UWMP_IK_SINGULAR_AXIS;
-            on_axis = true;
-            num_shoulder = 1;
-        } else {
-            const double h2 = r2 - py * py;
-            if (h2 < 0.0 && fabs(py) - r > eps_len) {
-                out->flags |= UWMP_IK_THETA3_UNREACHABLE;
-                continue;
-            }
-            /* Same reasoning: h^2 is a difference of squares; merge the two
-             * roots below (h / r)^2 = 1e-12, where forcing h = 0 misses the
-             * constraint by only h^2 / (2 |py|). */
-            h = h2 > 0.0 ? sqrt(h2) : 0.0;
-            if (h2 <= UWMP_IK_SINGULAR_SIN2 * r2) {
-                out->flags |= UWMP_IK_SINGULAR_SHOULDER;
-                num_shoulder = 1;
-                h = 0.0;
-            }
-        }
-        for (int s = 0; s < num_shoulder; s++) {
-            double c1, s1;
-            if (on_axis) {
-                const double t1 = hint_rad ? wrap_pi(remainder(hint_rad[0], TWO_PI)) : 0.0;
-                c1 = cos(t1), s1 = sin(t1);
-            } else {
-                const double sh = s ? -h : h;
-                c1 = (py * w[1] + sh * w[0]) / r2;
-                s1 = (-py * w[0] + sh * w[1]) / r2;
-                const double n1 = 1.0 / sqrt(c1 * c1 + s1 * s1);
-                c1 *= n1, s1 *= n1;
-            }
-            const double t1 = fast_atan2(s1, c1);
-
-            /* theta2: Ry(t2) (px, pz) = (ux, uz), u = Rz(-t1) w. */
-            const double ux = c1 * w[0] + s1 * w[1], uz = w[2];
-            double c2, s2;
-            const double n2 = px * px + pz * pz;
-            if (n2 <= eps_len * eps_len) { /* W on the shoulder: folded, theta2 free */
-                const double t2h = hint_rad ? hint_rad[1] : 0.0;
-                c2 = cos(t2h), s2 = sin(t2h);
-                out->flags |= UWMP_IK_SINGULAR_ELBOW;
-            } else {
-                c2 = ux * px + uz * pz;
-                s2 = ux * pz - uz * px;
-                const double nn = 1.0 / sqrt(c2 * c2 + s2 * s2);
-                c2 *= nn, s2 *= nn;
-            }
-            const double t2 = fast_atan2(s2, c2);
-            const uint32_t bse = (s ? UWMP_IK_BRANCH_SHOULDER : 0u) | (e ? UWMP_IK_BRANCH_ELBOW : 0u);
-            if (!in_limits(arm, 0, t1) || !in_limits(arm, 1, t2) || !in_limits(arm, 3, t4)) {
-                out->num_outside_limits += 2; /* both wrist branches of this pair */
-                continue;
-            }
-
-            /* R_04 = Rz(t1) Ry(t2) Rz(t3) Ry(t4); M = R_04^T R' = Rz(t5) Ry(t6) Rz(t7). */
-            const double a[9] = {c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2};
-            const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
-            double r04[9], m[9];
+void uwmp_ik_link_points(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_result_t *res,
+                         uint32_t branch, const uwmp_pose_t *base_in_w,
+                         double points_mm[UWMP_ARM_POINTS][3])
+{
+    const double d1 = arm->dh[0].d_mm;
+    for (int k = 0; k < UWMP_ARM_POINTS; k++) {
+        /* The origins of the frames: 0 base; 1, 2 shoulder; 3, 4 elbow;
+         * 5, 6 wrist centre; 7 flange; 8 tool (a = 0, d2 = d4 = d6 = 0). */
+        const int f = arm->point_frame[k];
+        double p[3] = {0.0, 0.0, 0.0};
+        if (f == 1 || f == 2) {
+            p[2] = d1;
+        } else if (f == 3 || f == 4) {
             for (int i = 0; i < 3; i++)
-                for (int j = 0; j < 3; j++)
-                    r04[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] +
-                                     a[3 * i + 2] * b[6 + j];
+                p[i] = res->elbow_mm[branch & 3u][i];
+        } else if (f == 5 || f == 6) {
+            p[0] = pose->w_mm[0], p[1] = pose->w_mm[1], p[2] = pose->w_mm[2] + d1;
+        } else if (f == 7) {
             for (int i = 0; i < 3; i++)
-                for (int j = 0; j < 3; j++)
-                    m[3 * i + j] = r04[i] * rp[j] + r04[3 + i] * rp[3 + j] + r04[6 + i] * rp[6 + j];
-
-            /* Wrist, ZYZ: M02 = c5 s6, M12 = s5 s6, M22 = c6. */
-            const double s6_abs = sqrt(m[2] * m[2] + m[5] * m[5]);
-            double c5, s5, c6, s6, t5, t6;
-            int num_wrist = 2;
-            /* M02, M12 come straight from products, so s6 is accurate to
-             * ~1e-16 here; but snapping theta5 is a first-order change, so
-             * the threshold is tight. */
-            if (s6_abs < UWMP_IK_SINGULAR_SIN) {
-                /* Only t5 + t7 is defined: keep t5 at the hint. */
-                out->flags |= UWMP_IK_SINGULAR_WRIST;
-                num_wrist = 1;
-                t5 = hint_rad ? wrap_pi(remainder(hint_rad[4], TWO_PI)) : 0.0;
-                c5 = cos(t5), s5 = sin(t5);
-                s6 = 0.0, c6 = m[8] < 0 ? -1.0 : 1.0;
-                t6 = fast_atan2(0.0, c6);
-            } else {
-                c5 = m[2] / s6_abs, s5 = m[5] / s6_abs;
-                s6 = s6_abs, c6 = m[8];
-                t5 = fast_atan2(m[5], m[2]);
-                t6 = fast_atan2(s6_abs, m[8]);
-            }
-            /* t7 from N = Ry(-t6) Rz(-t5) M = Rz(t7): consistent with t5, t6
-             * (so the product reproduces M even when s6 is small). */
-            const double n00 = c6 * (c5 * m[0] + s5 * m[3]) - s6 * m[6];
-            const double n10 = -s5 * m[0] + c5 * m[3];
-            const double t7 = fast_atan2(n10, n00);
-
-            double *q = cand[bse];
-            q[0] = t1, q[1] = t2, q[2] = theta3_rad, q[3] = t4, q[4] = t5, q[5] = t6, q[6] = t7;
-            have[bse] = true;
-            if (num_wrist == 2) {
-                /* Rz(t5 + pi) Ry(-t6) Rz(t7 + pi) = Rz(t5) Ry(t6) Rz(t7). */
-                double *qf = cand[bse | UWMP_IK_BRANCH_WRIST];
-                for (int j = 0; j < 4; j++)
-                    qf[j] = q[j];
-                qf[4] = wrap_pi(t5 + PI);
-                qf[5] = -t6;
-                qf[6] = wrap_pi(t7 + PI);
-                have[bse | UWMP_IK_BRANCH_WRIST] = true;
-            }
+                p[i] = pose->flange_mm[i];
+        } else if (f == 8) {
+            for (int i = 0; i < 3; i++)
+                p[i] = pose->tool_mm[i];
         }
+        if (base_in_w)
+            uwmp_pose_apply(base_in_w, p, points_mm[k]);
+        else
+            for (int i = 0; i < 3; i++)
+                points_mm[k][i] = p[i];
     }
-    for (uint32_t b = 0; b < UWMP_IK_NUM_BRANCHES; b++)
-        if (have[b])
-            emit(arm, cand[b], b, out);
-    return UWMP_OK;
 }
 
 uint32_t uwmp_ik_branch_of(const uwmp_arm_t *arm, const double q_rad[])
