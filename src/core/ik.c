@@ -108,27 +108,27 @@ double uwmp_ik_atan2(double y, double x)
     return fast_atan2(y, x);
 }
 
-static inline double wrap_pi(double a) /* a in (-2 pi, 2 pi] -> (-pi, pi] */
+/* a in (-2 pi, 2 pi] -> (-pi, pi]: a - 2 pi, a + 2 pi or a itself, bit for
+ * bit, without a branch (the side is random from call to call; a - 0 is a,
+ * -0 included). */
+static inline double wrap_pi(double a)
 {
-    if (a > PI)
-        return a - TWO_PI;
-    if (a <= -PI)
-        return a + TWO_PI;
-    return a;
+    const double turns = (double)((a > PI) - (a <= -PI));
+    return a - turns * TWO_PI;
 }
 
 /* The values theta + 2 pi k (k = -1, 0, 1) within [lo, hi], ascending.
- * Without branches (whether a turn more fits is random from call to call):
- * each value is stored at the index of the ones before it that fit. */
+ * The tests are combined without branches (whether a turn more fits is
+ * random from call to call). */
 static inline int variants(double theta, double lo, double hi, double out[IK_VARIANTS])
 {
     const double below = theta - TWO_PI, above = theta + TWO_PI;
     const int nb = (below >= lo) & (below <= hi);
     const int nt = (theta >= lo) & (theta <= hi);
     const int na = (above >= lo) & (above <= hi);
-    out[0] = below;
-    out[nb] = theta;
-    out[nb + nt] = above;
+    out[0] = nb ? below : nt ? theta : above;
+    out[1] = nb && nt ? theta : above;
+    out[2] = above;
     return nb + nt + na;
 }
 
@@ -249,6 +249,7 @@ typedef struct {
     bool have[UWMP_IK_NUM_BRANCHES];
     int wide[IK_SOLVED_JOINTS], narrow[IK_SOLVED_JOINTS]; /* solved joints whose limits reach beyond +-pi, and the rest */
     int num_wide, num_narrow;
+    double lo[7], hi[7];
 } solver_t;
 
 static void solver_begin(solver_t *sv, const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
@@ -266,6 +267,8 @@ static void solver_begin(solver_t *sv, const uwmp_arm_t *arm, const uwmp_ik_pose
         sv->have[b] = false;
     static const int solved[IK_SOLVED_JOINTS] = {0, 1, 3, 4, 5, 6};
     sv->num_wide = sv->num_narrow = 0;
+    for (int j = 0; j < 7; j++)
+        sv->lo[j] = arm->lower_rad[j], sv->hi[j] = arm->upper_rad[j];
     for (int k = 0; k < IK_SOLVED_JOINTS; k++) {
         const int j = solved[k];
         if (arm->lower_rad[j] <= -PI || arm->upper_rad[j] >= PI)
@@ -335,14 +338,12 @@ static void set_elbow_point(solver_t *sv, uint32_t tag, double c1, double s1, do
 static void put_candidates(solver_t *sv, uint32_t tag, const double q[7], bool wrist_flip)
 {
     double *c = sv->cand[tag];
-    for (int j = 0; j < 7; j++)
-        c[j] = q[j];
+    c[0] = q[0], c[1] = q[1], c[2] = q[2], c[3] = q[3], c[4] = q[4], c[5] = q[5], c[6] = q[6];
     sv->have[tag] = true;
     if (wrist_flip) {
         /* Rz(t5 + pi) Ry(-t6) Rz(t7 + pi) = Rz(t5) Ry(t6) Rz(t7). */
         double *qf = sv->cand[tag | UWMP_IK_BRANCH_WRIST];
-        for (int j = 0; j < 4; j++)
-            qf[j] = q[j];
+        qf[0] = q[0], qf[1] = q[1], qf[2] = q[2], qf[3] = q[3];
         qf[4] = wrap_pi(q[4] + PI);
         qf[5] = -q[5];
         qf[6] = wrap_pi(q[6] + PI);
@@ -482,14 +483,6 @@ static bool solve_roots(solver_t *sv, int e, const elbow_t *el, pair_t pr[2])
     for (int i = 0; i < 2; i++)
         if (!(c1[i] != 0.0 && s1[i] != 0.0 && c2[i] != 0.0 && s2[i] != 0.0))
             return false;
-    for (int i = 0; i < 2; i++)
-        a1[i] = atan2_first_quadrant(fabs(s1[i]), fabs(c1[i]));
-    for (int i = 0; i < 2; i++)
-        t2[i] = atan2_first_quadrant(fabs(s2[i]), fabs(c2[i]));
-    for (int i = 0; i < 2; i++) {
-        t1[i] = atan2_quadrant(a1[i], s1[i], c1[i]);
-        t2[i] = atan2_quadrant(t2[i], s2[i], c2[i]);
-    }
 
     /* R_04 = Rz(t1) Ry(t2) Rz(t3) Ry(t4); M = R_04^T R' = Rz(t5) Ry(t6) Rz(t7). */
     const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
@@ -519,6 +512,15 @@ static bool solve_roots(solver_t *sv, int e, const elbow_t *el, pair_t pr[2])
     for (int i = 0; i < 2; i++)
         if (!(n00[i] != 0.0 && n10[i] != 0.0))
             return false;
+    /* The angles last: no value above waits for them. */
+    for (int i = 0; i < 2; i++)
+        a1[i] = atan2_first_quadrant(fabs(s1[i]), fabs(c1[i]));
+    for (int i = 0; i < 2; i++)
+        t2[i] = atan2_first_quadrant(fabs(s2[i]), fabs(c2[i]));
+    for (int i = 0; i < 2; i++) {
+        t1[i] = atan2_quadrant(a1[i], s1[i], c1[i]);
+        t2[i] = atan2_quadrant(t2[i], s2[i], c2[i]);
+    }
     for (int i = 0; i < 2; i++)
         a5[i] = atan2_first_quadrant(fabs(m[i][5]), fabs(m[i][2]));
     for (int i = 0; i < 2; i++)
@@ -530,21 +532,20 @@ static bool solve_roots(solver_t *sv, int e, const elbow_t *el, pair_t pr[2])
     for (int i = 0; i < 2; i++) {
         pair_t *p = &pr[i];
         p->c1 = c1[i], p->s1 = s1[i], p->c2 = c2[i], p->s2 = s2[i];
-        p->mirrorable = false;
-        if (!in_limits(sv->arm, 0, t1[i]) || !in_limits(sv->arm, 1, t2[i]) || !in_limits(sv->arm, 3, t4)) {
-            sv->out->num_outside_limits += 2;
-            continue;
-        }
-        const uint32_t tag = pair_tag(e, i);
-        set_elbow_point(sv, tag, c1[i], s1[i], c2[i], s2[i]);
         p->a1 = a1[i], p->a5 = a5[i], p->m2 = m[i][2], p->m5 = m[i][5];
         double *q = p->q;
         q[0] = t1[i], q[1] = t2[i], q[2] = sv->theta3, q[3] = t4;
         q[4] = atan2_quadrant(a5[i], m[i][5], m[i][2]);
         q[5] = atan2_quadrant(t6[i], s6[i], m[i][8]);
         q[6] = atan2_quadrant(t7[i], n10[i], n00[i]);
+        p->mirrorable = true; /* every zero test above passed; the mirror has its own limits */
+        if (!in_limits(sv->arm, 0, t1[i]) || !in_limits(sv->arm, 1, t2[i]) || !in_limits(sv->arm, 3, t4)) {
+            sv->out->num_outside_limits += 2;
+            continue;
+        }
+        const uint32_t tag = pair_tag(e, i);
+        set_elbow_point(sv, tag, c1[i], s1[i], c2[i], s2[i]);
         put_candidates(sv, tag, q, true);
-        p->mirrorable = true; /* every zero test above passed */
     }
     return true;
 }
@@ -586,24 +587,19 @@ static void mirror_pair(solver_t *sv, int e, int s, const elbow_t *el, const pai
  * +-pi (sv->wide) can have a second variant. */
 static void emit(const solver_t *sv, const double q[7], uint32_t branch)
 {
-    const uwmp_arm_t *arm = sv->arm;
     uwmp_ik_result_t *out = sv->out;
     double v[IK_SOLVED_JOINTS][IK_VARIANTS];
     int nv[IK_SOLVED_JOINTS], digit[IK_SOLVED_JOINTS];
-    double first[7];
     int total = 1;
-    for (int j = 0; j < 7; j++)
-        first[j] = q[j];
-    for (int w = 0; w < sv->num_wide; w++) {
-        const int j = sv->wide[w];
-        nv[w] = variants(q[j], arm->lower_rad[j], arm->upper_rad[j], v[w]);
-        digit[w] = 0;
-        first[j] = v[w][0];
-        total *= nv[w];
-    }
     for (int k = 0; k < sv->num_narrow; k++) {
         const int j = sv->narrow[k];
-        total *= q[j] >= arm->lower_rad[j] && q[j] <= arm->upper_rad[j];
+        total &= q[j] >= sv->lo[j] && q[j] <= sv->hi[j];
+    }
+    for (int w = 0; w < sv->num_wide; w++) {
+        const int j = sv->wide[w];
+        nv[w] = variants(q[j], sv->lo[j], sv->hi[j], v[w]);
+        digit[w] = 0;
+        total *= nv[w];
     }
     if (total == 0) {
         out->num_outside_limits++;
@@ -614,23 +610,66 @@ static void emit(const solver_t *sv, const double q[7], uint32_t branch)
         out->flags |= UWMP_IK_TRUNCATED;
         total = room;
     }
-    for (int i = 0; i < total; i++) {
-        uwmp_ik_solution_t *s = &out->solution[out->count++];
-        s->branch = branch;
-        for (int j = 0; j < 7; j++)
-            s->joints_rad[j] = first[j];
-        for (int w = 0; w < sv->num_wide; w++)
-            s->joints_rad[sv->wide[w]] = v[w][digit[w]];
+    uwmp_ik_solution_t *s = &out->solution[out->count];
+    out->count += total;
+    s->branch = branch;
+    for (int j = 0; j < 7; j++)
+        s->joints_rad[j] = q[j];
+    for (int w = 0; w < sv->num_wide; w++)
+        s->joints_rad[sv->wide[w]] = v[w][0];
+    for (int i = 1; i < total; i++) {
         for (int w = 0; w < sv->num_wide && ++digit[w] == nv[w]; w++)
             digit[w] = 0; /* the odometer: carry into the next wide joint */
+        s[i] = s[0];
+        for (int w = 0; w < sv->num_wide; w++)
+            s[i].joints_rad[sv->wide[w]] = v[w][digit[w]];
     }
+}
+
+/* emit() for the usual case, without a data-dependent branch (how many
+ * turns fit is random from call to call, and mispredicted branches were
+ * most of the emission's time): two wide joints with at most two
+ * variants each, and room for four. Four slots are written whatever the
+ * count; those beyond it are not part of the result. False when the case
+ * does not apply (nothing written). */
+static bool emit_two_wide(const solver_t *sv, const double q[7], uint32_t branch)
+{
+    uwmp_ik_result_t *out = sv->out;
+    if (sv->num_wide != 2 || out->count > UWMP_IK_MAX_SOLUTIONS - 4)
+        return false;
+    const int j0 = sv->wide[0], j1 = sv->wide[1];
+    double v0[IK_VARIANTS], v1[IK_VARIANTS];
+    const int n0 = variants(q[j0], sv->lo[j0], sv->hi[j0], v0);
+    const int n1 = variants(q[j1], sv->lo[j1], sv->hi[j1], v1);
+    if (n0 > 2 || n1 > 2)
+        return false;
+    int ok = 1;
+    for (int k = 0; k < sv->num_narrow; k++) {
+        const int j = sv->narrow[k];
+        ok &= (q[j] >= sv->lo[j]) & (q[j] <= sv->hi[j]);
+    }
+    const int total = ok * n0 * n1;
+    const int n0_two = n0 == 2; /* slot i = d0 + n0 d1 */
+    const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3], q4 = q[4], q5 = q[5], q6 = q[6];
+    uwmp_ik_solution_t *s = &out->solution[out->count];
+    for (int i = 0; i < 4; i++) { /* stores only, unrolled: this is the hot loop of the emission */
+        double *x = s[i].joints_rad;
+        s[i].branch = branch;
+        x[0] = q0, x[1] = q1, x[2] = q2, x[3] = q3, x[4] = q4, x[5] = q5, x[6] = q6;
+        x[j0] = v0[i & n0_two];
+        x[j1] = v1[(i >> n0_two) & 1];
+    }
+    out->count += total;
+    out->num_outside_limits += total == 0;
+    return true;
 }
 
 static void emit_candidates(solver_t *sv, uint32_t only, bool one)
 {
     for (uint32_t b = 0; b < UWMP_IK_NUM_BRANCHES; b++)
         if (sv->have[b] && (!one || b == only))
-            emit(sv, sv->cand[b], b);
+            if (!emit_two_wide(sv, sv->cand[b], b))
+                emit(sv, sv->cand[b], b);
 }
 
 static uwmp_err_t begin_result(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
