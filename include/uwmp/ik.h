@@ -137,10 +137,11 @@ uwmp_err_t uwmp_ik_solve_prepared(const uwmp_arm_t *arm, const uwmp_ik_pose_t *p
                                   const uwmp_ik_theta3_t *theta3, const double hint_rad[],
                                   uwmp_ik_result_t *out);
 
-/* One branch only (tag `branch`, 0..7): the solutions of the all-branch
- * call that carry this tag, in the same order and bit for bit, with the
- * same flags for that branch's shoulder/elbow pair, and its elbow_mm. For
- * the posture stage, which knows the branch it wants. */
+/* One branch only (tag `branch`, 0..7; else UWMP_ERR_RANGE): the
+ * solutions of the all-branch call that carry this tag, in the same order
+ * and bit for bit (unless that call was UWMP_IK_TRUNCATED), and its
+ * elbow_mm; flags and num_outside_limits are what this branch met. For the
+ * posture stage, which knows the branch it wants. */
 uwmp_err_t uwmp_ik_solve_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
                                 const uwmp_ik_theta3_t *theta3, uint32_t branch,
                                 const double hint_rad[], uwmp_ik_result_t *out);

@@ -126,9 +126,9 @@ static inline int variants(double theta, double lo, double hi, double out[IK_VAR
     const int nb = (below >= lo) & (below <= hi);
     const int nt = (theta >= lo) & (theta <= hi);
     const int na = (above >= lo) & (above <= hi);
-    out[0] = nb ? below : nt ? theta : above;
-    out[1] = nb && nt ? theta : above;
-    out[2] = above;
+    out[0] = below; /* each value at the index of the ones before it that fit */
+    out[nb] = theta;
+    out[nb + nt] = above;
     return nb + nt + na;
 }
 
@@ -141,6 +141,24 @@ static inline bool in_limits(const uwmp_arm_t *arm, int j, double theta)
 
 /* ---- the pose part ---- */
 
+/* T_tool_in_b * tool^-1, with the arithmetic of uwmp_pose_inverse and
+ * uwmp_pose_mul (the same bits), inline. */
+static inline void flange_pose(const uwmp_pose_t *tool_in_b, const uwmp_pose_t *tool, uwmp_pose_t *f)
+{
+    double ir[9], it[3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            ir[3 * i + j] = tool->r[3 * j + i];
+    for (int i = 0; i < 3; i++)
+        it[i] = -(ir[3 * i] * tool->t_mm[0] + ir[3 * i + 1] * tool->t_mm[1] + ir[3 * i + 2] * tool->t_mm[2]);
+    const double *a = tool_in_b->r;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            f->r[3 * i + j] = a[3 * i] * ir[j] + a[3 * i + 1] * ir[3 + j] + a[3 * i + 2] * ir[6 + j];
+    for (int i = 0; i < 3; i++)
+        f->t_mm[i] = (a[3 * i] * it[0] + a[3 * i + 1] * it[1] + a[3 * i + 2] * it[2]) + tool_in_b->t_mm[i];
+}
+
 uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, uwmp_ik_pose_t *pose)
 {
     if (!arm || !tool_in_b || !pose)
@@ -149,8 +167,12 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
     pose->flags = 0;
     if (uwmp_ik_closed_form_check(arm, NULL) != UWMP_OK)
         return UWMP_ERR_BAD_ARG;
-    if (uwmp_check_finite(NULL, "pose", -1, tool_in_b->r, 9) ||
-        uwmp_check_finite(NULL, "pose", -1, tool_in_b->t_mm, 3))
+    double zero = 0.0; /* 0 for finite numbers, NaN once one is not */
+    for (int i = 0; i < 9; i++)
+        zero += tool_in_b->r[i] * 0.0;
+    for (int i = 0; i < 3; i++)
+        zero += tool_in_b->t_mm[i] * 0.0;
+    if (zero != 0.0)
         return UWMP_ERR_NOT_FINITE;
 
     const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm,
@@ -158,9 +180,8 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
     const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5); /* mm */
 
     /* Flange pose T_07 = T_tool_in_b * tool^-1, then R' = R_07 Rx(-alpha7). */
-    uwmp_pose_t inv, f;
-    uwmp_pose_inverse(&arm->tool, &inv);
-    uwmp_pose_mul(tool_in_b, &inv, &f);
+    uwmp_pose_t f;
+    flange_pose(tool_in_b, &arm->tool, &f);
     const double alpha7 = arm->dh[6].alpha_rad;
     const bool no_twist = alpha7 == 0.0 && !signbit(alpha7); /* cos, sin give exactly 1, 0 */
     const double ca7 = no_twist ? 1.0 : cos(alpha7), sa7 = no_twist ? 0.0 : sin(alpha7);
@@ -219,6 +240,13 @@ void uwmp_ik_theta3(double theta3_rad, uwmp_ik_theta3_t *theta3)
 
 /* ---- one theta3: the shoulder/elbow pairs and their wrists ---- */
 
+/* The solved angles lie in [-pi, pi]. A joint whose limits lie within
+ * (-pi, pi) is narrow: an angle fits or not, no other turn can. One whose
+ * limits reach -pi and pi is wide: the angle always fits, and a turn
+ * below or above may fit too. Any other is one-sided (the general case,
+ * variants()). */
+enum { JOINT_NARROW, JOINT_WIDE, JOINT_ONE_SIDED };
+
 /* What one theta3 and one elbow branch share. */
 typedef struct {
     double s4, t4, px, py, pz;
@@ -247,9 +275,12 @@ typedef struct {
     uwmp_ik_result_t *out;
     double cand[UWMP_IK_NUM_BRANCHES][7]; /* candidates by branch tag, emitted in tag order */
     bool have[UWMP_IK_NUM_BRANCHES];
-    int wide[IK_SOLVED_JOINTS], narrow[IK_SOLVED_JOINTS]; /* solved joints whose limits reach beyond +-pi, and the rest */
-    int num_wide, num_narrow;
-    double lo[7], hi[7];
+    int kind[7];           /* JOINT_* of each solved joint */
+    int wide[IK_SOLVED_JOINTS]; /* the JOINT_WIDE ones */
+    int num_wide;
+    bool all_plain;        /* no JOINT_ONE_SIDED */
+    unsigned wide_mask;   /* bit j: joint j is wide, or joint 3 (given) */
+    const double *lo, *hi; /* the arm's limits */
 } solver_t;
 
 static void solver_begin(solver_t *sv, const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
@@ -266,15 +297,20 @@ static void solver_begin(solver_t *sv, const uwmp_arm_t *arm, const uwmp_ik_pose
     for (int b = 0; b < UWMP_IK_NUM_BRANCHES; b++)
         sv->have[b] = false;
     static const int solved[IK_SOLVED_JOINTS] = {0, 1, 3, 4, 5, 6};
-    sv->num_wide = sv->num_narrow = 0;
-    for (int j = 0; j < 7; j++)
-        sv->lo[j] = arm->lower_rad[j], sv->hi[j] = arm->upper_rad[j];
+    sv->num_wide = 0;
+    sv->all_plain = true;
+    sv->lo = arm->lower_rad;
+    sv->hi = arm->upper_rad;
+    sv->wide_mask = 1u << 2;
     for (int k = 0; k < IK_SOLVED_JOINTS; k++) {
         const int j = solved[k];
-        if (arm->lower_rad[j] <= -PI || arm->upper_rad[j] >= PI)
+        const bool below = arm->lower_rad[j] <= -PI, above = arm->upper_rad[j] >= PI;
+        sv->kind[j] = below && above ? JOINT_WIDE : !below && !above ? JOINT_NARROW : JOINT_ONE_SIDED;
+        if (sv->kind[j] == JOINT_WIDE) {
             sv->wide[sv->num_wide++] = j;
-        else
-            sv->narrow[sv->num_narrow++] = j;
+            sv->wide_mask |= 1u << j;
+        }
+        sv->all_plain = sv->all_plain && sv->kind[j] != JOINT_ONE_SIDED;
     }
 }
 
@@ -317,6 +353,20 @@ static void elbow_branch(solver_t *sv, int e, elbow_t *el)
         el->num_shoulder = 1;
         el->h = 0.0;
     }
+}
+
+/* Whether some turn of angle theta (in [-pi, pi]) fits joint j's limits. */
+static inline bool fits(const solver_t *sv, int j, double theta)
+{
+    if (sv->kind[j] == JOINT_NARROW)
+        return theta >= sv->lo[j] && theta <= sv->hi[j];
+    return sv->kind[j] == JOINT_WIDE || in_limits(sv->arm, j, theta);
+}
+
+/* Joints 1, 2, 4 of a pair. */
+static inline bool pair_in_limits(const solver_t *sv, double t1, double t2, double t4)
+{
+    return fits(sv, 0, t1) && fits(sv, 1, t2) && fits(sv, 3, t4);
 }
 
 static inline uint32_t pair_tag(int e, int s)
@@ -392,7 +442,7 @@ static void solve_pair(solver_t *sv, int e, int s, const elbow_t *el, pair_t *pr
     const double t2 = fast_atan2(s2, c2);
     const uint32_t tag = pair_tag(e, s);
     pr->c1 = c1, pr->s1 = s1, pr->c2 = c2, pr->s2 = s2;
-    if (!in_limits(sv->arm, 0, t1) || !in_limits(sv->arm, 1, t2) || !in_limits(sv->arm, 3, t4)) {
+    if (!pair_in_limits(sv, t1, t2, t4)) {
         sv->out->num_outside_limits += 2; /* both wrist branches of this pair */
         return;
     }
@@ -539,7 +589,7 @@ static bool solve_roots(solver_t *sv, int e, const elbow_t *el, pair_t pr[2])
         q[5] = atan2_quadrant(t6[i], s6[i], m[i][8]);
         q[6] = atan2_quadrant(t7[i], n10[i], n00[i]);
         p->mirrorable = true; /* every zero test above passed; the mirror has its own limits */
-        if (!in_limits(sv->arm, 0, t1[i]) || !in_limits(sv->arm, 1, t2[i]) || !in_limits(sv->arm, 3, t4)) {
+        if (!pair_in_limits(sv, t1[i], t2[i], t4)) {
             sv->out->num_outside_limits += 2;
             continue;
         }
@@ -568,7 +618,7 @@ static void mirror_pair(solver_t *sv, int e, int s, const elbow_t *el, const pai
     const uint32_t tag = pair_tag(e, s);
     pr->c1 = c1, pr->s1 = s1, pr->c2 = c2, pr->s2 = s2;
     pr->mirrorable = false;
-    if (!in_limits(sv->arm, 0, t1) || !in_limits(sv->arm, 1, t2) || !in_limits(sv->arm, 3, t4)) {
+    if (!pair_in_limits(sv, t1, t2, t4)) {
         sv->out->num_outside_limits += 2;
         return;
     }
@@ -582,24 +632,20 @@ static void mirror_pair(solver_t *sv, int e, int s, const elbow_t *el, const pai
 /* Append every combination of in-limit variants of one branch candidate
  * (joints 1, 2, 4, 5, 6, 7 solved, joint 3 given), in the order of a
  * mixed-radix count with the earlier joint's variant changing fastest;
- * beyond UWMP_IK_MAX_SOLUTIONS the rest is dropped and flagged. The solved
- * angles lie in [-pi, pi], so only a joint whose limits reach beyond
- * +-pi (sv->wide) can have a second variant. */
+ * beyond UWMP_IK_MAX_SOLUTIONS the rest is dropped and flagged. The
+ * general case (emit_two_wide has the usual one). */
 static void emit(const solver_t *sv, const double q[7], uint32_t branch)
 {
+    static const int joint[IK_SOLVED_JOINTS] = {0, 1, 3, 4, 5, 6};
     uwmp_ik_result_t *out = sv->out;
     double v[IK_SOLVED_JOINTS][IK_VARIANTS];
     int nv[IK_SOLVED_JOINTS], digit[IK_SOLVED_JOINTS];
     int total = 1;
-    for (int k = 0; k < sv->num_narrow; k++) {
-        const int j = sv->narrow[k];
-        total &= q[j] >= sv->lo[j] && q[j] <= sv->hi[j];
-    }
-    for (int w = 0; w < sv->num_wide; w++) {
-        const int j = sv->wide[w];
-        nv[w] = variants(q[j], sv->lo[j], sv->hi[j], v[w]);
-        digit[w] = 0;
-        total *= nv[w];
+    for (int k = 0; k < IK_SOLVED_JOINTS; k++) {
+        const int j = joint[k];
+        nv[k] = variants(q[j], sv->lo[j], sv->hi[j], v[k]);
+        digit[k] = 0;
+        total *= nv[k];
     }
     if (total == 0) {
         out->num_outside_limits++;
@@ -612,47 +658,53 @@ static void emit(const solver_t *sv, const double q[7], uint32_t branch)
     }
     uwmp_ik_solution_t *s = &out->solution[out->count];
     out->count += total;
-    s->branch = branch;
-    for (int j = 0; j < 7; j++)
-        s->joints_rad[j] = q[j];
-    for (int w = 0; w < sv->num_wide; w++)
-        s->joints_rad[sv->wide[w]] = v[w][0];
-    for (int i = 1; i < total; i++) {
-        for (int w = 0; w < sv->num_wide && ++digit[w] == nv[w]; w++)
-            digit[w] = 0; /* the odometer: carry into the next wide joint */
-        s[i] = s[0];
-        for (int w = 0; w < sv->num_wide; w++)
-            s[i].joints_rad[sv->wide[w]] = v[w][digit[w]];
+    for (int i = 0; i < total; i++) {
+        s[i].branch = branch;
+        s[i].joints_rad[2] = q[2];
+        for (int k = 0; k < IK_SOLVED_JOINTS; k++)
+            s[i].joints_rad[joint[k]] = v[k][digit[k]];
+        for (int k = 0; k < IK_SOLVED_JOINTS && ++digit[k] == nv[k]; k++)
+            digit[k] = 0; /* the odometer: carry into the next joint */
     }
 }
 
 /* emit() for the usual case, without a data-dependent branch (how many
  * turns fit is random from call to call, and mispredicted branches were
  * most of the emission's time): two wide joints with at most two
- * variants each, and room for four. Four slots are written whatever the
+ * variants each, and room for four. Two slots are written whatever the
  * count; those beyond it are not part of the result. False when the case
  * does not apply (nothing written). */
 static bool emit_two_wide(const solver_t *sv, const double q[7], uint32_t branch)
 {
     uwmp_ik_result_t *out = sv->out;
-    if (sv->num_wide != 2 || out->count > UWMP_IK_MAX_SOLUTIONS - 4)
+    if (!sv->all_plain || sv->num_wide != 2 || out->count > UWMP_IK_MAX_SOLUTIONS - 4)
         return false;
     const int j0 = sv->wide[0], j1 = sv->wide[1];
-    double v0[IK_VARIANTS], v1[IK_VARIANTS];
-    const int n0 = variants(q[j0], sv->lo[j0], sv->hi[j0], v0);
-    const int n1 = variants(q[j1], sv->lo[j1], sv->hi[j1], v1);
-    if (n0 > 2 || n1 > 2)
+    /* A wide joint: the angle fits; a turn below or above may too (both:
+     * limits of 2 pi each way, left to emit()). Ascending: what variants() gives. */
+    const double a0 = q[j0], a1 = q[j1];
+    const int below0 = a0 - TWO_PI >= sv->lo[j0], above0 = a0 + TWO_PI <= sv->hi[j0];
+    const int below1 = a1 - TWO_PI >= sv->lo[j1], above1 = a1 + TWO_PI <= sv->hi[j1];
+    if ((below0 & above0) | (below1 & above1))
         return false;
-    int ok = 1;
-    for (int k = 0; k < sv->num_narrow; k++) {
-        const int j = sv->narrow[k];
-        ok &= (q[j] >= sv->lo[j]) & (q[j] <= sv->hi[j]);
-    }
+    const int n0 = 1 + below0 + above0, n1 = 1 + below1 + above1;
+    const double v0[2] = {below0 ? a0 - TWO_PI : a0, below0 ? a0 : a0 + TWO_PI};
+    const double v1[2] = {below1 ? a1 - TWO_PI : a1, below1 ? a1 : a1 + TWO_PI};
+    /* Joints 1, 2, 4 passed in_limits in their pair, which for a narrow
+     * joint is the plain test: only the wrist's narrow joints are left. */
+    const double *lo = sv->lo, *hi = sv->hi;
+    const unsigned wide = sv->wide_mask;
+    const int ok = ((int)((wide >> 4) & 1u) | ((q[4] >= lo[4]) & (q[4] <= hi[4]))) &
+                   ((int)((wide >> 5) & 1u) | ((q[5] >= lo[5]) & (q[5] <= hi[5]))) &
+                   ((int)((wide >> 6) & 1u) | ((q[6] >= lo[6]) & (q[6] <= hi[6])));
     const int total = ok * n0 * n1;
     const int n0_two = n0 == 2; /* slot i = d0 + n0 d1 */
     const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3], q4 = q[4], q5 = q[5], q6 = q[6];
     uwmp_ik_solution_t *s = &out->solution[out->count];
-    for (int i = 0; i < 4; i++) { /* stores only, unrolled: this is the hot loop of the emission */
+    /* Stores only, unrolled (the emission is bound by its stores): two
+     * slots always, four when both joints have two variants. */
+    const int slots = total > 2 ? 4 : 2;
+    for (int i = 0; i < slots; i++) {
         double *x = s[i].joints_rad;
         s[i].branch = branch;
         x[0] = q0, x[1] = q1, x[2] = q2, x[3] = q3, x[4] = q4, x[5] = q5, x[6] = q6;
