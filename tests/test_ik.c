@@ -346,6 +346,214 @@ static void test_out_of_reach_and_errors(void **state)
     assert_int_equal(uwmp_ik_closed_form_check(&arm, &fault), UWMP_OK);
 }
 
+/* ---- the entries in parts: prepared pose, theta3 table, one branch, link points ---- */
+
+static void assert_same_result(const uwmp_ik_result_t *a, const uwmp_ik_result_t *b)
+{
+    assert_int_equal(a->count, b->count);
+    assert_int_equal(a->flags, b->flags);
+    assert_int_equal(a->num_outside_limits, b->num_outside_limits);
+    for (int s = 0; s < a->count; s++) {
+        assert_int_equal(a->solution[s].branch, b->solution[s].branch);
+        assert_memory_equal(a->solution[s].joints_rad, b->solution[s].joints_rad, sizeof a->solution[s].joints_rad);
+    }
+}
+
+/* For every branch, the one-branch entry gives exactly the all-branch
+ * call's solutions of that tag, bit for bit and in order, and its elbow. */
+static void assert_branches_match(const uwmp_arm_t *a, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *t3,
+                                  const double *hint, const uwmp_ik_result_t *all)
+{
+    for (uint32_t b = 0; b < UWMP_IK_NUM_BRANCHES; b++) {
+        uwmp_ik_result_t one;
+        assert_int_equal(uwmp_ik_solve_branch(a, pose, t3, b, hint, &one), UWMP_OK);
+        int k = 0;
+        for (int s = 0; s < all->count; s++) {
+            if (all->solution[s].branch != b)
+                continue;
+            assert_true(k < one.count);
+            assert_int_equal(one.solution[k].branch, b);
+            assert_memory_equal(one.solution[k].joints_rad, all->solution[s].joints_rad,
+                                sizeof one.solution[k].joints_rad);
+            k++;
+        }
+        assert_int_equal(one.count, k);
+        assert_true((one.flags & ~all->flags) == 0); /* nothing the all-branch call did not meet */
+        if (one.count)
+            assert_memory_equal(one.elbow_mm[b & 3u], all->elbow_mm[b & 3u], sizeof one.elbow_mm[0]);
+    }
+}
+
+static int truncated_seen;
+
+/* uwmp_ik_solve == prepare + theta3 + solve_prepared, and each branch. */
+static void assert_parts_match(const uwmp_arm_t *a, const uwmp_pose_t *pose, double theta3, const double *hint)
+{
+    uwmp_ik_result_t whole, parts;
+    const uwmp_err_t e = uwmp_ik_solve(a, pose, theta3, hint, &whole);
+    uwmp_ik_pose_t pp;
+    uwmp_ik_theta3_t t3;
+    uwmp_ik_theta3(theta3, &t3);
+    assert_int_equal(uwmp_ik_prepare(a, pose, &pp), UWMP_OK);
+    assert_int_equal(uwmp_ik_solve_prepared(a, &pp, &t3, hint, &parts), e);
+    if (e != UWMP_OK)
+        return;
+    assert_same_result(&whole, &parts);
+    if (!(whole.flags & UWMP_IK_TRUNCATED)) /* a truncated call dropped some branches' solutions */
+        assert_branches_match(a, &pp, &t3, hint, &whole);
+    else
+        truncated_seen++;
+}
+
+static void test_one_branch_equals_all_branch(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 77);
+    /* The PA-10; limits past pi each way on every joint (a second turn
+     * for any of them); limits that reach past pi on one side only. */
+    uwmp_arm_t arms[3] = {arm, arm, arm};
+    for (int j = 0; j < 7; j++) {
+        arms[1].lower_rad[j] = -1.05 * PI, arms[1].upper_rad[j] = 1.05 * PI;
+        arms[2].lower_rad[j] = -200 * PI / 180, arms[2].upper_rad[j] = (j % 2 ? 100 : 250) * PI / 180;
+    }
+    for (int a = 0; a < 3; a++)
+        for (int k = 0; k < 3000; k++) {
+            double q[7];
+            random_q(&rng, &arms[a], q);
+            uwmp_pose_t pose;
+            uwmp_arm_fk_tool(&arms[a], q, &pose);
+            assert_parts_match(&arms[a], &pose, q[2], NULL);
+            const double other = arms[a].lower_rad[2] + (arms[a].upper_rad[2] - arms[a].lower_rad[2]) * uwmp_rng_uniform(&rng);
+            assert_parts_match(&arms[a], &pose, other, q); /* another theta3, a hint */
+        }
+    /* The singular poses: zero pose (wrist, elbow, axis), wrist flip, full extension. */
+    const double special[3][7] = {{0}, {0.3, -0.4, 0.5, 1.0, 0.7, 0.0, -0.2}, {0.2, 0.5, 0.1, 0.0, 0.4, 0.8, 0.3}};
+    for (int i = 0; i < 3; i++) {
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(&arm, special[i], &pose);
+        assert_parts_match(&arm, &pose, special[i][2], NULL);
+        assert_parts_match(&arm, &pose, special[i][2], special[i]);
+    }
+    /* Out of reach: no solutions, the flag, from the pose part. */
+    uwmp_pose_t far;
+    uwmp_pose_identity(&far);
+    far.t_mm[0] = 2000.0;
+    assert_parts_match(&arm, &far, 0.0, NULL);
+    assert_true(truncated_seen < 600); /* nearly all of the wide arm's 6000 calls were compared too */
+}
+
+static void test_theta3_table_equals_direct(void **state)
+{
+    (void)state;
+    /* A table built once (theta3_k = lo + (k + 1/2)(hi - lo)/N, paper
+     * eq. 2) gives the same solutions as computing each sine and cosine. */
+    enum { N = 36 };
+    uwmp_ik_theta3_t table[N];
+    const double lo = arm.lower_rad[2], hi = arm.upper_rad[2];
+    for (int k = 0; k < N; k++)
+        uwmp_ik_theta3(lo + (k + 0.5) * (hi - lo) / N, &table[k]);
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 5);
+    for (int p = 0; p < 200; p++) {
+        double q[7];
+        random_q(&rng, &arm, q);
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(&arm, q, &pose);
+        uwmp_ik_pose_t pp;
+        assert_int_equal(uwmp_ik_prepare(&arm, &pose, &pp), UWMP_OK);
+        for (int k = 0; k < N; k++) {
+            assert_double_equal(table[k].c, cos(table[k].rad), 0);
+            assert_double_equal(table[k].s, sin(table[k].rad), 0);
+            uwmp_ik_result_t direct, tabled;
+            assert_int_equal(uwmp_ik_solve(&arm, &pose, lo + (k + 0.5) * (hi - lo) / N, q, &direct), UWMP_OK);
+            assert_int_equal(uwmp_ik_solve_prepared(&arm, &pp, &table[k], q, &tabled), UWMP_OK);
+            assert_same_result(&direct, &tabled);
+        }
+    }
+}
+
+static void assert_points_match_fk(const uwmp_arm_t *a, const uwmp_pose_t *base_in_w, uwmp_rng_t *rng, int poses)
+{
+    int checked = 0;
+    for (int p = 0; p < poses; p++) {
+        double q[7];
+        random_q(rng, a, q);
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(a, q, &pose);
+        uwmp_ik_pose_t pp;
+        uwmp_ik_theta3_t t3;
+        assert_int_equal(uwmp_ik_prepare(a, &pose, &pp), UWMP_OK);
+        uwmp_ik_theta3(q[2], &t3);
+        uwmp_ik_result_t r;
+        assert_int_equal(uwmp_ik_solve_prepared(a, &pp, &t3, NULL, &r), UWMP_OK);
+        for (int s = 0; s < r.count; s++) {
+            double pts[UWMP_ARM_POINTS][3];
+            uwmp_ik_link_points(a, &pp, &r, r.solution[s].branch, base_in_w, pts);
+            uwmp_fk_t fk;
+            uwmp_arm_fk(a, r.solution[s].joints_rad, base_in_w, &fk);
+            for (int k = 0; k < UWMP_ARM_POINTS; k++)
+                for (int i = 0; i < 3; i++)
+                    assert_double_equal(pts[k][i], fk.point_mm[k][i], EXACT_TOL_MM);
+            checked++;
+        }
+    }
+    assert_true(checked >= poses); /* every pose has its own solution at least */
+}
+
+static void test_link_points_from_ik_equal_fk(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 9);
+    assert_points_match_fk(&arm, NULL, &rng, 2000); /* in B */
+    uwmp_pose_t base;
+    const double xyz[3] = {150.0, -320.0, 95.0}, rpy[3] = {0.3, PI - 0.2, -1.1};
+    uwmp_pose_from_xyz_rpy(&base, xyz, rpy);
+    assert_points_match_fk(&arm, &base, &rng, 2000); /* in W */
+    /* A tool offset, a twist on the last joint, and link points at every
+     * other kind of frame (2, 4, 6, 7 as well as the tool). */
+    uwmp_arm_t other = arm;
+    const double txyz[3] = {10.0, -20.0, 95.0}, trpy[3] = {0.2, -0.4, 0.9};
+    uwmp_pose_from_xyz_rpy(&other.tool, txyz, trpy);
+    other.dh[6].alpha_rad = 0.35;
+    static const int frames[UWMP_ARM_POINTS] = {2, 4, 6, 7, 8};
+    for (int k = 0; k < UWMP_ARM_POINTS; k++)
+        other.point_frame[k] = frames[k];
+    assert_int_equal(uwmp_arm_validate(&other, NULL), UWMP_OK);
+    assert_points_match_fk(&other, &base, &rng, 2000);
+}
+
+static void test_parts_errors(void **state)
+{
+    (void)state;
+    uwmp_pose_t pose;
+    uwmp_pose_identity(&pose);
+    pose.t_mm[2] = 900.0;
+    uwmp_ik_pose_t pp;
+    uwmp_ik_theta3_t t3;
+    uwmp_ik_result_t r;
+    uwmp_ik_theta3(0.1, &t3);
+    assert_int_equal(uwmp_ik_prepare(NULL, &pose, &pp), UWMP_ERR_BAD_ARG);
+    assert_int_equal(uwmp_ik_prepare(&arm, &pose, &pp), UWMP_OK);
+    assert_int_equal(uwmp_ik_solve_branch(&arm, &pp, &t3, UWMP_IK_NUM_BRANCHES, NULL, &r), UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_ik_solve_prepared(&arm, NULL, &t3, NULL, &r), UWMP_ERR_BAD_ARG);
+    uwmp_ik_theta3(arm.upper_rad[2] + 1e-9, &t3);
+    assert_int_equal(uwmp_ik_solve_prepared(&arm, &pp, &t3, NULL, &r), UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_ik_solve_branch(&arm, &pp, &t3, 0, NULL, &r), UWMP_ERR_RANGE);
+    uwmp_ik_theta3(NAN, &t3);
+    assert_int_equal(uwmp_ik_solve_prepared(&arm, &pp, &t3, NULL, &r), UWMP_ERR_NOT_FINITE);
+    pose.r[4] = NAN;
+    assert_int_equal(uwmp_ik_prepare(&arm, &pose, &pp), UWMP_ERR_NOT_FINITE);
+    pose.r[4] = 1.0;
+    pose.t_mm[0] = -INFINITY;
+    assert_int_equal(uwmp_ik_prepare(&arm, &pose, &pp), UWMP_ERR_NOT_FINITE);
+    uwmp_arm_t off = arm;
+    off.dh[2].a_mm = 30.0;
+    pose.t_mm[0] = 0.0;
+    assert_int_equal(uwmp_ik_prepare(&off, &pose, &pp), UWMP_ERR_BAD_ARG);
+}
+
 static void test_tool_offset_round_trip(void **state)
 {
     (void)state;
@@ -494,6 +702,10 @@ int main(void)
         cmocka_unit_test_setup(test_wrist_centre_on_shoulder_axis, setup),
         cmocka_unit_test_setup(test_zero_pose_every_singularity, setup),
         cmocka_unit_test_setup(test_out_of_reach_and_errors, setup),
+        cmocka_unit_test_setup(test_one_branch_equals_all_branch, setup),
+        cmocka_unit_test_setup(test_theta3_table_equals_direct, setup),
+        cmocka_unit_test_setup(test_link_points_from_ik_equal_fk, setup),
+        cmocka_unit_test_setup(test_parts_errors, setup),
         cmocka_unit_test_setup(test_tool_offset_round_trip, setup),
         cmocka_unit_test_setup(test_dls_cross_checks_closed_form, setup),
         cmocka_unit_test_setup(test_dls_on_an_arm_without_closed_form, setup),

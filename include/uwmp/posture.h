@@ -7,7 +7,10 @@
  * values, theta3_k = lo + (k + 1/2) (hi - lo) / N over its limits, and the
  * closed-form IK gives every branch within the limits for each (ik.h).
  * Since g1 >= sqrt(w_3) |theta3 - theta3_prev|, samples that cannot pass
- * the g1 limit are skipped before any IK call: an exact pruning.
+ * the g1 limit are skipped before any IK call: an exact pruning. The IK's
+ * pose part is worked out once per tool pose, the samples' sines and
+ * cosines once per plan, and a candidate's link points come from the IK's
+ * own trigonometry (uwmp_ik_link_points), not from an FK.
  *
  * Score, eq. (3), smaller is better: E = k1 g1' + k2 g2' + k3 g3', the
  * terms made dimensionless so that the weights k mean what they say:
@@ -122,6 +125,15 @@ typedef struct {
     double drag_ref_n;        /* the scale of the Morison g3 */
     uwmp_budget_t *budget;     /* the plan's time budget (NULL: never runs out) */
     bool late;                 /* a search was stopped because the budget ran out */
+    /* The IK's per-plan and per-pose parts: theta3 sample k with its sine
+     * and cosine (built once per plan), and the pose part of the last
+     * tool pose solved (ik_pose_of: that pose in B; ik_pose_err: what
+     * uwmp_ik_prepare said), reused while the pose stays the same. */
+    uwmp_ik_theta3_t theta3[UWMP_MAX_THETA3_SAMPLES];
+    uwmp_pose_t ik_pose_of;
+    uwmp_ik_pose_t ik_pose;
+    uwmp_err_t ik_pose_err;
+    bool ik_pose_known;
     int32_t num_candidates;
     uwmp_posture_candidate_t candidate[UWMP_POSTURE_MAX_CANDIDATES];
 } uwmp_posture_ctx_t;
@@ -184,14 +196,18 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
 double uwmp_posture_theta3(const uwmp_posture_ctx_t *ctx, int32_t k); /* sample k, rad */
 double uwmp_posture_theta3_reach(const uwmp_posture_ctx_t *ctx);      /* |d theta3| any step allows */
 /* The IK solutions within the limits of sample k (hint: all zero). */
-int32_t uwmp_posture_solve_sample(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, int32_t k,
+int32_t uwmp_posture_solve_sample(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, int32_t k,
                                   uwmp_ik_result_t *ik);
 /* False when a link of posture q keeps less than link_clearance_min_mm;
  * else *terms = k2 g2' + k3 g3' (g3 as the start of a motion, for the
  * Morison model: the current alone). With k_limit g4' and k1 g1' that
- * makes E. */
-bool uwmp_posture_node_score(const uwmp_posture_ctx_t *ctx, const double q[], const double tip_velocity_mps[3],
-                             double *terms, uwmp_posture_stats_t *stats);
+ * makes E. q is a solution of uwmp_posture_solve_sample for tool_in_b,
+ * of IK branch `branch`: its link points come from the one-branch IK
+ * (uwmp_ik_solve_branch), not from an FK. tool_in_b NULL: q is any
+ * posture (the given start joints), and the FK gives them. */
+bool uwmp_posture_node_score(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const double q[],
+                             uint32_t branch, const double tip_velocity_mps[3], double *terms,
+                             uwmp_posture_stats_t *stats);
 
 /* Whether any theta3 sample reaches tool pose tool_in_w within the joint
  * limits (obstacles aside); stops at the first that does. */

@@ -194,7 +194,10 @@ static void score_node(uwmp_chain_t *c, uwmp_chain_node_t *n)
     uwmp_posture_stats_t ps = {0};
     double terms;
     c->stats.scored++;
-    const bool ok = uwmp_posture_node_score(c->ctx, n->joints_rad, c->site[n->site].tip_velocity_mps, &terms, &ps);
+    const uwmp_chain_site_t *s = &c->site[n->site];
+    const bool given = s->point == 0 && c->fixed_start; /* the start_joints, not an IK solution */
+    const bool ok = uwmp_posture_node_score(c->ctx, given ? NULL : &s->tool_in_b, n->joints_rad, n->branch,
+                                            s->tip_velocity_mps, &terms, &ps);
     c->stats.collision_checks += ps.collision_checks;
     if (ok) {
         n->state = NODE_VALID;
@@ -221,7 +224,8 @@ static void find_goal_postures(uwmp_chain_t *c)
             uwmp_posture_stats_t ps = {0};
             double terms;
             static const double still[3] = {0, 0, 0};
-            if (uwmp_posture_node_score(c->ctx, ik.solution[j].joints_rad, still, &terms, &ps))
+            if (uwmp_posture_node_score(c->ctx, &c->goal_in_b, ik.solution[j].joints_rad, ik.solution[j].branch,
+                                        still, &terms, &ps))
                 memcpy(c->goal_rad[c->num_goal++], ik.solution[j].joints_rad, sizeof c->goal_rad[0]);
             c->stats.collision_checks += ps.collision_checks;
         }

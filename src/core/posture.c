@@ -96,6 +96,23 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     ctx->num_candidates = 0;
     ctx->budget = NULL;
     ctx->late = false;
+    const int r = arm->redundant_joint;
+    const int32_t N = settings->theta3_samples;
+    for (int32_t k = 0; k < N && k < UWMP_MAX_THETA3_SAMPLES; k++) /* theta3_k, paper eq. (2) */
+        uwmp_ik_theta3(arm->lower_rad[r] + (k + 0.5) * (arm->upper_rad[r] - arm->lower_rad[r]) / N, &ctx->theta3[k]);
+    ctx->ik_pose_known = false;
+}
+
+/* The IK's pose part of tool_in_b, worked out when the pose is new. */
+static const uwmp_ik_pose_t *ik_pose_of(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, uwmp_err_t *err)
+{
+    if (!ctx->ik_pose_known || memcmp(&ctx->ik_pose_of, tool_in_b, sizeof *tool_in_b) != 0) {
+        ctx->ik_pose_err = uwmp_ik_prepare(ctx->arm, tool_in_b, &ctx->ik_pose);
+        ctx->ik_pose_of = *tool_in_b;
+        ctx->ik_pose_known = true;
+    }
+    *err = ctx->ik_pose_err;
+    return &ctx->ik_pose;
 }
 
 /* ---- the terms ---- */
@@ -347,7 +364,7 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
 
 /* ---- candidates ---- */
 
-static void add_solutions(uwmp_posture_ctx_t *ctx, const uwmp_ik_result_t *ik,
+static void add_solutions(uwmp_posture_ctx_t *ctx, const uwmp_ik_pose_t *pose, const uwmp_ik_result_t *ik,
                           const uwmp_posture_t *prev, uwmp_posture_stats_t *stats)
 {
     const double max_step = ctx->settings->max_joint_step_rad;
@@ -364,6 +381,7 @@ static void add_solutions(uwmp_posture_ctx_t *ctx, const uwmp_ik_result_t *ik,
         c->branch = ik->solution[s].branch;
         c->g1_rad = g1;
         c->done = false;
+        uwmp_ik_link_points(ctx->arm, pose, ik, c->branch, &ctx->base_in_w, c->points_mm);
     }
 }
 
@@ -374,35 +392,34 @@ static void gather(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const 
     const uwmp_arm_t *arm = ctx->arm;
     const int r = arm->redundant_joint;
     const int32_t N = ctx->settings->theta3_samples;
-    const double lo = arm->lower_rad[r], hi = arm->upper_rad[r];
     const double reach = ctx->weight[r] > 0.0 ? ctx->settings->max_joint_step_rad / sqrt(ctx->weight[r])
                                               : INFINITY;
     static const double zero[UWMP_MAX_JOINTS] = {0};
     ctx->num_candidates = 0;
+    uwmp_err_t pose_err;
+    const uwmp_ik_pose_t *pose = ik_pose_of(ctx, tool_in_b, &pose_err); /* once for every sample */
     for (int32_t k = 0; k < N; k++) {
         if ((k & 63) == 63 && out_of_time(ctx))
             break; /* the caller reports DEADLINE */
-        const double theta3 = lo + (k + 0.5) * (hi - lo) / N;
-        if (prev && fabs(theta3 - prev->joints_rad[r]) > reach)
+        const uwmp_ik_theta3_t *theta3 = &ctx->theta3[k];
+        if (prev && fabs(theta3->rad - prev->joints_rad[r]) > reach)
             continue; /* g1 >= sqrt(w_3) |d theta3| > max_joint_step_rad */
         uwmp_ik_result_t ik;
         stats->ik_calls++;
-        if (uwmp_ik_solve(arm, tool_in_b, theta3, prev ? prev->joints_rad : zero, &ik) != UWMP_OK)
+        if (pose_err != UWMP_OK ||
+            uwmp_ik_solve_prepared(arm, pose, theta3, prev ? prev->joints_rad : zero, &ik) != UWMP_OK)
             continue;
-        add_solutions(ctx, &ik, prev, stats);
+        add_solutions(ctx, pose, &ik, prev, stats);
     }
 }
 
-/* Fill each candidate's link points, drag and lower bound of E. */
+/* Fill each candidate's drag and lower bound of E (its link points are set). */
 static void bound_candidates(uwmp_posture_ctx_t *ctx, const uwmp_posture_t *prev,
                              const double tip_velocity_mps[3], double segment_s)
 {
     const uwmp_settings_t *s = ctx->settings;
     for (int32_t i = 0; i < ctx->num_candidates; i++) {
         uwmp_posture_candidate_t *c = &ctx->candidate[i];
-        uwmp_fk_t fk;
-        uwmp_arm_fk(ctx->arm, c->joints_rad, &ctx->base_in_w, &fk);
-        memcpy(c->points_mm, fk.point_mm, sizeof c->points_mm);
         drag_terms(ctx, (const double (*)[3])c->points_mm, prev, tip_velocity_mps, segment_s, &c->g3,
                    &c->drag_area_m2, &c->drag_n);
         c->bound = s->k[0] * c->g1_rad / s->max_joint_step_rad + s->k[2] * c->g3 / g3_scale(ctx) +
@@ -526,6 +543,9 @@ bool uwmp_posture_describe(uwmp_posture_ctx_t *ctx, const double q[], const uwmp
     c->branch = uwmp_ik_branch_of(ctx->arm, q);
     c->g1_rad = prev ? uwmp_posture_g1(ctx, q, prev->joints_rad) : 0.0;
     c->done = false;
+    uwmp_fk_t fk; /* q is any posture here: its link points from the FK */
+    uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
+    memcpy(c->points_mm, fk.point_mm, sizeof c->points_mm);
     bound_candidates(ctx, prev, tip_velocity_mps, segment_s);
     double g2, e, clearance;
     if (!score(ctx, c, &g2, &e, &clearance, stats))
@@ -546,9 +566,7 @@ bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_postu
 
 double uwmp_posture_theta3(const uwmp_posture_ctx_t *ctx, int32_t k)
 {
-    const int r = ctx->arm->redundant_joint;
-    const double lo = ctx->arm->lower_rad[r], hi = ctx->arm->upper_rad[r];
-    return lo + (k + 0.5) * (hi - lo) / ctx->settings->theta3_samples;
+    return ctx->theta3[k].rad;
 }
 
 double uwmp_posture_theta3_reach(const uwmp_posture_ctx_t *ctx)
@@ -557,21 +575,63 @@ double uwmp_posture_theta3_reach(const uwmp_posture_ctx_t *ctx)
     return ctx->weight[r] > 0.0 ? ctx->settings->max_joint_step_rad / sqrt(ctx->weight[r]) : INFINITY;
 }
 
-int32_t uwmp_posture_solve_sample(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, int32_t k,
+int32_t uwmp_posture_solve_sample(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, int32_t k,
                                   uwmp_ik_result_t *ik)
 {
     static const double zero[UWMP_MAX_JOINTS] = {0};
-    if (uwmp_ik_solve(ctx->arm, tool_in_b, uwmp_posture_theta3(ctx, k), zero, ik) != UWMP_OK)
+    uwmp_err_t err;
+    const uwmp_ik_pose_t *pose = ik_pose_of(ctx, tool_in_b, &err);
+    if (err != UWMP_OK || uwmp_ik_solve_prepared(ctx->arm, pose, &ctx->theta3[k], zero, ik) != UWMP_OK)
         ik->count = 0;
     return ik->count;
 }
 
-bool uwmp_posture_node_score(const uwmp_posture_ctx_t *ctx, const double q[], const double tip_velocity_mps[3],
-                             double *terms, uwmp_posture_stats_t *stats)
+/* The sample whose theta3 is theta3_rad (a solution's own joint 3), with
+ * its sine and cosine: from the table when it is one of its values (it
+ * always is for uwmp_posture_solve_sample's solutions), else computed. */
+static void theta3_of(const uwmp_posture_ctx_t *ctx, double theta3_rad, uwmp_ik_theta3_t *out)
+{
+    const int r = ctx->arm->redundant_joint;
+    const double lo = ctx->arm->lower_rad[r], hi = ctx->arm->upper_rad[r];
+    const int32_t N = ctx->settings->theta3_samples;
+    const double at = (theta3_rad - lo) / (hi - lo) * N; /* k + 1/2 */
+    const int32_t k = at >= 0.0 && at < N ? (int32_t)at : -1;
+    if (k >= 0 && ctx->theta3[k].rad == theta3_rad)
+        *out = ctx->theta3[k];
+    else
+        uwmp_ik_theta3(theta3_rad, out);
+}
+
+/* The link points (W) of posture q: from the one-branch IK of tool_in_b
+ * when q is one of its solutions, else from the FK. */
+static void node_points(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const double q[], uint32_t branch,
+                        double points_mm[UWMP_ARM_POINTS][3])
+{
+    if (tool_in_b) {
+        static const double zero[UWMP_MAX_JOINTS] = {0};
+        uwmp_err_t err;
+        const uwmp_ik_pose_t *pose = ik_pose_of(ctx, tool_in_b, &err);
+        uwmp_ik_theta3_t theta3;
+        theta3_of(ctx, q[ctx->arm->redundant_joint], &theta3);
+        uwmp_ik_result_t one;
+        if (err == UWMP_OK && uwmp_ik_solve_branch(ctx->arm, pose, &theta3, branch, zero, &one) == UWMP_OK &&
+            one.count > 0) {
+            uwmp_ik_link_points(ctx->arm, pose, &one, branch, &ctx->base_in_w, points_mm);
+            return;
+        }
+    }
+    uwmp_fk_t fk;
+    uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
+    memcpy(points_mm, fk.point_mm, sizeof fk.point_mm);
+}
+
+bool uwmp_posture_node_score(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const double q[],
+                             uint32_t branch, const double tip_velocity_mps[3], double *terms,
+                             uwmp_posture_stats_t *stats)
 {
     const uwmp_settings_t *s = ctx->settings;
     uwmp_fk_t fk;
-    uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
+    node_points(ctx, tool_in_b, q, branch, fk.point_mm);
     double cl[UWMP_ARM_LINKS];
     if (!g2_clearances(ctx, &fk, cl, stats)) {
         stats->contact++;
@@ -586,14 +646,18 @@ bool uwmp_posture_node_score(const uwmp_posture_ctx_t *ctx, const double q[], co
 bool uwmp_posture_reachable(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
                             uwmp_posture_stats_t *stats)
 {
+    static const double zero[UWMP_MAX_JOINTS] = {0};
     uwmp_pose_t tool_in_b;
     uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
+    uwmp_ik_pose_t pose;
+    const uwmp_err_t err = uwmp_ik_prepare(ctx->arm, &tool_in_b, &pose); /* once for every sample */
     for (int32_t k = 0; k < ctx->settings->theta3_samples; k++) {
         if ((k & 31) == 31 && out_of_time(ctx))
             return true; /* not decided: the plan answers DEADLINE */
         uwmp_ik_result_t ik;
         stats->ik_calls++;
-        if (uwmp_posture_solve_sample(ctx, &tool_in_b, k, &ik) > 0)
+        if (err == UWMP_OK && uwmp_ik_solve_prepared(ctx->arm, &pose, &ctx->theta3[k], zero, &ik) == UWMP_OK &&
+            ik.count > 0)
             return true;
     }
     return false;
