@@ -22,13 +22,46 @@
 #define RECOVER_TOL_RAD 1e-9
 #define EXACT_TOL_MM 1e-9
 #define NEAR_SINGULAR 1e-6 /* |sin theta4|, |sin theta6|, axis distance (mm) */
-#define TARGET_NS 1000.0
+#define TARGET_NS 350.0        /* issue 13: all branches, pose part included */
+#define TARGET_ONE_FRACTION 0.5 /* issue 13: one branch below half of that */
 #define TARGET_RECOVERED 0.9999
 
 static double joints[MAX_POSES][UWMP_MAX_JOINTS];
 static uwmp_pose_t poses[MAX_POSES];
 static double per_call_ns[MAX_POSES];
 static double kdl_ns[MAX_POSES];
+static uwmp_ik_pose_t prepared[MAX_POSES];
+static uwmp_ik_theta3_t theta3s[MAX_POSES];
+static uint32_t own_branch[MAX_POSES];
+
+typedef enum {
+    CALL_WHOLE,    /* uwmp_ik_solve: the pose, all branches */
+    CALL_PREPARED, /* uwmp_ik_solve_prepared: all branches from the pose part (posture stage) */
+    CALL_BRANCH,   /* uwmp_ik_solve_branch: the vector's own branch from the pose part */
+    CALL_BRANCH_WHOLE /* uwmp_ik_prepare + uwmp_ik_solve_branch: one branch from the pose */
+} call_t;
+
+static int call_ik(const uwmp_arm_t *arm, call_t call, long k, uwmp_ik_result_t *res)
+{
+    switch (call) {
+    case CALL_WHOLE:
+        uwmp_ik_solve(arm, &poses[k], joints[k][2], NULL, res);
+        break;
+    case CALL_PREPARED:
+        uwmp_ik_solve_prepared(arm, &prepared[k], &theta3s[k], NULL, res);
+        break;
+    case CALL_BRANCH:
+        uwmp_ik_solve_branch(arm, &prepared[k], &theta3s[k], own_branch[k], NULL, res);
+        break;
+    case CALL_BRANCH_WHOLE: {
+        uwmp_ik_pose_t pose;
+        uwmp_ik_prepare(arm, &poses[k], &pose);
+        uwmp_ik_solve_branch(arm, &pose, &theta3s[k], own_branch[k], NULL, res);
+        break;
+    }
+    }
+    return res->count;
+}
 static double kdl_ok_ns[MAX_POSES];
 
 static void usage(FILE *out)
@@ -39,8 +72,10 @@ static void usage(FILE *out)
           "N random joint vectors of the PA-10 7C within its limits (default 100000,\n"
           "seed 1); FK, then IK with each vector's own theta3. Prints the round-trip\n"
           "rate (original recovered within 1e-9 rad), the worst pose error of any\n"
-          "solution, and the time per IK call (all branches): median over R\n"
-          "repetitions (default 5) of N calls each, plus single-call p99.\n"
+          "solution, and the time per IK call (all branches, from the pose): median\n"
+          "over R repetitions (default 5) of N calls each, plus single-call p99; then\n"
+          "what the posture stage calls: all branches and one branch from the pose\n"
+          "part worked out once per waypoint.\n"
           "\n"
           "Peer: KDL's ChainIkSolverPos_LMA on the first M poses (default 2000), same\n"
           "arm, theta3 fixed, seeded at zero, run now; the ratio is KDL / uwmp on those\n"
@@ -73,20 +108,18 @@ static int cmp_double(const void *a, const void *b)
 }
 
 /* Time `count` IK calls over poses [0, count), reps times; median ns/call. */
-static double time_ik(const uwmp_arm_t *arm, long count, int reps, long *sink)
+static double time_ik(const uwmp_arm_t *arm, call_t call, long count, int reps, long *sink)
 {
     double rep_ns[MAX_REPS];
     for (long k = 0; k < count; k++) { /* warm-up pass, untimed */
         uwmp_ik_result_t res;
-        uwmp_ik_solve(arm, &poses[k], joints[k][2], NULL, &res);
-        *sink += res.count;
+        *sink += call_ik(arm, call, k, &res);
     }
     for (int r = 0; r < reps; r++) {
         const int64_t t0 = uwmp_now_ns();
         for (long k = 0; k < count; k++) {
             uwmp_ik_result_t res;
-            uwmp_ik_solve(arm, &poses[k], joints[k][2], NULL, &res);
-            *sink += res.count;
+            *sink += call_ik(arm, call, k, &res);
         }
         rep_ns[r] = (double)(uwmp_now_ns() - t0) / (double)count;
     }
@@ -221,6 +254,9 @@ int uwmp_bench_ik(int argc, char **argv)
             joints[k][i] = arm.lower_rad[i] +
                            (arm.upper_rad[i] - arm.lower_rad[i]) * uwmp_rng_uniform(&rng);
         uwmp_arm_fk_tool(&arm, joints[k], &poses[k]);
+        uwmp_ik_prepare(&arm, &poses[k], &prepared[k]);
+        uwmp_ik_theta3(joints[k][2], &theta3s[k]);
+        own_branch[k] = uwmp_ik_branch_of(&arm, joints[k]);
     }
 
     /* ---- round trip and exactness (untimed) ---- */
@@ -268,7 +304,10 @@ int uwmp_bench_ik(int argc, char **argv)
 
     /* ---- time ---- */
     long sink = 0;
-    const double median_ns = time_ik(&arm, n, reps, &sink);
+    const double median_ns = time_ik(&arm, CALL_WHOLE, n, reps, &sink);
+    const double prepared_ns = time_ik(&arm, CALL_PREPARED, n, reps, &sink);
+    const double branch_ns = time_ik(&arm, CALL_BRANCH, n, reps, &sink);
+    const double branch_whole_ns = time_ik(&arm, CALL_BRANCH_WHOLE, n, reps, &sink);
     for (long k = 0; k < n; k++) {
         uwmp_ik_result_t res;
         const int64_t t0 = uwmp_now_ns();
@@ -300,6 +339,11 @@ int uwmp_bench_ik(int argc, char **argv)
     printf("             single calls: median %.0f ns, p99 %.0f ns, max %.0f ns (clock read "
            "included)\n",
            single.median, single.p99, single.max);
+    printf("             posture stage, from the pose part (uwmp_ik_prepare, once per waypoint): all "
+           "branches %.1f ns; one branch (the vector's own) %.1f ns, %.0f %% of the whole call "
+           "(target < %.0f %%: %s); one branch with the pose part %.1f ns\n",
+           prepared_ns, branch_ns, 100.0 * branch_ns / median_ns, 100.0 * TARGET_ONE_FRACTION,
+           branch_ns < TARGET_ONE_FRACTION * median_ns ? "met" : "NOT MET", branch_whole_ns);
 
     /* ---- peer ---- */
     if (peer_poses > 0) {
@@ -319,7 +363,7 @@ int uwmp_bench_ik(int argc, char **argv)
                 long reps_same = (long)reps * n / peer_poses;
                 reps_same = reps_same < reps ? reps : reps_same > MAX_REPS ? MAX_REPS : reps_same;
                 long sink2 = 0;
-                const double uwmp_same = time_ik(&arm, peer_poses, (int)reps_same, &sink2);
+                const double uwmp_same = time_ik(&arm, CALL_WHOLE, peer_poses, (int)reps_same, &sink2);
                 sink += sink2;
                 printf("peer         KDL ChainIkSolverPos_LMA (defaults, seeded at zero, theta3 "
                        "fixed) on the first %ld poses, this run:\n",
