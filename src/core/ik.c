@@ -279,7 +279,8 @@ typedef struct {
     int wide[IK_SOLVED_JOINTS]; /* the JOINT_WIDE ones */
     int num_wide;
     bool all_plain;        /* no JOINT_ONE_SIDED */
-    unsigned wide_mask;   /* bit j: joint j is wide, or joint 3 (given) */
+    int wrist_narrow[3];   /* the narrow ones of joints 5, 6, 7 */
+    int num_wrist_narrow;
     const double *lo, *hi; /* the arm's limits */
 } solver_t;
 
@@ -301,15 +302,15 @@ static void solver_begin(solver_t *sv, const uwmp_arm_t *arm, const uwmp_ik_pose
     sv->all_plain = true;
     sv->lo = arm->lower_rad;
     sv->hi = arm->upper_rad;
-    sv->wide_mask = 1u << 2;
+    sv->num_wrist_narrow = 0;
     for (int k = 0; k < IK_SOLVED_JOINTS; k++) {
         const int j = solved[k];
         const bool below = arm->lower_rad[j] <= -PI, above = arm->upper_rad[j] >= PI;
         sv->kind[j] = below && above ? JOINT_WIDE : !below && !above ? JOINT_NARROW : JOINT_ONE_SIDED;
-        if (sv->kind[j] == JOINT_WIDE) {
+        if (sv->kind[j] == JOINT_WIDE)
             sv->wide[sv->num_wide++] = j;
-            sv->wide_mask |= 1u << j;
-        }
+        else if (sv->kind[j] == JOINT_NARROW && j >= 4)
+            sv->wrist_narrow[sv->num_wrist_narrow++] = j;
         sv->all_plain = sv->all_plain && sv->kind[j] != JOINT_ONE_SIDED;
     }
 }
@@ -679,28 +680,29 @@ static bool emit_two_wide(const solver_t *sv, const double q[7], uint32_t branch
     uwmp_ik_result_t *out = sv->out;
     if (!sv->all_plain || sv->num_wide != 2 || out->count > UWMP_IK_MAX_SOLUTIONS - 4)
         return false;
+    /* Everything read first: the stores below could alias it otherwise. */
     const int j0 = sv->wide[0], j1 = sv->wide[1];
+    const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3], q4 = q[4], q5 = q[5], q6 = q[6];
+    const double a0 = q[j0], a1 = q[j1];
     /* A wide joint: the angle fits; a turn below or above may too (both:
      * limits of 2 pi each way, left to emit()). Ascending: what variants() gives. */
-    const double a0 = q[j0], a1 = q[j1];
     const int below0 = a0 - TWO_PI >= sv->lo[j0], above0 = a0 + TWO_PI <= sv->hi[j0];
     const int below1 = a1 - TWO_PI >= sv->lo[j1], above1 = a1 + TWO_PI <= sv->hi[j1];
+    /* Joints 1, 2, 4 passed pair_in_limits, the wide ones always fit: only
+     * the wrist's narrow joints are left to test. */
+    int ok = 1;
+    for (int k = 0; k < sv->num_wrist_narrow; k++) {
+        const int j = sv->wrist_narrow[k];
+        ok &= (q[j] >= sv->lo[j]) & (q[j] <= sv->hi[j]);
+    }
     if ((below0 & above0) | (below1 & above1))
         return false;
     const int n0 = 1 + below0 + above0, n1 = 1 + below1 + above1;
     const double v0[2] = {below0 ? a0 - TWO_PI : a0, below0 ? a0 : a0 + TWO_PI};
     const double v1[2] = {below1 ? a1 - TWO_PI : a1, below1 ? a1 : a1 + TWO_PI};
-    /* Joints 1, 2, 4 passed in_limits in their pair, which for a narrow
-     * joint is the plain test: only the wrist's narrow joints are left. */
-    const double *lo = sv->lo, *hi = sv->hi;
-    const unsigned wide = sv->wide_mask;
-    const int ok = ((int)((wide >> 4) & 1u) | ((q[4] >= lo[4]) & (q[4] <= hi[4]))) &
-                   ((int)((wide >> 5) & 1u) | ((q[5] >= lo[5]) & (q[5] <= hi[5]))) &
-                   ((int)((wide >> 6) & 1u) | ((q[6] >= lo[6]) & (q[6] <= hi[6])));
     const int total = ok * n0 * n1;
     const int n0_two = n0 == 2; /* slot i = d0 + n0 d1 */
-    const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3], q4 = q[4], q5 = q[5], q6 = q[6];
-    uwmp_ik_solution_t *s = &out->solution[out->count];
+    uwmp_ik_solution_t *restrict s = &out->solution[out->count];
     /* Stores only, unrolled (the emission is bound by its stores): two
      * slots always, four when both joints have two variants. */
     const int slots = total > 2 ? 4 : 2;
