@@ -130,6 +130,7 @@ typedef struct {
      * tool pose solved (ik_pose_of: that pose in B; ik_pose_err: what
      * uwmp_ik_prepare said), reused while the pose stays the same. */
     uwmp_ik_theta3_t theta3[UWMP_MAX_THETA3_SAMPLES];
+    int32_t num_theta3;       /* the table's theta3_samples */
     uwmp_pose_t ik_pose_of;
     uwmp_ik_pose_t ik_pose;
     uwmp_err_t ik_pose_err;

@@ -98,9 +98,23 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     ctx->late = false;
     const int r = arm->redundant_joint;
     const int32_t N = settings->theta3_samples;
-    for (int32_t k = 0; k < N && k < UWMP_MAX_THETA3_SAMPLES; k++) /* theta3_k, paper eq. (2) */
+    ctx->num_theta3 = N > 0 && N <= UWMP_MAX_THETA3_SAMPLES ? N : 0;
+    for (int32_t k = 0; k < ctx->num_theta3; k++) /* theta3_k, paper eq. (2) */
         uwmp_ik_theta3(arm->lower_rad[r] + (k + 0.5) * (arm->upper_rad[r] - arm->lower_rad[r]) / N, &ctx->theta3[k]);
     ctx->ik_pose_known = false;
+}
+
+/* theta3 sample k with its sine and cosine: from the table, or worked
+ * out when the settings no longer match it (they changed after init). */
+static const uwmp_ik_theta3_t *theta3_sample(const uwmp_posture_ctx_t *ctx, int32_t k, uwmp_ik_theta3_t *spare)
+{
+    const int32_t N = ctx->settings->theta3_samples;
+    if (N == ctx->num_theta3)
+        return &ctx->theta3[k];
+    const int r = ctx->arm->redundant_joint;
+    const double lo = ctx->arm->lower_rad[r], hi = ctx->arm->upper_rad[r];
+    uwmp_ik_theta3(lo + (k + 0.5) * (hi - lo) / N, spare);
+    return spare;
 }
 
 /* The IK's pose part of tool_in_b, worked out when the pose is new. */
@@ -401,7 +415,8 @@ static void gather(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const 
     for (int32_t k = 0; k < N; k++) {
         if ((k & 63) == 63 && out_of_time(ctx))
             break; /* the caller reports DEADLINE */
-        const uwmp_ik_theta3_t *theta3 = &ctx->theta3[k];
+        uwmp_ik_theta3_t spare;
+        const uwmp_ik_theta3_t *theta3 = theta3_sample(ctx, k, &spare);
         if (prev && fabs(theta3->rad - prev->joints_rad[r]) > reach)
             continue; /* g1 >= sqrt(w_3) |d theta3| > max_joint_step_rad */
         uwmp_ik_result_t ik;
@@ -566,7 +581,8 @@ bool uwmp_posture_evaluate(uwmp_posture_ctx_t *ctx, const double q[], uwmp_postu
 
 double uwmp_posture_theta3(const uwmp_posture_ctx_t *ctx, int32_t k)
 {
-    return ctx->theta3[k].rad;
+    uwmp_ik_theta3_t spare;
+    return theta3_sample(ctx, k, &spare)->rad;
 }
 
 double uwmp_posture_theta3_reach(const uwmp_posture_ctx_t *ctx)
@@ -581,7 +597,8 @@ int32_t uwmp_posture_solve_sample(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *to
     static const double zero[UWMP_MAX_JOINTS] = {0};
     uwmp_err_t err;
     const uwmp_ik_pose_t *pose = ik_pose_of(ctx, tool_in_b, &err);
-    if (err != UWMP_OK || uwmp_ik_solve_prepared(ctx->arm, pose, &ctx->theta3[k], zero, ik) != UWMP_OK)
+    uwmp_ik_theta3_t spare;
+    if (err != UWMP_OK || uwmp_ik_solve_prepared(ctx->arm, pose, theta3_sample(ctx, k, &spare), zero, ik) != UWMP_OK)
         ik->count = 0;
     return ik->count;
 }
@@ -596,7 +613,7 @@ static void theta3_of(const uwmp_posture_ctx_t *ctx, double theta3_rad, uwmp_ik_
     const int32_t N = ctx->settings->theta3_samples;
     const double at = (theta3_rad - lo) / (hi - lo) * N; /* k + 1/2 */
     const int32_t k = at >= 0.0 && at < N ? (int32_t)at : -1;
-    if (k >= 0 && ctx->theta3[k].rad == theta3_rad)
+    if (k >= 0 && N == ctx->num_theta3 && ctx->theta3[k].rad == theta3_rad)
         *out = ctx->theta3[k];
     else
         uwmp_ik_theta3(theta3_rad, out);
@@ -656,7 +673,8 @@ bool uwmp_posture_reachable(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *to
             return true; /* not decided: the plan answers DEADLINE */
         uwmp_ik_result_t ik;
         stats->ik_calls++;
-        if (err == UWMP_OK && uwmp_ik_solve_prepared(ctx->arm, &pose, &ctx->theta3[k], zero, &ik) == UWMP_OK &&
+        uwmp_ik_theta3_t spare;
+        if (err == UWMP_OK && uwmp_ik_solve_prepared(ctx->arm, &pose, theta3_sample(ctx, k, &spare), zero, &ik) == UWMP_OK &&
             ik.count > 0)
             return true;
     }
