@@ -19,7 +19,7 @@ cleanup() {
   rm -rf "$dir"
 }
 trap cleanup EXIT
-fail() { echo "test_replay: FAILED: $*" >&2; for f in "$dir"/*.log "$dir"/out/uwmpd.log; do [ -f "$f" ] && { echo "---- $f" >&2; tail -20 "$f" >&2; }; done; exit 1; }
+fail() { echo "[  FAILED  ] $*"; echo "test_replay: FAILED: $*" >&2; for f in "$dir"/*.log "$dir"/out/uwmpd.log; do [ -f "$f" ] && { echo "---- $f" >&2; tail -20 "$f" >&2; }; done; exit 1; }
 for need in lcm-logger lcm-logplayer; do command -v $need >/dev/null || fail "$need is missing (Debian's liblcm-bin)"; done
 [ -x $PY ] || fail "$PY is missing (make venv)"
 
@@ -40,6 +40,7 @@ out=$($PY tools/replay.py --out "$dir/out" "$dir/session.lcmlog" 2>&1); rc=$?
 echo "$out"
 [ $rc -eq 0 ] || fail "replay of an unchanged session: exit $rc"
 echo "$out" | grep -Eq ' [1-9][0-9]* identical' || fail "nothing compared"
+echo "[       OK ] an unchanged session replays identically (times aside)"
 
 # One recorded joint angle changed by 1e-9 rad: a difference.
 $PY - "$dir/session.lcmlog" "$dir/tampered.lcmlog" <<'PY' || fail "could not write the tampered log"
@@ -68,4 +69,5 @@ out=$($PY tools/replay.py --out "$dir/out2" "$dir/tampered.lcmlog" 2>&1); rc=$?
 echo "$out" | tail -3
 [ $rc -eq 1 ] || fail "replay of a tampered log: exit $rc, expected 1"
 echo "$out" | grep -q 'waypoint 1: joints' || fail "the changed joint was not named"
+echo "[       OK ] a recorded joint changed by 1e-9 rad is found and named"
 echo "test_replay: passed (an unchanged session replays identically; a changed joint is found)"
