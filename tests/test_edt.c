@@ -10,7 +10,7 @@ static uint32_t line_buf[16][UWMP_MAX_FIELD_AXIS];
 static int32_t pos[UWMP_MAX_FIELD_AXIS + 2];
 static uint32_t val[UWMP_MAX_FIELD_AXIS + 2];
 static int64_t from_num[UWMP_MAX_FIELD_AXIS + 2], from_den[UWMP_MAX_FIELD_AXIS + 2];
-static const uwmp_edt_buf_t buf = {line_buf, pos, val, from_num, from_den};
+static const uwmp_edt_buf_t buf = {line_buf, pos, val, from_num, from_den, 0};
 
 /* h(n) in quarter units: 0 for n = 0, (2|n| - 1)^2 otherwise. */
 static uint64_t h(int64_t n)

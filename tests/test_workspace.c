@@ -5,6 +5,8 @@
 
 #include "support/uwmp_test.h"
 
+#include "support/check_plan.h"
+#include "uwmp/planner.h"
 #include "uwmp/rng.h"
 #include "uwmp/workspace.h"
 
@@ -297,6 +299,237 @@ static void test_capacity_faults_name_the_field(void **state)
     assert_int_equal(f.index, 0);
 }
 
+/* ---- incremental updates (uwmp_ws_update) ---- */
+
+static uwmp_workspace_t full_ws; /* the reference: a full build of the edited scene */
+static uwmp_scene_t edited;
+static uwmp_planner_t planner;
+static uwmp_trajectory_t traj_incremental;
+
+/* Every field a full build sets, compared to the bit. */
+static void assert_same_workspace(const uwmp_workspace_t *a, const uwmp_workspace_t *b)
+{
+    assert_int_equal(a->field_cells, b->field_cells);
+    assert_memory_equal(a->field_lo, b->field_lo, sizeof a->field_lo);
+    assert_memory_equal(a->field_dims, b->field_dims, sizeof a->field_dims);
+    assert_memory_equal(a->grid_lo, b->grid_lo, sizeof a->grid_lo);
+    assert_memory_equal(a->grid_hi, b->grid_hi, sizeof a->grid_hi);
+    assert_int_equal(a->d2q_cap, b->d2q_cap);
+    assert_int_equal(a->num_boxes_outside, b->num_boxes_outside);
+    assert_int_equal(a->num_cubes, b->num_cubes);
+    assert_int_equal(a->num_surface, b->num_surface);
+    assert_int_equal(a->num_domains, b->num_domains);
+    assert_memory_equal(a->domains, b->domains, (size_t)a->num_domains * sizeof a->domains[0]);
+    assert_memory_equal(a->cubes, b->cubes, (size_t)a->num_cubes * sizeof a->cubes[0]);
+    assert_memory_equal(a->surface, b->surface, (size_t)a->num_surface * sizeof a->surface[0]);
+    if (a->field_cells == 0)
+        return;
+    assert_memory_equal(a->obstacle_lo, b->obstacle_lo, sizeof a->obstacle_lo);
+    assert_memory_equal(a->obstacle_hi, b->obstacle_hi, sizeof a->obstacle_hi);
+    for (int64_t i = 0; i < a->field_cells; i++) { /* every cell, with its index on failure */
+        if (a->label[i] != b->label[i] || a->d2q[i] != b->d2q[i] ||
+            memcmp(&a->penalty[i], &b->penalty[i], sizeof a->penalty[i]) != 0)
+            fail_msg("field cell %lld: label %u/%u d2q %u/%u penalty %.9g/%.9g", (long long)i,
+                     a->label[i], b->label[i], a->d2q[i], b->d2q[i], a->penalty[i], b->penalty[i]);
+    }
+}
+
+static void random_box(uwmp_rng_t *rng, uwmp_box_t *b, double lo_mm, double span_mm, double size_mm)
+{
+    for (int a = 0; a < 3; a++) {
+        b->min_mm[a] = lo_mm + span_mm * uwmp_rng_uniform(rng);
+        b->max_mm[a] = b->min_mm[a] + 5.0 + size_mm * uwmp_rng_uniform(rng);
+    }
+}
+
+/* One to three edits of scene into edited: a box moved (by up to 40 mm,
+ * along one axis or all three), a box added, a box removed. */
+static int random_edit(uwmp_rng_t *rng, const uwmp_scene_t *from, uwmp_scene_t *to, double lo_mm,
+                       double span_mm)
+{
+    *to = *from;
+    const int edits = 1 + (int)uwmp_rng_below(rng, 3);
+    for (int k = 0; k < edits; k++) {
+        const uint64_t what = uwmp_rng_below(rng, 4);
+        if ((what <= 1 && to->num_boxes > 0) || to->num_boxes >= UWMP_MAX_SCENE_BOXES) { /* move */
+            uwmp_box_t *b = &to->boxes[uwmp_rng_below(rng, (uint64_t)to->num_boxes)];
+            const int axis = (int)uwmp_rng_below(rng, 4); /* 3: every axis */
+            for (int a = 0; a < 3; a++)
+                if (axis == 3 || axis == a) {
+                    const double d = -40.0 + 80.0 * uwmp_rng_uniform(rng);
+                    b->min_mm[a] += d;
+                    b->max_mm[a] += d;
+                }
+        } else if (what == 2 || to->num_boxes <= 1) { /* add, at a random place in the list */
+            const int32_t at = (int32_t)uwmp_rng_below(rng, (uint64_t)to->num_boxes + 1);
+            memmove(&to->boxes[at + 1], &to->boxes[at], (size_t)(to->num_boxes - at) * sizeof to->boxes[0]);
+            random_box(rng, &to->boxes[at], lo_mm, span_mm, 50.0);
+            to->num_boxes++;
+        } else { /* remove */
+            const int32_t at = (int32_t)uwmp_rng_below(rng, (uint64_t)to->num_boxes);
+            memmove(&to->boxes[at], &to->boxes[at + 1], (size_t)(to->num_boxes - at - 1) * sizeof to->boxes[0]);
+            to->num_boxes--;
+        }
+    }
+    return edits;
+}
+
+/* Random scenes, random move/add/remove edits: the update gives the full
+ * build's workspace to the bit, and it did work in place for most edits
+ * (the rest fell back: field box changed, or nothing in the grid). */
+static void test_update_equals_full_build(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 4242);
+    int in_place = 0, trials = 0;
+    for (int trial = 0; trial < 60; trial++) {
+        const double c = trial % 3 == 0 ? 10.0 : trial % 3 == 1 ? 7.5 : 20.0;
+        random_scene(&rng, c);
+        uwmp_fault_t f;
+        assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
+        for (int step = 0; step < 4; step++) { /* a chain of edits, each from the last */
+            random_edit(&rng, &scene, &edited, -250, 450);
+            bool incremental = false;
+            assert_int_equal(uwmp_ws_update(&ws, &scene, &edited, NULL, &incremental, &f), UWMP_OK);
+            assert_int_equal(uwmp_ws_build(&full_ws, &edited, NULL, &f), UWMP_OK);
+            assert_same_workspace(&ws, &full_ws);
+            in_place += incremental;
+            trials++;
+            scene = edited;
+        }
+    }
+    printf("workspace update: %d of %d random edits in place, every one identical to a full build\n",
+           in_place, trials);
+    assert_true(in_place * 2 > trials);
+}
+
+/* Clutter: many small boxes near each other (domains merging and
+ * splitting as boxes move), one box moved at a time, 30 mm. */
+static void test_update_clutter_moves(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 77);
+    int in_place = 0;
+    for (int trial = 0; trial < 6; trial++) {
+        small_scene(10, -600, 600);
+        for (int b = 0; b < 40; b++)
+            random_box(&rng, &scene.boxes[scene.num_boxes++], -200, 250, 40.0);
+        uwmp_fault_t f;
+        assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
+        for (int step = 0; step < 10; step++) {
+            edited = scene;
+            uwmp_box_t *b = &edited.boxes[uwmp_rng_below(&rng, (uint64_t)edited.num_boxes)];
+            const int axis = (int)uwmp_rng_below(&rng, 3);
+            const double d = uwmp_rng_below(&rng, 2) ? 30.0 : -30.0;
+            b->min_mm[axis] += d;
+            b->max_mm[axis] += d;
+            bool incremental = false;
+            assert_int_equal(uwmp_ws_update(&ws, &scene, &edited, NULL, &incremental, &f), UWMP_OK);
+            assert_int_equal(uwmp_ws_build(&full_ws, &edited, NULL, &f), UWMP_OK);
+            assert_same_workspace(&ws, &full_ws);
+            in_place += incremental;
+            scene = edited;
+        }
+    }
+    assert_true(in_place >= 40); /* of 60 */
+}
+
+/* Changes the update must refuse (and then build whole): another cube
+ * size, other explicit cubes, more changed boxes than it takes. */
+static void test_update_falls_back(void **state)
+{
+    (void)state;
+    uwmp_fault_t f;
+    bool incremental = true;
+    small_scene(10, -500, 500);
+    add_box(0, 0, 0, 50, 50, 50);
+    build();
+    edited = scene;
+    edited.cube_mm = 12.5;
+    assert_int_equal(uwmp_ws_update(&ws, &scene, &edited, NULL, &incremental, &f), UWMP_OK);
+    assert_false(incremental);
+    assert_double_equal(ws.cube_mm, 12.5, 0);
+    build();
+    edited = scene;
+    edited.cubes[edited.num_cubes][0] = edited.cubes[edited.num_cubes][1] = edited.cubes[edited.num_cubes][2] = 1;
+    edited.num_cubes++;
+    assert_int_equal(uwmp_ws_update(&ws, &scene, &edited, NULL, &incremental, &f), UWMP_OK);
+    assert_false(incremental);
+    assert_int_equal(uwmp_ws_build(&full_ws, &edited, NULL, &f), UWMP_OK);
+    assert_same_workspace(&ws, &full_ws);
+    build();
+    edited = scene;
+    for (int i = 0; i < UWMP_WS_UPDATE_MAX_CHANGES; i++) { /* + the first: one too many */
+        uwmp_box_t *b = &edited.boxes[edited.num_boxes++];
+        *b = edited.boxes[0];
+        b->min_mm[0] += 10.0 * (i + 1);
+        b->max_mm[0] += 10.0 * (i + 1);
+    }
+    assert_int_equal(uwmp_ws_update(&ws, &scene, &edited, NULL, &incremental, &f), UWMP_OK);
+    assert_false(incremental);
+    assert_int_equal(uwmp_ws_build(&full_ws, &edited, NULL, &f), UWMP_OK);
+    assert_same_workspace(&ws, &full_ws);
+    /* An invalid scene: the full build's error, the workspace empty. */
+    build();
+    edited = scene;
+    edited.boxes[0].max_mm[0] = -100;
+    assert_int_equal(uwmp_ws_update(&ws, &scene, &edited, NULL, &incremental, &f), UWMP_ERR_EMPTY_BOX);
+    assert_false(incremental);
+    assert_int_equal(ws.num_cubes, 0);
+}
+
+/* The planner's scene load uses the update: a moving obstacle on Table I's
+ * frame, replanned after every move, gives the bytes of a plan after a
+ * full load (times aside; a clock that never advances, so no deadline). */
+static void test_planner_plans_equal_after_update(void **state)
+{
+    (void)state;
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_planner_init(&planner, NULL, &f), UWMP_OK);
+    chk_fake_clock_t fc;
+    uwmp_clock_t clock;
+    chk_fake_clock(&fc, &clock, 0, 0, 0);
+    uwmp_request_t req;
+    uwmp_request_default(&req);
+    const double start[3] = {405, -295, 605}, goal[3] = {255, -795, 155};
+    memcpy(req.start_mm, start, sizeof start);
+    memcpy(req.goal_mm, goal, sizeof goal);
+    req.settings.population = 60;
+    req.settings.generations = 60;
+    req.settings.theta3_samples = 36;
+    uwmp_scene_default(&scene);
+    const double lo[3] = {-1000, -1000, -200}, hi[3] = {1000, 1000, 1200};
+    memcpy(scene.bounds_min_mm, lo, sizeof lo);
+    memcpy(scene.bounds_max_mm, hi, sizeof hi);
+    add_box(330, -480, 440, 370, -450, 460); /* Table I's two boxes */
+    add_box(280, -650, 290, 320, -620, 310);
+    assert_int_equal(uwmp_planner_set_scene(&planner, &scene, &f), UWMP_OK);
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 5);
+    int ok = 0;
+    for (int step = 0; step < 12; step++) {
+        random_edit(&rng, &scene, &edited, 150, 300);
+        assert_int_equal(uwmp_planner_set_scene(&planner, &edited, &f), UWMP_OK); /* in place when it can */
+        const uwmp_status_t st = uwmp_planner_plan(&planner, &req, &clock);
+        traj_incremental = planner.traj;
+        planner.have_scene = false; /* the next load is whole */
+        assert_int_equal(uwmp_planner_set_scene(&planner, &edited, &f), UWMP_OK);
+        assert_int_equal(uwmp_planner_plan(&planner, &req, &clock), st);
+        ok += st == UWMP_STATUS_OK;
+        traj_incremental.plan_us = traj_incremental.path_us = traj_incremental.posture_us = 0;
+        planner.traj.plan_us = planner.traj.path_us = planner.traj.posture_us = 0;
+        assert_memory_equal(&traj_incremental, &planner.traj,
+                            offsetof(uwmp_trajectory_t, waypoint) +
+                                (size_t)planner.traj.num_waypoints * sizeof planner.traj.waypoint[0]);
+        assert_memory_equal(&traj_incremental.plan_us, &planner.traj.plan_us,
+                            sizeof planner.traj - offsetof(uwmp_trajectory_t, plan_us));
+        scene = edited;
+    }
+    assert_true(ok >= 3); /* the comparison covered real plans, not only refusals */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -309,6 +542,10 @@ int main(void)
         cmocka_unit_test(test_point_clearance_bound),
         cmocka_unit_test(test_threshold_agrees_with_clearance),
         cmocka_unit_test(test_capacity_faults_name_the_field),
+        cmocka_unit_test(test_update_equals_full_build),
+        cmocka_unit_test(test_update_clutter_moves),
+        cmocka_unit_test(test_update_falls_back),
+        cmocka_unit_test(test_planner_plans_equal_after_update),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -16,8 +16,15 @@
  * least that") beyond it. So scene-load time grows with the obstacles'
  * extent, not with the size of the workspace.
  *
- * Memory. One uwmp_workspace_t is about 14 bytes x UWMP_MAX_FIELD_CELLS;
- * the caller owns it (a static instance in a program). Nothing allocates. */
+ * Saturation. A stored d2q never exceeds d2q_cap, the smallest d2q at
+ * range_mm (uwmp_ws_d2q_threshold(range_mm)): every query treats a value
+ * at or above it as "at least range_mm", so the cap changes no answer, and
+ * a cell's value then depends only on the obstacles within range_mm, which
+ * is what lets uwmp_ws_update touch only the region an edit reaches.
+ *
+ * Memory. One uwmp_workspace_t is about 10 bytes x UWMP_MAX_FIELD_CELLS
+ * (label 2, d2q 4, penalty 4; the build uses d2q as its scratch); the
+ * caller owns it (a static instance in a program). Nothing allocates. */
 #ifndef UWMP_WORKSPACE_H
 #define UWMP_WORKSPACE_H
 
@@ -30,6 +37,27 @@
 
 #define UWMP_DEFAULT_RANGE_MM 200.0     /* distances are exact below this: the link clearance bound needs R of g2 (100 mm) + the largest link radius (60 mm) + its slack */
 #define UWMP_DEFAULT_INFLUENCE_MM 100.0 /* R of the f2 penalty, eq. (1) */
+
+/* The field box's faces lie on multiples of this many cubes (when the
+ * rounded box fits the capacities), so that a small move of an obstacle
+ * keeps the layout and uwmp_ws_update can work in place. */
+#define UWMP_WS_FIELD_BLOCK 8
+/* uwmp_ws_update falls back to a full build beyond these: boxes changed,
+ * entries (boxes and cubes) near one changed region, changed regions. */
+#define UWMP_WS_UPDATE_MAX_CHANGES 16
+#define UWMP_WS_UPDATE_MAX_NEAR 256
+#define UWMP_WS_UPDATE_MAX_REGIONS 64
+/* A domain made of at most this many scene entries gets its penalty
+ * distances in closed form (one box of cubes is one formula), a larger one
+ * from a distance transform of its cubes. */
+#define UWMP_WS_CLOSED_FORM_ENTRIES 4
+
+/* A scene entry (a box, or an explicit cube) as a range of grid cubes,
+ * inclusive, and the domain it lies in (its cubes are connected). */
+typedef struct {
+    int32_t lo[3], hi[3];
+    int32_t domain;
+} uwmp_ws_entry_t;
 
 /* Squared distances are kept in quarter-cube units: d2q = (2 d / cube_mm)^2,
  * an exact integer for every cube centre. UWMP_WS_FAR marks "beyond". */
@@ -60,6 +88,8 @@ typedef struct {
     int32_t field_lo[3];
     int32_t field_dims[3];
     int64_t field_cells;
+    int32_t obstacle_lo[3], obstacle_hi[3]; /* bounding box of the obstacle cubes, grid indices */
+    uint32_t d2q_cap;                       /* stored d2q values are at most this (see above) */
 
     int32_t num_boxes_outside; /* boxes that lie wholly outside the grid */
     int32_t num_cubes;         /* distinct obstacle cubes */
@@ -71,11 +101,12 @@ typedef struct {
 
     /* Per field cell (index (z * ny + y) * nx + x, local coordinates). */
     uint16_t label[UWMP_MAX_FIELD_CELLS]; /* 0 free, d + 1 in domain d */
-    uint32_t d2q[UWMP_MAX_FIELD_CELLS];   /* squared distance to any obstacle, quarter units */
+    uint32_t d2q[UWMP_MAX_FIELD_CELLS];   /* squared distance to any obstacle, quarter units, <= d2q_cap */
     float penalty[UWMP_MAX_FIELD_CELLS];  /* f2 of eq. (1), mm (see uwmp_ws_penalty_mm) */
 
     /* Scratch of the build, not meaningful between calls. */
-    uint32_t scratch[UWMP_MAX_FIELD_CELLS];
+    int32_t domain_entries[UWMP_MAX_DOMAINS]; /* scene entries per domain, counted to CLOSED_FORM + 1 */
+    uwmp_ws_entry_t domain_entry[UWMP_MAX_DOMAINS][UWMP_WS_CLOSED_FORM_ENTRIES];
     uint32_t line_in[16][UWMP_MAX_FIELD_AXIS];
     int32_t env_pos[UWMP_MAX_FIELD_AXIS + 2];
     uint32_t env_val[UWMP_MAX_FIELD_AXIS + 2];
@@ -93,6 +124,19 @@ void uwmp_ws_options_default(uwmp_ws_options_t *options);
  * UWMP_MAX_* capacity; the workspace is then empty but usable. */
 uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
                          const uwmp_ws_options_t *options, uwmp_fault_t *fault);
+
+/* Bring a workspace built from old_scene (with the same options; options
+ * may be NULL for the defaults) up to date with scene. When the two differ
+ * only by a few boxes (moved, added, removed: at most
+ * UWMP_WS_UPDATE_MAX_CHANGES, the explicit cubes, frame and field box
+ * unchanged), only the region within range_mm of the changed cubes is
+ * recomputed (distances), and within influence_mm of the domains they
+ * belong to (penalty); the result is bit for bit what uwmp_ws_build(ws,
+ * scene) gives, which it falls back to otherwise. *incremental (may be
+ * NULL) says which was done. Errors as uwmp_ws_build. */
+uwmp_err_t uwmp_ws_update(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
+                          const uwmp_scene_t *scene, const uwmp_ws_options_t *options,
+                          bool *incremental, uwmp_fault_t *fault);
 
 /* ---- cubes and points ---- */
 
@@ -116,7 +160,7 @@ static inline int64_t uwmp_ws_field_index(const uwmp_workspace_t *ws, const int3
 }
 
 /* Squared distance from the cube's centre to the nearest obstacle, in
- * quarter-cube units; UWMP_WS_FAR when at least range_mm away. */
+ * quarter-cube units; d2q_cap or UWMP_WS_FAR when at least range_mm away. */
 static inline uint32_t uwmp_ws_d2q(const uwmp_workspace_t *ws, const int32_t cube[3])
 {
     const int64_t i = uwmp_ws_field_index(ws, cube);

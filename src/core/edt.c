@@ -14,11 +14,14 @@ void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
     int64_t *num = buf->from_num;
     int64_t *den = buf->from_den;
     int32_t m = 0;
+    /* Under saturation a height at or above the cap can only give values
+     * at or above it: such parabolas are left out. */
+    const uint32_t far = buf->cap ? buf->cap : UWMP_WS_FAR;
     for (int32_t k = 0; k <= n; k++) {
         const uint32_t left = k > 0 ? f[k - 1] : UWMP_WS_FAR;
         const uint32_t right = k < n ? f[k] : UWMP_WS_FAR;
         const uint32_t h = left < right ? left : right;
-        if (h >= UWMP_WS_FAR)
+        if (h >= far)
             continue;
         const int64_t u = 2 * k - 1;
         int64_t sn = 0, sd = 1;
@@ -79,24 +82,26 @@ static void binary_line(uint32_t *f, int32_t n)
     }
 }
 
+/* Rows along x over [lo[0], hi[0]], for y and z in [ylo, yhi] x [zlo, zhi]. */
 static void transform_rows_x(uint32_t *d, const int32_t dims[3], const int32_t lo[3],
-                             const int32_t hi[3])
+                             const int32_t hi[3], const int32_t rows_lo[3], const int32_t rows_hi[3])
 {
     const int32_t n = hi[0] - lo[0] + 1;
-    for (int32_t z = lo[2]; z <= hi[2]; z++)
-        for (int32_t y = lo[1]; y <= hi[1]; y++)
+    for (int32_t z = rows_lo[2]; z <= rows_hi[2]; z++)
+        for (int32_t y = rows_lo[1]; y <= rows_hi[1]; y++)
             binary_line(d + ((int64_t)z * dims[1] + y) * dims[0] + lo[0], n);
 }
 
 /* Lines along y or z: gathered GATHER at a time over consecutive x, so that
  * every cache line read is used whole. */
 static void transform_rows_yz(uint32_t *d, const int32_t dims[3], const int32_t lo[3],
-                              const int32_t hi[3], int axis, const uwmp_edt_buf_t *buf)
+                              const int32_t hi[3], int axis, int32_t other_lo, int32_t other_hi,
+                              const uwmp_edt_buf_t *buf)
 {
     const int64_t stride[3] = {1, dims[0], (int64_t)dims[0] * dims[1]};
     const int other = axis == 1 ? 2 : 1;
     const int32_t n = hi[axis] - lo[axis] + 1;
-    for (int32_t c = lo[other]; c <= hi[other]; c++) {
+    for (int32_t c = other_lo; c <= other_hi; c++) {
         for (int32_t x0 = lo[0]; x0 <= hi[0]; x0 += GATHER) {
             const int32_t width = hi[0] - x0 + 1 < GATHER ? hi[0] - x0 + 1 : GATHER;
             uint32_t *base = d + c * stride[other] + lo[axis] * stride[axis] + x0;
@@ -116,13 +121,19 @@ static void transform_rows_yz(uint32_t *d, const int32_t dims[3], const int32_t 
     }
 }
 
+void uwmp_edt3_sources(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
+                       const int32_t src_lo[3], const int32_t src_hi[3], const uwmp_edt_buf_t *buf)
+{
+    for (int a = 0; a < 3; a++)
+        if (hi[a] < lo[a] || src_hi[a] < src_lo[a])
+            return;
+    transform_rows_x(d, dims, lo, hi, src_lo, src_hi);
+    transform_rows_yz(d, dims, lo, hi, 1, src_lo[2], src_hi[2], buf); /* slices with a source */
+    transform_rows_yz(d, dims, lo, hi, 2, lo[1], hi[1], buf);
+}
+
 void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                const uwmp_edt_buf_t *buf)
 {
-    for (int a = 0; a < 3; a++)
-        if (hi[a] < lo[a])
-            return;
-    transform_rows_x(d, dims, lo, hi);
-    transform_rows_yz(d, dims, lo, hi, 1, buf);
-    transform_rows_yz(d, dims, lo, hi, 2, buf);
+    uwmp_edt3_sources(d, dims, lo, hi, lo, hi, buf);
 }

@@ -30,6 +30,7 @@ typedef struct {
     uint32_t *val;
     int64_t *from_num; /* where each parabola starts to be lowest, num/den */
     int64_t *from_den;
+    uint32_t cap; /* 0, or: values at or above it may come out as any value >= it (saturation) */
 } uwmp_edt_buf_t;
 
 /* Transform, in place, the sub-box [lo, hi] (inclusive, local indices) of
@@ -39,6 +40,13 @@ typedef struct {
  * quarter units (UWMP_WS_FAR if the sub-box has no source). */
 void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                const uwmp_edt_buf_t *buf);
+
+/* The same when every source lies in [src_lo, src_hi] (inside [lo, hi]):
+ * rows along x with no source stay UWMP_WS_FAR after the first pass and
+ * z-slices with no source after the second, so those passes visit only
+ * the sources' rows and slices. Same result, less work. */
+void uwmp_edt3_sources(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
+                       const int32_t src_lo[3], const int32_t src_hi[3], const uwmp_edt_buf_t *buf);
 
 /* One 1-D pass over n contiguous values (exposed for tests). */
 void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf);

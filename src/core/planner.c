@@ -23,19 +23,29 @@ uwmp_err_t uwmp_planner_init(uwmp_planner_t *pl, const uwmp_arm_t *arm, uwmp_fau
     return uwmp_arm_validate(&pl->arm, fault);
 }
 
+/* A scene that differs from the current one by a few boxes updates the
+ * workspace in place (uwmp_ws_update: bit for bit a full build, which it
+ * falls back to otherwise); so pl->scene keeps the whole current scene. */
 uwmp_err_t uwmp_planner_set_scene(uwmp_planner_t *pl, const uwmp_scene_t *scene, uwmp_fault_t *fault)
 {
+    const bool had_scene = pl->have_scene;
     pl->have_scene = false;
-    const uwmp_err_t e = uwmp_ws_build(&pl->ws, scene, NULL, fault);
+    const uwmp_err_t e = had_scene ? uwmp_ws_update(&pl->ws, &pl->scene, scene, NULL, NULL, fault)
+                                   : uwmp_ws_build(&pl->ws, scene, NULL, fault);
     if (e != UWMP_OK)
         return e;
-    pl->scene.cube_mm = scene->cube_mm; /* the non-array part is what the planner reads */
-    memcpy(pl->scene.bounds_min_mm, scene->bounds_min_mm, sizeof scene->bounds_min_mm);
-    memcpy(pl->scene.bounds_max_mm, scene->bounds_max_mm, sizeof scene->bounds_max_mm);
-    memcpy(pl->scene.base_pose, scene->base_pose, sizeof scene->base_pose);
-    memcpy(pl->scene.current_mps, scene->current_mps, sizeof scene->current_mps);
-    pl->scene.fluid_density = scene->fluid_density;
-    pl->scene.num_boxes = pl->scene.num_cubes = 0;
+    if (scene != &pl->scene) {
+        pl->scene.cube_mm = scene->cube_mm;
+        memcpy(pl->scene.bounds_min_mm, scene->bounds_min_mm, sizeof scene->bounds_min_mm);
+        memcpy(pl->scene.bounds_max_mm, scene->bounds_max_mm, sizeof scene->bounds_max_mm);
+        memcpy(pl->scene.base_pose, scene->base_pose, sizeof scene->base_pose);
+        memcpy(pl->scene.current_mps, scene->current_mps, sizeof scene->current_mps);
+        pl->scene.fluid_density = scene->fluid_density;
+        pl->scene.num_boxes = scene->num_boxes; /* only the entries in use are copied */
+        pl->scene.num_cubes = scene->num_cubes;
+        memcpy(pl->scene.boxes, scene->boxes, (size_t)scene->num_boxes * sizeof scene->boxes[0]);
+        memcpy(pl->scene.cubes, scene->cubes, (size_t)scene->num_cubes * sizeof scene->cubes[0]);
+    }
     pl->have_scene = true;
     return UWMP_OK;
 }

@@ -98,11 +98,13 @@ static void reset(uwmp_workspace_t *ws)
 
 /* ---- build steps ---- */
 
-/* The bounding box of every obstacle cube; false when there is none. */
-static bool obstacle_bbox(uwmp_workspace_t *ws, const uwmp_scene_t *scene, int32_t lo[3],
-                          int32_t hi[3])
+/* The bounding box of every obstacle cube; false when there is none.
+ * *outside counts the boxes that lie wholly outside the grid. */
+static bool obstacle_bbox(const uwmp_workspace_t *ws, const uwmp_scene_t *scene, int32_t lo[3],
+                          int32_t hi[3], int32_t *outside)
 {
     bool any = false;
+    *outside = 0;
     for (int a = 0; a < 3; a++) {
         lo[a] = INT32_MAX;
         hi[a] = INT32_MIN;
@@ -110,7 +112,7 @@ static bool obstacle_bbox(uwmp_workspace_t *ws, const uwmp_scene_t *scene, int32
     for (int32_t i = 0; i < scene->num_boxes; i++) {
         int32_t blo[3], bhi[3];
         if (!box_cube_range(ws, &scene->boxes[i], blo, bhi)) {
-            ws->num_boxes_outside++;
+            (*outside)++;
             continue;
         }
         grow_bbox(lo, hi, blo, bhi);
@@ -123,33 +125,84 @@ static bool obstacle_bbox(uwmp_workspace_t *ws, const uwmp_scene_t *scene, int32
     return any;
 }
 
-static uwmp_err_t place_field(uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
-                              const char *field, uwmp_fault_t *fault)
+/* Cubes the fields reach beyond the obstacles: every cube farther is at
+ * least range_mm from all of them. */
+static int32_t range_grow(const uwmp_workspace_t *ws)
 {
-    const int32_t grow = (int32_t)ceil(ws->options.range_mm / ws->cube_mm) + 1;
+    return (int32_t)ceil(ws->options.range_mm / ws->cube_mm) + 1;
+}
+
+static int64_t floor_to_block(int64_t v)
+{
+    const int64_t b = UWMP_WS_FIELD_BLOCK;
+    return (v >= 0 ? v / b : -((-v + b - 1) / b)) * b;
+}
+
+/* The field box of obstacles [lo, hi]: grown by the range, its faces
+ * rounded out to UWMP_WS_FIELD_BLOCK when that still fits (round) and
+ * clipped to the grid. Returns its cells; dims[a] > UWMP_MAX_FIELD_AXIS
+ * when an axis does not fit. */
+static int64_t field_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                         bool round, int32_t field_lo[3], int32_t dims[3])
+{
+    const int32_t grow = range_grow(ws);
     int64_t cells = 1;
     for (int a = 0; a < 3; a++) {
         int64_t flo = (int64_t)lo[a] - grow, fhi = (int64_t)hi[a] + grow;
-        if (flo < ws->grid_lo[a])
-            flo = ws->grid_lo[a];
-        if (fhi > ws->grid_hi[a])
-            fhi = ws->grid_hi[a];
+        if (round) {
+            flo = floor_to_block(flo);
+            fhi = floor_to_block(fhi) + UWMP_WS_FIELD_BLOCK - 1;
+        }
+        flo = flo < ws->grid_lo[a] ? ws->grid_lo[a] : flo;
+        fhi = fhi > ws->grid_hi[a] ? ws->grid_hi[a] : fhi;
         const int64_t n = fhi - flo + 1;
-        if (n > UWMP_MAX_FIELD_AXIS)
-            return uwmp_fault(fault, UWMP_ERR_CAPACITY, field, -1,
-                              "obstacles plus the %.0f mm distance range span %lld cubes on %c; "
-                              "capacity is %d (UWMP_MAX_FIELD_AXIS)",
-                              ws->options.range_mm, (long long)n, "xyz"[a], UWMP_MAX_FIELD_AXIS);
-        ws->field_lo[a] = (int32_t)flo;
-        ws->field_dims[a] = (int32_t)n;
+        field_lo[a] = (int32_t)flo;
+        dims[a] = (int32_t)n; /* <= UWMP_MAX_GRID_AXIS: clipped to the grid */
         cells *= n;
     }
-    if (cells > UWMP_MAX_FIELD_CELLS)
+    return cells;
+}
+
+static bool field_fits(const int32_t dims[3], int64_t cells)
+{
+    return dims[0] <= UWMP_MAX_FIELD_AXIS && dims[1] <= UWMP_MAX_FIELD_AXIS &&
+           dims[2] <= UWMP_MAX_FIELD_AXIS && cells <= UWMP_MAX_FIELD_CELLS;
+}
+
+/* The field box that uwmp_ws_build chooses: rounded if that fits, else
+ * the exact one; false when neither fits. */
+static bool choose_field(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                         int32_t field_lo[3], int32_t dims[3], int64_t *cells)
+{
+    *cells = field_box(ws, lo, hi, true, field_lo, dims);
+    if (field_fits(dims, *cells))
+        return true;
+    *cells = field_box(ws, lo, hi, false, field_lo, dims);
+    return field_fits(dims, *cells);
+}
+
+static uwmp_err_t place_field(uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                              const char *field, uwmp_fault_t *fault)
+{
+    int64_t cells;
+    if (!choose_field(ws, lo, hi, ws->field_lo, ws->field_dims, &cells)) {
+        for (int a = 0; a < 3; a++)
+            if (ws->field_dims[a] > UWMP_MAX_FIELD_AXIS)
+                return uwmp_fault(fault, UWMP_ERR_CAPACITY, field, -1,
+                                  "obstacles plus the %.0f mm distance range span %lld cubes on %c; "
+                                  "capacity is %d (UWMP_MAX_FIELD_AXIS)",
+                                  ws->options.range_mm, (long long)ws->field_dims[a], "xyz"[a],
+                                  UWMP_MAX_FIELD_AXIS);
         return uwmp_fault(fault, UWMP_ERR_CAPACITY, field, -1,
                           "obstacles plus the %.0f mm distance range span %lld cubes; capacity "
                           "is %ld (UWMP_MAX_FIELD_CELLS)",
                           ws->options.range_mm, (long long)cells, (long)UWMP_MAX_FIELD_CELLS);
+    }
     ws->field_cells = cells;
+    for (int a = 0; a < 3; a++) {
+        ws->obstacle_lo[a] = lo[a];
+        ws->obstacle_hi[a] = hi[a];
+    }
     return UWMP_OK;
 }
 
@@ -222,18 +275,29 @@ static void flood_domain(uwmp_workspace_t *ws, int32_t seed, int32_t d, int32_t 
     dom->num_cubes = *tail - dom->first_cube;
 }
 
+/* Domains are numbered in the order of their first cube in field-index
+ * order; only the obstacles' bounding box can hold one, and scanning it
+ * row by row keeps that order. */
 static uwmp_err_t find_domains(uwmp_workspace_t *ws, uwmp_fault_t *fault)
 {
-    int32_t tail = 0;
-    for (int64_t i = 0; i < ws->field_cells; i++) {
-        if (ws->label[i] != MARKED)
-            continue;
-        if (ws->num_domains >= UWMP_MAX_DOMAINS)
-            return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube", -1,
-                              "more than %d obstacle domains (UWMP_MAX_DOMAINS)", UWMP_MAX_DOMAINS);
-        flood_domain(ws, (int32_t)i, ws->num_domains, &tail);
-        ws->num_domains++;
+    int32_t tail = 0, lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        lo[a] = ws->obstacle_lo[a] - ws->field_lo[a];
+        hi[a] = ws->obstacle_hi[a] - ws->field_lo[a];
     }
+    for (int32_t z = lo[2]; z <= hi[2]; z++)
+        for (int32_t y = lo[1]; y <= hi[1]; y++) {
+            const int64_t row = field_index_local(ws->field_dims, 0, y, z);
+            for (int32_t x = lo[0]; x <= hi[0]; x++) {
+                if (ws->label[row + x] != MARKED)
+                    continue;
+                if (ws->num_domains >= UWMP_MAX_DOMAINS)
+                    return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube", -1,
+                                      "more than %d obstacle domains (UWMP_MAX_DOMAINS)", UWMP_MAX_DOMAINS);
+                flood_domain(ws, (int32_t)(row + x), ws->num_domains, &tail);
+                ws->num_domains++;
+            }
+        }
     return UWMP_OK;
 }
 
@@ -270,63 +334,212 @@ static void find_surfaces(uwmp_workspace_t *ws)
 
 static uwmp_edt_buf_t edt_buffers(uwmp_workspace_t *ws)
 {
-    return (uwmp_edt_buf_t){ws->line_in, ws->env_pos, ws->env_val, ws->env_from_num, ws->env_from_den};
+    return (uwmp_edt_buf_t){ws->line_in, ws->env_pos, ws->env_val, ws->env_from_num, ws->env_from_den, 0};
 }
 
+/* Box [lo, hi] (grid indices) as local field indices, clipped to the
+ * field box after growing it by grow cubes; false when empty. */
+static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                      int32_t grow, int32_t llo[3], int32_t lhi[3])
+{
+    for (int a = 0; a < 3; a++) {
+        llo[a] = lo[a] - grow - ws->field_lo[a];
+        lhi[a] = hi[a] + grow - ws->field_lo[a];
+        llo[a] = llo[a] < 0 ? 0 : llo[a];
+        lhi[a] = lhi[a] > ws->field_dims[a] - 1 ? ws->field_dims[a] - 1 : lhi[a];
+        if (lhi[a] < llo[a])
+            return false;
+    }
+    return true;
+}
+
+/* The global field: one transform over the obstacles' box grown by the
+ * range (every cube beyond is at least range_mm away), sources the
+ * obstacle cubes, saturated at d2q_cap. */
 static void distance_field(uwmp_workspace_t *ws)
 {
+    const uint32_t cap = ws->d2q_cap;
+    int32_t lo[3], hi[3], src_lo[3], src_hi[3];
+    local_box(ws, ws->obstacle_lo, ws->obstacle_hi, range_grow(ws), lo, hi);
+    local_box(ws, ws->obstacle_lo, ws->obstacle_hi, 0, src_lo, src_hi);
     for (int64_t i = 0; i < ws->field_cells; i++)
-        ws->d2q[i] = ws->label[i] ? 0u : UWMP_WS_FAR;
-    const int32_t lo[3] = {0, 0, 0};
-    const int32_t hi[3] = {ws->field_dims[0] - 1, ws->field_dims[1] - 1, ws->field_dims[2] - 1};
-    const uwmp_edt_buf_t buf = edt_buffers(ws);
-    uwmp_edt3(ws->d2q, ws->field_dims, lo, hi, &buf);
+        ws->d2q[i] = cap;
+    for (int32_t z = lo[2]; z <= hi[2]; z++)
+        for (int32_t y = lo[1]; y <= hi[1]; y++) {
+            const int64_t row = field_index_local(ws->field_dims, 0, y, z);
+            for (int32_t x = lo[0]; x <= hi[0]; x++)
+                ws->d2q[row + x] = ws->label[row + x] ? 0u : UWMP_WS_FAR;
+        }
+    uwmp_edt_buf_t buf = edt_buffers(ws);
+    buf.cap = cap;
+    uwmp_edt3_sources(ws->d2q, ws->field_dims, lo, hi, src_lo, src_hi, &buf);
+    for (int32_t z = lo[2]; z <= hi[2]; z++)
+        for (int32_t y = lo[1]; y <= hi[1]; y++) {
+            uint32_t *row = &ws->d2q[field_index_local(ws->field_dims, 0, y, z)];
+            for (int32_t x = lo[0]; x <= hi[0]; x++)
+                row[x] = row[x] < cap ? row[x] : cap;
+        }
 }
 
-/* f2 of eq. (1): for each domain, its own distance field over its bounding
- * box grown by the influence radius, folded into the penalty sum. */
-static void penalty_field(uwmp_workspace_t *ws)
+/* The constants of one domain's term of f2 (eq. 1). */
+typedef struct {
+    double R, half_c, reach_q; /* influence mm, half a cube mm, d2q at distance R */
+    int32_t grow;              /* cubes beyond a domain's box that R reaches */
+} penalty_consts_t;
+
+static penalty_consts_t penalty_consts(const uwmp_workspace_t *ws)
+{
+    const double R = ws->options.influence_mm, half_c = 0.5 * ws->cube_mm;
+    return (penalty_consts_t){R, half_c, (R / half_c) * (R / half_c),
+                              (int32_t)ceil(R / ws->cube_mm) + 1};
+}
+
+/* Add one domain's term R (1 - dist / R)^2 for its squared distance q
+ * (quarter units) to the penalty sum at one cell: the one formula of both
+ * the full build and the update, so that they agree to the bit. */
+static inline void add_penalty(float *sum, uint32_t q, const penalty_consts_t *k)
+{
+    if ((double)q >= k->reach_q)
+        return;
+    const double dist = sqrt((double)q) * k->half_c;
+    if (dist < k->R) {
+        const double t = 1.0 - dist / k->R;
+        *sum += (float)(k->R * t * t);
+    }
+}
+
+typedef uwmp_ws_entry_t entry_t;
+
+typedef struct {
+    int32_t lo[3], hi[3]; /* local field indices, inclusive */
+} region_t;
+
+/* Per-axis part of the squared distance from a cube centre to a range of
+ * cubes n cubes away (0 inside), quarter units: (2n - 1)^2. */
+static inline uint32_t axis_d2q(int32_t v, int32_t lo, int32_t hi)
+{
+    const int32_t n = v < lo ? lo - v : (v > hi ? v - hi : 0);
+    return n == 0 ? 0u : (uint32_t)(2 * n - 1) * (uint32_t)(2 * n - 1);
+}
+
+/* Lower row[] over x in [x0, x1] (local) with the squared distance to
+ * entry e from the cubes of row (y, z) (local), skipping values >= limit;
+ * false when the whole row is at or beyond the limit. */
+static bool row_min_entry(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
+                          int32_t x1, int32_t y, int32_t z, double limit)
+{
+    const int32_t *o = ws->field_lo;
+    const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) + axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+    if ((double)base >= limit)
+        return false;
+    /* Beyond n cubes along x, (2n - 1)^2 alone reaches the limit: visit a
+     * window a cube wider than that (values above the limit are harmless). */
+    const int32_t reach = (int32_t)((sqrt(limit - (double)base) + 1.0) * 0.5) + 1;
+    const int32_t from = e->lo[0] - o[0] - reach, to = e->hi[0] - o[0] + reach;
+    const int32_t first = from > x0 ? from : x0, last = to < x1 ? to : x1;
+    for (int32_t x = first; x <= last; x++) {
+        const uint32_t v = base + axis_d2q(x + o[0], e->lo[0], e->hi[0]);
+        row[x - x0] = v < row[x - x0] ? v : row[x - x0];
+    }
+    return first <= last;
+}
+
+/* Add one domain's terms over region r (local indices), its distance from
+ * its n entries in closed form; row is scratch of UWMP_MAX_FIELD_AXIS. */
+static void add_domain_rows(uwmp_workspace_t *ws, const entry_t *entries, int32_t n, const region_t *r,
+                            const penalty_consts_t *k, uint32_t *row)
+{
+    const int32_t x0 = r->lo[0], x1 = r->hi[0];
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            float *pen = &ws->penalty[field_index_local(ws->field_dims, x0, y, z)];
+            bool near = false;
+            for (int32_t i = 0; i < n; i++) {
+                if (!near)
+                    for (int32_t x = x0; x <= x1; x++)
+                        row[x - x0] = UWMP_WS_FAR;
+                near = row_min_entry(row, ws, &entries[i], x0, x1, y, z, k->reach_q) || near;
+            }
+            if (!near)
+                continue; /* no term in this row */
+            for (int32_t x = x0; x <= x1; x++)
+                add_penalty(&pen[x - x0], row[x - x0], k);
+        }
+}
+
+/* One domain's terms from its own distance transform over region r (its
+ * box grown by the influence radius), run in ws->d2q as scratch. */
+static void add_domain_transform(uwmp_workspace_t *ws, int32_t d, const region_t *r,
+                                 const penalty_consts_t *k)
 {
     const int32_t *dims = ws->field_dims;
-    const double R = ws->options.influence_mm;
-    const double half_c = 0.5 * ws->cube_mm;
-    const int32_t grow = (int32_t)ceil(R / ws->cube_mm) + 1;
-    const double reach_q = (R / half_c) * (R / half_c); /* d2q at distance R */
-    const uwmp_edt_buf_t buf = edt_buffers(ws);
+    uwmp_edt_buf_t buf = edt_buffers(ws);
+    const uwmp_domain_t *dom = &ws->domains[d];
+    const uint16_t tag = (uint16_t)(d + 1);
+    uint32_t *scratch = ws->d2q;
+    int32_t src_lo[3], src_hi[3];
+    local_box(ws, dom->lo, dom->hi, 0, src_lo, src_hi);
+    if (k->reach_q < (double)UWMP_WS_FAR)
+        buf.cap = (uint32_t)ceil(k->reach_q); /* add_penalty ignores everything from reach_q on */
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            const int64_t row = field_index_local(dims, 0, y, z);
+            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
+                scratch[row + x] = ws->label[row + x] == tag ? 0u : UWMP_WS_FAR;
+        }
+    uwmp_edt3_sources(scratch, dims, r->lo, r->hi, src_lo, src_hi, &buf);
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            const int64_t row = field_index_local(dims, 0, y, z);
+            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
+                add_penalty(&ws->penalty[row + x], scratch[row + x], k);
+        }
+}
+
+/* Each domain's scene entries, for the domains that have at most
+ * UWMP_WS_CLOSED_FORM_ENTRIES (the others: a count above it). */
+static void index_domain_entries(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
+{
+    for (int32_t d = 0; d < ws->num_domains; d++)
+        ws->domain_entries[d] = 0;
+    for (int32_t i = 0; i < scene->num_boxes + scene->num_cubes; i++) {
+        entry_t e;
+        if (i < scene->num_boxes) {
+            if (!box_cube_range(ws, &scene->boxes[i], e.lo, e.hi))
+                continue;
+        } else {
+            memcpy(e.lo, scene->cubes[i - scene->num_boxes], sizeof e.lo);
+            memcpy(e.hi, e.lo, sizeof e.hi);
+        }
+        const int32_t d = uwmp_ws_domain_of(ws, e.lo);
+        e.domain = d;
+        if (ws->domain_entries[d] < UWMP_WS_CLOSED_FORM_ENTRIES)
+            ws->domain_entry[d][ws->domain_entries[d]] = e;
+        if (ws->domain_entries[d] <= UWMP_WS_CLOSED_FORM_ENTRIES)
+            ws->domain_entries[d]++;
+    }
+}
+
+/* f2 of eq. (1): for each domain in index order, its own distance over its
+ * bounding box grown by the influence radius, folded into the penalty sum.
+ * The distance is exact either way: in closed form from the domain's few
+ * scene entries, or from a transform of its cubes (run in ws->d2q, which
+ * distance_field fills afterwards). */
+static void penalty_field(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
+{
+    const penalty_consts_t k = penalty_consts(ws);
     for (int64_t i = 0; i < ws->field_cells; i++)
         ws->penalty[i] = 0.0f;
-    for (int32_t d = 0; d < ws->num_domains && R > 0.0; d++) {
-        const uwmp_domain_t *dom = &ws->domains[d];
-        const uint16_t tag = (uint16_t)(d + 1);
-        int32_t lo[3], hi[3];
-        for (int a = 0; a < 3; a++) {
-            lo[a] = dom->lo[a] - ws->field_lo[a] - grow;
-            hi[a] = dom->hi[a] - ws->field_lo[a] + grow;
-            if (lo[a] < 0)
-                lo[a] = 0;
-            if (hi[a] > dims[a] - 1)
-                hi[a] = dims[a] - 1;
-        }
-        for (int32_t z = lo[2]; z <= hi[2]; z++)
-            for (int32_t y = lo[1]; y <= hi[1]; y++) {
-                const int64_t row = field_index_local(dims, 0, y, z);
-                for (int32_t x = lo[0]; x <= hi[0]; x++)
-                    ws->scratch[row + x] = ws->label[row + x] == tag ? 0u : UWMP_WS_FAR;
-            }
-        uwmp_edt3(ws->scratch, dims, lo, hi, &buf);
-        for (int32_t z = lo[2]; z <= hi[2]; z++)
-            for (int32_t y = lo[1]; y <= hi[1]; y++) {
-                const int64_t row = field_index_local(dims, 0, y, z);
-                for (int32_t x = lo[0]; x <= hi[0]; x++) {
-                    if ((double)ws->scratch[row + x] >= reach_q)
-                        continue;
-                    const double dist = sqrt((double)ws->scratch[row + x]) * half_c;
-                    if (dist < R) {
-                        const double t = 1.0 - dist / R;
-                        ws->penalty[row + x] += (float)(R * t * t);
-                    }
-                }
-            }
+    if (!(k.R > 0.0))
+        return;
+    index_domain_entries(ws, scene);
+    for (int32_t d = 0; d < ws->num_domains; d++) {
+        region_t r;
+        local_box(ws, ws->domains[d].lo, ws->domains[d].hi, k.grow, r.lo, r.hi);
+        if (ws->domain_entries[d] <= UWMP_WS_CLOSED_FORM_ENTRIES)
+            add_domain_rows(ws, ws->domain_entry[d], ws->domain_entries[d], &r, &k, ws->line_in[0]);
+        else
+            add_domain_transform(ws, d, &r, &k);
     }
 }
 
@@ -338,11 +551,10 @@ static uwmp_err_t check_options(const uwmp_ws_options_t *o, uwmp_fault_t *fault)
     return uwmp_check_range(fault, "influence_mm", -1, o->influence_mm, 0.0, o->range_mm);
 }
 
-uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
-                         const uwmp_ws_options_t *options, uwmp_fault_t *fault)
+/* The frame part of a build: options, grid, cap; the fields empty. */
+static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+                              const uwmp_ws_options_t *options, uwmp_fault_t *fault)
 {
-    if (!ws)
-        return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "workspace", -1, "no workspace given");
     reset(ws);
     if (options)
         ws->options = *options;
@@ -353,25 +565,299 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
         return e;
     ws->cube_mm = scene->cube_mm;
     uwmp_scene_grid_range(scene, ws->grid_lo, ws->grid_hi);
+    ws->d2q_cap = uwmp_ws_d2q_threshold(ws, ws->options.range_mm);
+    return UWMP_OK;
+}
 
+/* Empty but usable after a capacity fault: the grid is kept. */
+static uwmp_err_t fail_empty(uwmp_workspace_t *ws, uwmp_err_t e)
+{
+    int32_t keep_lo[3], keep_hi[3];
+    memcpy(keep_lo, ws->grid_lo, sizeof keep_lo);
+    memcpy(keep_hi, ws->grid_hi, sizeof keep_hi);
+    reset(ws);
+    memcpy(ws->grid_lo, keep_lo, sizeof keep_lo);
+    memcpy(ws->grid_hi, keep_hi, sizeof keep_hi);
+    return e;
+}
+
+/* Obstacle cubes, domains, outer cubes: from the scene, whole. */
+static uwmp_err_t build_domains(uwmp_workspace_t *ws, const uwmp_scene_t *scene, uwmp_fault_t *fault)
+{
+    ws->num_cubes = ws->num_surface = ws->num_domains = 0;
+    uwmp_err_t e;
+    if ((e = mark_obstacles(ws, scene, fault)) || (e = find_domains(ws, fault)))
+        return e;
+    find_surfaces(ws);
+    return UWMP_OK;
+}
+
+uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+                         const uwmp_ws_options_t *options, uwmp_fault_t *fault)
+{
+    if (!ws)
+        return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "workspace", -1, "no workspace given");
+    uwmp_err_t e;
+    if ((e = begin_build(ws, scene, options, fault)))
+        return e;
     int32_t lo[3], hi[3];
-    if (!obstacle_bbox(ws, scene, lo, hi))
+    if (!obstacle_bbox(ws, scene, lo, hi, &ws->num_boxes_outside))
         return UWMP_OK;
     const char *field = scene->num_boxes > 0 ? "box_mm" : "cube";
-    if ((e = place_field(ws, lo, hi, field, fault)) || (e = mark_obstacles(ws, scene, fault)) ||
-        (e = find_domains(ws, fault))) {
-        int32_t keep_lo[3], keep_hi[3];
-        memcpy(keep_lo, ws->grid_lo, sizeof keep_lo);
-        memcpy(keep_hi, ws->grid_hi, sizeof keep_hi);
-        reset(ws); /* empty but usable */
-        memcpy(ws->grid_lo, keep_lo, sizeof keep_lo);
-        memcpy(ws->grid_hi, keep_hi, sizeof keep_hi);
-        return e;
-    }
-    find_surfaces(ws);
+    if ((e = place_field(ws, lo, hi, field, fault)) || (e = build_domains(ws, scene, fault)))
+        return fail_empty(ws, e);
+    penalty_field(ws, scene); /* first: its transforms use d2q as scratch */
     distance_field(ws);
-    penalty_field(ws);
     return UWMP_OK;
+}
+
+/* ---- incremental update ---- */
+
+typedef struct {
+    entry_t changed[UWMP_WS_UPDATE_MAX_CHANGES]; /* cube ranges of removed and added boxes */
+    int32_t num_changed;
+    region_t distance[UWMP_WS_UPDATE_MAX_CHANGES]; /* where d2q may change */
+    int32_t num_distance;
+    region_t penalty[UWMP_WS_UPDATE_MAX_REGIONS];  /* where the penalty may change */
+    int32_t num_penalty;
+    entry_t near[UWMP_WS_UPDATE_MAX_NEAR];         /* entries near the region being redone */
+    int32_t num_near;
+    uint32_t row[UWMP_MAX_FIELD_AXIS];             /* one row of per-entry distances */
+} update_t;
+
+static bool same_box(const uwmp_box_t *a, const uwmp_box_t *b)
+{
+    return memcmp(a, b, sizeof *a) == 0;
+}
+
+/* Record the cube range of a changed box (nothing when it lies outside the
+ * grid); false when there are too many. */
+static bool note_change(update_t *u, const uwmp_workspace_t *ws, const uwmp_box_t *b)
+{
+    entry_t e;
+    if (!box_cube_range(ws, b, e.lo, e.hi))
+        return true;
+    if (u->num_changed >= UWMP_WS_UPDATE_MAX_CHANGES)
+        return false;
+    e.domain = -1;
+    u->changed[u->num_changed++] = e;
+    return true;
+}
+
+/* The boxes that differ: after the common prefix and suffix, the rest of
+ * each list (position by position when the counts are equal). False when
+ * more than UWMP_WS_UPDATE_MAX_CHANGES differ. */
+static bool diff_boxes(update_t *u, const uwmp_workspace_t *ws, const uwmp_scene_t *a,
+                       const uwmp_scene_t *b)
+{
+    const int32_t na = a->num_boxes, nb = b->num_boxes, n = na < nb ? na : nb;
+    int32_t pre = 0, suf = 0;
+    while (pre < n && same_box(&a->boxes[pre], &b->boxes[pre]))
+        pre++;
+    while (suf < n - pre && same_box(&a->boxes[na - 1 - suf], &b->boxes[nb - 1 - suf]))
+        suf++;
+    if ((na - pre - suf) + (nb - pre - suf) > UWMP_WS_UPDATE_MAX_CHANGES)
+        return false;
+    for (int32_t i = pre; i < na - suf; i++)
+        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &a->boxes[i]))
+            return false;
+    for (int32_t i = pre; i < nb - suf; i++)
+        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &b->boxes[i]))
+            return false;
+    return true;
+}
+
+static bool same_frame(const uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
+                       const uwmp_scene_t *scene, const uwmp_ws_options_t *o)
+{
+    int32_t lo[3], hi[3];
+    if (ws->field_cells == 0 || scene->cube_mm != ws->cube_mm || old_scene->cube_mm != ws->cube_mm ||
+        o->range_mm != ws->options.range_mm || o->influence_mm != ws->options.influence_mm ||
+        uwmp_scene_grid_range(scene, lo, hi) != UWMP_OK)
+        return false;
+    for (int a = 0; a < 3; a++)
+        if (lo[a] != ws->grid_lo[a] || hi[a] != ws->grid_hi[a])
+            return false;
+    return scene->num_cubes == old_scene->num_cubes &&
+           memcmp(scene->cubes, old_scene->cubes, (size_t)scene->num_cubes * sizeof scene->cubes[0]) == 0;
+}
+
+/* Add the growth box of every domain that has a cube in a changed range
+ * (as the labels now say) to the penalty regions; false when too many. */
+static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws, int32_t grow)
+{
+    uint8_t seen[(UWMP_MAX_DOMAINS + 7) / 8];
+    memset(seen, 0, sizeof seen);
+    for (int32_t c = 0; c < u->num_changed; c++) {
+        int32_t lo[3], hi[3];
+        if (!local_box(ws, u->changed[c].lo, u->changed[c].hi, 0, lo, hi))
+            continue;
+        for (int32_t z = lo[2]; z <= hi[2]; z++)
+            for (int32_t y = lo[1]; y <= hi[1]; y++) {
+                const int64_t row = field_index_local(ws->field_dims, 0, y, z);
+                for (int32_t x = lo[0]; x <= hi[0]; x++) {
+                    const int32_t d = (int32_t)ws->label[row + x] - 1;
+                    if (d < 0 || (seen[d / 8] >> (d % 8)) & 1)
+                        continue;
+                    seen[d / 8] |= (uint8_t)(1u << (d % 8));
+                    if (u->num_penalty >= UWMP_WS_UPDATE_MAX_REGIONS)
+                        return false;
+                    region_t *r = &u->penalty[u->num_penalty];
+                    if (local_box(ws, ws->domains[d].lo, ws->domains[d].hi, grow, r->lo, r->hi))
+                        u->num_penalty++;
+                }
+            }
+    }
+    return true;
+}
+
+static bool ranges_overlap(const int32_t alo[3], const int32_t ahi[3], const int32_t blo[3],
+                           const int32_t bhi[3])
+{
+    for (int a = 0; a < 3; a++)
+        if (ahi[a] < blo[a] || bhi[a] < alo[a])
+            return false;
+    return true;
+}
+
+static bool add_near(update_t *u, const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                     const int32_t rlo[3], const int32_t rhi[3])
+{
+    if (!ranges_overlap(lo, hi, rlo, rhi))
+        return true;
+    if (u->num_near >= UWMP_WS_UPDATE_MAX_NEAR)
+        return false;
+    entry_t *e = &u->near[u->num_near++];
+    memcpy(e->lo, lo, sizeof e->lo);
+    memcpy(e->hi, hi, sizeof e->hi);
+    e->domain = uwmp_ws_domain_of(ws, lo);
+    return true;
+}
+
+/* The scene's entries within grow cubes of region r, sorted by domain
+ * (stable); false when more than UWMP_WS_UPDATE_MAX_NEAR. */
+static bool gather_near(update_t *u, const uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+                        const region_t *r, int32_t grow)
+{
+    int32_t rlo[3], rhi[3];
+    for (int a = 0; a < 3; a++) {
+        rlo[a] = r->lo[a] + ws->field_lo[a] - grow;
+        rhi[a] = r->hi[a] + ws->field_lo[a] + grow;
+    }
+    u->num_near = 0;
+    for (int32_t i = 0; i < scene->num_boxes; i++) {
+        int32_t lo[3], hi[3];
+        if (box_cube_range(ws, &scene->boxes[i], lo, hi) && !add_near(u, ws, lo, hi, rlo, rhi))
+            return false;
+    }
+    for (int32_t i = 0; i < scene->num_cubes; i++)
+        if (!add_near(u, ws, scene->cubes[i], scene->cubes[i], rlo, rhi))
+            return false;
+    for (int32_t i = 1; i < u->num_near; i++) { /* insertion sort: stable, short list */
+        const entry_t e = u->near[i];
+        int32_t j = i;
+        for (; j > 0 && u->near[j - 1].domain > e.domain; j--)
+            u->near[j] = u->near[j - 1];
+        u->near[j] = e;
+    }
+    return true;
+}
+
+/* d2q over region r from scratch: the nearest entry, saturated at the cap
+ * (exactly what the transform gives: the distance to a union of ranges of
+ * cubes is the least over the ranges, each one in closed form). */
+static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
+{
+    const uint32_t cap = ws->d2q_cap;
+    const int32_t x0 = r->lo[0], x1 = r->hi[0];
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            for (int32_t x = x0; x <= x1; x++)
+                u->row[x - x0] = cap;
+            for (int32_t k = 0; k < u->num_near; k++)
+                row_min_entry(u->row, ws, &u->near[k], x0, x1, y, z, (double)cap);
+            memcpy(&ws->d2q[field_index_local(ws->field_dims, x0, y, z)], u->row,
+                   (size_t)(x1 - x0 + 1) * sizeof u->row[0]);
+        }
+}
+
+/* The penalty over region r from scratch: per domain in index order (the
+ * order of the full build's sum), its distance from its own entries. */
+static void redo_penalty(update_t *u, uwmp_workspace_t *ws, const region_t *r)
+{
+    const penalty_consts_t k = penalty_consts(ws);
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            float *pen = &ws->penalty[field_index_local(ws->field_dims, r->lo[0], y, z)];
+            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
+                pen[x - r->lo[0]] = 0.0f;
+        }
+    for (int32_t first = 0, last; first < u->num_near && k.R > 0.0; first = last) {
+        for (last = first; last < u->num_near && u->near[last].domain == u->near[first].domain; last++)
+            ;
+        add_domain_rows(ws, &u->near[first], last - first, r, &k, u->row);
+    }
+}
+
+/* The update proper; false to fall back to a full build (anything it
+ * changed is then rebuilt). */
+static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene, const uwmp_scene_t *scene)
+{
+    update_t work; /* about 10 KiB */
+    update_t *u = &work;
+    u->num_changed = u->num_distance = u->num_penalty = 0;
+    if (!diff_boxes(u, ws, old_scene, scene))
+        return false;
+    int32_t lo[3], hi[3], field_lo[3], dims[3], outside;
+    int64_t cells;
+    if (!obstacle_bbox(ws, scene, lo, hi, &outside) || !choose_field(ws, lo, hi, field_lo, dims, &cells) ||
+        memcmp(field_lo, ws->field_lo, sizeof field_lo) != 0 || memcmp(dims, ws->field_dims, sizeof dims) != 0)
+        return false;
+    const int32_t grow = range_grow(ws), penalty_grow = penalty_consts(ws).grow;
+    if (!note_changed_domains(u, ws, penalty_grow)) /* the old domains */
+        return false;
+    ws->num_boxes_outside = outside;
+    memcpy(ws->obstacle_lo, lo, sizeof lo);
+    memcpy(ws->obstacle_hi, hi, sizeof hi);
+    if (build_domains(ws, scene, NULL) != UWMP_OK || !note_changed_domains(u, ws, penalty_grow))
+        return false;
+    for (int32_t c = 0; c < u->num_changed; c++) {
+        region_t *r = &u->distance[u->num_distance];
+        if (local_box(ws, u->changed[c].lo, u->changed[c].hi, grow, r->lo, r->hi))
+            u->num_distance++;
+    }
+    for (int32_t i = 0; i < u->num_distance; i++) {
+        if (!gather_near(u, ws, scene, &u->distance[i], grow))
+            return false;
+        redo_distance(u, ws, &u->distance[i]);
+    }
+    for (int32_t i = 0; i < u->num_penalty; i++) {
+        if (!gather_near(u, ws, scene, &u->penalty[i], penalty_grow))
+            return false;
+        redo_penalty(u, ws, &u->penalty[i]);
+    }
+    return true;
+}
+
+uwmp_err_t uwmp_ws_update(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
+                          const uwmp_scene_t *scene, const uwmp_ws_options_t *options,
+                          bool *incremental, uwmp_fault_t *fault)
+{
+    if (incremental)
+        *incremental = false;
+    uwmp_ws_options_t o;
+    if (options)
+        o = *options;
+    else
+        uwmp_ws_options_default(&o);
+    if (ws && old_scene && scene && check_options(&o, NULL) == UWMP_OK &&
+        uwmp_scene_validate(scene, NULL) == UWMP_OK && same_frame(ws, old_scene, scene, &o) &&
+        update_in_place(ws, old_scene, scene)) {
+        if (incremental)
+            *incremental = true;
+        return UWMP_OK;
+    }
+    return uwmp_ws_build(ws, scene, options, fault);
 }
 
 /* ---- queries ---- */
