@@ -57,7 +57,7 @@
  * neighbourhood is taken as straight. The guide ignores that the planner
  * moves monotonically along the sweep axis.
  *
- * Memory. 16 bytes x UWMP_MAX_GUIDE_CELLS (32 MiB at the default), caller
+ * Memory. 12 bytes x UWMP_MAX_GUIDE_CELLS (24 MiB at the default), caller
  * owned (a static instance in a program). Nothing allocates. */
 #ifndef UWMP_GUIDE_H
 #define UWMP_GUIDE_H
@@ -121,12 +121,16 @@ typedef struct {
     int32_t num_reached;  /* of which reachable from the goal */
     int64_t fine_checked; /* fine cubes read to decide free cells */
 
-    /* Per coarse cell: geodesic minus straight-line distance to the goal
-     * from its centre, mm, >= 0; INFINITY when not free or unreachable. */
-    float excess_mm[UWMP_MAX_GUIDE_CELLS];
+    /* Per coarse cell: during the build its key in Dial's queue; then,
+     * converted in place cell by cell, the geodesic minus straight-line
+     * distance to the goal from its centre, mm, >= 0; INFINITY when not
+     * free or unreachable. (One array for both: 8 MiB less.) */
+    union {
+        uint32_t key[UWMP_MAX_GUIDE_CELLS];
+        float excess_mm[UWMP_MAX_GUIDE_CELLS];
+    };
 
     /* Scratch of the build (Dial's queue), not meaningful between calls. */
-    uint32_t key[UWMP_MAX_GUIDE_CELLS];
     int32_t next[UWMP_MAX_GUIDE_CELLS], prev[UWMP_MAX_GUIDE_CELLS];
     int32_t head[UWMP_GUIDE_BUCKETS];
 } uwmp_guide_t;

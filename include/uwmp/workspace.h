@@ -41,7 +41,7 @@
 /* The field box's faces lie on multiples of this many cubes (when the
  * rounded box fits the capacities), so that a small move of an obstacle
  * keeps the layout and uwmp_ws_update can work in place. */
-#define UWMP_WS_FIELD_BLOCK 8
+#define UWMP_WS_FIELD_BLOCK 16
 /* uwmp_ws_update falls back to a full build beyond these: boxes changed,
  * entries (boxes and cubes) near one changed region, changed regions. */
 #define UWMP_WS_UPDATE_MAX_CHANGES 16

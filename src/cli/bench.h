@@ -9,7 +9,17 @@ typedef struct {
     int (*run)(int argc, char **argv); /* argv[0] is the subcommand */
 } uwmp_bench_command_t;
 
+#include "uwmp/uwmp.h"
+
+/* One problem and one planner for every subcommand (a process runs one):
+ * the planner's workspace and path serve the subcommands that need only
+ * those, so the program's static memory is about one planner's
+ * (bench_state.c; `uwmp-bench footprint` prints it). */
+extern uwmp_problem_t uwmp_bench_problem;
+extern uwmp_planner_t uwmp_bench_planner;
+
 int uwmp_bench_scene(int argc, char **argv);
+int uwmp_bench_footprint(int argc, char **argv); /* bench_footprint.c (issue 13) */
 int uwmp_bench_ik(int argc, char **argv);
 int uwmp_bench_path(int argc, char **argv);
 int uwmp_bench_plan(int argc, char **argv);

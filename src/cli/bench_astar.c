@@ -27,9 +27,9 @@
 
 #define MAX_RUNS 1000
 
-static uwmp_problem_t problem;
-static uwmp_workspace_t workspace;
-static uwmp_path_t path;
+#define problem uwmp_bench_problem /* one instance for every subcommand (bench.h) */
+#define workspace (uwmp_bench_planner.ws)
+#define path (uwmp_bench_planner.path)
 static double samples[MAX_RUNS];
 
 /* ---- A* ------------------------------------------------------------------ */

@@ -14,8 +14,8 @@
 
 #define MAX_RUNS 1000
 
-static uwmp_problem_t problem;
-static uwmp_planner_t planner;
+#define problem uwmp_bench_problem /* one instance for every subcommand (bench.h) */
+#define planner uwmp_bench_planner
 static double samples[MAX_RUNS];
 
 typedef struct {

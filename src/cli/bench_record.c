@@ -22,9 +22,9 @@
 
 #define MAX_RUNS 1000
 
-static uwmp_problem_t problem;
-static uwmp_planner_t planner;
-static uwmp_path_t path;
+#define problem uwmp_bench_problem /* one instance for every subcommand (bench.h) */
+#define planner uwmp_bench_planner
+#define path (uwmp_bench_planner.path)
 static double samples[MAX_RUNS];
 
 static void usage(FILE *out)

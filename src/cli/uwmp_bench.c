@@ -11,6 +11,7 @@ static const uwmp_bench_command_t commands[] = {
     {"plan", "whole plans (path + postures): success, fallbacks, clearance, time, drag", uwmp_bench_plan},
     {"astar", "A* on the cube grid, same clearance: GA path length / shortest grid path", uwmp_bench_astar},
     {"record", "per-scene JSON lines for `make bench`: load, path, plan, A*, memory", uwmp_bench_record},
+    {"footprint", "static memory: sizeof the planner and of every large member", uwmp_bench_footprint},
 };
 
 static void usage(FILE *out)

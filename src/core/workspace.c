@@ -424,9 +424,10 @@ static inline uint32_t axis_d2q(int32_t v, int32_t lo, int32_t hi)
 
 /* Lower row[] over x in [x0, x1] (local) with the squared distance to
  * entry e from the cubes of row (y, z) (local), skipping values >= limit;
- * false when the whole row is at or beyond the limit. */
-static bool row_min_entry(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
-                          int32_t x1, int32_t y, int32_t z, double limit)
+ * false when the whole row is at or beyond the limit, else span (offsets
+ * from x0) is widened to hold the cells visited. */
+static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
+                               int32_t x1, int32_t y, int32_t z, double limit, int32_t span[2])
 {
     const int32_t *o = ws->field_lo;
     const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) + axis_d2q(z + o[2], e->lo[2], e->hi[2]);
@@ -441,7 +442,18 @@ static bool row_min_entry(uint32_t *row, const uwmp_workspace_t *ws, const entry
         const uint32_t v = base + axis_d2q(x + o[0], e->lo[0], e->hi[0]);
         row[x - x0] = v < row[x - x0] ? v : row[x - x0];
     }
-    return first <= last;
+    if (first > last)
+        return false;
+    span[0] = first - x0 < span[0] ? first - x0 : span[0];
+    span[1] = last - x0 > span[1] ? last - x0 : span[1];
+    return true;
+}
+
+static bool row_min_entry(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
+                          int32_t x1, int32_t y, int32_t z, double limit)
+{
+    int32_t span[2] = {INT32_MAX, -1};
+    return row_min_entry_span(row, ws, e, x0, x1, y, z, limit, span);
 }
 
 /* Add one domain's terms over region r (local indices), its distance from
@@ -615,6 +627,7 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
 
 typedef struct {
     entry_t changed[UWMP_WS_UPDATE_MAX_CHANGES]; /* cube ranges of removed and added boxes */
+    bool added[UWMP_WS_UPDATE_MAX_CHANGES];      /* in the new scene (else: in the old one) */
     int32_t num_changed;
     region_t distance[UWMP_WS_UPDATE_MAX_CHANGES]; /* where d2q may change */
     int32_t num_distance;
@@ -632,7 +645,7 @@ static bool same_box(const uwmp_box_t *a, const uwmp_box_t *b)
 
 /* Record the cube range of a changed box (nothing when it lies outside the
  * grid); false when there are too many. */
-static bool note_change(update_t *u, const uwmp_workspace_t *ws, const uwmp_box_t *b)
+static bool note_change(update_t *u, const uwmp_workspace_t *ws, const uwmp_box_t *b, bool added)
 {
     entry_t e;
     if (!box_cube_range(ws, b, e.lo, e.hi))
@@ -640,7 +653,35 @@ static bool note_change(update_t *u, const uwmp_workspace_t *ws, const uwmp_box_
     if (u->num_changed >= UWMP_WS_UPDATE_MAX_CHANGES)
         return false;
     e.domain = -1;
+    u->added[u->num_changed] = added;
     u->changed[u->num_changed++] = e;
+    return true;
+}
+
+static bool regions_overlap(const region_t *a, const region_t *b)
+{
+    for (int k = 0; k < 3; k++)
+        if (a->hi[k] < b->lo[k] || b->hi[k] < a->lo[k])
+            return false;
+    return true;
+}
+
+/* Add region r to the list, merged into the first one it overlaps (the
+ * work is per cell, and a moved box's old and new regions mostly
+ * coincide); false when the list is full. */
+static bool add_region(region_t *list, int32_t *n, int32_t max, const region_t *r)
+{
+    for (int32_t i = 0; i < *n; i++)
+        if (regions_overlap(&list[i], r)) {
+            for (int k = 0; k < 3; k++) {
+                list[i].lo[k] = r->lo[k] < list[i].lo[k] ? r->lo[k] : list[i].lo[k];
+                list[i].hi[k] = r->hi[k] > list[i].hi[k] ? r->hi[k] : list[i].hi[k];
+            }
+            return true;
+        }
+    if (*n >= max)
+        return false;
+    list[(*n)++] = *r;
     return true;
 }
 
@@ -659,10 +700,10 @@ static bool diff_boxes(update_t *u, const uwmp_workspace_t *ws, const uwmp_scene
     if ((na - pre - suf) + (nb - pre - suf) > UWMP_WS_UPDATE_MAX_CHANGES)
         return false;
     for (int32_t i = pre; i < na - suf; i++)
-        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &a->boxes[i]))
+        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &a->boxes[i], false))
             return false;
     for (int32_t i = pre; i < nb - suf; i++)
-        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &b->boxes[i]))
+        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &b->boxes[i], true))
             return false;
     return true;
 }
@@ -700,11 +741,10 @@ static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws, int32_
                     if (d < 0 || (seen[d / 8] >> (d % 8)) & 1)
                         continue;
                     seen[d / 8] |= (uint8_t)(1u << (d % 8));
-                    if (u->num_penalty >= UWMP_WS_UPDATE_MAX_REGIONS)
+                    region_t r;
+                    if (local_box(ws, ws->domains[d].lo, ws->domains[d].hi, grow, r.lo, r.hi) &&
+                        !add_region(u->penalty, &u->num_penalty, UWMP_WS_UPDATE_MAX_REGIONS, &r))
                         return false;
-                    region_t *r = &u->penalty[u->num_penalty];
-                    if (local_box(ws, ws->domains[d].lo, ws->domains[d].hi, grow, r->lo, r->hi))
-                        u->num_penalty++;
                 }
             }
     }
@@ -763,21 +803,47 @@ static bool gather_near(update_t *u, const uwmp_workspace_t *ws, const uwmp_scen
     return true;
 }
 
-/* d2q over region r from scratch: the nearest entry, saturated at the cap
- * (exactly what the transform gives: the distance to a union of ranges of
- * cubes is the least over the ranges, each one in closed form). */
+/* d2q over region r: old d2q(p) is the least over the old entries, so
+ * where no removed box attains it, new d2q(p) = min(old, the added boxes);
+ * where one does, it is recomputed from every entry near r (u->near).
+ * Both in closed form, saturated at the cap: exactly what the transform
+ * of a full build gives (the distance to a union of ranges of cubes is
+ * the least over the ranges). Doing a cell twice changes nothing. */
 static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
 {
     const uint32_t cap = ws->d2q_cap;
-    const int32_t x0 = r->lo[0], x1 = r->hi[0];
+    const int32_t x0 = r->lo[0], x1 = r->hi[0], n = x1 - x0 + 1;
+    uint32_t removed[UWMP_MAX_FIELD_AXIS], added[UWMP_MAX_FIELD_AXIS];
+    for (int32_t x = 0; x < n; x++)
+        removed[x] = added[x] = cap;
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            for (int32_t x = x0; x <= x1; x++)
-                u->row[x - x0] = cap;
-            for (int32_t k = 0; k < u->num_near; k++)
-                row_min_entry(u->row, ws, &u->near[k], x0, x1, y, z, (double)cap);
-            memcpy(&ws->d2q[field_index_local(ws->field_dims, x0, y, z)], u->row,
-                   (size_t)(x1 - x0 + 1) * sizeof u->row[0]);
+            uint32_t *d2q = &ws->d2q[field_index_local(ws->field_dims, x0, y, z)];
+            int32_t span[2] = {INT32_MAX, -1}; /* cells some changed box is within the cap of */
+            for (int32_t c = 0; c < u->num_changed; c++)
+                row_min_entry_span(u->added[c] ? added : removed, ws, &u->changed[c], x0, x1, y, z,
+                                   (double)cap, span);
+            if (span[1] < 0)
+                continue; /* nothing changed this near */
+            int32_t first = n, last = -1; /* the cells a removed box was nearest to */
+            for (int32_t x = span[0]; x <= span[1]; x++)
+                if (removed[x] < cap && removed[x] == d2q[x]) {
+                    first = x < first ? x : first;
+                    last = x;
+                }
+            if (last >= 0) {
+                for (int32_t x = first; x <= last; x++)
+                    u->row[x] = cap;
+                for (int32_t k = 0; k < u->num_near; k++)
+                    row_min_entry(u->row + first, ws, &u->near[k], x0 + first, x0 + last, y, z, (double)cap);
+            }
+            for (int32_t x = span[0]; x <= span[1]; x++) {
+                if (x >= first && x <= last && removed[x] < cap && removed[x] == d2q[x])
+                    d2q[x] = u->row[x]; /* recomputed */
+                else if (added[x] < d2q[x])
+                    d2q[x] = added[x];
+                removed[x] = added[x] = cap; /* ready for the next row */
+            }
         }
 }
 
@@ -822,9 +888,9 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     if (build_domains(ws, scene, NULL) != UWMP_OK || !note_changed_domains(u, ws, penalty_grow))
         return false;
     for (int32_t c = 0; c < u->num_changed; c++) {
-        region_t *r = &u->distance[u->num_distance];
-        if (local_box(ws, u->changed[c].lo, u->changed[c].hi, grow, r->lo, r->hi))
-            u->num_distance++;
+        region_t r;
+        if (local_box(ws, u->changed[c].lo, u->changed[c].hi, grow, r.lo, r.hi))
+            add_region(u->distance, &u->num_distance, UWMP_WS_UPDATE_MAX_CHANGES, &r); /* never full */
     }
     for (int32_t i = 0; i < u->num_distance; i++) {
         if (!gather_near(u, ws, scene, &u->distance[i], grow))
