@@ -51,6 +51,9 @@
  * distances in closed form (one box of cubes is one formula), a larger one
  * from a distance transform of its cubes. */
 #define UWMP_WS_CLOSED_FORM_ENTRIES 4
+/* The penalty's per-domain term is tabled for squared distances below
+ * this (quarter units: at 10 mm cubes and R = 100 mm, 400 are needed). */
+#define UWMP_WS_PENALTY_TERMS 4096
 
 /* A scene entry (a box, or an explicit cube) as a range of grid cubes,
  * inclusive, and the domain it lies in (its cubes are connected). */
@@ -103,6 +106,9 @@ typedef struct {
     uint16_t label[UWMP_MAX_FIELD_CELLS]; /* 0 free, d + 1 in domain d */
     uint32_t d2q[UWMP_MAX_FIELD_CELLS];   /* squared distance to any obstacle, quarter units, <= d2q_cap */
     float penalty[UWMP_MAX_FIELD_CELLS];  /* f2 of eq. (1), mm (see uwmp_ws_penalty_mm) */
+
+    float penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q (workspace.c) */
+    int32_t penalty_terms;
 
     /* Scratch of the build, not meaningful between calls. */
     int32_t domain_entries[UWMP_MAX_DOMAINS]; /* scene entries per domain, counted to CLOSED_FORM + 1 */

@@ -7,7 +7,7 @@
 /* The parabola of face e (position u = 2k - 1) with height h, and where it
  * starts to be the lowest of the envelope: at the rational num / den
  * (den > 0), kept exactly in integers so that no division is needed. */
-void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
+bool uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
 {
     int32_t *pos = buf->pos;
     uint32_t *val = buf->val;
@@ -44,7 +44,8 @@ void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
         m++;
     }
     if (m == 0)
-        return;
+        return false;
+    bool changed = false;
     int32_t j = 0;
     for (int32_t p = 0; p < n; p++) {
         const int64_t x = 2 * p;
@@ -52,9 +53,12 @@ void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
             j++;
         const int64_t dx = x - pos[j];
         const uint64_t v = (uint64_t)(dx * dx) + val[j];
-        if (v < f[p])
+        if (v < f[p]) {
             f[p] = (uint32_t)v;
+            changed = true;
+        }
     }
+    return changed;
 }
 
 /* The first pass sees only sources (0) and FAR, so it is the distance to
@@ -101,6 +105,7 @@ static void transform_rows_yz(uint32_t *d, const int32_t dims[3], const int32_t 
     const int64_t stride[3] = {1, dims[0], (int64_t)dims[0] * dims[1]};
     const int other = axis == 1 ? 2 : 1;
     const int32_t n = hi[axis] - lo[axis] + 1;
+    const bool saturate = axis == 2 && buf->cap != 0;
     for (int32_t c = other_lo; c <= other_hi; c++) {
         for (int32_t x0 = lo[0]; x0 <= hi[0]; x0 += GATHER) {
             const int32_t width = hi[0] - x0 + 1 < GATHER ? hi[0] - x0 + 1 : GATHER;
@@ -110,9 +115,18 @@ static void transform_rows_yz(uint32_t *d, const int32_t dims[3], const int32_t 
                 for (int32_t b = 0; b < width; b++)
                     buf->line[b][t] = row[b];
             }
+            bool changed = false;
             for (int32_t b = 0; b < width; b++)
-                uwmp_edt_line(buf->line[b], n, buf);
-            for (int32_t t = 0; t < n; t++) {
+                changed = uwmp_edt_line(buf->line[b], n, buf) || changed;
+            if (saturate) { /* the last pass writes min(value, cap) */
+                for (int32_t t = 0; t < n; t++) {
+                    uint32_t *row = base + t * stride[axis];
+                    for (int32_t b = 0; b < width; b++)
+                        row[b] = buf->line[b][t] < buf->cap ? buf->line[b][t] : buf->cap;
+                }
+                continue;
+            }
+            for (int32_t t = 0; t < n && changed; t++) {
                 uint32_t *row = base + t * stride[axis];
                 for (int32_t b = 0; b < width; b++)
                     row[b] = buf->line[b][t];

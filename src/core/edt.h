@@ -20,6 +20,7 @@
 #ifndef UWMP_EDT_H
 #define UWMP_EDT_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "uwmp/config.h"
@@ -30,7 +31,7 @@ typedef struct {
     uint32_t *val;
     int64_t *from_num; /* where each parabola starts to be lowest, num/den */
     int64_t *from_den;
-    uint32_t cap; /* 0, or: values at or above it may come out as any value >= it (saturation) */
+    uint32_t cap; /* 0, or saturation: values at or above it come out as cap */
 } uwmp_edt_buf_t;
 
 /* Transform, in place, the sub-box [lo, hi] (inclusive, local indices) of
@@ -41,14 +42,17 @@ typedef struct {
 void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                const uwmp_edt_buf_t *buf);
 
-/* The same when every source lies in [src_lo, src_hi] (inside [lo, hi]):
+/* The same when every source lies in [src_lo, src_hi] (inside [lo, hi]),
+ * saturated at buf->cap when that is set (every value of the sub-box at
+ * most cap, exact below it):
  * rows along x with no source stay UWMP_WS_FAR after the first pass and
  * z-slices with no source after the second, so those passes visit only
  * the sources' rows and slices. Same result, less work. */
 void uwmp_edt3_sources(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                        const int32_t src_lo[3], const int32_t src_hi[3], const uwmp_edt_buf_t *buf);
 
-/* One 1-D pass over n contiguous values (exposed for tests). */
-void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf);
+/* One 1-D pass over n contiguous values (exposed for tests); true when
+ * some value was lowered. */
+bool uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf);
 
 #endif

@@ -359,53 +359,82 @@ static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int
 static void distance_field(uwmp_workspace_t *ws)
 {
     const uint32_t cap = ws->d2q_cap;
+    const int32_t *dims = ws->field_dims;
     int32_t lo[3], hi[3], src_lo[3], src_hi[3];
     local_box(ws, ws->obstacle_lo, ws->obstacle_hi, range_grow(ws), lo, hi);
     local_box(ws, ws->obstacle_lo, ws->obstacle_hi, 0, src_lo, src_hi);
-    for (int64_t i = 0; i < ws->field_cells; i++)
-        ws->d2q[i] = cap;
-    for (int32_t z = lo[2]; z <= hi[2]; z++)
-        for (int32_t y = lo[1]; y <= hi[1]; y++) {
-            const int64_t row = field_index_local(ws->field_dims, 0, y, z);
-            for (int32_t x = lo[0]; x <= hi[0]; x++)
-                ws->d2q[row + x] = ws->label[row + x] ? 0u : UWMP_WS_FAR;
+    for (int32_t z = 0; z < dims[2]; z++)
+        for (int32_t y = 0; y < dims[1]; y++) {
+            const int64_t row = field_index_local(dims, 0, y, z);
+            uint32_t *d = &ws->d2q[row];
+            const uint16_t *label = &ws->label[row];
+            const bool in = z >= lo[2] && z <= hi[2] && y >= lo[1] && y <= hi[1];
+            const int32_t a = in ? lo[0] : dims[0], b = in ? hi[0] : dims[0] - 1;
+            for (int32_t x = 0; x < a; x++)
+                d[x] = cap;
+            for (int32_t x = a; x <= b; x++)
+                d[x] = label[x] ? 0u : UWMP_WS_FAR;
+            for (int32_t x = b + 1; x < dims[0]; x++)
+                d[x] = cap;
         }
     uwmp_edt_buf_t buf = edt_buffers(ws);
     buf.cap = cap;
-    uwmp_edt3_sources(ws->d2q, ws->field_dims, lo, hi, src_lo, src_hi, &buf);
-    for (int32_t z = lo[2]; z <= hi[2]; z++)
-        for (int32_t y = lo[1]; y <= hi[1]; y++) {
-            uint32_t *row = &ws->d2q[field_index_local(ws->field_dims, 0, y, z)];
-            for (int32_t x = lo[0]; x <= hi[0]; x++)
-                row[x] = row[x] < cap ? row[x] : cap;
-        }
+    uwmp_edt3_sources(ws->d2q, dims, lo, hi, src_lo, src_hi, &buf); /* saturated: at most cap */
 }
 
 /* The constants of one domain's term of f2 (eq. 1). */
 typedef struct {
     double R, half_c, reach_q; /* influence mm, half a cube mm, d2q at distance R */
     int32_t grow;              /* cubes beyond a domain's box that R reaches */
+    const float *term;         /* term[q] for q < terms (ws->penalty_term) */
+    int32_t terms;
 } penalty_consts_t;
 
 static penalty_consts_t penalty_consts(const uwmp_workspace_t *ws)
 {
     const double R = ws->options.influence_mm, half_c = 0.5 * ws->cube_mm;
     return (penalty_consts_t){R, half_c, (R / half_c) * (R / half_c),
-                              (int32_t)ceil(R / ws->cube_mm) + 1};
+                              (int32_t)ceil(R / ws->cube_mm) + 1, ws->penalty_term, ws->penalty_terms};
 }
 
-/* Add one domain's term R (1 - dist / R)^2 for its squared distance q
- * (quarter units) to the penalty sum at one cell: the one formula of both
- * the full build and the update, so that they agree to the bit. */
-static inline void add_penalty(float *sum, uint32_t q, const penalty_consts_t *k)
+/* One domain's term R (1 - dist / R)^2 at squared distance q (quarter
+ * units), or nothing (false) from dist >= R on. */
+static inline bool penalty_term(uint32_t q, const penalty_consts_t *k, float *term)
 {
     if ((double)q >= k->reach_q)
-        return;
+        return false;
     const double dist = sqrt((double)q) * k->half_c;
-    if (dist < k->R) {
-        const double t = 1.0 - dist / k->R;
-        *sum += (float)(k->R * t * t);
-    }
+    if (!(dist < k->R))
+        return false;
+    const double t = 1.0 - dist / k->R;
+    *term = (float)(k->R * t * t);
+    return true;
+}
+
+/* Add one domain's term for its squared distance q to the penalty sum at
+ * one cell: the one formula of both the full build and the update, so
+ * that they agree to the bit. Small q from the table (where "nothing" is
+ * +0.0f: adding it to a sum >= +0 changes no bit). */
+static inline void add_penalty(float *sum, uint32_t q, const penalty_consts_t *k)
+{
+    float term;
+    if (q < (uint32_t)k->terms)
+        *sum += k->term[q];
+    else if (penalty_term(q, k, &term))
+        *sum += term;
+}
+
+/* The table of penalty_term for q below the reach (as far as it holds). */
+static void fill_penalty_terms(uwmp_workspace_t *ws)
+{
+    ws->penalty_terms = 0;
+    const penalty_consts_t k = penalty_consts(ws);
+    const double n = ceil(k.reach_q);
+    const int32_t terms = n < UWMP_WS_PENALTY_TERMS ? (int32_t)n : UWMP_WS_PENALTY_TERMS;
+    for (int32_t q = 0; q < terms; q++)
+        if (!penalty_term((uint32_t)q, &k, &ws->penalty_term[q]))
+            ws->penalty_term[q] = 0.0f;
+    ws->penalty_terms = terms;
 }
 
 typedef uwmp_ws_entry_t entry_t;
@@ -578,6 +607,7 @@ static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     ws->cube_mm = scene->cube_mm;
     uwmp_scene_grid_range(scene, ws->grid_lo, ws->grid_hi);
     ws->d2q_cap = uwmp_ws_d2q_threshold(ws, ws->options.range_mm);
+    fill_penalty_terms(ws);
     return UWMP_OK;
 }
 
@@ -804,8 +834,10 @@ static bool gather_near(update_t *u, const uwmp_workspace_t *ws, const uwmp_scen
 }
 
 /* d2q over region r: old d2q(p) is the least over the old entries, so
- * where no removed box attains it, new d2q(p) = min(old, the added boxes);
- * where one does, it is recomputed from every entry near r (u->near).
+ * where no removed box attains it, new d2q(p) = min(old, the added boxes),
+ * and so it is where an added box is as near as the old value; where a
+ * removed box attains it and no added one, it is recomputed from every
+ * entry near r (u->near).
  * Both in closed form, saturated at the cap: exactly what the transform
  * of a full build gives (the distance to a union of ranges of cubes is
  * the least over the ranges). Doing a cell twice changes nothing. */
@@ -825,9 +857,9 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                                    (double)cap, span);
             if (span[1] < 0)
                 continue; /* nothing changed this near */
-            int32_t first = n, last = -1; /* the cells a removed box was nearest to */
+            int32_t first = n, last = -1; /* the cells a removed box was nearest to, no added one as near */
             for (int32_t x = span[0]; x <= span[1]; x++)
-                if (removed[x] < cap && removed[x] == d2q[x]) {
+                if (removed[x] < cap && removed[x] == d2q[x] && added[x] > d2q[x]) {
                     first = x < first ? x : first;
                     last = x;
                 }
@@ -838,7 +870,7 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                     row_min_entry(u->row + first, ws, &u->near[k], x0 + first, x0 + last, y, z, (double)cap);
             }
             for (int32_t x = span[0]; x <= span[1]; x++) {
-                if (x >= first && x <= last && removed[x] < cap && removed[x] == d2q[x])
+                if (x >= first && x <= last && removed[x] < cap && removed[x] == d2q[x] && added[x] > d2q[x])
                     d2q[x] = u->row[x]; /* recomputed */
                 else if (added[x] < d2q[x])
                     d2q[x] = added[x];
