@@ -462,6 +462,10 @@ def markdown(res):
                  f"{mem['sizeof_workspace'] / 1e6:.1f} MB, path {mem['sizeof_path'] / 1e6:.1f} MB); "
                  f"`size build/bin/uwmpd`: {mem.get('size_uwmpd', '—')}; peak RSS of the family run "
                  f"{mem['peak_rss_kib'] / 1024:.0f} MiB.\n")
+        if mem.get("footprint"):
+            o.append("`uwmp-bench footprint`:\n\n```\n" + mem["footprint"].rstrip() + "\n```\n")
+    for name, line in res.get("scene_update", {}).items():
+        o.append(f"Scene update (`uwmp-bench scene --move-box 30`, {name}): {line}.\n")
     o.append("## Scaling\n")
     for key, sc in res.get("scaling", {}).items():
         o.append(f"### {key} (fitted log-log exponent: " + ", ".join(
@@ -563,6 +567,12 @@ def main():
         memory["size_uwmpd"] = f"text {size[0]}, data {size[1]}, bss {size[2]} bytes"
     except (OSError, IndexError):
         pass
+    # Static memory member by member, and incremental scene updates (issue 13).
+    memory["footprint"] = subprocess.run([B("uwmp-bench"), "footprint"], capture_output=True, text=True,
+                                         cwd=ROOT).stdout
+    res["scene_update"] = {name: run([B("uwmp-bench"), "scene", "--move-box", "30", "--runs",
+                                      "60" if name == "Table I" else "10"] + sets[name]).strip()
+                           for name in ("Table I", "solvable clutter")}
     res["memory"] = memory
 
     # IK against KDL, GA against the exhaustive per-plane minimum.
