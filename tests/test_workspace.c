@@ -461,7 +461,7 @@ static void test_update_falls_back(void **state)
     assert_same_workspace(&ws, &full_ws);
     build();
     edited = scene;
-    for (int i = 0; i < UWMP_WS_UPDATE_MAX_CHANGES; i++) { /* + the first: one too many */
+    for (int i = 0; i <= UWMP_WS_UPDATE_MAX_CHANGES; i++) { /* one more than it takes */
         uwmp_box_t *b = &edited.boxes[edited.num_boxes++];
         *b = edited.boxes[0];
         b->min_mm[0] += 10.0 * (i + 1);

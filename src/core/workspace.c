@@ -663,6 +663,8 @@ typedef struct {
     int32_t num_distance;
     region_t penalty[UWMP_WS_UPDATE_MAX_REGIONS];  /* where the penalty may change */
     int32_t num_penalty;
+    entry_t domain_box[UWMP_WS_UPDATE_MAX_REGIONS]; /* bounding boxes of changed domains, grid indices */
+    int32_t num_domain_boxes;
     entry_t near[UWMP_WS_UPDATE_MAX_NEAR];         /* entries near the region being redone */
     int32_t num_near;
     uint32_t row[UWMP_MAX_FIELD_AXIS];             /* one row of per-entry distances */
@@ -753,9 +755,9 @@ static bool same_frame(const uwmp_workspace_t *ws, const uwmp_scene_t *old_scene
            memcmp(scene->cubes, old_scene->cubes, (size_t)scene->num_cubes * sizeof scene->cubes[0]) == 0;
 }
 
-/* Add the growth box of every domain that has a cube in a changed range
- * (as the labels now say) to the penalty regions; false when too many. */
-static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws, int32_t grow)
+/* Record the bounding box of every domain that has a cube in a changed
+ * range (as the labels now say); false when too many. */
+static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws)
 {
     uint8_t seen[(UWMP_MAX_DOMAINS + 7) / 8];
     memset(seen, 0, sizeof seen);
@@ -771,13 +773,83 @@ static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws, int32_
                     if (d < 0 || (seen[d / 8] >> (d % 8)) & 1)
                         continue;
                     seen[d / 8] |= (uint8_t)(1u << (d % 8));
-                    region_t r;
-                    if (local_box(ws, ws->domains[d].lo, ws->domains[d].hi, grow, r.lo, r.hi) &&
-                        !add_region(u->penalty, &u->num_penalty, UWMP_WS_UPDATE_MAX_REGIONS, &r))
+                    if (u->num_domain_boxes >= UWMP_WS_UPDATE_MAX_REGIONS)
                         return false;
+                    entry_t *b = &u->domain_box[u->num_domain_boxes++];
+                    memcpy(b->lo, ws->domains[d].lo, sizeof b->lo);
+                    memcpy(b->hi, ws->domains[d].hi, sizeof b->hi);
+                    b->domain = d;
                 }
             }
     }
+    return true;
+}
+
+/* ---- moving the fields to another field box, in place ---- */
+
+/* One step of a relayout: along axis a, the index range [lo, lo + n)
+ * becomes [lo2, lo2 + n2) with one face kept (lo2 == lo or the high ends
+ * equal), the other axes as dims. Every block of the axes above a moves as
+ * one piece; the new cells take fill. Blocks go up in memory when the
+ * axis grows and down when it shrinks, so visiting them from the far end
+ * never overwrites what is still to be read. */
+static void relayout_axis(uint32_t *f, const int32_t dims[3], int a, int32_t lo, int32_t n, int32_t lo2,
+                          int32_t n2, uint32_t fill)
+{
+    int64_t inner = 1, outer = 1;
+    for (int k = 0; k < a; k++)
+        inner *= dims[k];
+    for (int k = a + 1; k < 3; k++)
+        outer *= dims[k];
+    const int32_t k0 = lo > lo2 ? lo : lo2, k1 = (lo + n < lo2 + n2 ? lo + n : lo2 + n2) - 1;
+    const bool grows = n2 > n;
+    for (int64_t step = 0; step < outer; step++) {
+        const int64_t o = grows ? outer - 1 - step : step;
+        uint32_t *dst = f + o * n2 * inner, *src = f + o * n * inner;
+        if (k1 >= k0)
+            memmove(dst + (k0 - lo2) * inner, src + (k0 - lo) * inner, (size_t)((k1 - k0 + 1) * inner) * sizeof *f);
+        for (int64_t i = 0; i < (k0 - lo2) * inner; i++)
+            dst[i] = fill;
+        for (int64_t i = (k1 - lo2 + 1) * inner; i < n2 * inner; i++)
+            dst[i] = fill;
+    }
+}
+
+/* Move d2q and the penalty from the current field box to [lo, lo + dims)
+ * (grid indices), one face at a time; cells new to the field are at least
+ * range_mm from the old obstacles: d2q_cap, penalty 0. False, before
+ * anything changed, when an intermediate box exceeds the capacity. */
+static bool relayout_fields(uwmp_workspace_t *ws, const int32_t lo[3], const int32_t dims[3])
+{
+    int32_t cur_lo[3], cur_dims[3];
+    for (int pass = 0; pass < 2; pass++) { /* 0: check the capacity, 1: move */
+        memcpy(cur_lo, ws->field_lo, sizeof cur_lo);
+        memcpy(cur_dims, ws->field_dims, sizeof cur_dims);
+        for (int a = 0; a < 3; a++)
+            for (int face = 0; face < 2; face++) {
+                const int32_t hi = cur_lo[a] + cur_dims[a] - 1;
+                const int32_t lo2 = face == 0 ? lo[a] : cur_lo[a];
+                const int32_t hi2 = face == 0 ? hi : lo[a] + dims[a] - 1;
+                const int32_t n2 = hi2 - lo2 + 1;
+                if (n2 == cur_dims[a] && lo2 == cur_lo[a])
+                    continue;
+                int32_t next[3];
+                memcpy(next, cur_dims, sizeof next);
+                next[a] = n2;
+                if (n2 < 1 || (int64_t)next[0] * next[1] * next[2] > UWMP_MAX_FIELD_CELLS)
+                    return false; /* only in pass 0 */
+                if (pass == 1) {
+                    float *pen = ws->penalty;
+                    relayout_axis(ws->d2q, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, ws->d2q_cap);
+                    relayout_axis((uint32_t *)(void *)pen, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, 0u);
+                }
+                cur_lo[a] = lo2;
+                cur_dims[a] = n2;
+            }
+    }
+    memcpy(ws->field_lo, lo, sizeof ws->field_lo);
+    memcpy(ws->field_dims, dims, sizeof ws->field_dims);
+    ws->field_cells = (int64_t)dims[0] * dims[1] * dims[2];
     return true;
 }
 
@@ -908,17 +980,26 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
         return false;
     int32_t lo[3], hi[3], field_lo[3], dims[3], outside;
     int64_t cells;
-    if (!obstacle_bbox(ws, scene, lo, hi, &outside) || !choose_field(ws, lo, hi, field_lo, dims, &cells) ||
-        memcmp(field_lo, ws->field_lo, sizeof field_lo) != 0 || memcmp(dims, ws->field_dims, sizeof dims) != 0)
+    if (!obstacle_bbox(ws, scene, lo, hi, &outside) || !choose_field(ws, lo, hi, field_lo, dims, &cells))
         return false;
     const int32_t grow = range_grow(ws), penalty_grow = penalty_consts(ws).grow;
-    if (!note_changed_domains(u, ws, penalty_grow)) /* the old domains */
+    u->num_domain_boxes = 0;
+    if (!note_changed_domains(u, ws)) /* the old domains, in the old layout */
+        return false;
+    if ((memcmp(field_lo, ws->field_lo, sizeof field_lo) != 0 || memcmp(dims, ws->field_dims, sizeof dims) != 0) &&
+        !relayout_fields(ws, field_lo, dims))
         return false;
     ws->num_boxes_outside = outside;
     memcpy(ws->obstacle_lo, lo, sizeof lo);
     memcpy(ws->obstacle_hi, hi, sizeof hi);
-    if (build_domains(ws, scene, NULL) != UWMP_OK || !note_changed_domains(u, ws, penalty_grow))
+    if (build_domains(ws, scene, NULL) != UWMP_OK || !note_changed_domains(u, ws)) /* and the new ones */
         return false;
+    for (int32_t i = 0; i < u->num_domain_boxes; i++) {
+        region_t r;
+        if (local_box(ws, u->domain_box[i].lo, u->domain_box[i].hi, penalty_grow, r.lo, r.hi) &&
+            !add_region(u->penalty, &u->num_penalty, UWMP_WS_UPDATE_MAX_REGIONS, &r))
+            return false;
+    }
     for (int32_t c = 0; c < u->num_changed; c++) {
         region_t r;
         if (local_box(ws, u->changed[c].lo, u->changed[c].hi, grow, r.lo, r.hi))
