@@ -467,8 +467,18 @@ static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const 
     const int32_t reach = (int32_t)((sqrt(limit - (double)base) + 1.0) * 0.5) + 1;
     const int32_t from = e->lo[0] - o[0] - reach, to = e->hi[0] - o[0] + reach;
     const int32_t first = from > x0 ? from : x0, last = to < x1 ? to : x1;
-    for (int32_t x = first; x <= last; x++) {
-        const uint32_t v = base + axis_d2q(x + o[0], e->lo[0], e->hi[0]);
+    /* Three runs along x: before the entry ((2n - 1)^2, n = lo - x), over
+     * it (0), after it (n = x - hi); written out so the loops have no
+     * branch. */
+    const int32_t lo = e->lo[0] - o[0], hi = e->hi[0] - o[0];
+    for (int32_t x = first; x <= last && x < lo; x++) {
+        const uint32_t g = (uint32_t)(2 * (lo - x) - 1), v = base + g * g;
+        row[x - x0] = v < row[x - x0] ? v : row[x - x0];
+    }
+    for (int32_t x = first > lo ? first : lo; x <= last && x <= hi; x++)
+        row[x - x0] = base < row[x - x0] ? base : row[x - x0];
+    for (int32_t x = first > hi + 1 ? first : hi + 1; x <= last; x++) {
+        const uint32_t g = (uint32_t)(2 * (x - hi) - 1), v = base + g * g;
         row[x - x0] = v < row[x - x0] ? v : row[x - x0];
     }
     if (first > last)
@@ -920,6 +930,13 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
     uint32_t removed[UWMP_MAX_FIELD_AXIS], added[UWMP_MAX_FIELD_AXIS];
     for (int32_t x = 0; x < n; x++)
         removed[x] = added[x] = cap;
+    bool is_added[UWMP_WS_UPDATE_MAX_NEAR]; /* near entries that are added boxes: already in added[] */
+    for (int32_t k = 0; k < u->num_near; k++) {
+        is_added[k] = false;
+        for (int32_t c = 0; c < u->num_changed && !is_added[k]; c++)
+            is_added[k] = u->added[c] && memcmp(u->near[k].lo, u->changed[c].lo, sizeof u->near[k].lo) == 0 &&
+                          memcmp(u->near[k].hi, u->changed[c].hi, sizeof u->near[k].hi) == 0;
+    }
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
             uint32_t *d2q = &ws->d2q[field_index_local(ws->field_dims, x0, y, z)];
@@ -937,9 +954,10 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                 }
             if (last >= 0) {
                 for (int32_t x = first; x <= last; x++)
-                    u->row[x] = cap;
+                    u->row[x] = added[x];
                 for (int32_t k = 0; k < u->num_near; k++)
-                    row_min_entry(u->row + first, ws, &u->near[k], x0 + first, x0 + last, y, z, (double)cap);
+                    if (!is_added[k])
+                        row_min_entry(u->row + first, ws, &u->near[k], x0 + first, x0 + last, y, z, (double)cap);
             }
             for (int32_t x = span[0]; x <= span[1]; x++) {
                 if (x >= first && x <= last && removed[x] < cap && removed[x] == d2q[x] && added[x] > d2q[x])
