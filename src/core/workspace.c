@@ -803,9 +803,13 @@ static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws)
  * one piece; the new cells take fill. Blocks go up in memory when the
  * axis grows and down when it shrinks, so visiting them from the far end
  * never overwrites what is still to be read. */
-static void relayout_axis(uint32_t *f, const int32_t dims[3], int a, int32_t lo, int32_t n, int32_t lo2,
-                          int32_t n2, uint32_t fill)
+_Static_assert(sizeof(float) == 4 && sizeof(uint32_t) == 4, "relayout_axis moves 4-byte cells");
+
+static void relayout_axis(void *field, const int32_t dims[3], int a, int32_t lo, int32_t n, int32_t lo2,
+                          int32_t n2, uint32_t fill_bits)
 {
+    unsigned char *f = field; /* 4-byte cells (uint32 d2q or float penalty), moved as bytes */
+    const size_t cell = 4;
     int64_t inner = 1, outer = 1;
     for (int k = 0; k < a; k++)
         inner *= dims[k];
@@ -815,13 +819,14 @@ static void relayout_axis(uint32_t *f, const int32_t dims[3], int a, int32_t lo,
     const bool grows = n2 > n;
     for (int64_t step = 0; step < outer; step++) {
         const int64_t o = grows ? outer - 1 - step : step;
-        uint32_t *dst = f + o * n2 * inner, *src = f + o * n * inner;
+        unsigned char *dst = f + (size_t)(o * n2 * inner) * cell, *src = f + (size_t)(o * n * inner) * cell;
         if (k1 >= k0)
-            memmove(dst + (k0 - lo2) * inner, src + (k0 - lo) * inner, (size_t)((k1 - k0 + 1) * inner) * sizeof *f);
+            memmove(dst + (size_t)((k0 - lo2) * inner) * cell, src + (size_t)((k0 - lo) * inner) * cell,
+                    (size_t)((k1 - k0 + 1) * inner) * cell);
         for (int64_t i = 0; i < (k0 - lo2) * inner; i++)
-            dst[i] = fill;
+            memcpy(dst + (size_t)i * cell, &fill_bits, cell);
         for (int64_t i = (k1 - lo2 + 1) * inner; i < n2 * inner; i++)
-            dst[i] = fill;
+            memcpy(dst + (size_t)i * cell, &fill_bits, cell);
     }
 }
 
@@ -849,9 +854,11 @@ static bool relayout_fields(uwmp_workspace_t *ws, const int32_t lo[3], const int
                 if (n2 < 1 || (int64_t)next[0] * next[1] * next[2] > UWMP_MAX_FIELD_CELLS)
                     return false; /* only in pass 0 */
                 if (pass == 1) {
-                    float *pen = ws->penalty;
+                    const float zero = 0.0f;
+                    uint32_t zero_bits;
+                    memcpy(&zero_bits, &zero, sizeof zero_bits);
                     relayout_axis(ws->d2q, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, ws->d2q_cap);
-                    relayout_axis((uint32_t *)(void *)pen, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, 0u);
+                    relayout_axis(ws->penalty, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, zero_bits);
                 }
                 cur_lo[a] = lo2;
                 cur_dims[a] = n2;
