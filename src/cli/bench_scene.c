@@ -74,6 +74,7 @@ static int bench_move_box(char **files, int num_files, long runs, double move_mm
     const uwmp_stats_t inc = uwmp_stats(samples, n), full = uwmp_stats(full_samples, n);
     printf("incremental update: %.0f us, full load: %.0f us, ratio %.3f\n", inc.median, full.median,
            inc.median / full.median);
+    fflush(stdout);
     fprintf(stderr, "(%zu moves of %.1f mm over %d files; %ld updated in place, %zu fell back to a full load)\n",
             n, move_mm, num_files, in_place, n - (size_t)in_place);
     return 0;

@@ -568,11 +568,14 @@ def main():
     except (OSError, IndexError):
         pass
     # Static memory member by member, and incremental scene updates (issue 13).
-    memory["footprint"] = subprocess.run([B("uwmp-bench"), "footprint"], capture_output=True, text=True,
-                                         cwd=ROOT).stdout
-    res["scene_update"] = {name: run([B("uwmp-bench"), "scene", "--move-box", "30", "--runs",
-                                      "60" if name == "Table I" else "10"] + sets[name]).strip()
-                           for name in ("Table I", "solvable clutter")}
+    if memory is not None:
+        memory["footprint"] = subprocess.run([B("uwmp-bench"), "footprint"], capture_output=True, text=True,
+                                             cwd=ROOT).stdout
+    res["scene_update"] = {}
+    for name in ("Table I", "solvable clutter"):
+        out = subprocess.run([B("uwmp-bench"), "scene", "--move-box", "30", "--runs",
+                              "60" if name == "Table I" else "10"] + sets[name], capture_output=True, text=True, cwd=ROOT)
+        res["scene_update"][name] = (out.stdout.strip() + " " + out.stderr.strip()).strip()
     res["memory"] = memory
 
     # IK against KDL, GA against the exhaustive per-plane minimum.
