@@ -219,10 +219,23 @@ static bool mark(uwmp_workspace_t *ws, const int32_t cube[3])
     return true;
 }
 
-static uwmp_err_t mark_obstacles(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                      int32_t grow, int32_t llo[3], int32_t lhi[3]);
+
+/* Labels are cleared first: all of them, or (clear != NULL) only the
+ * box clear[0 .. 2], clear[3 .. 5] (grid indices) when every label outside
+ * it is known to be 0 already. */
+static uwmp_err_t mark_obstacles(uwmp_workspace_t *ws, const uwmp_scene_t *scene, const int32_t *clear,
                                  uwmp_fault_t *fault)
 {
-    memset(ws->label, 0, (size_t)ws->field_cells * sizeof ws->label[0]);
+    int32_t lo[3], hi[3];
+    if (!clear)
+        memset(ws->label, 0, (size_t)ws->field_cells * sizeof ws->label[0]);
+    else if (local_box(ws, clear, clear + 3, 0, lo, hi))
+        for (int32_t z = lo[2]; z <= hi[2]; z++)
+            for (int32_t y = lo[1]; y <= hi[1]; y++)
+                memset(&ws->label[field_index_local(ws->field_dims, lo[0], y, z)], 0,
+                       (size_t)(hi[0] - lo[0] + 1) * sizeof ws->label[0]);
     for (int32_t i = 0; i < scene->num_boxes; i++) {
         int32_t lo[3], hi[3], c[3];
         if (!box_cube_range(ws, &scene->boxes[i], lo, hi))
@@ -633,12 +646,14 @@ static uwmp_err_t fail_empty(uwmp_workspace_t *ws, uwmp_err_t e)
     return e;
 }
 
-/* Obstacle cubes, domains, outer cubes: from the scene, whole. */
-static uwmp_err_t build_domains(uwmp_workspace_t *ws, const uwmp_scene_t *scene, uwmp_fault_t *fault)
+/* Obstacle cubes, domains, outer cubes: from the scene, whole (clear: as
+ * mark_obstacles). */
+static uwmp_err_t build_domains(uwmp_workspace_t *ws, const uwmp_scene_t *scene, const int32_t *clear,
+                                uwmp_fault_t *fault)
 {
     ws->num_cubes = ws->num_surface = ws->num_domains = 0;
     uwmp_err_t e;
-    if ((e = mark_obstacles(ws, scene, fault)) || (e = find_domains(ws, fault)))
+    if ((e = mark_obstacles(ws, scene, clear, fault)) || (e = find_domains(ws, fault)))
         return e;
     find_surfaces(ws);
     return UWMP_OK;
@@ -656,7 +671,7 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     if (!obstacle_bbox(ws, scene, lo, hi, &ws->num_boxes_outside))
         return UWMP_OK;
     const char *field = scene->num_boxes > 0 ? "box_mm" : "cube";
-    if ((e = place_field(ws, lo, hi, field, fault)) || (e = build_domains(ws, scene, fault)))
+    if ((e = place_field(ws, lo, hi, field, fault)) || (e = build_domains(ws, scene, NULL, fault)))
         return fail_empty(ws, e);
     penalty_field(ws, scene); /* first: its transforms use d2q as scratch */
     distance_field(ws);
@@ -677,6 +692,8 @@ typedef struct {
     int32_t num_domain_boxes;
     entry_t near[UWMP_WS_UPDATE_MAX_NEAR];         /* entries near the region being redone */
     int32_t num_near;
+    int32_t row_entry[UWMP_WS_UPDATE_MAX_NEAR];    /* of them, those within the cap of one row */
+    uint32_t row_base[UWMP_WS_UPDATE_MAX_NEAR];    /* and their y and z parts there */
     uint32_t row[UWMP_MAX_FIELD_AXIS];             /* one row of per-entry distances */
 } update_t;
 
@@ -953,24 +970,37 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                                    (double)cap, span);
             if (span[1] < 0)
                 continue; /* nothing changed this near */
-            int32_t first = n, last = -1; /* the cells a removed box was nearest to, no added one as near */
-            for (int32_t x = span[0]; x <= span[1]; x++)
-                if (removed[x] < cap && removed[x] == d2q[x] && added[x] > d2q[x]) {
-                    first = x < first ? x : first;
-                    last = x;
-                }
-            if (last >= 0) {
-                for (int32_t x = first; x <= last; x++)
-                    u->row[x] = added[x];
-                for (int32_t k = 0; k < u->num_near; k++)
-                    if (!is_added[k])
-                        row_min_entry(u->row + first, ws, &u->near[k], x0 + first, x0 + last, y, z, (double)cap);
-            }
+            /* One pass: a cell a removed box was nearest to, and no added
+             * one as near, takes the least over the other entries near r
+             * (their y and z parts per row, found at its first such cell);
+             * any other cell min(old, added). */
+            int32_t active = -1; /* entries of this row within the cap: u->row_entry[0 .. active) */
+            const int32_t *o = ws->field_lo;
             for (int32_t x = span[0]; x <= span[1]; x++) {
-                if (x >= first && x <= last && removed[x] < cap && removed[x] == d2q[x] && added[x] > d2q[x])
-                    d2q[x] = u->row[x]; /* recomputed */
-                else if (added[x] < d2q[x])
+                const uint32_t old = d2q[x];
+                if (removed[x] < cap && removed[x] == old && added[x] > old) {
+                    if (active < 0) {
+                        active = 0;
+                        for (int32_t k = 0; k < u->num_near; k++) {
+                            const entry_t *e = &u->near[k];
+                            const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
+                                                  axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+                            if (!is_added[k] && base < cap) {
+                                u->row_entry[active] = k;
+                                u->row_base[active++] = base;
+                            }
+                        }
+                    }
+                    uint32_t v = added[x];
+                    for (int32_t i = 0; i < active; i++) {
+                        const entry_t *e = &u->near[u->row_entry[i]];
+                        const uint32_t w = u->row_base[i] + axis_d2q(x0 + x + o[0], e->lo[0], e->hi[0]);
+                        v = w < v ? w : v;
+                    }
+                    d2q[x] = v; /* recomputed (at most cap: added[x] is) */
+                } else if (added[x] < old) {
                     d2q[x] = added[x];
+                }
                 removed[x] = added[x] = cap; /* ready for the next row */
             }
         }
@@ -1011,13 +1041,19 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     u->num_domain_boxes = 0;
     if (!note_changed_domains(u, ws)) /* the old domains, in the old layout */
         return false;
-    if ((memcmp(field_lo, ws->field_lo, sizeof field_lo) != 0 || memcmp(dims, ws->field_dims, sizeof dims) != 0) &&
-        !relayout_fields(ws, field_lo, dims))
+    /* Labels outside the old obstacles' box are 0, unless the layout moves
+     * (labels are not moved: they are rebuilt). */
+    int32_t clear[6];
+    memcpy(clear, ws->obstacle_lo, sizeof ws->obstacle_lo);
+    memcpy(clear + 3, ws->obstacle_hi, sizeof ws->obstacle_hi);
+    const bool moves = memcmp(field_lo, ws->field_lo, sizeof field_lo) != 0 ||
+                       memcmp(dims, ws->field_dims, sizeof dims) != 0;
+    if (moves && !relayout_fields(ws, field_lo, dims))
         return false;
     ws->num_boxes_outside = outside;
     memcpy(ws->obstacle_lo, lo, sizeof lo);
     memcpy(ws->obstacle_hi, hi, sizeof hi);
-    if (build_domains(ws, scene, NULL) != UWMP_OK || !note_changed_domains(u, ws)) /* and the new ones */
+    if (build_domains(ws, scene, moves ? NULL : clear, NULL) != UWMP_OK || !note_changed_domains(u, ws)) /* and the new ones */
         return false;
     for (int32_t i = 0; i < u->num_domain_boxes; i++) {
         region_t r;
