@@ -134,12 +134,13 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
 /* Bring a workspace built from old_scene (with the same options; options
  * may be NULL for the defaults) up to date with scene. When the two differ
  * only by a few boxes (moved, added, removed: at most
- * UWMP_WS_UPDATE_MAX_CHANGES, the explicit cubes, frame and field box
- * unchanged), only the region within range_mm of the changed cubes is
- * recomputed (distances), and within influence_mm of the domains they
- * belong to (penalty); the result is bit for bit what uwmp_ws_build(ws,
- * scene) gives, which it falls back to otherwise. *incremental (may be
- * NULL) says which was done. Errors as uwmp_ws_build. */
+ * UWMP_WS_UPDATE_MAX_CHANGES; the explicit cubes and the frame unchanged),
+ * the fields are moved in place when the field box changes, and only the
+ * region within range_mm of the changed cubes is recomputed (distances),
+ * and within influence_mm of the domains they belong to (penalty); the
+ * result is bit for bit what uwmp_ws_build(ws, scene) gives, which it
+ * falls back to otherwise. *incremental (may be NULL) says which was done.
+ * Errors as uwmp_ws_build. */
 uwmp_err_t uwmp_ws_update(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
                           const uwmp_scene_t *scene, const uwmp_ws_options_t *options,
                           bool *incremental, uwmp_fault_t *fault);
