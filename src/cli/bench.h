@@ -10,14 +10,16 @@ typedef struct {
 } uwmp_bench_command_t;
 
 /* One option of a subcommand, for uwmp_bench_options: --NAME stores into
- * dest (a long, int, unsigned long long, an int set to 1 for a FLAG, or a
- * char[size] for a STRING), integers checked whole and within lo..hi. */
+ * dest (a long, int, unsigned long long, a double, an int set to 1 for a
+ * FLAG, or a char[size] for a STRING), numbers checked whole and within
+ * lo..hi. */
 #include <stdio.h>
 #include <unistd.h> /* optind: the first operand after uwmp_bench_options */
 typedef enum {
     UWMP_BENCH_LONG,
     UWMP_BENCH_INT,
     UWMP_BENCH_U64,
+    UWMP_BENCH_DOUBLE,
     UWMP_BENCH_FLAG,
     UWMP_BENCH_STRING
 } uwmp_bench_kind_t;
@@ -25,7 +27,7 @@ typedef struct {
     const char *name; /* without the leading "--"; NULL ends the table */
     uwmp_bench_kind_t kind;
     void *dest;
-    long long lo, hi; /* integers */
+    long long lo, hi; /* numbers */
     size_t size;      /* STRING: the size of dest */
 } uwmp_bench_option_t;
 
@@ -38,7 +40,17 @@ int uwmp_bench_options(int argc, char **argv, const uwmp_bench_option_t *opts,
 /* What a subcommand returns for uwmp_bench_options's result r != 0. */
 #define UWMP_BENCH_OPTIONS_EXIT(r) ((r) > 0 ? 0 : 2)
 
+#include "uwmp/uwmp.h"
+
+/* One problem and one planner for every subcommand (a process runs one):
+ * the planner's workspace and path serve the subcommands that need only
+ * those, so the program's static memory is about one planner's
+ * (bench_state.c; `uwmp-bench footprint` prints it). */
+extern uwmp_problem_t uwmp_bench_problem;
+extern uwmp_planner_t uwmp_bench_planner;
+
 int uwmp_bench_scene(int argc, char **argv);
+int uwmp_bench_footprint(int argc, char **argv); /* bench_footprint.c (issue 13) */
 int uwmp_bench_ik(int argc, char **argv);
 int uwmp_bench_path(int argc, char **argv);
 int uwmp_bench_plan(int argc, char **argv);

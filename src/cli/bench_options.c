@@ -16,8 +16,8 @@ static int bad_value(const char *command, const uwmp_bench_option_t *o, const ch
         fprintf(stderr, "uwmp-bench %s: --%s: '%s' is longer than %zu bytes\n", command, o->name, arg,
                 o->size - 1);
     else
-        fprintf(stderr, "uwmp-bench %s: --%s: '%s', expected an integer in %lld..%lld\n", command,
-                o->name, arg, o->lo, o->hi);
+        fprintf(stderr, "uwmp-bench %s: --%s: '%s', expected %s in %lld..%lld\n", command, o->name, arg,
+                o->kind == UWMP_BENCH_DOUBLE ? "a number" : "an integer", o->lo, o->hi);
     return -1;
 }
 
@@ -31,6 +31,14 @@ static int store(const char *command, const uwmp_bench_option_t *o, const char *
             return bad_value(command, o, arg);
         memcpy(o->dest, arg, strlen(arg) + 1);
         return 0;
+    case UWMP_BENCH_DOUBLE: {
+        char *end = NULL;
+        const double v = strtod(arg, &end);
+        if (end == arg || *end || !(v >= (double)o->lo && v <= (double)o->hi))
+            return bad_value(command, o, arg);
+        *(double *)o->dest = v;
+        return 0;
+    }
     case UWMP_BENCH_LONG:
     case UWMP_BENCH_INT:
     case UWMP_BENCH_U64: break;

@@ -7,18 +7,21 @@
 /* The parabola of face e (position u = 2k - 1) with height h, and where it
  * starts to be the lowest of the envelope: at the rational num / den
  * (den > 0), kept exactly in integers so that no division is needed. */
-void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
+bool uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
 {
     int32_t *pos = buf->pos;
     uint32_t *val = buf->val;
     int64_t *num = buf->from_num;
     int64_t *den = buf->from_den;
     int32_t m = 0;
+    /* Under saturation a height at or above the cap can only give values
+     * at or above it: such parabolas are left out. */
+    const uint32_t far = buf->cap ? buf->cap : UWMP_WS_FAR;
     for (int32_t k = 0; k <= n; k++) {
         const uint32_t left = k > 0 ? f[k - 1] : UWMP_WS_FAR;
         const uint32_t right = k < n ? f[k] : UWMP_WS_FAR;
         const uint32_t h = left < right ? left : right;
-        if (h >= UWMP_WS_FAR)
+        if (h >= far)
             continue;
         const int64_t u = 2 * k - 1;
         int64_t sn = 0, sd = 1;
@@ -41,7 +44,8 @@ void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
         m++;
     }
     if (m == 0)
-        return;
+        return false;
+    bool changed = false;
     int32_t j = 0;
     for (int32_t p = 0; p < n; p++) {
         const int64_t x = 2 * p;
@@ -49,9 +53,12 @@ void uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
             j++;
         const int64_t dx = x - pos[j];
         const uint64_t v = (uint64_t)(dx * dx) + val[j];
-        if (v < f[p])
+        if (v < f[p]) {
             f[p] = (uint32_t)v;
+            changed = true;
+        }
     }
+    return changed;
 }
 
 /* The first pass sees only sources (0) and FAR, so it is the distance to
@@ -79,24 +86,27 @@ static void binary_line(uint32_t *f, int32_t n)
     }
 }
 
+/* Rows along x over [lo[0], hi[0]], for y and z in [ylo, yhi] x [zlo, zhi]. */
 static void transform_rows_x(uint32_t *d, const int32_t dims[3], const int32_t lo[3],
-                             const int32_t hi[3])
+                             const int32_t hi[3], const int32_t rows_lo[3], const int32_t rows_hi[3])
 {
     const int32_t n = hi[0] - lo[0] + 1;
-    for (int32_t z = lo[2]; z <= hi[2]; z++)
-        for (int32_t y = lo[1]; y <= hi[1]; y++)
+    for (int32_t z = rows_lo[2]; z <= rows_hi[2]; z++)
+        for (int32_t y = rows_lo[1]; y <= rows_hi[1]; y++)
             binary_line(d + ((int64_t)z * dims[1] + y) * dims[0] + lo[0], n);
 }
 
 /* Lines along y or z: gathered GATHER at a time over consecutive x, so that
  * every cache line read is used whole. */
 static void transform_rows_yz(uint32_t *d, const int32_t dims[3], const int32_t lo[3],
-                              const int32_t hi[3], int axis, const uwmp_edt_buf_t *buf)
+                              const int32_t hi[3], int axis, int32_t other_lo, int32_t other_hi,
+                              const uwmp_edt_buf_t *buf)
 {
     const int64_t stride[3] = {1, dims[0], (int64_t)dims[0] * dims[1]};
     const int other = axis == 1 ? 2 : 1;
     const int32_t n = hi[axis] - lo[axis] + 1;
-    for (int32_t c = lo[other]; c <= hi[other]; c++) {
+    const bool saturate = axis == 2 && buf->cap != 0;
+    for (int32_t c = other_lo; c <= other_hi; c++) {
         for (int32_t x0 = lo[0]; x0 <= hi[0]; x0 += GATHER) {
             const int32_t width = hi[0] - x0 + 1 < GATHER ? hi[0] - x0 + 1 : GATHER;
             uint32_t *base = d + c * stride[other] + lo[axis] * stride[axis] + x0;
@@ -105,9 +115,18 @@ static void transform_rows_yz(uint32_t *d, const int32_t dims[3], const int32_t 
                 for (int32_t b = 0; b < width; b++)
                     buf->line[b][t] = row[b];
             }
+            bool changed = false;
             for (int32_t b = 0; b < width; b++)
-                uwmp_edt_line(buf->line[b], n, buf);
-            for (int32_t t = 0; t < n; t++) {
+                changed = uwmp_edt_line(buf->line[b], n, buf) || changed;
+            if (saturate) { /* the last pass writes min(value, cap) */
+                for (int32_t t = 0; t < n; t++) {
+                    uint32_t *row = base + t * stride[axis];
+                    for (int32_t b = 0; b < width; b++)
+                        row[b] = buf->line[b][t] < buf->cap ? buf->line[b][t] : buf->cap;
+                }
+                continue;
+            }
+            for (int32_t t = 0; t < n && changed; t++) {
                 uint32_t *row = base + t * stride[axis];
                 for (int32_t b = 0; b < width; b++)
                     row[b] = buf->line[b][t];
@@ -116,13 +135,19 @@ static void transform_rows_yz(uint32_t *d, const int32_t dims[3], const int32_t 
     }
 }
 
+void uwmp_edt3_sources(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
+                       const int32_t src_lo[3], const int32_t src_hi[3], const uwmp_edt_buf_t *buf)
+{
+    for (int a = 0; a < 3; a++)
+        if (hi[a] < lo[a] || src_hi[a] < src_lo[a])
+            return;
+    transform_rows_x(d, dims, lo, hi, src_lo, src_hi);
+    transform_rows_yz(d, dims, lo, hi, 1, src_lo[2], src_hi[2], buf); /* slices with a source */
+    transform_rows_yz(d, dims, lo, hi, 2, lo[1], hi[1], buf);
+}
+
 void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                const uwmp_edt_buf_t *buf)
 {
-    for (int a = 0; a < 3; a++)
-        if (hi[a] < lo[a])
-            return;
-    transform_rows_x(d, dims, lo, hi);
-    transform_rows_yz(d, dims, lo, hi, 1, buf);
-    transform_rows_yz(d, dims, lo, hi, 2, buf);
+    uwmp_edt3_sources(d, dims, lo, hi, lo, hi, buf);
 }

@@ -98,11 +98,13 @@ static void reset(uwmp_workspace_t *ws)
 
 /* ---- build steps ---- */
 
-/* The bounding box of every obstacle cube; false when there is none. */
-static bool obstacle_bbox(uwmp_workspace_t *ws, const uwmp_scene_t *scene, int32_t lo[3],
-                          int32_t hi[3])
+/* The bounding box of every obstacle cube; false when there is none.
+ * *outside counts the boxes that lie wholly outside the grid. */
+static bool obstacle_bbox(const uwmp_workspace_t *ws, const uwmp_scene_t *scene, int32_t lo[3],
+                          int32_t hi[3], int32_t *outside)
 {
     bool any = false;
+    *outside = 0;
     for (int a = 0; a < 3; a++) {
         lo[a] = INT32_MAX;
         hi[a] = INT32_MIN;
@@ -110,7 +112,7 @@ static bool obstacle_bbox(uwmp_workspace_t *ws, const uwmp_scene_t *scene, int32
     for (int32_t i = 0; i < scene->num_boxes; i++) {
         int32_t blo[3], bhi[3];
         if (!box_cube_range(ws, &scene->boxes[i], blo, bhi)) {
-            ws->num_boxes_outside++;
+            (*outside)++;
             continue;
         }
         grow_bbox(lo, hi, blo, bhi);
@@ -123,33 +125,84 @@ static bool obstacle_bbox(uwmp_workspace_t *ws, const uwmp_scene_t *scene, int32
     return any;
 }
 
-static uwmp_err_t place_field(uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
-                              const char *field, uwmp_fault_t *fault)
+/* Cubes the fields reach beyond the obstacles: every cube farther is at
+ * least range_mm from all of them. */
+static int32_t range_grow(const uwmp_workspace_t *ws)
 {
-    const int32_t grow = (int32_t)ceil(ws->options.range_mm / ws->cube_mm) + 1;
+    return (int32_t)ceil(ws->options.range_mm / ws->cube_mm) + 1;
+}
+
+static int64_t floor_to_block(int64_t v)
+{
+    const int64_t b = UWMP_WS_FIELD_BLOCK;
+    return (v >= 0 ? v / b : -((-v + b - 1) / b)) * b;
+}
+
+/* The field box of obstacles [lo, hi]: grown by the range, its faces
+ * rounded out to UWMP_WS_FIELD_BLOCK when that still fits (round) and
+ * clipped to the grid. Returns its cells; dims[a] > UWMP_MAX_FIELD_AXIS
+ * when an axis does not fit. */
+static int64_t field_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                         bool round, int32_t field_lo[3], int32_t dims[3])
+{
+    const int32_t grow = range_grow(ws);
     int64_t cells = 1;
     for (int a = 0; a < 3; a++) {
         int64_t flo = (int64_t)lo[a] - grow, fhi = (int64_t)hi[a] + grow;
-        if (flo < ws->grid_lo[a])
-            flo = ws->grid_lo[a];
-        if (fhi > ws->grid_hi[a])
-            fhi = ws->grid_hi[a];
+        if (round) {
+            flo = floor_to_block(flo);
+            fhi = floor_to_block(fhi) + UWMP_WS_FIELD_BLOCK - 1;
+        }
+        flo = flo < ws->grid_lo[a] ? ws->grid_lo[a] : flo;
+        fhi = fhi > ws->grid_hi[a] ? ws->grid_hi[a] : fhi;
         const int64_t n = fhi - flo + 1;
-        if (n > UWMP_MAX_FIELD_AXIS)
-            return uwmp_fault(fault, UWMP_ERR_CAPACITY, field, -1,
-                              "obstacles plus the %.0f mm distance range span %lld cubes on %c; "
-                              "capacity is %d (UWMP_MAX_FIELD_AXIS)",
-                              ws->options.range_mm, (long long)n, "xyz"[a], UWMP_MAX_FIELD_AXIS);
-        ws->field_lo[a] = (int32_t)flo;
-        ws->field_dims[a] = (int32_t)n;
+        field_lo[a] = (int32_t)flo;
+        dims[a] = (int32_t)n; /* <= UWMP_MAX_GRID_AXIS: clipped to the grid */
         cells *= n;
     }
-    if (cells > UWMP_MAX_FIELD_CELLS)
+    return cells;
+}
+
+static bool field_fits(const int32_t dims[3], int64_t cells)
+{
+    return dims[0] <= UWMP_MAX_FIELD_AXIS && dims[1] <= UWMP_MAX_FIELD_AXIS &&
+           dims[2] <= UWMP_MAX_FIELD_AXIS && cells <= UWMP_MAX_FIELD_CELLS;
+}
+
+/* The field box that uwmp_ws_build chooses: rounded if that fits, else
+ * the exact one; false when neither fits. */
+static bool choose_field(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                         int32_t field_lo[3], int32_t dims[3], int64_t *cells)
+{
+    *cells = field_box(ws, lo, hi, true, field_lo, dims);
+    if (field_fits(dims, *cells))
+        return true;
+    *cells = field_box(ws, lo, hi, false, field_lo, dims);
+    return field_fits(dims, *cells);
+}
+
+static uwmp_err_t place_field(uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                              const char *field, uwmp_fault_t *fault)
+{
+    int64_t cells;
+    if (!choose_field(ws, lo, hi, ws->field_lo, ws->field_dims, &cells)) {
+        for (int a = 0; a < 3; a++)
+            if (ws->field_dims[a] > UWMP_MAX_FIELD_AXIS)
+                return uwmp_fault(fault, UWMP_ERR_CAPACITY, field, -1,
+                                  "obstacles plus the %.0f mm distance range span %lld cubes on %c; "
+                                  "capacity is %d (UWMP_MAX_FIELD_AXIS)",
+                                  ws->options.range_mm, (long long)ws->field_dims[a], "xyz"[a],
+                                  UWMP_MAX_FIELD_AXIS);
         return uwmp_fault(fault, UWMP_ERR_CAPACITY, field, -1,
                           "obstacles plus the %.0f mm distance range span %lld cubes; capacity "
                           "is %ld (UWMP_MAX_FIELD_CELLS)",
                           ws->options.range_mm, (long long)cells, (long)UWMP_MAX_FIELD_CELLS);
+    }
     ws->field_cells = cells;
+    for (int a = 0; a < 3; a++) {
+        ws->obstacle_lo[a] = lo[a];
+        ws->obstacle_hi[a] = hi[a];
+    }
     return UWMP_OK;
 }
 
@@ -166,10 +219,23 @@ static bool mark(uwmp_workspace_t *ws, const int32_t cube[3])
     return true;
 }
 
-static uwmp_err_t mark_obstacles(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                      int32_t grow, int32_t llo[3], int32_t lhi[3]);
+
+/* Labels are cleared first: all of them, or (clear != NULL) only the
+ * box clear[0 .. 2], clear[3 .. 5] (grid indices) when every label outside
+ * it is known to be 0 already. */
+static uwmp_err_t mark_obstacles(uwmp_workspace_t *ws, const uwmp_scene_t *scene, const int32_t *clear,
                                  uwmp_fault_t *fault)
 {
-    memset(ws->label, 0, (size_t)ws->field_cells * sizeof ws->label[0]);
+    int32_t lo[3], hi[3];
+    if (!clear)
+        memset(ws->label, 0, (size_t)ws->field_cells * sizeof ws->label[0]);
+    else if (local_box(ws, clear, clear + 3, 0, lo, hi))
+        for (int32_t z = lo[2]; z <= hi[2]; z++)
+            for (int32_t y = lo[1]; y <= hi[1]; y++)
+                memset(&ws->label[field_index_local(ws->field_dims, lo[0], y, z)], 0,
+                       (size_t)(hi[0] - lo[0] + 1) * sizeof ws->label[0]);
     for (int32_t i = 0; i < scene->num_boxes; i++) {
         int32_t lo[3], hi[3], c[3];
         if (!box_cube_range(ws, &scene->boxes[i], lo, hi))
@@ -222,18 +288,29 @@ static void flood_domain(uwmp_workspace_t *ws, int32_t seed, int32_t d, int32_t 
     dom->num_cubes = *tail - dom->first_cube;
 }
 
+/* Domains are numbered in the order of their first cube in field-index
+ * order; only the obstacles' bounding box can hold one, and scanning it
+ * row by row keeps that order. */
 static uwmp_err_t find_domains(uwmp_workspace_t *ws, uwmp_fault_t *fault)
 {
-    int32_t tail = 0;
-    for (int64_t i = 0; i < ws->field_cells; i++) {
-        if (ws->label[i] != MARKED)
-            continue;
-        if (ws->num_domains >= UWMP_MAX_DOMAINS)
-            return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube", -1,
-                              "more than %d obstacle domains (UWMP_MAX_DOMAINS)", UWMP_MAX_DOMAINS);
-        flood_domain(ws, (int32_t)i, ws->num_domains, &tail);
-        ws->num_domains++;
+    int32_t tail = 0, lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        lo[a] = ws->obstacle_lo[a] - ws->field_lo[a];
+        hi[a] = ws->obstacle_hi[a] - ws->field_lo[a];
     }
+    for (int32_t z = lo[2]; z <= hi[2]; z++)
+        for (int32_t y = lo[1]; y <= hi[1]; y++) {
+            const int64_t row = field_index_local(ws->field_dims, 0, y, z);
+            for (int32_t x = lo[0]; x <= hi[0]; x++) {
+                if (ws->label[row + x] != MARKED)
+                    continue;
+                if (ws->num_domains >= UWMP_MAX_DOMAINS)
+                    return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube", -1,
+                                      "more than %d obstacle domains (UWMP_MAX_DOMAINS)", UWMP_MAX_DOMAINS);
+                flood_domain(ws, (int32_t)(row + x), ws->num_domains, &tail);
+                ws->num_domains++;
+            }
+        }
     return UWMP_OK;
 }
 
@@ -270,63 +347,263 @@ static void find_surfaces(uwmp_workspace_t *ws)
 
 static uwmp_edt_buf_t edt_buffers(uwmp_workspace_t *ws)
 {
-    return (uwmp_edt_buf_t){ws->line_in, ws->env_pos, ws->env_val, ws->env_from_num, ws->env_from_den};
+    return (uwmp_edt_buf_t){ws->line_in, ws->env_pos, ws->env_val, ws->env_from_num, ws->env_from_den, 0};
 }
 
+/* Box [lo, hi] (grid indices) as local field indices, clipped to the
+ * field box after growing it by grow cubes; false when empty. */
+static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                      int32_t grow, int32_t llo[3], int32_t lhi[3])
+{
+    for (int a = 0; a < 3; a++) {
+        llo[a] = lo[a] - grow - ws->field_lo[a];
+        lhi[a] = hi[a] + grow - ws->field_lo[a];
+        llo[a] = llo[a] < 0 ? 0 : llo[a];
+        lhi[a] = lhi[a] > ws->field_dims[a] - 1 ? ws->field_dims[a] - 1 : lhi[a];
+        if (lhi[a] < llo[a])
+            return false;
+    }
+    return true;
+}
+
+/* The global field: one transform over the obstacles' box grown by the
+ * range (every cube beyond is at least range_mm away), sources the
+ * obstacle cubes, saturated at d2q_cap. */
 static void distance_field(uwmp_workspace_t *ws)
 {
-    for (int64_t i = 0; i < ws->field_cells; i++)
-        ws->d2q[i] = ws->label[i] ? 0u : UWMP_WS_FAR;
-    const int32_t lo[3] = {0, 0, 0};
-    const int32_t hi[3] = {ws->field_dims[0] - 1, ws->field_dims[1] - 1, ws->field_dims[2] - 1};
-    const uwmp_edt_buf_t buf = edt_buffers(ws);
-    uwmp_edt3(ws->d2q, ws->field_dims, lo, hi, &buf);
+    const uint32_t cap = ws->d2q_cap;
+    const int32_t *dims = ws->field_dims;
+    int32_t lo[3], hi[3], src_lo[3], src_hi[3];
+    local_box(ws, ws->obstacle_lo, ws->obstacle_hi, range_grow(ws), lo, hi);
+    local_box(ws, ws->obstacle_lo, ws->obstacle_hi, 0, src_lo, src_hi);
+    for (int32_t z = 0; z < dims[2]; z++)
+        for (int32_t y = 0; y < dims[1]; y++) {
+            const int64_t row = field_index_local(dims, 0, y, z);
+            uint32_t *d = &ws->d2q[row];
+            const uint16_t *label = &ws->label[row];
+            const bool in = z >= lo[2] && z <= hi[2] && y >= lo[1] && y <= hi[1];
+            const int32_t a = in ? lo[0] : dims[0], b = in ? hi[0] : dims[0] - 1;
+            for (int32_t x = 0; x < a; x++)
+                d[x] = cap;
+            for (int32_t x = a; x <= b; x++)
+                d[x] = label[x] ? 0u : UWMP_WS_FAR;
+            for (int32_t x = b + 1; x < dims[0]; x++)
+                d[x] = cap;
+        }
+    uwmp_edt_buf_t buf = edt_buffers(ws);
+    buf.cap = cap;
+    uwmp_edt3_sources(ws->d2q, dims, lo, hi, src_lo, src_hi, &buf); /* saturated: at most cap */
 }
 
-/* f2 of eq. (1): for each domain, its own distance field over its bounding
- * box grown by the influence radius, folded into the penalty sum. */
-static void penalty_field(uwmp_workspace_t *ws)
+/* The constants of one domain's term of f2 (eq. 1). */
+typedef struct {
+    double R, half_c, reach_q; /* influence mm, half a cube mm, d2q at distance R */
+    int32_t grow;              /* cubes beyond a domain's box that R reaches */
+    const float *term;         /* term[q] for q < terms (ws->penalty_term) */
+    int32_t terms;
+} penalty_consts_t;
+
+static penalty_consts_t penalty_consts(const uwmp_workspace_t *ws)
+{
+    const double R = ws->options.influence_mm, half_c = 0.5 * ws->cube_mm;
+    return (penalty_consts_t){R, half_c, (R / half_c) * (R / half_c),
+                              (int32_t)ceil(R / ws->cube_mm) + 1, ws->penalty_term, ws->penalty_terms};
+}
+
+/* One domain's term R (1 - dist / R)^2 at squared distance q (quarter
+ * units), or nothing (false) from dist >= R on. */
+static inline bool penalty_term(uint32_t q, const penalty_consts_t *k, float *term)
+{
+    if ((double)q >= k->reach_q)
+        return false;
+    const double dist = sqrt((double)q) * k->half_c;
+    if (!(dist < k->R))
+        return false;
+    const double t = 1.0 - dist / k->R;
+    *term = (float)(k->R * t * t);
+    return true;
+}
+
+/* Add one domain's term for its squared distance q to the penalty sum at
+ * one cell: the one formula of both the full build and the update, so
+ * that they agree to the bit. Small q from the table (where "nothing" is
+ * +0.0f: adding it to a sum >= +0 changes no bit). */
+static inline void add_penalty(float *sum, uint32_t q, const penalty_consts_t *k)
+{
+    float term;
+    if (q < (uint32_t)k->terms)
+        *sum += k->term[q];
+    else if (penalty_term(q, k, &term))
+        *sum += term;
+}
+
+/* The table of penalty_term for q below the reach (as far as it holds). */
+static void fill_penalty_terms(uwmp_workspace_t *ws)
+{
+    ws->penalty_terms = 0;
+    const penalty_consts_t k = penalty_consts(ws);
+    const double n = ceil(k.reach_q);
+    const int32_t terms = n < UWMP_WS_PENALTY_TERMS ? (int32_t)n : UWMP_WS_PENALTY_TERMS;
+    for (int32_t q = 0; q < terms; q++)
+        if (!penalty_term((uint32_t)q, &k, &ws->penalty_term[q]))
+            ws->penalty_term[q] = 0.0f;
+    ws->penalty_terms = terms;
+}
+
+typedef uwmp_ws_entry_t entry_t;
+
+typedef struct {
+    int32_t lo[3], hi[3]; /* local field indices, inclusive */
+} region_t;
+
+/* Per-axis part of the squared distance from a cube centre to a range of
+ * cubes n cubes away (0 inside), quarter units: (2n - 1)^2. */
+static inline uint32_t axis_d2q(int32_t v, int32_t lo, int32_t hi)
+{
+    const int32_t n = v < lo ? lo - v : (v > hi ? v - hi : 0);
+    return n == 0 ? 0u : (uint32_t)(2 * n - 1) * (uint32_t)(2 * n - 1);
+}
+
+/* Lower row[] over x in [x0, x1] (local) with the squared distance to
+ * entry e from the cubes of row (y, z) (local), skipping values >= limit;
+ * false when the whole row is at or beyond the limit, else span (offsets
+ * from x0) is widened to hold the cells visited. */
+static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
+                               int32_t x1, int32_t y, int32_t z, double limit, int32_t span[2])
+{
+    const int32_t *o = ws->field_lo;
+    const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) + axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+    if ((double)base >= limit)
+        return false;
+    /* Beyond n cubes along x, (2n - 1)^2 alone reaches the limit: visit a
+     * window a cube wider than that (values above the limit are harmless). */
+    const int32_t reach = (int32_t)((sqrt(limit - (double)base) + 1.0) * 0.5) + 1;
+    const int32_t from = e->lo[0] - o[0] - reach, to = e->hi[0] - o[0] + reach;
+    const int32_t first = from > x0 ? from : x0, last = to < x1 ? to : x1;
+    /* Three runs along x: before the entry ((2n - 1)^2, n = lo - x), over
+     * it (0), after it (n = x - hi); written out so the loops have no
+     * branch. */
+    const int32_t lo = e->lo[0] - o[0], hi = e->hi[0] - o[0];
+    for (int32_t x = first; x <= last && x < lo; x++) {
+        const uint32_t g = (uint32_t)(2 * (lo - x) - 1), v = base + g * g;
+        row[x - x0] = v < row[x - x0] ? v : row[x - x0];
+    }
+    for (int32_t x = first > lo ? first : lo; x <= last && x <= hi; x++)
+        row[x - x0] = base < row[x - x0] ? base : row[x - x0];
+    for (int32_t x = first > hi + 1 ? first : hi + 1; x <= last; x++) {
+        const uint32_t g = (uint32_t)(2 * (x - hi) - 1), v = base + g * g;
+        row[x - x0] = v < row[x - x0] ? v : row[x - x0];
+    }
+    if (first > last)
+        return false;
+    span[0] = first - x0 < span[0] ? first - x0 : span[0];
+    span[1] = last - x0 > span[1] ? last - x0 : span[1];
+    return true;
+}
+
+static bool row_min_entry(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
+                          int32_t x1, int32_t y, int32_t z, double limit)
+{
+    int32_t span[2] = {INT32_MAX, -1};
+    return row_min_entry_span(row, ws, e, x0, x1, y, z, limit, span);
+}
+
+/* Add one domain's terms over region r (local indices), its distance from
+ * its n entries in closed form; row is scratch of UWMP_MAX_FIELD_AXIS. */
+static void add_domain_rows(uwmp_workspace_t *ws, const entry_t *entries, int32_t n, const region_t *r,
+                            const penalty_consts_t *k, uint32_t *row)
+{
+    const int32_t x0 = r->lo[0], x1 = r->hi[0];
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            float *pen = &ws->penalty[field_index_local(ws->field_dims, x0, y, z)];
+            bool near = false;
+            for (int32_t i = 0; i < n; i++) {
+                if (!near)
+                    for (int32_t x = x0; x <= x1; x++)
+                        row[x - x0] = UWMP_WS_FAR;
+                near = row_min_entry(row, ws, &entries[i], x0, x1, y, z, k->reach_q) || near;
+            }
+            if (!near)
+                continue; /* no term in this row */
+            for (int32_t x = x0; x <= x1; x++)
+                add_penalty(&pen[x - x0], row[x - x0], k);
+        }
+}
+
+/* One domain's terms from its own distance transform over region r (its
+ * box grown by the influence radius), run in ws->d2q as scratch. */
+static void add_domain_transform(uwmp_workspace_t *ws, int32_t d, const region_t *r,
+                                 const penalty_consts_t *k)
 {
     const int32_t *dims = ws->field_dims;
-    const double R = ws->options.influence_mm;
-    const double half_c = 0.5 * ws->cube_mm;
-    const int32_t grow = (int32_t)ceil(R / ws->cube_mm) + 1;
-    const double reach_q = (R / half_c) * (R / half_c); /* d2q at distance R */
-    const uwmp_edt_buf_t buf = edt_buffers(ws);
+    uwmp_edt_buf_t buf = edt_buffers(ws);
+    const uwmp_domain_t *dom = &ws->domains[d];
+    const uint16_t tag = (uint16_t)(d + 1);
+    uint32_t *scratch = ws->d2q;
+    int32_t src_lo[3], src_hi[3];
+    local_box(ws, dom->lo, dom->hi, 0, src_lo, src_hi);
+    if (k->reach_q < (double)UWMP_WS_FAR)
+        buf.cap = (uint32_t)ceil(k->reach_q); /* add_penalty ignores everything from reach_q on */
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            const int64_t row = field_index_local(dims, 0, y, z);
+            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
+                scratch[row + x] = ws->label[row + x] == tag ? 0u : UWMP_WS_FAR;
+        }
+    uwmp_edt3_sources(scratch, dims, r->lo, r->hi, src_lo, src_hi, &buf);
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            const int64_t row = field_index_local(dims, 0, y, z);
+            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
+                add_penalty(&ws->penalty[row + x], scratch[row + x], k);
+        }
+}
+
+/* Each domain's scene entries, for the domains that have at most
+ * UWMP_WS_CLOSED_FORM_ENTRIES (the others: a count above it). */
+static void index_domain_entries(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
+{
+    for (int32_t d = 0; d < ws->num_domains; d++)
+        ws->domain_entries[d] = 0;
+    for (int32_t i = 0; i < scene->num_boxes + scene->num_cubes; i++) {
+        entry_t e;
+        if (i < scene->num_boxes) {
+            if (!box_cube_range(ws, &scene->boxes[i], e.lo, e.hi))
+                continue;
+        } else {
+            memcpy(e.lo, scene->cubes[i - scene->num_boxes], sizeof e.lo);
+            memcpy(e.hi, e.lo, sizeof e.hi);
+        }
+        const int32_t d = uwmp_ws_domain_of(ws, e.lo);
+        e.domain = d;
+        if (ws->domain_entries[d] < UWMP_WS_CLOSED_FORM_ENTRIES)
+            ws->domain_entry[d][ws->domain_entries[d]] = e;
+        if (ws->domain_entries[d] <= UWMP_WS_CLOSED_FORM_ENTRIES)
+            ws->domain_entries[d]++;
+    }
+}
+
+/* f2 of eq. (1): for each domain in index order, its own distance over its
+ * bounding box grown by the influence radius, folded into the penalty sum.
+ * The distance is exact either way: in closed form from the domain's few
+ * scene entries, or from a transform of its cubes (run in ws->d2q, which
+ * distance_field fills afterwards). */
+static void penalty_field(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
+{
+    const penalty_consts_t k = penalty_consts(ws);
     for (int64_t i = 0; i < ws->field_cells; i++)
         ws->penalty[i] = 0.0f;
-    for (int32_t d = 0; d < ws->num_domains && R > 0.0; d++) {
-        const uwmp_domain_t *dom = &ws->domains[d];
-        const uint16_t tag = (uint16_t)(d + 1);
-        int32_t lo[3], hi[3];
-        for (int a = 0; a < 3; a++) {
-            lo[a] = dom->lo[a] - ws->field_lo[a] - grow;
-            hi[a] = dom->hi[a] - ws->field_lo[a] + grow;
-            if (lo[a] < 0)
-                lo[a] = 0;
-            if (hi[a] > dims[a] - 1)
-                hi[a] = dims[a] - 1;
-        }
-        for (int32_t z = lo[2]; z <= hi[2]; z++)
-            for (int32_t y = lo[1]; y <= hi[1]; y++) {
-                const int64_t row = field_index_local(dims, 0, y, z);
-                for (int32_t x = lo[0]; x <= hi[0]; x++)
-                    ws->scratch[row + x] = ws->label[row + x] == tag ? 0u : UWMP_WS_FAR;
-            }
-        uwmp_edt3(ws->scratch, dims, lo, hi, &buf);
-        for (int32_t z = lo[2]; z <= hi[2]; z++)
-            for (int32_t y = lo[1]; y <= hi[1]; y++) {
-                const int64_t row = field_index_local(dims, 0, y, z);
-                for (int32_t x = lo[0]; x <= hi[0]; x++) {
-                    if ((double)ws->scratch[row + x] >= reach_q)
-                        continue;
-                    const double dist = sqrt((double)ws->scratch[row + x]) * half_c;
-                    if (dist < R) {
-                        const double t = 1.0 - dist / R;
-                        ws->penalty[row + x] += (float)(R * t * t);
-                    }
-                }
-            }
+    if (!(k.R > 0.0))
+        return;
+    index_domain_entries(ws, scene);
+    for (int32_t d = 0; d < ws->num_domains; d++) {
+        region_t r;
+        local_box(ws, ws->domains[d].lo, ws->domains[d].hi, k.grow, r.lo, r.hi);
+        if (ws->domain_entries[d] <= UWMP_WS_CLOSED_FORM_ENTRIES)
+            add_domain_rows(ws, ws->domain_entry[d], ws->domain_entries[d], &r, &k, ws->line_in[0]);
+        else
+            add_domain_transform(ws, d, &r, &k);
     }
 }
 
@@ -338,11 +615,10 @@ static uwmp_err_t check_options(const uwmp_ws_options_t *o, uwmp_fault_t *fault)
     return uwmp_check_range(fault, "influence_mm", -1, o->influence_mm, 0.0, o->range_mm);
 }
 
-uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
-                         const uwmp_ws_options_t *options, uwmp_fault_t *fault)
+/* The frame part of a build: options, grid, cap; the fields empty. */
+static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+                              const uwmp_ws_options_t *options, uwmp_fault_t *fault)
 {
-    if (!ws)
-        return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "workspace", -1, "no workspace given");
     reset(ws);
     if (options)
         ws->options = *options;
@@ -353,25 +629,475 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
         return e;
     ws->cube_mm = scene->cube_mm;
     uwmp_scene_grid_range(scene, ws->grid_lo, ws->grid_hi);
+    ws->d2q_cap = uwmp_ws_d2q_threshold(ws, ws->options.range_mm);
+    fill_penalty_terms(ws);
+    return UWMP_OK;
+}
 
+/* Empty but usable after a capacity fault: the grid is kept. */
+static uwmp_err_t fail_empty(uwmp_workspace_t *ws, uwmp_err_t e)
+{
+    int32_t keep_lo[3], keep_hi[3];
+    memcpy(keep_lo, ws->grid_lo, sizeof keep_lo);
+    memcpy(keep_hi, ws->grid_hi, sizeof keep_hi);
+    reset(ws);
+    memcpy(ws->grid_lo, keep_lo, sizeof keep_lo);
+    memcpy(ws->grid_hi, keep_hi, sizeof keep_hi);
+    return e;
+}
+
+/* Obstacle cubes, domains, outer cubes: from the scene, whole (clear: as
+ * mark_obstacles). */
+static uwmp_err_t build_domains(uwmp_workspace_t *ws, const uwmp_scene_t *scene, const int32_t *clear,
+                                uwmp_fault_t *fault)
+{
+    ws->num_cubes = ws->num_surface = ws->num_domains = 0;
+    uwmp_err_t e;
+    if ((e = mark_obstacles(ws, scene, clear, fault)) || (e = find_domains(ws, fault)))
+        return e;
+    find_surfaces(ws);
+    return UWMP_OK;
+}
+
+uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+                         const uwmp_ws_options_t *options, uwmp_fault_t *fault)
+{
+    if (!ws)
+        return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "workspace", -1, "no workspace given");
+    uwmp_err_t e;
+    if ((e = begin_build(ws, scene, options, fault)))
+        return e;
     int32_t lo[3], hi[3];
-    if (!obstacle_bbox(ws, scene, lo, hi))
+    if (!obstacle_bbox(ws, scene, lo, hi, &ws->num_boxes_outside))
         return UWMP_OK;
     const char *field = scene->num_boxes > 0 ? "box_mm" : "cube";
-    if ((e = place_field(ws, lo, hi, field, fault)) || (e = mark_obstacles(ws, scene, fault)) ||
-        (e = find_domains(ws, fault))) {
-        int32_t keep_lo[3], keep_hi[3];
-        memcpy(keep_lo, ws->grid_lo, sizeof keep_lo);
-        memcpy(keep_hi, ws->grid_hi, sizeof keep_hi);
-        reset(ws); /* empty but usable */
-        memcpy(ws->grid_lo, keep_lo, sizeof keep_lo);
-        memcpy(ws->grid_hi, keep_hi, sizeof keep_hi);
-        return e;
-    }
-    find_surfaces(ws);
+    if ((e = place_field(ws, lo, hi, field, fault)) || (e = build_domains(ws, scene, NULL, fault)))
+        return fail_empty(ws, e);
+    penalty_field(ws, scene); /* first: its transforms use d2q as scratch */
     distance_field(ws);
-    penalty_field(ws);
     return UWMP_OK;
+}
+
+/* ---- incremental update ---- */
+
+typedef struct {
+    entry_t changed[UWMP_WS_UPDATE_MAX_CHANGES]; /* cube ranges of removed and added boxes */
+    bool added[UWMP_WS_UPDATE_MAX_CHANGES];      /* in the new scene (else: in the old one) */
+    int32_t num_changed;
+    region_t distance[UWMP_WS_UPDATE_MAX_CHANGES]; /* where d2q may change */
+    int32_t num_distance;
+    region_t penalty[UWMP_WS_UPDATE_MAX_REGIONS];  /* where the penalty may change */
+    int32_t num_penalty;
+    entry_t domain_box[UWMP_WS_UPDATE_MAX_REGIONS]; /* bounding boxes of changed domains, grid indices */
+    int32_t num_domain_boxes;
+    entry_t near[UWMP_WS_UPDATE_MAX_NEAR];         /* entries near the region being redone */
+    int32_t num_near;
+    int32_t row_entry[UWMP_WS_UPDATE_MAX_NEAR];    /* of them, those within the cap of one row */
+    uint32_t row_base[UWMP_WS_UPDATE_MAX_NEAR];    /* and their y and z parts there */
+    uint32_t row[UWMP_MAX_FIELD_AXIS];             /* one row of per-entry distances */
+} update_t;
+
+static bool same_box(const uwmp_box_t *a, const uwmp_box_t *b)
+{
+    return memcmp(a, b, sizeof *a) == 0;
+}
+
+/* Record the cube range of a changed box (nothing when it lies outside the
+ * grid); false when there are too many. */
+static bool note_change(update_t *u, const uwmp_workspace_t *ws, const uwmp_box_t *b, bool added)
+{
+    entry_t e;
+    if (!box_cube_range(ws, b, e.lo, e.hi))
+        return true;
+    if (u->num_changed >= UWMP_WS_UPDATE_MAX_CHANGES)
+        return false;
+    e.domain = -1;
+    u->added[u->num_changed] = added;
+    u->changed[u->num_changed++] = e;
+    return true;
+}
+
+static bool regions_overlap(const region_t *a, const region_t *b)
+{
+    for (int k = 0; k < 3; k++)
+        if (a->hi[k] < b->lo[k] || b->hi[k] < a->lo[k])
+            return false;
+    return true;
+}
+
+/* Add region r to the list, merged into the first one it overlaps (the
+ * work is per cell, and a moved box's old and new regions mostly
+ * coincide); false when the list is full. */
+static bool add_region(region_t *list, int32_t *n, int32_t max, const region_t *r)
+{
+    for (int32_t i = 0; i < *n; i++)
+        if (regions_overlap(&list[i], r)) {
+            for (int k = 0; k < 3; k++) {
+                list[i].lo[k] = r->lo[k] < list[i].lo[k] ? r->lo[k] : list[i].lo[k];
+                list[i].hi[k] = r->hi[k] > list[i].hi[k] ? r->hi[k] : list[i].hi[k];
+            }
+            return true;
+        }
+    if (*n >= max)
+        return false;
+    list[(*n)++] = *r;
+    return true;
+}
+
+/* The boxes that differ: after the common prefix and suffix, the rest of
+ * each list (position by position when the counts are equal). False when
+ * more than UWMP_WS_UPDATE_MAX_CHANGES differ. */
+static bool diff_boxes(update_t *u, const uwmp_workspace_t *ws, const uwmp_scene_t *a,
+                       const uwmp_scene_t *b)
+{
+    const int32_t na = a->num_boxes, nb = b->num_boxes, n = na < nb ? na : nb;
+    int32_t pre = 0, suf = 0;
+    while (pre < n && same_box(&a->boxes[pre], &b->boxes[pre]))
+        pre++;
+    while (suf < n - pre && same_box(&a->boxes[na - 1 - suf], &b->boxes[nb - 1 - suf]))
+        suf++;
+    if ((na - pre - suf) + (nb - pre - suf) > UWMP_WS_UPDATE_MAX_CHANGES)
+        return false;
+    for (int32_t i = pre; i < na - suf; i++)
+        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &a->boxes[i], false))
+            return false;
+    for (int32_t i = pre; i < nb - suf; i++)
+        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &b->boxes[i], true))
+            return false;
+    return true;
+}
+
+static bool same_frame(const uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
+                       const uwmp_scene_t *scene, const uwmp_ws_options_t *o)
+{
+    int32_t lo[3], hi[3];
+    if (ws->field_cells == 0 || scene->cube_mm != ws->cube_mm || old_scene->cube_mm != ws->cube_mm ||
+        o->range_mm != ws->options.range_mm || o->influence_mm != ws->options.influence_mm ||
+        uwmp_scene_grid_range(scene, lo, hi) != UWMP_OK)
+        return false;
+    for (int a = 0; a < 3; a++)
+        if (lo[a] != ws->grid_lo[a] || hi[a] != ws->grid_hi[a])
+            return false;
+    return scene->num_cubes == old_scene->num_cubes &&
+           memcmp(scene->cubes, old_scene->cubes, (size_t)scene->num_cubes * sizeof scene->cubes[0]) == 0;
+}
+
+/* Record the bounding box of every domain that has a cube in a changed
+ * range (as the labels now say); false when too many. */
+static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws)
+{
+    uint8_t seen[(UWMP_MAX_DOMAINS + 7) / 8];
+    memset(seen, 0, sizeof seen);
+    for (int32_t c = 0; c < u->num_changed; c++) {
+        int32_t lo[3], hi[3];
+        if (!local_box(ws, u->changed[c].lo, u->changed[c].hi, 0, lo, hi))
+            continue;
+        for (int32_t z = lo[2]; z <= hi[2]; z++)
+            for (int32_t y = lo[1]; y <= hi[1]; y++) {
+                const int64_t row = field_index_local(ws->field_dims, 0, y, z);
+                for (int32_t x = lo[0]; x <= hi[0]; x++) {
+                    const int32_t d = (int32_t)ws->label[row + x] - 1;
+                    if (d < 0 || (seen[d / 8] >> (d % 8)) & 1)
+                        continue;
+                    seen[d / 8] |= (uint8_t)(1u << (d % 8));
+                    if (u->num_domain_boxes >= UWMP_WS_UPDATE_MAX_REGIONS)
+                        return false;
+                    entry_t *b = &u->domain_box[u->num_domain_boxes++];
+                    memcpy(b->lo, ws->domains[d].lo, sizeof b->lo);
+                    memcpy(b->hi, ws->domains[d].hi, sizeof b->hi);
+                    b->domain = d;
+                }
+            }
+    }
+    return true;
+}
+
+/* ---- moving the fields to another field box, in place ---- */
+
+/* One step of a relayout: along axis a, the index range [lo, lo + n)
+ * becomes [lo2, lo2 + n2) with one face kept (lo2 == lo or the high ends
+ * equal), the other axes as dims. Every block of the axes above a moves as
+ * one piece; the new cells take fill. Blocks go up in memory when the
+ * axis grows and down when it shrinks, so visiting them from the far end
+ * never overwrites what is still to be read. */
+_Static_assert(sizeof(float) == 4 && sizeof(uint32_t) == 4, "relayout_axis moves 4-byte cells");
+
+static void relayout_axis(void *field, const int32_t dims[3], int a, int32_t lo, int32_t n, int32_t lo2,
+                          int32_t n2, uint32_t fill_bits)
+{
+    unsigned char *f = field; /* 4-byte cells (uint32 d2q or float penalty), moved as bytes */
+    const size_t cell = 4;
+    int64_t inner = 1, outer = 1;
+    for (int k = 0; k < a; k++)
+        inner *= dims[k];
+    for (int k = a + 1; k < 3; k++)
+        outer *= dims[k];
+    const int32_t k0 = lo > lo2 ? lo : lo2, k1 = (lo + n < lo2 + n2 ? lo + n : lo2 + n2) - 1;
+    const bool grows = n2 > n;
+    for (int64_t step = 0; step < outer; step++) {
+        const int64_t o = grows ? outer - 1 - step : step;
+        unsigned char *dst = f + (size_t)(o * n2 * inner) * cell, *src = f + (size_t)(o * n * inner) * cell;
+        if (k1 >= k0)
+            memmove(dst + (size_t)((k0 - lo2) * inner) * cell, src + (size_t)((k0 - lo) * inner) * cell,
+                    (size_t)((k1 - k0 + 1) * inner) * cell);
+        for (int64_t i = 0; i < (k0 - lo2) * inner; i++)
+            memcpy(dst + (size_t)i * cell, &fill_bits, cell);
+        for (int64_t i = (k1 - lo2 + 1) * inner; i < n2 * inner; i++)
+            memcpy(dst + (size_t)i * cell, &fill_bits, cell);
+    }
+}
+
+/* Move d2q and the penalty from the current field box to [lo, lo + dims)
+ * (grid indices), one face at a time; cells new to the field are at least
+ * range_mm from the old obstacles: d2q_cap, penalty 0. False, before
+ * anything changed, when an intermediate box exceeds the capacity. */
+static bool relayout_fields(uwmp_workspace_t *ws, const int32_t lo[3], const int32_t dims[3])
+{
+    int32_t cur_lo[3], cur_dims[3];
+    for (int pass = 0; pass < 2; pass++) { /* 0: check the capacity, 1: move */
+        memcpy(cur_lo, ws->field_lo, sizeof cur_lo);
+        memcpy(cur_dims, ws->field_dims, sizeof cur_dims);
+        for (int a = 0; a < 3; a++)
+            for (int face = 0; face < 2; face++) {
+                const int32_t hi = cur_lo[a] + cur_dims[a] - 1;
+                const int32_t lo2 = face == 0 ? lo[a] : cur_lo[a];
+                const int32_t hi2 = face == 0 ? hi : lo[a] + dims[a] - 1;
+                const int32_t n2 = hi2 - lo2 + 1;
+                if (n2 == cur_dims[a] && lo2 == cur_lo[a])
+                    continue;
+                int32_t next[3];
+                memcpy(next, cur_dims, sizeof next);
+                next[a] = n2;
+                if (n2 < 1 || (int64_t)next[0] * next[1] * next[2] > UWMP_MAX_FIELD_CELLS)
+                    return false; /* only in pass 0 */
+                if (pass == 1) {
+                    const float zero = 0.0f;
+                    uint32_t zero_bits;
+                    memcpy(&zero_bits, &zero, sizeof zero_bits);
+                    relayout_axis(ws->d2q, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, ws->d2q_cap);
+                    relayout_axis(ws->penalty, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, zero_bits);
+                }
+                cur_lo[a] = lo2;
+                cur_dims[a] = n2;
+            }
+    }
+    memcpy(ws->field_lo, lo, sizeof ws->field_lo);
+    memcpy(ws->field_dims, dims, sizeof ws->field_dims);
+    ws->field_cells = (int64_t)dims[0] * dims[1] * dims[2];
+    return true;
+}
+
+static bool ranges_overlap(const int32_t alo[3], const int32_t ahi[3], const int32_t blo[3],
+                           const int32_t bhi[3])
+{
+    for (int a = 0; a < 3; a++)
+        if (ahi[a] < blo[a] || bhi[a] < alo[a])
+            return false;
+    return true;
+}
+
+static bool add_near(update_t *u, const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
+                     const int32_t rlo[3], const int32_t rhi[3])
+{
+    if (!ranges_overlap(lo, hi, rlo, rhi))
+        return true;
+    if (u->num_near >= UWMP_WS_UPDATE_MAX_NEAR)
+        return false;
+    entry_t *e = &u->near[u->num_near++];
+    memcpy(e->lo, lo, sizeof e->lo);
+    memcpy(e->hi, hi, sizeof e->hi);
+    e->domain = uwmp_ws_domain_of(ws, lo);
+    return true;
+}
+
+/* The scene's entries within grow cubes of region r, sorted by domain
+ * (stable); false when more than UWMP_WS_UPDATE_MAX_NEAR. */
+static bool gather_near(update_t *u, const uwmp_workspace_t *ws, const uwmp_scene_t *scene,
+                        const region_t *r, int32_t grow)
+{
+    int32_t rlo[3], rhi[3];
+    for (int a = 0; a < 3; a++) {
+        rlo[a] = r->lo[a] + ws->field_lo[a] - grow;
+        rhi[a] = r->hi[a] + ws->field_lo[a] + grow;
+    }
+    u->num_near = 0;
+    for (int32_t i = 0; i < scene->num_boxes; i++) {
+        int32_t lo[3], hi[3];
+        if (box_cube_range(ws, &scene->boxes[i], lo, hi) && !add_near(u, ws, lo, hi, rlo, rhi))
+            return false;
+    }
+    for (int32_t i = 0; i < scene->num_cubes; i++)
+        if (!add_near(u, ws, scene->cubes[i], scene->cubes[i], rlo, rhi))
+            return false;
+    for (int32_t i = 1; i < u->num_near; i++) { /* insertion sort: stable, short list */
+        const entry_t e = u->near[i];
+        int32_t j = i;
+        for (; j > 0 && u->near[j - 1].domain > e.domain; j--)
+            u->near[j] = u->near[j - 1];
+        u->near[j] = e;
+    }
+    return true;
+}
+
+/* d2q over region r: old d2q(p) is the least over the old entries, so
+ * where no removed box attains it, new d2q(p) = min(old, the added boxes),
+ * and so it is where an added box is as near as the old value; where a
+ * removed box attains it and no added one, it is recomputed from every
+ * entry near r (u->near).
+ * Both in closed form, saturated at the cap: exactly what the transform
+ * of a full build gives (the distance to a union of ranges of cubes is
+ * the least over the ranges). Doing a cell twice changes nothing. */
+static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
+{
+    const uint32_t cap = ws->d2q_cap;
+    const int32_t x0 = r->lo[0], x1 = r->hi[0], n = x1 - x0 + 1;
+    uint32_t removed[UWMP_MAX_FIELD_AXIS], added[UWMP_MAX_FIELD_AXIS];
+    for (int32_t x = 0; x < n; x++)
+        removed[x] = added[x] = cap;
+    bool is_added[UWMP_WS_UPDATE_MAX_NEAR]; /* near entries that are added boxes: already in added[] */
+    for (int32_t k = 0; k < u->num_near; k++) {
+        is_added[k] = false;
+        for (int32_t c = 0; c < u->num_changed && !is_added[k]; c++)
+            is_added[k] = u->added[c] && memcmp(u->near[k].lo, u->changed[c].lo, sizeof u->near[k].lo) == 0 &&
+                          memcmp(u->near[k].hi, u->changed[c].hi, sizeof u->near[k].hi) == 0;
+    }
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            uint32_t *d2q = &ws->d2q[field_index_local(ws->field_dims, x0, y, z)];
+            int32_t span[2] = {INT32_MAX, -1}; /* cells some changed box is within the cap of */
+            for (int32_t c = 0; c < u->num_changed; c++)
+                row_min_entry_span(u->added[c] ? added : removed, ws, &u->changed[c], x0, x1, y, z,
+                                   (double)cap, span);
+            if (span[1] < 0)
+                continue; /* nothing changed this near */
+            /* One pass: a cell a removed box was nearest to, and no added
+             * one as near, takes the least over the other entries near r
+             * (their y and z parts per row, found at its first such cell);
+             * any other cell min(old, added). */
+            int32_t active = -1; /* entries of this row within the cap: u->row_entry[0 .. active) */
+            const int32_t *o = ws->field_lo;
+            for (int32_t x = span[0]; x <= span[1]; x++) {
+                const uint32_t old = d2q[x];
+                if (removed[x] < cap && removed[x] == old && added[x] > old) {
+                    if (active < 0) {
+                        active = 0;
+                        for (int32_t k = 0; k < u->num_near; k++) {
+                            const entry_t *e = &u->near[k];
+                            const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
+                                                  axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+                            if (!is_added[k] && base < cap) {
+                                u->row_entry[active] = k;
+                                u->row_base[active++] = base;
+                            }
+                        }
+                    }
+                    uint32_t v = added[x];
+                    for (int32_t i = 0; i < active; i++) {
+                        const entry_t *e = &u->near[u->row_entry[i]];
+                        const uint32_t w = u->row_base[i] + axis_d2q(x0 + x + o[0], e->lo[0], e->hi[0]);
+                        v = w < v ? w : v;
+                    }
+                    d2q[x] = v; /* recomputed (at most cap: added[x] is) */
+                } else if (added[x] < old) {
+                    d2q[x] = added[x];
+                }
+                removed[x] = added[x] = cap; /* ready for the next row */
+            }
+        }
+}
+
+/* The penalty over region r from scratch: per domain in index order (the
+ * order of the full build's sum), its distance from its own entries. */
+static void redo_penalty(update_t *u, uwmp_workspace_t *ws, const region_t *r)
+{
+    const penalty_consts_t k = penalty_consts(ws);
+    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
+        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
+            float *pen = &ws->penalty[field_index_local(ws->field_dims, r->lo[0], y, z)];
+            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
+                pen[x - r->lo[0]] = 0.0f;
+        }
+    for (int32_t first = 0, last; first < u->num_near && k.R > 0.0; first = last) {
+        for (last = first; last < u->num_near && u->near[last].domain == u->near[first].domain; last++)
+            ;
+        add_domain_rows(ws, &u->near[first], last - first, r, &k, u->row);
+    }
+}
+
+/* The update proper; false to fall back to a full build (anything it
+ * changed is then rebuilt). */
+static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene, const uwmp_scene_t *scene)
+{
+    update_t work; /* about 10 KiB */
+    update_t *u = &work;
+    u->num_changed = u->num_distance = u->num_penalty = 0;
+    if (!diff_boxes(u, ws, old_scene, scene))
+        return false;
+    int32_t lo[3], hi[3], field_lo[3], dims[3], outside;
+    int64_t cells;
+    if (!obstacle_bbox(ws, scene, lo, hi, &outside) || !choose_field(ws, lo, hi, field_lo, dims, &cells))
+        return false;
+    const int32_t grow = range_grow(ws), penalty_grow = penalty_consts(ws).grow;
+    u->num_domain_boxes = 0;
+    if (!note_changed_domains(u, ws)) /* the old domains, in the old layout */
+        return false;
+    /* Labels outside the old obstacles' box are 0, unless the layout moves
+     * (labels are not moved: they are rebuilt). */
+    int32_t clear[6];
+    memcpy(clear, ws->obstacle_lo, sizeof ws->obstacle_lo);
+    memcpy(clear + 3, ws->obstacle_hi, sizeof ws->obstacle_hi);
+    const bool moves = memcmp(field_lo, ws->field_lo, sizeof field_lo) != 0 ||
+                       memcmp(dims, ws->field_dims, sizeof dims) != 0;
+    if (moves && !relayout_fields(ws, field_lo, dims))
+        return false;
+    ws->num_boxes_outside = outside;
+    memcpy(ws->obstacle_lo, lo, sizeof lo);
+    memcpy(ws->obstacle_hi, hi, sizeof hi);
+    if (build_domains(ws, scene, moves ? NULL : clear, NULL) != UWMP_OK || !note_changed_domains(u, ws)) /* and the new ones */
+        return false;
+    for (int32_t i = 0; i < u->num_domain_boxes; i++) {
+        region_t r;
+        if (local_box(ws, u->domain_box[i].lo, u->domain_box[i].hi, penalty_grow, r.lo, r.hi) &&
+            !add_region(u->penalty, &u->num_penalty, UWMP_WS_UPDATE_MAX_REGIONS, &r))
+            return false;
+    }
+    for (int32_t c = 0; c < u->num_changed; c++) {
+        region_t r;
+        if (local_box(ws, u->changed[c].lo, u->changed[c].hi, grow, r.lo, r.hi))
+            add_region(u->distance, &u->num_distance, UWMP_WS_UPDATE_MAX_CHANGES, &r); /* never full */
+    }
+    for (int32_t i = 0; i < u->num_distance; i++) {
+        if (!gather_near(u, ws, scene, &u->distance[i], grow))
+            return false;
+        redo_distance(u, ws, &u->distance[i]);
+    }
+    for (int32_t i = 0; i < u->num_penalty; i++) {
+        if (!gather_near(u, ws, scene, &u->penalty[i], penalty_grow))
+            return false;
+        redo_penalty(u, ws, &u->penalty[i]);
+    }
+    return true;
+}
+
+uwmp_err_t uwmp_ws_update(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
+                          const uwmp_scene_t *scene, const uwmp_ws_options_t *options,
+                          bool *incremental, uwmp_fault_t *fault)
+{
+    if (incremental)
+        *incremental = false;
+    uwmp_ws_options_t o;
+    if (options)
+        o = *options;
+    else
+        uwmp_ws_options_default(&o);
+    if (ws && old_scene && scene && check_options(&o, NULL) == UWMP_OK &&
+        uwmp_scene_validate(scene, NULL) == UWMP_OK && same_frame(ws, old_scene, scene, &o) &&
+        update_in_place(ws, old_scene, scene)) {
+        if (incremental)
+            *incremental = true;
+        return UWMP_OK;
+    }
+    return uwmp_ws_build(ws, scene, options, fault);
 }
 
 /* ---- queries ---- */
