@@ -63,10 +63,14 @@
 #ifndef UWMP_CHAIN_FIRST_ENTRIES
 #define UWMP_CHAIN_FIRST_ENTRIES 4 /* postures a start posture may enter in the first round, per path point */
 #endif
-#define UWMP_CHAIN_SOLUTIONS 8 /* IK solutions kept per theta3 sample (the PA-10 gives <= 4) */
+/* IK solutions kept per theta3 sample: every one the IK returns (the PA-10
+ * gives up to 18 with the +-2 pi copies its +-255 deg joints allow; keeping
+ * fewer would make the search incomplete). */
+#define UWMP_CHAIN_SOLUTIONS UWMP_IK_MAX_SOLUTIONS
 #define UWMP_CHAIN_MAX_GOAL (UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS)
 #define UWMP_CHAIN_HASH (2 * UWMP_CHAIN_MAX_SITES)
 
+_Static_assert(UWMP_CHAIN_SOLUTIONS >= UWMP_IK_MAX_SOLUTIONS, "a sample keeps every IK solution (complete search)");
 _Static_assert(UWMP_CHAIN_MAX_NODES >= (long)UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS * 2,
                "the node pool must hold at least two whole sites at the largest theta3_samples");
 _Static_assert(UWMP_CHAIN_MAX_SAMPLE_REFS >= (long)UWMP_MAX_THETA3_SAMPLES * 64,
