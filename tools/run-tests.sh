@@ -13,8 +13,11 @@ logs=$out/logs junit=$out/junit
 mkdir -p "$logs" "$junit"
 rm -f "$junit"/*.xml
 failed=() cases_total=0 failed_cases=0
-# Line-buffered stdout, so that a program's stdout and stderr keep their order in its log.
-linebuf=$(command -v stdbuf > /dev/null && echo "stdbuf -oL -eL")
+# Line-buffered stdout, so that a program's stdout and stderr keep their order
+# in its log. Not under a sanitizer: stdbuf works by LD_PRELOAD, which ASan
+# refuses ("ASan runtime does not come first").
+linebuf=
+[[ -z ${UWMP_SANITIZE:-} ]] && command -v stdbuf > /dev/null && linebuf="stdbuf -oL -eL"
 
 # Cases of a script's log: lines "[       OK ] name" and "[  FAILED  ] name".
 script_junit() { # name log xml seconds
