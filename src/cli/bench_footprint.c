@@ -62,10 +62,14 @@ static void usage(FILE *out)
 
 int uwmp_bench_footprint(int argc, char **argv)
 {
-    if (argc > 1) {
-        const int help = !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help");
-        usage(help ? stdout : stderr);
-        return help ? 0 : 2;
+    const uwmp_bench_option_t opts[] = {{NULL, 0, NULL, 0, 0, 0}};
+    const int parsed = uwmp_bench_options(argc, argv, opts, usage);
+    if (parsed)
+        return UWMP_BENCH_OPTIONS_EXIT(parsed);
+    if (optind != argc) {
+        fprintf(stderr, "uwmp-bench footprint: unexpected argument '%s'\n", argv[optind]);
+        usage(stderr);
+        return 2;
     }
     printf("%-56s %12s %9s\n", "struct.member", "bytes", "MiB");
     for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++)
