@@ -34,8 +34,8 @@ static void check_fault(uwmp_err_t e, const uwmp_fault_t *f)
     if (e == UWMP_OK)
         return;
     if (e >= UWMP_ERR_COUNT_ || f->err != e || f->field[0] == 0) {
-        fprintf(stderr, "fault without a field: err %d/%d field '%s' message '%s'\n", (int)e, (int)f->err,
-                f->field, f->message);
+        fprintf(stderr, "fault without a field: err %d/%d field '%s' message '%s'\n", (int)e,
+                (int)f->err, f->field, f->message);
         abort();
     }
     char buf[512];
@@ -70,7 +70,8 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     if (!dir)
         return 0;
     if (!have_table1) {
-        fprintf(stderr, "fuzz_bridge: cannot read tools/scenes/table1.problem (run from the repository root)\n");
+        fprintf(stderr, "fuzz_bridge: cannot read tools/scenes/table1.problem (run from the repository "
+                        "root)\n");
         exit(1);
     }
     uwmp_lcm_scene_t sm;
@@ -116,7 +117,8 @@ static void roundtrip_request(void)
     uwmp_bridge_ids_t ids2;
     bool have = false;
     uwmp_fault_t f;
-    const uwmp_err_t e = uwmp_bridge_request_decode(enc, (size_t)n, DEFAULT_DEADLINE_US, &again, &ids2, &have, &f);
+    const uwmp_err_t e = uwmp_bridge_request_decode(enc, (size_t)n, DEFAULT_DEADLINE_US, &again, &ids2,
+                                                    &have, &f);
     if (e != UWMP_OK || !have || ids2.request_id != 2) {
         fprintf(stderr, "a valid request does not survive encode/decode: %s: %s\n", f.field, f.message);
         abort();
@@ -142,7 +144,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     case 1: {
         uwmp_bridge_ids_t ids;
         bool have = false;
-        const uwmp_err_t e = uwmp_bridge_request_decode(data, size, DEFAULT_DEADLINE_US, &request_out, &ids, &have, &f);
+        const uwmp_err_t e = uwmp_bridge_request_decode(data, size, DEFAULT_DEADLINE_US, &request_out,
+                                                        &ids, &have, &f);
         check_fault(e, &f);
         if (e == UWMP_OK && have_table1) {
             const uwmp_err_t e2 = uwmp_bridge_request_check_scene(&request_out, &table1.scene, &f);
@@ -208,8 +211,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             uwmp_bridge_scene_to_msg(&scene_in, 9, 1, boxes, rows, &m2);
             const int n = uwmp_lcm_scene_t_encode(enc, 0, (int)sizeof enc, &m2);
             int32_t id = -1;
-            if (n <= 0 || uwmp_bridge_scene_decode(enc, (size_t)n, &scene_out, &id, &f) != UWMP_OK || id != 9) {
-                fprintf(stderr, "a valid scene does not survive encode/decode: %s: %s\n", f.field, f.message);
+            if (n <= 0 || uwmp_bridge_scene_decode(enc, (size_t)n, &scene_out, &id, &f) != UWMP_OK ||
+                id != 9) {
+                fprintf(stderr, "a valid scene does not survive encode/decode: %s: %s\n", f.field,
+                        f.message);
                 abort();
             }
         }

@@ -15,7 +15,8 @@
 
 /* Squared distance from segment p0-p1 to box [lo, hi]: ternary search on
  * the convex function of t (100 iterations: far below a micrometre). */
-static double fz_seg_box_d2(const double p0[3], const double p1[3], const double lo[3], const double hi[3])
+static double fz_seg_box_d2(const double p0[3], const double p1[3], const double lo[3],
+                            const double hi[3])
 {
     double a = 0, b = 1, best = 1e300;
     for (int it = 0; it < 60; it++) {
@@ -85,7 +86,8 @@ static double fz_arm_clearance(const uwmp_arm_t *arm, const uwmp_pose_t *base, c
     double worst = 1e300;
     for (int m = 0; m < UWMP_ARM_LINKS; m++)
         for (int k = 0; k < o->n; k++) {
-            const double c = sqrt(fz_seg_box_d2(fk.point_mm[m], fk.point_mm[m + 1], o->lo[k], o->hi[k])) -
+            const double c = sqrt(
+                                 fz_seg_box_d2(fk.point_mm[m], fk.point_mm[m + 1], o->lo[k], o->hi[k])) -
                              arm->link_radius_mm[m];
             if (c < worst)
                 worst = c;
@@ -93,17 +95,17 @@ static double fz_arm_clearance(const uwmp_arm_t *arm, const uwmp_pose_t *base, c
     return worst;
 }
 
-#define FZ_FAIL(...)                                                                               \
-    do {                                                                                           \
-        fprintf(stderr, "fuzz check failed: " __VA_ARGS__);                                        \
-        fputc('\n', stderr);                                                                       \
-        abort();                                                                                   \
+#define FZ_FAIL(...)                                        \
+    do {                                                    \
+        fprintf(stderr, "fuzz check failed: " __VA_ARGS__); \
+        fputc('\n', stderr);                                \
+        abort();                                            \
     } while (0)
 
 /* Every waypoint finite, within the joint limits and contact-free; the
  * motion between consecutive waypoints contact-free at `steps` postures. */
-static void fz_check_trajectory(const uwmp_planner_t *pl, const uwmp_scene_t *scene, const uwmp_trajectory_t *t,
-                                int steps)
+static void fz_check_trajectory(const uwmp_planner_t *pl, const uwmp_scene_t *scene,
+                                const uwmp_trajectory_t *t, int steps)
 {
     static fz_obstacles_t obs;
     fz_obstacles(scene, &obs);
@@ -133,8 +135,8 @@ static void fz_check_trajectory(const uwmp_planner_t *pl, const uwmp_scene_t *sc
                 q[j] = q0[j] + (q1[j] - q0[j]) * s / (double)steps;
             const double cs = fz_arm_clearance(&pl->arm, &base, &obs, q);
             if (cs <= 0.0)
-                FZ_FAIL("motion %d -> %d touches an obstacle at step %d/%d (%.3f mm)", (int)i - 1, (int)i, s,
-                        steps, cs);
+                FZ_FAIL("motion %d -> %d touches an obstacle at step %d/%d (%.3f mm)", (int)i - 1,
+                        (int)i, s, steps, cs);
         }
     }
 }

@@ -14,12 +14,12 @@
 #include "uwmp/problem_io.h"
 
 #ifndef UWMP_FUZZ_MAX_AXIS
-#define UWMP_FUZZ_MAX_AXIS 240   /* cubes per grid axis (Table I: 200 x 200 x 140) */
+#define UWMP_FUZZ_MAX_AXIS 240 /* cubes per grid axis (Table I: 200 x 200 x 140) */
 #endif
 #define FUZZ_MAX_BOXES 8
 #define FUZZ_MAX_CUBES 64
 #define FUZZ_MAX_DEADLINE_US 50000
-#define FAKE_STEP_NS 20000       /* 20 us per clock read: at most 2500 reads in 50 ms */
+#define FAKE_STEP_NS 20000 /* 20 us per clock read: at most 2500 reads in 50 ms */
 #define MOTION_STEPS 10
 
 static uwmp_problem_t problem;
@@ -33,7 +33,10 @@ static int64_t fake_now(void *ctx)
     return fake_ns += FAKE_STEP_NS;
 }
 
-static int32_t clampi(int32_t v, int32_t hi) { return v > hi ? hi : v; }
+static int32_t clampi(int32_t v, int32_t hi)
+{
+    return v > hi ? hi : v;
+}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

@@ -43,15 +43,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     FILE *r = fmemopen(out, (size_t)n, "r");
     memset(&p2, 0, sizeof p2);
     if (uwmp_problem_read(r, "written", &p2, &err) != 0) {
-        fprintf(stderr, "written problem does not read back: line %ld: %s: %s\n%.*s\n", err.line, err.key,
-                err.message, (int)n, out);
+        fprintf(stderr, "written problem does not read back: line %ld: %s: %s\n%.*s\n", err.line,
+                err.key, err.message, (int)n, out);
         abort();
     }
     fclose(r);
     const uwmp_scene_t *a = &p1.scene, *b = &p2.scene;
     if (memcmp(&p1.request, &p2.request, sizeof p1.request) ||
         memcmp(a, b, offsetof(uwmp_scene_t, boxes)) || a->num_boxes != b->num_boxes ||
-        memcmp(a->boxes, b->boxes, (size_t)a->num_boxes * sizeof a->boxes[0]) || a->num_cubes != b->num_cubes ||
+        memcmp(a->boxes, b->boxes, (size_t)a->num_boxes * sizeof a->boxes[0]) ||
+        a->num_cubes != b->num_cubes ||
         memcmp(a->cubes, b->cubes, (size_t)a->num_cubes * sizeof a->cubes[0])) {
         fprintf(stderr, "written problem reads back different:\n%.*s\n", (int)n, out);
         abort();

@@ -10,9 +10,9 @@
 
 #define PI 3.14159265358979323846
 #define DEG (PI / 180.0)
-#define TOL_MM 1e-9     /* positions from a few products of ~1000 mm */
-#define TOL_RAD 1e-12   /* rotation entries, angles */
-#define TOL_FD 1e-5     /* central differences, relative to ~1000 mm/rad */
+#define TOL_MM 1e-9   /* positions from a few products of ~1000 mm */
+#define TOL_RAD 1e-12 /* rotation entries, angles */
+#define TOL_FD 1e-5   /* central differences, relative to ~1000 mm/rad */
 
 static uwmp_arm_t arm;
 

@@ -55,8 +55,7 @@ static void build(void)
     build_with(NULL);
 }
 
-static uwmp_capsule_t capsule(double x0, double y0, double z0, double x1, double y1, double z1,
-                              double r)
+static uwmp_capsule_t capsule(double x0, double y0, double z0, double x1, double y1, double z1, double r)
 {
     return (uwmp_capsule_t){{x0, y0, z0}, {x1, y1, z1}, r};
 }
@@ -131,7 +130,8 @@ static void test_fig9_end_point(void **state)
     one_cube_scene();
     const uwmp_capsule_t cap = capsule(30, 5, 5, 80, 5, 5, 5);
     expect_pattern(&cap, UWMP_FIG9_END_POINT, 15.0);
-    const uwmp_capsule_t corner = capsule(13, 14, 10, 40, 50, 10, 2); /* end (13, 14) to corner (10, 10) */
+    const uwmp_capsule_t corner = capsule(13, 14, 10, 40, 50, 10,
+                                          2); /* end (13, 14) to corner (10, 10) */
     expect_pattern(&corner, UWMP_FIG9_END_POINT, 3.0);
 }
 
@@ -391,9 +391,8 @@ static void test_gjk_agrees_with_exact(void **state)
                     continue;
                 int32_t iters = 0;
                 bool spent = true;
-                const bool hit = uwmp_capsule_box_intersect(&cap, lo, hi,
-                                                            UWMP_COLLIDE_GJK_MAX_ITERATIONS,
-                                                            &iters, &spent);
+                const bool hit = uwmp_capsule_box_intersect(
+                    &cap, lo, hi, UWMP_COLLIDE_GJK_MAX_ITERATIONS, &iters, &spent);
                 if (hit != (side > 0))
                     fail_msg("GJK says %d at signed distance %g mm", hit, -side * gaps_mm[g]);
                 assert_false(spent);
@@ -453,8 +452,8 @@ static void test_gjk_iteration_bound(void **state)
     assert_true(cap.radius_mm > 1.0);
     int32_t iters = 0;
     bool spent = false;
-    assert_false(uwmp_capsule_box_intersect(&cap, lo, hi, UWMP_COLLIDE_GJK_MAX_ITERATIONS, &iters,
-                                            &spent));
+    assert_false(
+        uwmp_capsule_box_intersect(&cap, lo, hi, UWMP_COLLIDE_GJK_MAX_ITERATIONS, &iters, &spent));
     assert_false(spent);
     assert_true(iters > 2);
     assert_true(uwmp_capsule_box_intersect(&cap, lo, hi, 2, &iters, &spent));
@@ -638,7 +637,8 @@ static void test_oracle_agrees_with_exact_distance(void **state)
             }
             /* "keeps the margin" is decided exactly (E >= margin) */
             if (fabs(truth - margin) > 1e-6)
-                assert_int_equal(uwmp_clearance_keeps(got, margin), margin > 0.0 ? truth >= margin : truth > 0.0);
+                assert_int_equal(uwmp_clearance_keeps(got, margin),
+                                 margin > 0.0 ? truth >= margin : truth > 0.0);
         }
     }
     print_message("oracle: %d exact, %d bounded, %d contacts, %d rejected\n", exact_seen, bound_seen,

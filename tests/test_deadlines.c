@@ -51,8 +51,8 @@
 #define JUMP_NS 1000000000000000LL /* 11.6 days past the start */
 #define MAX_RUNS_PER_PAIR 120
 #define PAIR_BUDGET_NS 600000000LL /* about 0.6 s of runs per scene x strategy */
-#define SLOW_PLAN_NS 400000000LL    /* pairs whose plan takes longer are left out (printed) */
-#define WORK_GAP_MAX_NS 1000000     /* the most work (CPU time) without a clock read */
+#define SLOW_PLAN_NS 400000000LL   /* pairs whose plan takes longer are left out (printed) */
+#define WORK_GAP_MAX_NS 1000000    /* the most work (CPU time) without a clock read */
 
 typedef struct {
     const char *name;
@@ -146,8 +146,8 @@ static int cmp64(const void *a, const void *b)
 }
 
 /* One run under fake clock f (already set up); judge it. */
-static void run_once(const char *what, const uwmp_request_t *r, chk_fake_clock_t *f, const uwmp_clock_t *clock,
-                     bool stepping, tally_t *t)
+static void run_once(const char *what, const uwmp_request_t *r, chk_fake_clock_t *f,
+                     const uwmp_clock_t *clock, bool stepping, tally_t *t)
 {
     f->budget_ns = r->deadline_us * 1000;
     const uwmp_status_t st = uwmp_planner_plan(&planner, r, clock);
@@ -156,7 +156,8 @@ static void run_once(const char *what, const uwmp_request_t *r, chk_fake_clock_t
     t->runs++;
     if (!late) {
         if (st != reference.status || !same_waypoints(&planner.traj, &reference))
-            say("%s: time never ran out (%lld reads), yet %s with %d waypoints differs from the plan without a clock "
+            say("%s: time never ran out (%lld reads), yet %s with %d waypoints differs from the plan "
+                "without a clock "
                 "(%s, %d): %s",
                 what, (long long)f->calls, uwmp_status_name(st), (int)planner.traj.num_waypoints,
                 uwmp_status_name(reference.status), (int)reference.num_waypoints, planner.traj.message);
@@ -167,8 +168,9 @@ static void run_once(const char *what, const uwmp_request_t *r, chk_fake_clock_t
     if (after > t->max_reads_after)
         t->max_reads_after = after;
     if (after > DEADLINE_MAX_READS_AFTER)
-        say("%s: %lld clock reads after the first late one (read %lld of %lld); at most %d", what, (long long)after,
-            (long long)f->first_late_call, (long long)f->calls, DEADLINE_MAX_READS_AFTER);
+        say("%s: %lld clock reads after the first late one (read %lld of %lld); at most %d", what,
+            (long long)after, (long long)f->first_late_call, (long long)f->calls,
+            DEADLINE_MAX_READS_AFTER);
     if (stepping) {
         const int64_t over = f->t_ns - f->late_ns;
         if (over > t->max_fake_overrun_ns)
@@ -187,10 +189,12 @@ static void run_once(const char *what, const uwmp_request_t *r, chk_fake_clock_t
     if (st == UWMP_STATUS_OK) {
         t->ok_after_late++;
         if (!same_waypoints(&planner.traj, &reference))
-            say("%s: time ran out at read %lld of %lld, yet OK with %d waypoints unlike the unhurried plan's %d "
+            say("%s: time ran out at read %lld of %lld, yet OK with %d waypoints unlike the unhurried "
+                "plan's %d "
                 "(planes_cut %d): a plan cut short must say DEADLINE",
-                what, (long long)f->first_late_call, (long long)f->calls, (int)planner.traj.num_waypoints,
-                (int)reference.num_waypoints, (int)planner.traj.planes_cut);
+                what, (long long)f->first_late_call, (long long)f->calls,
+                (int)planner.traj.num_waypoints, (int)reference.num_waypoints,
+                (int)planner.traj.planes_cut);
         return;
     }
     say("%s: time ran out at read %lld of %lld and the plan says %s (\"%s\"), not DEADLINE", what,
@@ -248,8 +252,8 @@ static void test_deadlines_every_strategy(void **state)
             memcpy(reference.waypoint, planner.traj.waypoint,
                    (size_t)planner.traj.num_waypoints * sizeof reference.waypoint[0]);
             if (st0 != UWMP_STATUS_OK) {
-                printf("deadlines: %s / %s: %s without a deadline (%s); not a scene for this test\n", scene_name[sc],
-                       s->name, uwmp_status_name(st0), planner.traj.message);
+                printf("deadlines: %s / %s: %s without a deadline (%s); not a scene for this test\n",
+                       scene_name[sc], s->name, uwmp_status_name(st0), planner.traj.message);
                 continue;
             }
             if (plan_ns > SLOW_PLAN_NS) {
@@ -277,7 +281,8 @@ static void test_deadlines_every_strategy(void **state)
                 reads = f.calls;
             }
             if (gap_ns > WORK_GAP_MAX_NS)
-                say("%s / %s: %.3f ms of work (CPU time) without a clock read in an unhurried plan (the least of 3 "
+                say("%s / %s: %.3f ms of work (CPU time) without a clock read in an unhurried plan (the "
+                    "least of 3 "
                     "runs; at most %.1f ms): a deadline can be overrun by that much",
                     scene_name[sc], s->name, (double)gap_ns * 1e-6, WORK_GAP_MAX_NS * 1e-6);
             /* Runs within about PAIR_BUDGET_NS of real time (a cut plan
@@ -304,8 +309,8 @@ static void test_deadlines_every_strategy(void **state)
                 /* and from the jump on, every read a whole deadline later:
                  * whatever read the plan takes as its start, the next one is late */
                 f.after_jump_step_ns = r.deadline_us * 1000 + 1000;
-                snprintf(what, sizeof what, "%s / %s, clock jumps at read %lld of %lld", scene_name[sc], s->name,
-                         (long long)ns[k], (long long)reads);
+                snprintf(what, sizeof what, "%s / %s, clock jumps at read %lld of %lld", scene_name[sc],
+                         s->name, (long long)ns[k], (long long)reads);
                 run_once(what, &r, &f, &clock, false, &t);
             }
             /* stepping clocks, deadlines at 1/8 .. 7/8 of the reads */
@@ -316,28 +321,34 @@ static void test_deadlines_every_strategy(void **state)
                     int64_t us = steps_ns[k] * reads * e / 8 / 1000;
                     rs.deadline_us = us < 1 ? 1 : us;
                     chk_fake_clock(&f, &clock, steps_ns[k], 0, 0);
-                    snprintf(what, sizeof what, "%s / %s, %lld us a read, deadline %lld us (%d/8 of %lld reads)",
-                             scene_name[sc], s->name, (long long)steps_ns[k] / 1000, (long long)rs.deadline_us, e,
-                             (long long)reads);
+                    snprintf(what, sizeof what,
+                             "%s / %s, %lld us a read, deadline %lld us (%d/8 of %lld reads)",
+                             scene_name[sc], s->name, (long long)steps_ns[k] / 1000,
+                             (long long)rs.deadline_us, e, (long long)reads);
                     run_once(what, &rs, &f, &clock, true, &t);
                 }
             qsort(t.tails, (size_t)t.num_tails, sizeof t.tails[0], cmp64);
             const int64_t median = t.num_tails ? t.tails[t.num_tails / 2] : 0;
             if (median > WORK_TAIL_MEDIAN_MAX_NS)
-                say("%s / %s: median work (CPU time) from the first late read to the return %.3f ms (> 1 ms)",
+                say("%s / %s: median work (CPU time) from the first late read to the return %.3f ms (> "
+                    "1 ms)",
                     scene_name[sc], s->name, (double)median * 1e-6);
-            printf("deadlines: %-7s / %-27s %6lld reads, %3lld runs (%3lld late: %3lld DEADLINE, %2lld OK at the end); "
-                   "reads after late <= %lld, fake overrun <= %.3f ms, work after late: median %.3f ms, max %.3f ms; "
+            printf("deadlines: %-7s / %-27s %6lld reads, %3lld runs (%3lld late: %3lld DEADLINE, %2lld "
+                   "OK at the end); "
+                   "reads after late <= %lld, fake overrun <= %.3f ms, work after late: median %.3f ms, "
+                   "max %.3f ms; "
                    "plan %.1f ms, most work between reads %.3f ms; %.2f s\n",
                    scene_name[sc], s->name, (long long)reads, (long long)t.runs, (long long)t.late_runs,
                    (long long)t.deadline_runs, (long long)t.ok_after_late, (long long)t.max_reads_after,
-                   (double)t.max_fake_overrun_ns * 1e-6, (double)median * 1e-6, (double)t.max_tail_ns * 1e-6,
-                   (double)plan_ns * 1e-6, (double)gap_ns * 1e-6, (double)(chk_real_ns() - t_pair) * 1e-9);
+                   (double)t.max_fake_overrun_ns * 1e-6, (double)median * 1e-6,
+                   (double)t.max_tail_ns * 1e-6, (double)plan_ns * 1e-6, (double)gap_ns * 1e-6,
+                   (double)(chk_real_ns() - t_pair) * 1e-9);
             fflush(stdout);
         }
     }
-    printf("deadlines: %d of %d scene x strategy pairs plan OK without a deadline; %lld failures; %.1f s\n", pairs_ok,
-           pairs, (long long)failures, (double)(chk_real_ns() - t_start) * 1e-9);
+    printf("deadlines: %d of %d scene x strategy pairs plan OK without a deadline; %lld failures; %.1f "
+           "s\n",
+           pairs_ok, pairs, (long long)failures, (double)(chk_real_ns() - t_start) * 1e-9);
     fflush(stdout);
     if (only < 0)
         assert_true(pairs_ok >= 8);
@@ -368,8 +379,9 @@ static void test_deadline_at_once(void **state)
             const uwmp_status_t st = uwmp_planner_plan(&planner, &r, &clock);
             if (st != UWMP_STATUS_DEADLINE) {
                 bad++;
-                fprintf(stderr, "  FAIL %s / %s, 1 us deadline: %s (%s) after %lld reads\n", scene_name[sc],
-                        strategies[si].name, uwmp_status_name(st), planner.traj.message, (long long)f.calls);
+                fprintf(stderr, "  FAIL %s / %s, 1 us deadline: %s (%s) after %lld reads\n",
+                        scene_name[sc], strategies[si].name, uwmp_status_name(st), planner.traj.message,
+                        (long long)f.calls);
             }
         }
     }

@@ -20,7 +20,7 @@
 #define A_M2 (D_MM * L_MM * 1e-6)
 #define PI 3.14159265358979323846
 /* C11 does not add const to a pointer to arrays by itself. */
-#define POINTS(fk) ((const double (*)[3])(fk).point_mm)
+#define POINTS(fk) ((const double(*)[3])(fk).point_mm)
 
 static const double origin[3] = {0, 0, 0};
 static const double along_x[3] = {L_MM, 0, 0};
@@ -34,8 +34,8 @@ static double broadside_n(double v)
 /* Morison drag of the static test link along x in a current. */
 static double static_link_n(const double current[3], double force[3])
 {
-    return uwmp_drag_link_morison_n(origin, along_x, origin, along_x, 1.0, current, RHO, CD, D_MM,
-                                    L_MM, force);
+    return uwmp_drag_link_morison_n(origin, along_x, origin, along_x, 1.0, current, RHO, CD, D_MM, L_MM,
+                                    force);
 }
 
 static void test_parallel_flow(void **state)
@@ -87,15 +87,15 @@ static void test_zero_flow(void **state)
     assert_double_equal(uwmp_drag_link_area_m2(origin, origin, D_MM * L_MM, flow), 0.0, 0.0);
     assert_double_equal(static_link_n(still, f), 0.0, 0.0);
     /* no time step: no point velocities, no force */
-    assert_double_equal(uwmp_drag_link_morison_n(origin, along_x, origin, along_x, 0.0, flow, RHO,
-                                                 CD, D_MM, L_MM, f),
-                        0.0, 0.0);
+    assert_double_equal(
+        uwmp_drag_link_morison_n(origin, along_x, origin, along_x, 0.0, flow, RHO, CD, D_MM, L_MM, f),
+        0.0, 0.0);
 }
 
 /* Brute force: midpoint Riemann sum of rho/2 C_D d L |v_n| v_n over n
  * pieces, the same definitions (mid-step axis, linear point velocity). */
-static void riemann_n(const double b0[3], const double b1[3], const double a0[3],
-                      const double a1[3], double dt, const double current[3], long n, double out[3])
+static void riemann_n(const double b0[3], const double b1[3], const double a0[3], const double a1[3],
+                      double dt, const double current[3], long n, double out[3])
 {
     double e[3], len = 0.0;
     for (int k = 0; k < 3; k++) {
@@ -225,8 +225,8 @@ static void test_models_rank_differently(void **state)
             const double end[3] = {L_MM * cos(angles[p][m]), L_MM * sin(angles[p][m]), 0};
             double f[3];
             paper[p] += uwmp_drag_link_area_m2(origin, end, D_MM * L_MM, flow);
-            morison[p] += uwmp_drag_link_morison_n(origin, end, origin, end, 1.0, flow, RHO, CD,
-                                                   D_MM, L_MM, f);
+            morison[p] += uwmp_drag_link_morison_n(origin, end, origin, end, 1.0, flow, RHO, CD, D_MM,
+                                                   L_MM, f);
         }
     assert_double_equal(paper[0], 2 * sin(45 * deg) * A_M2, AREA_TOL);
     assert_double_equal(paper[1], (1 + sin(10 * deg)) * A_M2, AREA_TOL);
@@ -270,12 +270,11 @@ static void test_posture_eval(void **state)
     assert_double_equal(r.drag_n, force, FORCE_TOL);
     assert_double_equal(uwmp_drag_paper_area_m2(&arm, POINTS(after), in.current_mps, NULL), area,
                         AREA_TOL);
-    assert_double_equal(uwmp_drag_morison_n(&arm, POINTS(before), POINTS(after), in.dt_s,
-                                            in.current_mps, RHO, NULL),
-                        force, FORCE_TOL);
+    assert_double_equal(
+        uwmp_drag_morison_n(&arm, POINTS(before), POINTS(after), in.dt_s, in.current_mps, RHO, NULL),
+        force, FORCE_TOL);
     in.model = UWMP_DRAG_MORISON;
-    assert_double_equal(uwmp_drag_eval(&arm, &in, POINTS(before), POINTS(after), &r), force,
-                        FORCE_TOL);
+    assert_double_equal(uwmp_drag_eval(&arm, &in, POINTS(before), POINTS(after), &r), force, FORCE_TOL);
     /* no previous posture: no Morison terms */
     assert_double_equal(uwmp_drag_eval(&arm, &in, NULL, POINTS(after), &r), 0.0, 0.0);
     /* the tip moving with the water: no relative flow for the paper model */
@@ -374,8 +373,8 @@ static void test_wrench_doubling_current(void **state)
         v[k][1] = 0.01 * fk.point_mm[k][0] * 1e-3;
     const double c1[3] = {0.6, 0.0, 0.8}, c2[3] = {1.2, 0.0, 1.6};
     double f1[3], m1[3], f2[3], m2[3];
-    uwmp_drag_arm_wrench(&arm, POINTS(fk), (const double (*)[3])v, c1, RHO, origin, f1, m1);
-    uwmp_drag_arm_wrench(&arm, POINTS(fk), (const double (*)[3])v, c2, RHO, origin, f2, m2);
+    uwmp_drag_arm_wrench(&arm, POINTS(fk), (const double(*)[3])v, c1, RHO, origin, f1, m1);
+    uwmp_drag_arm_wrench(&arm, POINTS(fk), (const double(*)[3])v, c2, RHO, origin, f2, m2);
     const double rf = sqrt(f2[0] * f2[0] + f2[1] * f2[1] + f2[2] * f2[2]) /
                       sqrt(f1[0] * f1[0] + f1[1] * f1[1] + f1[2] * f1[2]);
     const double rm = sqrt(m2[0] * m2[0] + m2[1] * m2[1] + m2[2] * m2[2]) /
@@ -447,16 +446,19 @@ static void test_motion_moment(void **state)
     const double current[3] = {0.2, -0.1, 0.05}, still[UWMP_ARM_POINTS][3] = {{0}};
     double f[3], m[3];
     uwmp_drag_arm_wrench(&arm, POINTS(a), still, current, RHO, origin, f, m);
-    assert_double_equal(uwmp_drag_motion_moment_nm(&arm, POINTS(a), POINTS(a), 0.5, current, RHO, origin),
-                        sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), FORCE_TOL);
+    assert_double_equal(
+        uwmp_drag_motion_moment_nm(&arm, POINTS(a), POINTS(a), 0.5, current, RHO, origin),
+        sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), FORCE_TOL);
     double mid[UWMP_ARM_POINTS][3], v[UWMP_ARM_POINTS][3];
     for (int k = 0; k < UWMP_ARM_POINTS; k++)
         for (int c = 0; c < 3; c++) {
             mid[k][c] = 0.5 * (a.point_mm[k][c] + b.point_mm[k][c]);
             v[k][c] = (b.point_mm[k][c] - a.point_mm[k][c]) * 1e-3 / 0.5;
         }
-    uwmp_drag_arm_wrench(&arm, (const double (*)[3])mid, (const double (*)[3])v, current, RHO, origin, f, m);
-    const double moving = uwmp_drag_motion_moment_nm(&arm, POINTS(a), POINTS(b), 0.5, current, RHO, origin);
+    uwmp_drag_arm_wrench(&arm, (const double(*)[3])mid, (const double(*)[3])v, current, RHO, origin, f,
+                         m);
+    const double moving = uwmp_drag_motion_moment_nm(&arm, POINTS(a), POINTS(b), 0.5, current, RHO,
+                                                     origin);
     assert_double_equal(moving, sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), FORCE_TOL);
     assert_true(moving > 0.0);
 }

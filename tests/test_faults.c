@@ -122,7 +122,8 @@ static void test_scene_over_capacity(void **state)
 
     /* The problem file: one box_mm line over the capacity. */
     char *t = text;
-    t += sprintf(t, "uwmp-problem 1\nbounds_mm -1000 -1000 -200 1000 1000 1200\nstart_cube 40 -30 60\ngoal_cube 25 -80 15\n");
+    t += sprintf(t, "uwmp-problem 1\nbounds_mm -1000 -1000 -200 1000 1000 1200\nstart_cube 40 -30 "
+                    "60\ngoal_cube 25 -80 15\n");
     for (int b = 0; b <= UWMP_MAX_SCENE_BOXES; b++)
         t += sprintf(t, "box_mm -900 -900 %d -890 -890 %d\n", b - 200, b - 199);
     assert_int_equal(parse(text), -1);
@@ -263,7 +264,8 @@ static void test_degenerate_cube_mm(void **state)
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         snprintf(text, sizeof text,
                  "uwmp-problem 1\ncube_mm %s\nbounds_mm -1000 -1000 -200 1000 1000 1200\n"
-                 "start_mm 405 -295 605\ngoal_mm 255 -795 155\n", bad[i]);
+                 "start_mm 405 -295 605\ngoal_mm 255 -795 155\n",
+                 bad[i]);
         if (parse(text) != -1)
             fail_msg("cube_mm %s accepted", bad[i]);
         assert_string_equal(err.key, "cube_mm");
@@ -273,7 +275,8 @@ static void test_degenerate_cube_mm(void **state)
              "uwmp-problem 1\ncube_mm 0.2\nbounds_mm -1000 -1000 -200 1000 1000 1200\n"
              "start_mm 405 -295 605\ngoal_mm 255 -795 155\n");
     assert_int_equal(parse(text), -1);
-    assert_true(strstr(err.message, "4096") || strstr(err.message, "capacity") || strstr(err.message, "cubes"));
+    assert_true(strstr(err.message, "4096") || strstr(err.message, "capacity") ||
+                strstr(err.message, "cubes"));
     /* Directly in the core too. */
     load_table1();
     scene = problem.scene;
@@ -357,8 +360,19 @@ static const numeric_key_t keys[] = {
 static void test_bad_numbers_in_every_key(void **state)
 {
     (void)state;
-    static const char *bad[] = {"nan", "NaN", "inf", "-inf", "infinity", "1e400", "-1e400",
-                                "99999999999999999999", "-99999999999999999999", "1e", "--1", "0x1p3", ""};
+    static const char *bad[] = {"nan",
+                                "NaN",
+                                "inf",
+                                "-inf",
+                                "infinity",
+                                "1e400",
+                                "-1e400",
+                                "99999999999999999999",
+                                "-99999999999999999999",
+                                "1e",
+                                "--1",
+                                "0x1p3",
+                                ""};
     int checked = 0;
     for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
         const numeric_key_t *key = &keys[k];
@@ -373,13 +387,15 @@ static void test_bad_numbers_in_every_key(void **state)
                 char line[256] = "";
                 size_t len = 0;
                 for (int i = 0; i < n; i++)
-                    len += (size_t)snprintf(line + len, sizeof line - len, " %s", i == pos ? bad[b] : vals[i]);
+                    len += (size_t)snprintf(line + len, sizeof line - len, " %s",
+                                            i == pos ? bad[b] : vals[i]);
                 const int start_given = !strcmp(key->key, "start_cube") || !strcmp(key->key, "start_mm");
                 const int goal_given = !strcmp(key->key, "goal_cube") || !strcmp(key->key, "goal_mm");
                 snprintf(text, sizeof text, "uwmp-problem 1\n%s%s%s%s%s\n",
-                         strcmp(key->key, "bounds_mm") ? "bounds_mm -1000 -1000 -200 1000 1000 1200\n" : "",
-                         start_given ? "" : "start_cube 40 -30 60\n", goal_given ? "" : "goal_cube 25 -80 15\n",
-                         key->key, line);
+                         strcmp(key->key, "bounds_mm") ? "bounds_mm -1000 -1000 -200 1000 1000 1200\n"
+                                                       : "",
+                         start_given ? "" : "start_cube 40 -30 60\n",
+                         goal_given ? "" : "goal_cube 25 -80 15\n", key->key, line);
                 if (parse(text) != -1)
                     fail_msg("accepted: '%s%s'", key->key, line);
                 if (strcmp(err.key, key->key))
@@ -389,8 +405,12 @@ static void test_bad_numbers_in_every_key(void **state)
         /* The sane line itself is accepted (so the errors above are the bad value's). */
         snprintf(text, sizeof text, "uwmp-problem 1\n%s%s%s%s %s\n",
                  strcmp(key->key, "bounds_mm") ? "bounds_mm -1000 -1000 -200 1000 1000 1200\n" : "",
-                 (!strcmp(key->key, "start_cube") || !strcmp(key->key, "start_mm")) ? "" : "start_cube 40 -30 60\n",
-                 (!strcmp(key->key, "goal_cube") || !strcmp(key->key, "goal_mm")) ? "" : "goal_cube 25 -80 15\n",
+                 (!strcmp(key->key, "start_cube") || !strcmp(key->key, "start_mm")) ? ""
+                                                                                    : "start_cube 40 "
+                                                                                      "-30 60\n",
+                 (!strcmp(key->key, "goal_cube") || !strcmp(key->key, "goal_mm")) ? ""
+                                                                                  : "goal_cube 25 -80 "
+                                                                                    "15\n",
                  key->key, key->sane);
         if (parse(text) != 0 && strcmp(key->key, "start_joints"))
             fail_msg("sane '%s %s' refused: %s: %s", key->key, key->sane, err.key, err.message);

@@ -157,10 +157,12 @@ static void test_flood_of_garbage(void **state)
         worst_us = took > worst_us ? took : worst_us;
     }
     const int64_t counted = uwmp_h.status.bad_messages - bad0;
-    printf("faults: %lld garbage messages on PLAN_REQUEST in %.2f s (%.0f Hz), %d valid requests: all OK, "
-           "slowest reply %.1f ms (deadline %d ms); the daemon counted %lld bad messages, %lld requests\n",
-           (long long)garbage, flood_us / 1e6, garbage / (flood_us / 1e6), valid, worst_us / 1000.0, deadline_ms,
-           (long long)counted, (long long)uwmp_h.status.requests);
+    printf("faults: %lld garbage messages on PLAN_REQUEST in %.2f s (%.0f Hz), %d valid requests: all "
+           "OK, "
+           "slowest reply %.1f ms (deadline %d ms); the daemon counted %lld bad messages, %lld "
+           "requests\n",
+           (long long)garbage, flood_us / 1e6, garbage / (flood_us / 1e6), valid, worst_us / 1000.0,
+           deadline_ms, (long long)counted, (long long)uwmp_h.status.requests);
     assert_true(worst_us <= (int64_t)(deadline_ms + MARGIN_MS) * 1000);
     /* Loopback UDP may drop some of a flood, but not most of it. */
     assert_true(counted >= garbage / 2);

@@ -147,8 +147,8 @@ static void test_infeasible_genotypes(void **state)
     /* On the obstacle: cube (34, -47, 44) is local (134, 64). */
     assert_true(isinf(uwmp_plane_cost(&pl, 134, 64)));
     /* 45 mm above it: too near for 50 mm; 55 mm: feasible. */
-    assert_true(isinf(uwmp_plane_cost(&pl, 134, 70))); /* z 50 (v 70): 4.5 cubes = 45 mm */
-    assert_true(isfinite(uwmp_plane_cost(&pl, 134, 71)));      /* z 51: 55 mm */
+    assert_true(isinf(uwmp_plane_cost(&pl, 134, 70)));    /* z 50 (v 70): 4.5 cubes = 45 mm */
+    assert_true(isfinite(uwmp_plane_cost(&pl, 134, 71))); /* z 51: 55 mm */
     /* The value itself is eq. (1) with f2 = 0 far from obstacles. */
     const double f = uwmp_plane_cost(&pl, 0, 0); /* cube (-100, -47, -20) */
     const double c[3] = {-995, -465, -195}, g[3] = {255, -795, 155}, p[3] = {405, -455, 605};
@@ -162,7 +162,8 @@ static void check_ranking(const uwmp_plane_t *pl, const uwmp_plane_result_t *r)
     assert_true(r->num > 0 && r->num <= UWMP_MAX_ALTERNATIVES);
     for (int32_t i = 0; i < r->num; i++) {
         const uint32_t mask = (1u << pl->bits_u) - 1u;
-        const double f = uwmp_plane_cost(pl, (int32_t)(r->ranked[i].key & mask), (int32_t)(r->ranked[i].key >> pl->bits_u));
+        const double f = uwmp_plane_cost(pl, (int32_t)(r->ranked[i].key & mask),
+                                         (int32_t)(r->ranked[i].key >> pl->bits_u));
         assert_true(isfinite(f));
         assert_double_equal(f, r->ranked[i].cost, 0);
         if (i > 0)
@@ -235,7 +236,7 @@ static void test_stop_rule(void **state)
     s.generations = 17;
     run(&pl, &s, 1, &r);
     assert_int_equal(r.generations, 17); /* the cap */
-    s.fitness_stop = 1e9; /* any feasible mean is below it */
+    s.fitness_stop = 1e9;                /* any feasible mean is below it */
     run(&pl, &s, 1, &r);
     assert_int_equal(r.generations, 0);
     s.fitness_stop = 0;
@@ -352,24 +353,26 @@ static void test_run_crossover_cuts_lie_inside_the_genotype(void **state)
             const uint32_t pa = work.genome[0][ia], pb = work.genome[0][ib];
             const uint32_t ca = work.genome[1][i], cb = work.genome[1][i + 1];
             const uint32_t x = ca ^ pa, d = pa ^ pb;
-            assert_int_equal(x, cb ^ pb);   /* the pair exchanged the same bits */
-            assert_int_equal(x & ~d, 0);    /* only where the parents differ */
+            assert_int_equal(x, cb ^ pb); /* the pair exchanged the same bits */
+            assert_int_equal(x & ~d, 0);  /* only where the parents differ */
             if (pa == pb)
                 assert_true(ca == pa && cb == pb);
             if (x & 1u)
-                fail_msg("seed %llu pair %d: bit 0 exchanged (%#x, %#x -> %#x)", (unsigned long long)seed,
-                         (int)i, (unsigned)pa, (unsigned)pb, (unsigned)ca);
+                fail_msg("seed %llu pair %d: bit 0 exchanged (%#x, %#x -> %#x)",
+                         (unsigned long long)seed, (int)i, (unsigned)pa, (unsigned)pb, (unsigned)ca);
             if (x >> (bits - 1))
-                fail_msg("seed %llu pair %d: bit %d exchanged (%#x, %#x -> %#x): a cut point beyond bits-1",
-                         (unsigned long long)seed, (int)i, bits - 1, (unsigned)pa, (unsigned)pb, (unsigned)ca);
+                fail_msg("seed %llu pair %d: bit %d exchanged (%#x, %#x -> %#x): a cut point beyond "
+                         "bits-1",
+                         (unsigned long long)seed, (int)i, bits - 1, (unsigned)pa, (unsigned)pb,
+                         (unsigned)ca);
             if (x) { /* one contiguous run: every differing bit between its ends moved */
                 int first = 0, last = 31;
                 while (!(x >> first & 1u))
                     first++;
                 while (!(x >> last & 1u))
                     last--;
-                const uint32_t run_mask =
-                    (last == 31 ? 0xffffffffu : (1u << (last + 1)) - 1u) & ~((1u << first) - 1u);
+                const uint32_t run_mask = (last == 31 ? 0xffffffffu : (1u << (last + 1)) - 1u) &
+                                          ~((1u << first) - 1u);
                 assert_int_equal(x, d & run_mask);
             }
             for (int j = 0; j < bits; j++)
@@ -387,8 +390,8 @@ static void test_run_crossover_cuts_lie_inside_the_genotype(void **state)
         const double e = differ[j] * p, sd = sqrt(differ[j] * p * (1 - p));
         assert_true(differ[j] > 500); /* every position was put to the test */
         if (fabs(swapped[j] - e) > 5 * sd + 1)
-            fail_msg("bit %d: exchanged %ld of %ld times, expected %.0f +- %.0f", j, swapped[j], differ[j], e,
-                     5 * sd);
+            fail_msg("bit %d: exchanged %ld of %ld times, expected %.0f +- %.0f", j, swapped[j],
+                     differ[j], e, 5 * sd);
     }
 }
 
@@ -439,7 +442,8 @@ static void small_grid(bool box)
 }
 
 /* True when no in-plane neighbour of the result's best cube has a smaller F. */
-static bool best_is_local_minimum(const uwmp_plane_t *pl, const uwmp_plane_result_t *r, char *why, size_t size)
+static bool best_is_local_minimum(const uwmp_plane_t *pl, const uwmp_plane_result_t *r, char *why,
+                                  size_t size)
 {
     const uint32_t mask = (1u << pl->bits_u) - 1u;
     const int32_t u = (int32_t)(r->ranked[0].key & mask), v = (int32_t)(r->ranked[0].key >> pl->bits_u);
@@ -507,8 +511,8 @@ static void test_refine_ends_at_a_local_minimum(void **state)
         run(&pl, &s, 1000 + (uint64_t)k, &r);
         assert_true(r.num > 0);
         if (!best_is_local_minimum(&pl, &r, why, sizeof why))
-            fail_msg("plane %d (y %d, prev %d %d, goal %.1f %.1f): %s", k, (int)y, (int)prev[0], (int)prev[2],
-                     goal[0], goal[2], why);
+            fail_msg("plane %d (y %d, prev %d %d, goal %.1f %.1f): %s", k, (int)y, (int)prev[0],
+                     (int)prev[2], goal[0], goal[2], why);
         runs++;
         s.ga.refine = false;
         run(&pl, &s, 1000 + (uint64_t)k, &r);

@@ -145,7 +145,7 @@ static void test_checker_is_exact(void **state)
             memcpy(p1, p0, sizeof p1); /* a point */
         if (kind == 2)
             p1[0] = p0[0], p1[1] = p0[1]; /* along z */
-        if (kind == 3) {               /* in a face's plane */
+        if (kind == 3) {                  /* in a face's plane */
             p0[2] = p1[2] = hi[2];
         }
         const double e = sqrt(chk_seg_box_d2(p0, p1, lo, hi)), s = sqrt(ternary_d2(p0, p1, lo, hi));
@@ -164,7 +164,8 @@ static void test_checker_is_exact(void **state)
             p0[a] = chk_uniform(&r, -100, 400) - (a == 1 ? 300 : 0);
             p1[a] = chk_uniform(&r, -100, 400) - (a == 1 ? 300 : 0);
         }
-        const double b = chk_segment_distance(&obs, p0, p1), c = chk_segment_distance_per_cube(&obs, p0, p1);
+        const double b = chk_segment_distance(&obs, p0, p1),
+                     c = chk_segment_distance_per_cube(&obs, p0, p1);
         if (fabs(b - c) > 1e-9)
             fail_msg("segment %d: blocks %.12f, cubes %.12f", n, b, c);
     }
@@ -193,7 +194,8 @@ static tangent_t tangent(int shape, double d)
     } else if (shape == 1) {
         t.name = "edge";
         const double a = d == 5 ? 3 : 9, b = d == 5 ? 4 : 12; /* d = 5 or 15 */
-        const double p0[3] = {10 + a, 10 + b, -20}, p1[3] = {10 + a, 10 + b, 30}, u[3] = {a / d, b / d, 0};
+        const double p0[3] = {10 + a, 10 + b, -20}, p1[3] = {10 + a, 10 + b, 30},
+                     u[3] = {a / d, b / d, 0};
         memcpy(t.p0, p0, sizeof p0), memcpy(t.p1, p1, sizeof p1), memcpy(t.dir, u, sizeof u);
     } else {
         t.name = "corner";
@@ -244,8 +246,8 @@ static void test_tangent_contact(void **state)
         uwmp_clearance_t cl;
         const double lc = uwmp_link_clearance(&ws, &c, -INFINITY, 10.0, 100.0, &cl);
         if (!(cl.exact && lc <= 0.0 && lc >= -1e-12) || uwmp_clearance_keeps(lc, 0.0))
-            fail_msg("%s tangent: uwmp_link_clearance %.17g (exact %d), expected exactly 0 and contact", t.name, lc,
-                     cl.exact);
+            fail_msg("%s tangent: uwmp_link_clearance %.17g (exact %d), expected exactly 0 and contact",
+                     t.name, lc, cl.exact);
         uwmp_link_check_t ck;
         if (!uwmp_capsule_check(&ws, &c, 0.0, &ck))
             fail_msg("%s tangent: uwmp_capsule_check says clear (%.17g)", t.name, ck.clearance_mm);
@@ -258,16 +260,20 @@ static void test_tangent_contact(void **state)
         assert_true(tr > 0.0 && tr <= 2e-6);
         const double d2 = uwmp_capsule_distance_mm(&ws, &c, &ld);
         if (!(d2 > 0.0 && d2 <= 2e-6) || ld.pattern == UWMP_FIG9_CONTACT)
-            fail_msg("%s 1e-6 mm away: uwmp_capsule_distance_mm %.17g (pattern %d), expected in (0, 2e-6]", t.name, d2,
-                     ld.pattern);
+            fail_msg("%s 1e-6 mm away: uwmp_capsule_distance_mm %.17g (pattern %d), expected in (0, "
+                     "2e-6]",
+                     t.name, d2, ld.pattern);
         const double lc2 = uwmp_link_clearance(&ws, &c, -INFINITY, 10.0, 100.0, &cl);
         if (!(cl.exact && lc2 > 0.0 && lc2 <= 2e-6) || !uwmp_clearance_keeps(lc2, 0.0))
-            fail_msg("%s 1e-6 mm away: uwmp_link_clearance %.17g (exact %d), expected clear", t.name, lc2, cl.exact);
+            fail_msg("%s 1e-6 mm away: uwmp_link_clearance %.17g (exact %d), expected clear", t.name,
+                     lc2, cl.exact);
         if (uwmp_capsule_check(&ws, &c, 0.0, &ck))
-            fail_msg("%s 1e-6 mm away: uwmp_capsule_check says contact (%.17g)", t.name, ck.clearance_mm);
+            fail_msg("%s 1e-6 mm away: uwmp_capsule_check says contact (%.17g)", t.name,
+                     ck.clearance_mm);
         /* 1e-6 mm nearer: contact everywhere */
         c = moved(&t, -1e-6, r);
-        if (uwmp_capsule_distance_mm(&ws, &c, &ld) > 0.0 || uwmp_clearance_keeps(uwmp_link_clearance(&ws, &c, -INFINITY, 10.0, 100.0, &cl), 0.0) ||
+        if (uwmp_capsule_distance_mm(&ws, &c, &ld) > 0.0 ||
+            uwmp_clearance_keeps(uwmp_link_clearance(&ws, &c, -INFINITY, 10.0, 100.0, &cl), 0.0) ||
             !uwmp_capsule_check(&ws, &c, 0.0, &ck) || !uwmp_capsule_contact(&ws, &c, &ct))
             fail_msg("%s 1e-6 mm inside: some function says clear", t.name);
         /* GJK's documented band: clear beyond 2 tau */
@@ -281,12 +287,13 @@ static void test_tangent_contact(void **state)
         assert_double_equal(truth(&c), m, 1e-12);
         const double at = uwmp_link_clearance(&ws, &c, -INFINITY, m, 100.0, &cl);
         if (!uwmp_clearance_keeps(at, m))
-            fail_msg("%s at exactly %.0f mm: uwmp_link_clearance %.17g does not keep the margin", t.name, m, at);
+            fail_msg("%s at exactly %.0f mm: uwmp_link_clearance %.17g does not keep the margin", t.name,
+                     m, at);
         c = moved(&tm, -1e-6, r);
         const double below = uwmp_link_clearance(&ws, &c, -INFINITY, m, 100.0, &cl);
         if (uwmp_clearance_keeps(below, m) || !cl.exact)
-            fail_msg("%s at %.0f mm - 1e-6: uwmp_link_clearance %.17g (exact %d) keeps the margin", t.name, m, below,
-                     cl.exact);
+            fail_msg("%s at %.0f mm - 1e-6: uwmp_link_clearance %.17g (exact %d) keeps the margin",
+                     t.name, m, below, cl.exact);
     }
 }
 
@@ -321,7 +328,8 @@ static void test_clear_ends_blocked_segment(void **state)
     c = cap_of(e0, e1, 0.0);
     assert_double_equal(truth(&c), 0.0, 1e-12);
     if (uwmp_capsule_distance_mm(&ws, &c, &ld) > 0.0)
-        fail_msg("a segment touching an edge: uwmp_capsule_distance_mm %.17g > 0", uwmp_capsule_distance_mm(&ws, &c, &ld));
+        fail_msg("a segment touching an edge: uwmp_capsule_distance_mm %.17g > 0",
+                 uwmp_capsule_distance_mm(&ws, &c, &ld));
     assert_false(uwmp_clearance_keeps(uwmp_link_clearance(&ws, &c, -INFINITY, 10.0, 100.0, &cl), 0.0));
     assert_true(uwmp_capsule_check(&ws, &c, 0.0, &ck));
     const double s = 1e-6 / sqrt(2.0);
@@ -333,21 +341,23 @@ static void test_clear_ends_blocked_segment(void **state)
     assert_false(uwmp_capsule_check(&ws, &c, 0.0, &ck));
 
     /* tip segments between cube centres (path.h), clearance 50 */
-    const int32_t through_a[3] = {-6, 0, 0}, through_b[3] = {6, 0, 0}; /* centres 55 mm away, segment through */
-    const int32_t over_a[3] = {-6, 0, 5}, over_b[3] = {6, 0, 5};       /* 45 mm over the cube's top */
-    const int32_t high_a[3] = {-6, 0, 6}, high_b[3] = {6, 0, 6};       /* 55 mm over it */
+    const int32_t through_a[3] = {-6, 0, 0},
+                  through_b[3] = {6, 0, 0}; /* centres 55 mm away, segment through */
+    const int32_t over_a[3] = {-6, 0, 5}, over_b[3] = {6, 0, 5}; /* 45 mm over the cube's top */
+    const int32_t high_a[3] = {-6, 0, 6}, high_b[3] = {6, 0, 6}; /* 55 mm over it */
     const int32_t *pairs[3][2] = {{through_a, through_b}, {over_a, over_b}, {high_a, high_b}};
     for (int k = 0; k < 3; k++) {
         double p[3], q[3];
         uwmp_ws_cube_centre_mm(&ws, pairs[k][0], p);
         uwmp_ws_cube_centre_mm(&ws, pairs[k][1], q);
-        const bool ends_clear = chk_segment_distance(&obs, p, p) >= 50 && chk_segment_distance(&obs, q, q) >= 50;
+        const bool ends_clear = chk_segment_distance(&obs, p, p) >= 50 &&
+                                chk_segment_distance(&obs, q, q) >= 50;
         assert_true(ends_clear);
         const bool want = chk_segment_distance(&obs, p, q) >= 50.0;
         assert_int_equal(want, k == 2);
         if (uwmp_segment_clear(&ws, pairs[k][0], pairs[k][1], 50.0) != want)
-            fail_msg("tip segment %d: uwmp_segment_clear says %s, the segment is %.3f mm from the cube", k,
-                     want ? "blocked" : "clear", chk_segment_distance(&obs, p, q));
+            fail_msg("tip segment %d: uwmp_segment_clear says %s, the segment is %.3f mm from the cube",
+                     k, want ? "blocked" : "clear", chk_segment_distance(&obs, p, q));
     }
 }
 
@@ -389,7 +399,8 @@ static void checks_done(const char *test)
     printf("geometry: %s: the checker on its OK plans:\n", test);
     chk_report_print(&geo_rep, stdout);
     fflush(stdout);
-    fail_msg("%s: %lld property violations in OK plans (above)", test, (long long)chk_report_total(&geo_rep));
+    fail_msg("%s: %lld property violations in OK plans (above)", test,
+             (long long)chk_report_total(&geo_rep));
 }
 
 static uwmp_status_t plan_checked(const uwmp_scene_t *s, const uwmp_request_t *r, const char *tag)
@@ -456,7 +467,8 @@ static void test_tangent_through_the_planner(void **state)
                     cube[0] = 6, cube[1] = -1, cube[2] = 10;
                     off[0] = 60 - D;
                     u[0] = -1;
-                } else if (shape == 1) { /* edge (40, 50) of cube (4, 5, 10): offsets 36-48-60 or 42-56-70 */
+                } else if (shape ==
+                           1) { /* edge (40, 50) of cube (4, 5, 10): offsets 36-48-60 or 42-56-70 */
                     cube[0] = 4, cube[1] = 5, cube[2] = 10;
                     const double a = D == 60 ? 36 : 42, b = D == 60 ? 48 : 56;
                     off[0] = 40 - a, off[1] = 50 - b;
@@ -464,7 +476,8 @@ static void test_tangent_through_the_planner(void **state)
                 } else { /* corner (20, 40, -40) below the base: 20-40-40-60 or 20-30-60-70 */
                     const double a = 20, b = D == 60 ? 40 : 30, c = D == 60 ? 40 : 60;
                     cube[0] = 2, cube[1] = D == 60 ? 4 : 3, cube[2] = D == 60 ? -5 : -7;
-                    off[0] = cube[0] * 10.0 - a, off[1] = cube[1] * 10.0 - b, off[2] = (cube[2] + 1) * 10.0 + c;
+                    off[0] = cube[0] * 10.0 - a, off[1] = cube[1] * 10.0 - b,
+                    off[2] = (cube[2] + 1) * 10.0 + c;
                     u[0] = -a / D, u[1] = -b / D, u[2] = c / D;
                 }
                 const double by = away == 2 ? 1.5 : away * 1e-6;
@@ -484,8 +497,12 @@ static void test_tangent_through_the_planner(void **state)
                 }
                 r.settings.link_clearance_min_mm = margin;
                 char tag[96];
-                snprintf(tag, sizeof tag, "%s of a cube at %.0f mm %+g mm from the base link, margin %.0f",
-                         shape == 0 ? "face" : shape == 1 ? "edge" : "corner", D, by, margin);
+                snprintf(tag, sizeof tag,
+                         "%s of a cube at %.0f mm %+g mm from the base link, margin %.0f",
+                         shape == 0   ? "face"
+                         : shape == 1 ? "edge"
+                                      : "corner",
+                         D, by, margin);
                 const uwmp_status_t st = plan_checked(&scene, &r, tag);
                 const bool blocked = k == 0 ? away == 0 : away == -1;
                 if (blocked) {
@@ -504,11 +521,13 @@ static void test_tangent_through_the_planner(void **state)
                     chk_model_init(&m, &planner.arm, &scene, &obs);
                     double worst = INFINITY;
                     for (int32_t i = 0; i < planner.traj.num_waypoints; i++) {
-                        worst = fmin(worst, chk_arm_clearance(&m, planner.traj.waypoint[i].joints_rad, false, NULL));
+                        worst = fmin(worst, chk_arm_clearance(&m, planner.traj.waypoint[i].joints_rad,
+                                                              false, NULL));
                         if (i)
-                            worst = fmin(worst, chk_motion_clearance(&m, planner.traj.waypoint[i - 1].joints_rad,
-                                                                     planner.traj.waypoint[i].joints_rad, 0.5, NULL,
-                                                                     NULL));
+                            worst = fmin(
+                                worst, chk_motion_clearance(&m, planner.traj.waypoint[i - 1].joints_rad,
+                                                            planner.traj.waypoint[i].joints_rad, 0.5,
+                                                            NULL, NULL));
                     }
                     if (!(worst >= margin + 1.0))
                         fail_msg("%s: the plan without the cube keeps only %.6f mm from it", tag, worst);
@@ -522,8 +541,8 @@ static void test_tangent_through_the_planner(void **state)
                     if (st == UWMP_STATUS_OK)
                         assert_double_equal(planner.traj.waypoint[0].clearance_mm, cl, 0.1);
                     else
-                        printf("geometry: %s: %s (\"%s\"): not blocked, not planned\n", tag, uwmp_status_name(st),
-                               planner.traj.message);
+                        printf("geometry: %s: %s (\"%s\"): not blocked, not planned\n", tag,
+                               uwmp_status_name(st), planner.traj.message);
                 }
             }
     }
@@ -551,12 +570,14 @@ static void test_adjacent_planes_hidden_obstacle(void **state)
         request_at(&r, start, goal);
         r.settings.link_clearance_min_mm = 0.0; /* the tool's sphere is 5 mm over the cubes at 45 */
         r.settings.max_joint_step_rad = 1.5;    /* one 100 mm step: this is about the tip path */
-        assert_true(chk_segment_distance(&obs, start, start) > 60 && chk_segment_distance(&obs, goal, goal) > 60);
+        assert_true(chk_segment_distance(&obs, start, start) > 60 &&
+                    chk_segment_distance(&obs, goal, goal) > 60);
         assert_double_equal(chk_segment_distance(&obs, start, goal), h, 1e-9);
         char tag[80];
         snprintf(tag, sizeof tag, "adjacent planes, cubes %.0f mm below the segment", h);
         const uwmp_status_t st = plan_checked(&scene, &r, tag);
-        printf("geometry: %s: %s%s%s\n", tag, uwmp_status_name(st), st ? ": " : "", st ? planner.traj.message : "");
+        printf("geometry: %s: %s%s%s\n", tag, uwmp_status_name(st), st ? ": " : "",
+               st ? planner.traj.message : "");
         if (k == 1)
             expect(tag, st, UWMP_STATUS_OK);
         else if (st != UWMP_STATUS_NO_PATH && st != UWMP_STATUS_NO_POSTURE)
@@ -607,7 +628,8 @@ static void test_window_one_cube_wider_than_the_tool(void **state)
         char tag[96];
         snprintf(tag, sizeof tag, "window %.0f mm, margin %.0f, clearance_min %.0f", w, margin, cmin);
         const uwmp_status_t st = plan_checked(&scene, &r, tag);
-        printf("geometry: %s: %s%s%s\n", tag, uwmp_status_name(st), st ? ": " : "", st ? planner.traj.message : "");
+        printf("geometry: %s: %s%s%s\n", tag, uwmp_status_name(st), st ? ": " : "",
+               st ? planner.traj.message : "");
         if (v == 0)
             expect(tag, st, UWMP_STATUS_OK);
         else
@@ -630,14 +652,14 @@ static void test_bounds_and_grid_ends(void **state)
     (void)state;
     checks_begin();
     arm_scene();
-    add_box(&scene, 990, -100, 0, 1100, -50, 40);     /* across x max: cubes 99 only */
-    add_box(&scene, 1000, 100, 0, 1100, 150, 40);     /* on x max from outside: nothing */
-    add_box(&scene, -1100, 300, -250, -980, 340, -180); /* across x min and z min */
-    add_box(&scene, 500, 500, 500, 520, 520, 520);    /* on cube faces: 2 x 2 x 2 */
-    add_box(&scene, 505, 600, 505, 515, 610, 515);    /* faces inside cubes: 2 x 1 x 2 */
+    add_box(&scene, 990, -100, 0, 1100, -50, 40);          /* across x max: cubes 99 only */
+    add_box(&scene, 1000, 100, 0, 1100, 150, 40);          /* on x max from outside: nothing */
+    add_box(&scene, -1100, 300, -250, -980, 340, -180);    /* across x min and z min */
+    add_box(&scene, 500, 500, 500, 520, 520, 520);         /* on cube faces: 2 x 2 x 2 */
+    add_box(&scene, 505, 600, 505, 515, 610, 515);         /* faces inside cubes: 2 x 1 x 2 */
     add_box(&scene, -1000, -1000, 1190, 1000, 1000, 1200); /* the whole top layer */
-    add_cube(&scene, -100, -100, -20);                /* the grid's first cube */
-    add_cube(&scene, 99, 99, 119);                    /* and its last */
+    add_cube(&scene, -100, -100, -20);                     /* the grid's first cube */
+    add_cube(&scene, 99, 99, 119);                         /* and its last */
     build(&scene);
     assert_int_equal(ws.grid_lo[0], -100);
     assert_int_equal(ws.grid_hi[2], 119);
@@ -649,7 +671,8 @@ static void test_bounds_and_grid_ends(void **state)
             memcpy(lo, obs.block[k].ilo, sizeof lo);
             memcpy(hi, obs.block[k].ihi, sizeof hi);
         } else {
-            const int32_t l[2][3] = {{99, 9, -1}, {-101, 29, -21}}, h[2][3] = {{101, 15, 4}, {-97, 34, -17}};
+            const int32_t l[2][3] = {{99, 9, -1}, {-101, 29, -21}},
+                          h[2][3] = {{101, 15, 4}, {-97, 34, -17}};
             memcpy(lo, l[k - obs.n], sizeof lo);
             memcpy(hi, h[k - obs.n], sizeof hi);
         }
@@ -659,13 +682,14 @@ static void test_bounds_and_grid_ends(void **state)
         for (c[0] = lo[0] - 2; c[0] <= hi[0] + 2; c[0]++)
             for (c[1] = lo[1] - 2; c[1] <= hi[1] + 2; c[1]++)
                 for (c[2] = lo[2] - 2; c[2] <= hi[2] + 2; c[2]++) {
-                    const bool in = c[0] >= ws.grid_lo[0] && c[0] <= ws.grid_hi[0] && c[1] >= ws.grid_lo[1] &&
-                                    c[1] <= ws.grid_hi[1] && c[2] >= ws.grid_lo[2] && c[2] <= ws.grid_hi[2];
+                    const bool in = c[0] >= ws.grid_lo[0] && c[0] <= ws.grid_hi[0] &&
+                                    c[1] >= ws.grid_lo[1] && c[1] <= ws.grid_hi[1] &&
+                                    c[2] >= ws.grid_lo[2] && c[2] <= ws.grid_hi[2];
                     if (!in)
                         continue;
                     if (uwmp_ws_is_obstacle(&ws, c) != chk_is_obstacle(&obs, c) && mism++ < 5)
-                        fprintf(stderr, "  cube (%d %d %d): workspace %d, the rule %d\n", c[0], c[1], c[2],
-                                uwmp_ws_is_obstacle(&ws, c), chk_is_obstacle(&obs, c));
+                        fprintf(stderr, "  cube (%d %d %d): workspace %d, the rule %d\n", c[0], c[1],
+                                c[2], uwmp_ws_is_obstacle(&ws, c), chk_is_obstacle(&obs, c));
                 }
     }
     if (mism)
@@ -691,12 +715,13 @@ static void test_bounds_and_grid_ends(void **state)
         uwmp_link_distance_t ld;
         const double d = uwmp_capsule_distance_mm(&ws, &c, &ld);
         if (fabs(d - t) > 1e-9)
-            fail_msg("capsule %d by corner %d: uwmp_capsule_distance_mm %.12f, exact %.12f", n, corner, d, t);
+            fail_msg("capsule %d by corner %d: uwmp_capsule_distance_mm %.12f, exact %.12f", n, corner,
+                     d, t);
         uwmp_clearance_t cl;
         const double l = uwmp_link_clearance(&ws, &c, -INFINITY, 100.0, 100.0, &cl);
         if (t < 100.0 && !(cl.exact && fabs(l - t) <= 1e-9))
-            fail_msg("capsule %d by corner %d: uwmp_link_clearance %.12f (exact %d), exact %.12f", n, corner, l,
-                     cl.exact, t);
+            fail_msg("capsule %d by corner %d: uwmp_link_clearance %.12f (exact %d), exact %.12f", n,
+                     corner, l, cl.exact, t);
         if (l > t + 1e-9)
             fail_msg("capsule %d: uwmp_link_clearance %.12f above the truth %.12f", n, l, t);
     }
@@ -784,8 +809,8 @@ static void test_domain_counts(void **state)
             }
             for (int j = 0; j < 6; j++)
                 if (memcmp(&v[j], &ref[n][j], sizeof v[j]))
-                    fail_msg("capsule %d, answer %d: %.17g with %d domains, %.17g with 1", n, j, v[j], counts[k],
-                             ref[n][j]);
+                    fail_msg("capsule %d, answer %d: %.17g with %d domains, %.17g with 1", n, j, v[j],
+                             counts[k], ref[n][j]);
         }
         if (counts[k] == 0)
             continue;
@@ -794,20 +819,25 @@ static void test_domain_counts(void **state)
         char tag[64];
         snprintf(tag, sizeof tag, "Table I's ends, %d domains", counts[k]);
         const uwmp_status_t st = plan_checked(&scene2, &r, tag);
-        printf("geometry: %s: %s%s%s\n", tag, uwmp_status_name(st), st ? ": " : "", st ? planner.traj.message : "");
+        printf("geometry: %s: %s%s%s\n", tag, uwmp_status_name(st), st ? ": " : "",
+               st ? planner.traj.message : "");
         if (counts[k] == 1) {
             memcpy(&kept, &planner.traj, offsetof(uwmp_trajectory_t, waypoint));
-            memcpy(kept.waypoint, planner.traj.waypoint, (size_t)planner.traj.num_waypoints * sizeof kept.waypoint[0]);
+            memcpy(kept.waypoint, planner.traj.waypoint,
+                   (size_t)planner.traj.num_waypoints * sizeof kept.waypoint[0]);
         } else if (st != kept.status || strcmp(planner.traj.message, kept.message)) {
-            fail_msg("%s: %s (\"%s\"), with 1 domain %s (\"%s\")", tag, uwmp_status_name(st), planner.traj.message,
-                     uwmp_status_name(kept.status), kept.message);
+            fail_msg("%s: %s (\"%s\"), with 1 domain %s (\"%s\")", tag, uwmp_status_name(st),
+                     planner.traj.message, uwmp_status_name(kept.status), kept.message);
         } else if (planner.traj.num_waypoints != kept.num_waypoints ||
-                   memcmp(planner.traj.waypoint, kept.waypoint, (size_t)kept.num_waypoints * sizeof kept.waypoint[0])) {
+                   memcmp(planner.traj.waypoint, kept.waypoint,
+                          (size_t)kept.num_waypoints * sizeof kept.waypoint[0])) {
             int32_t i = 0;
-            while (i < kept.num_waypoints && !memcmp(&planner.traj.waypoint[i], &kept.waypoint[i], sizeof kept.waypoint[0]))
+            while (i < kept.num_waypoints &&
+                   !memcmp(&planner.traj.waypoint[i], &kept.waypoint[i], sizeof kept.waypoint[0]))
                 i++;
-            fail_msg("%s: the plan differs from the 1-domain plan from waypoint %d on (clearance %.6f vs %.6f)", tag,
-                     (int)i, planner.traj.waypoint[i].clearance_mm, kept.waypoint[i].clearance_mm);
+            fail_msg("%s: the plan differs from the 1-domain plan from waypoint %d on (clearance %.6f "
+                     "vs %.6f)",
+                     tag, (int)i, planner.traj.waypoint[i].clearance_mm, kept.waypoint[i].clearance_mm);
         }
     }
     checks_done("domain_counts");

@@ -13,7 +13,7 @@
 
 #define EXACT_TOL 1e-9      /* mm: the guide is the straight line here */
 #define LATTICE_RATIO 1.128 /* a 26-connected path over the straight line, at most (guide.h) */
-#define CLEARANCE 50.0     /* mm, the default clearance_min_mm */
+#define CLEARANCE 50.0      /* mm, the default clearance_min_mm */
 
 static uwmp_scene_t scene;
 static uwmp_workspace_t ws;
@@ -36,8 +36,12 @@ static void box_scene(void)
 static void add_box(double x0, double y0, double z0, double x1, double y1, double z1)
 {
     uwmp_box_t *b = &scene.boxes[scene.num_boxes++];
-    b->min_mm[0] = x0; b->min_mm[1] = y0; b->min_mm[2] = z0;
-    b->max_mm[0] = x1; b->max_mm[1] = y1; b->max_mm[2] = z1;
+    b->min_mm[0] = x0;
+    b->min_mm[1] = y0;
+    b->min_mm[2] = z0;
+    b->max_mm[0] = x1;
+    b->max_mm[1] = y1;
+    b->max_mm[2] = z1;
 }
 
 /* A 20 mm wall across the X-Z plane at y 300..320 mm, with a square
@@ -392,7 +396,8 @@ static void check_against_brute_force(const int32_t goal[3], double clearance)
             for (int dy = -1; dy <= 1; dy++)
                 for (int dx = -1; dx <= 1; dx++) {
                     const int32_t qx = x + dx, qy = y + dy, qz = z + dz;
-                    if ((!dx && !dy && !dz) || qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny || qz >= nz)
+                    if ((!dx && !dy && !dz) || qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny ||
+                        qz >= nz)
                         continue;
                     const int32_t q = (qz * ny + qy) * nx + qx;
                     const double step = sqrt((double)(dx * dx + dy * dy + dz * dz));
@@ -411,8 +416,8 @@ static void check_against_brute_force(const int32_t goal[3], double clearance)
         }
         reached++;
         if (!(guide.excess_mm[i] <= 1e30f))
-            fail_msg("cell (%d, %d, %d): reachable by brute force (%.3f edges), not by the guide", (int)c[0],
-                     (int)c[1], (int)c[2], geo[i]);
+            fail_msg("cell (%d, %d, %d): reachable by brute force (%.3f edges), not by the guide",
+                     (int)c[0], (int)c[1], (int)c[2], geo[i]);
         int32_t d[3];
         for (int a = 0; a < 3; a++)
             d[a] = abs(c[a] - gc[a]);
@@ -428,8 +433,8 @@ static void check_against_brute_force(const int32_t goal[3], double clearance)
         const double want = (geo[i] - free_len) * guide.cell_mm;
         const double tol = 1e-3 * (geo[i] + 1.0) * guide.cell_mm;
         if (fabs((double)guide.excess_mm[i] - want) > tol)
-            fail_msg("cell (%d, %d, %d): excess %.4f mm, brute force %.4f mm (+- %.4f)", (int)c[0], (int)c[1],
-                     (int)c[2], (double)guide.excess_mm[i], want, tol);
+            fail_msg("cell (%d, %d, %d): excess %.4f mm, brute force %.4f mm (+- %.4f)", (int)c[0],
+                     (int)c[1], (int)c[2], (double)guide.excess_mm[i], want, tol);
     }
     assert_int_equal(guide.num_reached, reached);
 }
@@ -540,7 +545,7 @@ static void check_interpolation(const int32_t goal[3])
     int32_t c[3], hi[3];
     for (int a = 0; a < 3; a++)
         hi[a] = guide.lo[a] + guide.dims[a] * f - 1 < ws.grid_hi[a] ? guide.lo[a] + guide.dims[a] * f - 1
-                                                                     : ws.grid_hi[a];
+                                                                    : ws.grid_hi[a];
     long varied = 0;
     for (c[2] = guide.lo[2]; c[2] <= hi[2]; c[2]++)
         for (c[1] = guide.lo[1]; c[1] <= hi[1]; c[1]++)
@@ -581,8 +586,8 @@ static void check_interpolation(const int32_t goal[3])
                 const double want = euclid_mm(c, goal) + sx / sw;
                 varied += xmax > xmin;
                 if (fabs(got - want) > 1e-6 * (1.0 + want))
-                    fail_msg("cube (%d, %d, %d): guide %.9f mm, trilinear reference %.9f mm", (int)c[0], (int)c[1],
-                             (int)c[2], got, want);
+                    fail_msg("cube (%d, %d, %d): guide %.9f mm, trilinear reference %.9f mm", (int)c[0],
+                             (int)c[1], (int)c[2], got, want);
             }
     assert_true(varied > 1000); /* most of it where X is not constant */
 }

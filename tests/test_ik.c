@@ -158,8 +158,8 @@ static void test_branches_continuous_along_a_path(void **state)
         assert_int_equal(cur.count, 8);
         if (step)
             for (int s = 0; s < 8; s++)
-                assert_true(joint_distance(cur.solution[s].joints_rad,
-                                           prev.solution[s].joints_rad) < 0.2);
+                assert_true(joint_distance(cur.solution[s].joints_rad, prev.solution[s].joints_rad) <
+                            0.2);
         prev = cur;
     }
 }
@@ -329,8 +329,7 @@ static void test_out_of_reach_and_errors(void **state)
     pose.t_mm[1] = INFINITY;
     assert_int_equal(uwmp_ik_solve(&arm, &pose, 0.0, NULL, &r), UWMP_ERR_NOT_FINITE);
     pose.t_mm[1] = 0.0;
-    assert_int_equal(uwmp_ik_solve(&arm, &pose, arm.upper_rad[2] + 1e-9, NULL, &r),
-                     UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_ik_solve(&arm, &pose, arm.upper_rad[2] + 1e-9, NULL, &r), UWMP_ERR_RANGE);
 
     /* An arm that is not S-R-S has no closed form; the check names why. */
     uwmp_arm_t off = arm;
@@ -355,14 +354,16 @@ static void assert_same_result(const uwmp_ik_result_t *a, const uwmp_ik_result_t
     assert_int_equal(a->num_outside_limits, b->num_outside_limits);
     for (int s = 0; s < a->count; s++) {
         assert_int_equal(a->solution[s].branch, b->solution[s].branch);
-        assert_memory_equal(a->solution[s].joints_rad, b->solution[s].joints_rad, sizeof a->solution[s].joints_rad);
+        assert_memory_equal(a->solution[s].joints_rad, b->solution[s].joints_rad,
+                            sizeof a->solution[s].joints_rad);
     }
 }
 
 /* For every branch, the one-branch entry gives exactly the all-branch
  * call's solutions of that tag, bit for bit and in order, and its elbow. */
-static void assert_branches_match(const uwmp_arm_t *a, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *t3,
-                                  const double *hint, const uwmp_ik_result_t *all)
+static void assert_branches_match(const uwmp_arm_t *a, const uwmp_ik_pose_t *pose,
+                                  const uwmp_ik_theta3_t *t3, const double *hint,
+                                  const uwmp_ik_result_t *all)
 {
     for (uint32_t b = 0; b < UWMP_IK_NUM_BRANCHES; b++) {
         uwmp_ik_result_t one;
@@ -387,7 +388,8 @@ static void assert_branches_match(const uwmp_arm_t *a, const uwmp_ik_pose_t *pos
 static int truncated_seen;
 
 /* uwmp_ik_solve == prepare + theta3 + solve_prepared, and each branch. */
-static void assert_parts_match(const uwmp_arm_t *a, const uwmp_pose_t *pose, double theta3, const double *hint)
+static void assert_parts_match(const uwmp_arm_t *a, const uwmp_pose_t *pose, double theta3,
+                               const double *hint)
 {
     uwmp_ik_result_t whole, parts;
     const uwmp_err_t e = uwmp_ik_solve(a, pose, theta3, hint, &whole);
@@ -424,11 +426,14 @@ static void test_one_branch_equals_all_branch(void **state)
             uwmp_pose_t pose;
             uwmp_arm_fk_tool(&arms[a], q, &pose);
             assert_parts_match(&arms[a], &pose, q[2], NULL);
-            const double other = arms[a].lower_rad[2] + (arms[a].upper_rad[2] - arms[a].lower_rad[2]) * uwmp_rng_uniform(&rng);
+            const double other = arms[a].lower_rad[2] +
+                                 (arms[a].upper_rad[2] - arms[a].lower_rad[2]) * uwmp_rng_uniform(&rng);
             assert_parts_match(&arms[a], &pose, other, q); /* another theta3, a hint */
         }
     /* The singular poses: zero pose (wrist, elbow, axis), wrist flip, full extension. */
-    const double special[3][7] = {{0}, {0.3, -0.4, 0.5, 1.0, 0.7, 0.0, -0.2}, {0.2, 0.5, 0.1, 0.0, 0.4, 0.8, 0.3}};
+    const double special[3][7] = {{0},
+                                  {0.3, -0.4, 0.5, 1.0, 0.7, 0.0, -0.2},
+                                  {0.2, 0.5, 0.1, 0.0, 0.4, 0.8, 0.3}};
     for (int i = 0; i < 3; i++) {
         uwmp_pose_t pose;
         uwmp_arm_fk_tool(&arm, special[i], &pose);
@@ -466,14 +471,16 @@ static void test_theta3_table_equals_direct(void **state)
             assert_double_equal(table[k].c, cos(table[k].rad), 0);
             assert_double_equal(table[k].s, sin(table[k].rad), 0);
             uwmp_ik_result_t direct, tabled;
-            assert_int_equal(uwmp_ik_solve(&arm, &pose, lo + (k + 0.5) * (hi - lo) / N, q, &direct), UWMP_OK);
+            assert_int_equal(uwmp_ik_solve(&arm, &pose, lo + (k + 0.5) * (hi - lo) / N, q, &direct),
+                             UWMP_OK);
             assert_int_equal(uwmp_ik_solve_prepared(&arm, &pp, &table[k], q, &tabled), UWMP_OK);
             assert_same_result(&direct, &tabled);
         }
     }
 }
 
-static void assert_points_match_fk(const uwmp_arm_t *a, const uwmp_pose_t *base_in_w, uwmp_rng_t *rng, int poses)
+static void assert_points_match_fk(const uwmp_arm_t *a, const uwmp_pose_t *base_in_w, uwmp_rng_t *rng,
+                                   int poses)
 {
     int checked = 0;
     for (int p = 0; p < poses; p++) {
@@ -536,7 +543,8 @@ static void test_parts_errors(void **state)
     uwmp_ik_theta3(0.1, &t3);
     assert_int_equal(uwmp_ik_prepare(NULL, &pose, &pp), UWMP_ERR_BAD_ARG);
     assert_int_equal(uwmp_ik_prepare(&arm, &pose, &pp), UWMP_OK);
-    assert_int_equal(uwmp_ik_solve_branch(&arm, &pp, &t3, UWMP_IK_NUM_BRANCHES, NULL, &r), UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_ik_solve_branch(&arm, &pp, &t3, UWMP_IK_NUM_BRANCHES, NULL, &r),
+                     UWMP_ERR_RANGE);
     assert_int_equal(uwmp_ik_solve_prepared(&arm, NULL, &t3, NULL, &r), UWMP_ERR_BAD_ARG);
     uwmp_ik_theta3(arm.upper_rad[2] + 1e-9, &t3);
     assert_int_equal(uwmp_ik_solve_prepared(&arm, &pp, &t3, NULL, &r), UWMP_ERR_RANGE);

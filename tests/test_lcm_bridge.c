@@ -81,7 +81,8 @@ static void on_traj(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_tra
         replies.first = m->waypoints[0];
 }
 
-static void on_status(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_planner_status_t *m, void *u)
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_planner_status_t *m,
+                      void *u)
 {
     (void)rb;
     (void)ch;
@@ -164,9 +165,11 @@ static int setup(void **state)
     const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL};
     assert_int_equal(uwmp_bridge_init(&bridge, lcm, "T_", 25000, &p), 0);
     traj_sub = uwmp_lcm_trajectory_t_subscribe(lcm, bridge.channel[UWMP_CH_TRAJECTORY], on_traj, NULL);
-    status_sub = uwmp_lcm_planner_status_t_subscribe(lcm, bridge.channel[UWMP_CH_STATUS], on_status, NULL);
+    status_sub = uwmp_lcm_planner_status_t_subscribe(lcm, bridge.channel[UWMP_CH_STATUS], on_status,
+                                                     NULL);
     uwmp_lcm_trajectory_t_subscription_set_queue_capacity(traj_sub, 2 * UWMP_BRIDGE_QUEUE_CAPACITY);
-    uwmp_lcm_planner_status_t_subscription_set_queue_capacity(status_sub, 4 * UWMP_BRIDGE_QUEUE_CAPACITY);
+    uwmp_lcm_planner_status_t_subscription_set_queue_capacity(status_sub,
+                                                              4 * UWMP_BRIDGE_QUEUE_CAPACITY);
     memset(&replies, 0, sizeof replies);
     scenes_set = plans = statuses = 0;
     scene_result = UWMP_OK;
@@ -290,7 +293,8 @@ static void test_request_round_trip(void **state)
     uwmp_bridge_ids_t got;
     bool have;
     uwmp_fault_t f;
-    assert_int_equal(uwmp_bridge_request_decode(buf, (size_t)n, 25000, &req_back, &got, &have, &f), UWMP_OK);
+    assert_int_equal(uwmp_bridge_request_decode(buf, (size_t)n, 25000, &req_back, &got, &have, &f),
+                     UWMP_OK);
     assert_true(have);
     assert_int_equal(got.request_id, 1234567890123LL);
     assert_int_equal(got.scene_id, 9);
@@ -318,7 +322,8 @@ static void test_request_link_clearance(void **state)
     uwmp_bridge_request_to_msg(&req, &ids, &m);
     m.link_clearance_min_mm = 0.0;
     assert_int_equal(uwmp_bridge_request_from_msg(&m, 25000, &req_back, &f), UWMP_OK);
-    assert_double_equal(req_back.settings.link_clearance_min_mm, UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM, TOL);
+    assert_double_equal(req_back.settings.link_clearance_min_mm, UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM,
+                        TOL);
     static const double negative[] = {-1.0, -0.001, -1e300};
     for (size_t i = 0; i < sizeof negative / sizeof negative[0]; i++) {
         m.link_clearance_min_mm = negative[i];
@@ -344,7 +349,8 @@ static void test_request_link_clearance(void **state)
     const int n = uwmp_lcm_plan_request_t_encode(buf, 0, (int)sizeof buf, &m);
     uwmp_bridge_ids_t got;
     bool have;
-    assert_int_equal(uwmp_bridge_request_decode(buf, (size_t)n, 25000, &req_back, &got, &have, &f), UWMP_OK);
+    assert_int_equal(uwmp_bridge_request_decode(buf, (size_t)n, 25000, &req_back, &got, &have, &f),
+                     UWMP_OK);
     assert_double_equal(req_back.settings.link_clearance_min_mm, 0.0, TOL);
     /* ... and reaches the planner as 0 through the daemon's path. */
     publish_scene(&scene, 4);
@@ -372,7 +378,8 @@ static void test_request_zero_means_default(void **state)
     assert_double_equal(req_back.settings.mutation_p, UWMP_DEFAULT_MUTATION_P, TOL);
     assert_int_equal(req_back.settings.theta3_samples, UWMP_DEFAULT_THETA3_SAMPLES);
     assert_double_equal(req_back.settings.clearance_min_mm, UWMP_DEFAULT_CLEARANCE_MIN_MM, TOL);
-    assert_double_equal(req_back.settings.link_clearance_min_mm, UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM, TOL);
+    assert_double_equal(req_back.settings.link_clearance_min_mm, UWMP_DEFAULT_LINK_CLEARANCE_MIN_MM,
+                        TOL);
     assert_double_equal(req_back.settings.max_joint_step_rad, UWMP_DEFAULT_MAX_JOINT_STEP_RAD, TOL);
     assert_double_equal(req_back.settings.k[1], UWMP_DEFAULT_K, TOL);
     assert_double_equal(req_back.settings.alpha[0], 0.0, TOL);
@@ -517,27 +524,47 @@ static void test_bad_requests(void **state)
 {
     (void)state;
     publish_scene(&scene, 4);
-    req.start_mm[1] = NAN;                    expect_bad_request("start_mm");
-    req.goal_mm[0] = 1500;                    expect_bad_request("goal_mm");
-    req.start_rpy[2] = INFINITY;              expect_bad_request("start_rpy");
-    req.goal_rpy[0] = 100;                    expect_bad_request("goal_rpy");
-    req.has_start_joints = true; req.start_joints[4] = NAN;
-                                              expect_bad_request("start_joints");
-    req.deadline_us = -5;                     expect_bad_request("deadline_us");
-    req.deadline_us = UWMP_MAX_DEADLINE_US + 1; expect_bad_request("deadline_us");
-    req.settings.population = UWMP_MAX_POPULATION + 1; expect_bad_request("population");
-    req.settings.population = -3;             expect_bad_request("population");
-    req.settings.generations = -1;            expect_bad_request("generations");
-    req.settings.crossover_p = 1.5;           expect_bad_request("crossover_p");
-    req.settings.mutation_p = NAN;            expect_bad_request("mutation_p");
-    req.settings.alpha[2] = -1;               expect_bad_request("alpha");
-    req.settings.fitness_stop = -1;           expect_bad_request("fitness_stop");
-    req.settings.theta3_samples = UWMP_MAX_THETA3_SAMPLES + 1; expect_bad_request("theta3_samples");
-    req.settings.k[0] = NAN;                  expect_bad_request("k");
-    req.settings.clearance_min_mm = -2;       expect_bad_request("clearance_min_mm");
-    req.settings.link_clearance_min_mm = 100.5; expect_bad_request("link_clearance_min_mm");
-    req.settings.link_clearance_min_mm = NAN; expect_bad_request("link_clearance_min_mm");
-    req.settings.max_joint_step_rad = 10;     expect_bad_request("max_joint_step_rad");
+    req.start_mm[1] = NAN;
+    expect_bad_request("start_mm");
+    req.goal_mm[0] = 1500;
+    expect_bad_request("goal_mm");
+    req.start_rpy[2] = INFINITY;
+    expect_bad_request("start_rpy");
+    req.goal_rpy[0] = 100;
+    expect_bad_request("goal_rpy");
+    req.has_start_joints = true;
+    req.start_joints[4] = NAN;
+    expect_bad_request("start_joints");
+    req.deadline_us = -5;
+    expect_bad_request("deadline_us");
+    req.deadline_us = UWMP_MAX_DEADLINE_US + 1;
+    expect_bad_request("deadline_us");
+    req.settings.population = UWMP_MAX_POPULATION + 1;
+    expect_bad_request("population");
+    req.settings.population = -3;
+    expect_bad_request("population");
+    req.settings.generations = -1;
+    expect_bad_request("generations");
+    req.settings.crossover_p = 1.5;
+    expect_bad_request("crossover_p");
+    req.settings.mutation_p = NAN;
+    expect_bad_request("mutation_p");
+    req.settings.alpha[2] = -1;
+    expect_bad_request("alpha");
+    req.settings.fitness_stop = -1;
+    expect_bad_request("fitness_stop");
+    req.settings.theta3_samples = UWMP_MAX_THETA3_SAMPLES + 1;
+    expect_bad_request("theta3_samples");
+    req.settings.k[0] = NAN;
+    expect_bad_request("k");
+    req.settings.clearance_min_mm = -2;
+    expect_bad_request("clearance_min_mm");
+    req.settings.link_clearance_min_mm = 100.5;
+    expect_bad_request("link_clearance_min_mm");
+    req.settings.link_clearance_min_mm = NAN;
+    expect_bad_request("link_clearance_min_mm");
+    req.settings.max_joint_step_rad = 10;
+    expect_bad_request("max_joint_step_rad");
     assert_int_equal(plans, 0);
     assert_int_equal(last_status.bad_messages, 20);
     assert_int_equal(last_status.replies_failed, 20);
@@ -579,16 +606,26 @@ static void expect_scene_rejected(const char *field)
 static void test_bad_scenes(void **state)
 {
     (void)state;
-    scene.boxes[1].min_mm[2] = 400;           expect_scene_rejected("boxes[1]");
-    scene.boxes[0].max_mm[0] = NAN;           expect_scene_rejected("boxes[0]");
-    scene.cubes[2][1] = 5000;                 expect_scene_rejected("cubes[2]");
-    scene.cube_mm = 0;                        expect_scene_rejected("cube_mm");
-    scene.bounds_min_mm[1] = NAN;             expect_scene_rejected("bounds_min_mm");
-    scene.bounds_max_mm[2] = -2000;           expect_scene_rejected("bounds_max_mm");
-    scene.base_pose[4] = INFINITY;            expect_scene_rejected("base_pose");
-    scene.current_mps[1] = NAN;               expect_scene_rejected("current_mps");
-    scene.fluid_density = 0;                  expect_scene_rejected("fluid_density");
-    scene_result = UWMP_ERR_CAPACITY;         expect_scene_rejected("workspace");
+    scene.boxes[1].min_mm[2] = 400;
+    expect_scene_rejected("boxes[1]");
+    scene.boxes[0].max_mm[0] = NAN;
+    expect_scene_rejected("boxes[0]");
+    scene.cubes[2][1] = 5000;
+    expect_scene_rejected("cubes[2]");
+    scene.cube_mm = 0;
+    expect_scene_rejected("cube_mm");
+    scene.bounds_min_mm[1] = NAN;
+    expect_scene_rejected("bounds_min_mm");
+    scene.bounds_max_mm[2] = -2000;
+    expect_scene_rejected("bounds_max_mm");
+    scene.base_pose[4] = INFINITY;
+    expect_scene_rejected("base_pose");
+    scene.current_mps[1] = NAN;
+    expect_scene_rejected("current_mps");
+    scene.fluid_density = 0;
+    expect_scene_rejected("fluid_density");
+    scene_result = UWMP_ERR_CAPACITY;
+    expect_scene_rejected("workspace");
     scene_result = UWMP_OK;
     assert_int_equal(plans, 0);
     /* A good scene after them is taken. */
@@ -612,7 +649,7 @@ static void test_garbage_is_counted(void **state)
     uwmp_bridge_stats(&bridge, &st);
     assert_int_equal(st.bad_messages, 6);
     assert_int_equal(replies.count, 0); /* not requests: nobody to answer */
-    assert_true(st.have_scene);           /* bytes that are not a scene leave it alone */
+    assert_true(st.have_scene);         /* bytes that are not a scene leave it alone */
     /* Bytes without a request_id are not requests (they cannot be answered):
      * requests = replies_ok + replies_failed + queued holds. */
     assert_int_equal(st.requests, 0);
@@ -800,7 +837,8 @@ static void test_wall_clock_step_changes_no_status(void **state)
         lcm_publish(lcm, bridge.channel[UWMP_CH_JOINT_STATE], buf, (unsigned)n);
         publish_request(&req, 500 + i, 4);
         if (replies.status != UWMP_LCM_TRAJECTORY_T_OK)
-            fail_msg("wall clock stepped %lld us: status %d '%s'", (long long)steps[i], replies.status, replies.message);
+            fail_msg("wall clock stepped %lld us: status %d '%s'", (long long)steps[i], replies.status,
+                     replies.message);
         assert_true(planned_with_joints);
         if (planned.deadline_us < req.deadline_us - 20000)
             fail_msg("wall clock stepped %lld us: planned with %lld of %lld us", (long long)steps[i],
@@ -878,7 +916,7 @@ static void test_defaults_from_settings(void **state)
     uwmp_fault_t f;
     assert_int_equal(uwmp_bridge_set_defaults(&bridge, &d, &f), UWMP_OK);
     publish_scene(&scene, 4);
-    req.settings.clearance_min_mm = 0.0;      /* 0 on the wire: the daemon's */
+    req.settings.clearance_min_mm = 0.0;       /* 0 on the wire: the daemon's */
     req.settings.link_clearance_min_mm = 25.0; /* given: the request's */
     publish_request(&req, 90, 4);
     assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);

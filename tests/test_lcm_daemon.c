@@ -34,8 +34,10 @@
 #define MAX_IDS 8192
 #define OVERLOAD_COUNT 6000
 #define SHUTDOWN_BURST 2000
-#define TRANSPORT_MARGIN_US 100000 /* the reply arrives within deadline + this of the publish (loaded 2-CPU machine) */
-#define PLAN_SLACK_US 50000        /* plan_us may pass the deadline by this (as test_lcm_e2e): read between steps, and a loaded 2-CPU machine preempts */
+#define TRANSPORT_MARGIN_US \
+    100000 /* the reply arrives within deadline + this of the publish (loaded 2-CPU machine) */
+#define PLAN_SLACK_US \
+    50000 /* plan_us may pass the deadline by this (as test_lcm_e2e): read between steps, and a loaded 2-CPU machine preempts */
 
 static char settings_path[96];
 static const char *const daemon_args[] = {"--settings", settings_path, NULL};
@@ -147,8 +149,8 @@ static void test_sixty_second_deadline_refused(void **state)
 
 /* The heaviest request the daemon takes; through the settings file the
  * settings the wire lacks at their heaviest too. */
-#define HEAVY_SETTINGS                                                                                           \
-    "uwmp-settings 1\npath_mode exact\nguide on\nmax_fallbacks 100000\nmax_backtracks 100000\n"                  \
+#define HEAVY_SETTINGS                                                                          \
+    "uwmp-settings 1\npath_mode exact\nguide on\nmax_fallbacks 100000\nmax_backtracks 100000\n" \
     "posture_search chain\nga_stall 0\n"
 
 static uwmp_request_t heaviest(void)
@@ -170,17 +172,18 @@ static void test_heaviest_request_within_deadline(void **state)
     const int64_t t0 = uwmp_h_now_us();
     uwmp_h_ask(&r, 3, 1);
     const int64_t took = uwmp_h_now_us() - t0;
-    printf("daemon: heaviest allowed request (theta3_samples %d, max_joint_step 2 pi, population %d, generations %d, "
+    printf("daemon: heaviest allowed request (theta3_samples %d, max_joint_step 2 pi, population %d, "
+           "generations %d, "
            "exact path, guide on): %s after %.1f ms (plan_us %.1f ms), deadline %.0f ms\n",
            UWMP_MAX_THETA3_SAMPLES, UWMP_MAX_POPULATION, UWMP_MAX_GENERATIONS,
-           uwmp_status_name((uwmp_status_t)uwmp_h.last.status), took / 1000.0, uwmp_h.last.plan_us / 1000.0,
-           r.deadline_us / 1000.0);
+           uwmp_status_name((uwmp_status_t)uwmp_h.last.status), took / 1000.0,
+           uwmp_h.last.plan_us / 1000.0, r.deadline_us / 1000.0);
     if (uwmp_h.last.plan_us > r.deadline_us + PLAN_SLACK_US)
-        fail_msg("plan_us %ld past the deadline %lld + %d us", (long)uwmp_h.last.plan_us, (long long)r.deadline_us,
-                 PLAN_SLACK_US);
+        fail_msg("plan_us %ld past the deadline %lld + %d us", (long)uwmp_h.last.plan_us,
+                 (long long)r.deadline_us, PLAN_SLACK_US);
     if (took > r.deadline_us + TRANSPORT_MARGIN_US)
-        fail_msg("reply after %.1f ms, deadline %.0f ms + margin %.0f ms", took / 1000.0, r.deadline_us / 1000.0,
-                 TRANSPORT_MARGIN_US / 1000.0);
+        fail_msg("reply after %.1f ms, deadline %.0f ms + margin %.0f ms", took / 1000.0,
+                 r.deadline_us / 1000.0, TRANSPORT_MARGIN_US / 1000.0);
 }
 
 /* A request whose clearance_min_mm is 0 on the wire: the settings file's. */
@@ -246,8 +249,9 @@ static void expect_each_answered_once(int n, int counts[UWMP_STATUS_COUNT_])
             counts[reply_status[i]]++;
     }
     if (missing || twice)
-        fail_msg("%d requests: %d never answered, %d answered more than once (daemon: %lld requests, %lld queued)", n,
-                 missing, twice, (long long)uwmp_h.status.requests, (long long)uwmp_h.status.queued);
+        fail_msg("%d requests: %d never answered, %d answered more than once (daemon: %lld requests, "
+                 "%lld queued)",
+                 n, missing, twice, (long long)uwmp_h.status.requests, (long long)uwmp_h.status.queued);
 }
 
 static void test_6000_behind_a_long_plan(void **state)
@@ -268,13 +272,17 @@ static void test_6000_behind_a_long_plan(void **state)
     expect_each_answered_once(OVERLOAD_COUNT + 1, counts);
     uwmp_h_drain(200);
     const uwmp_lcm_planner_status_t *after = &uwmp_h.status;
-    printf("daemon: %d requests in %.1f ms behind one %s plan of %.1f ms: all answered once: %d ok, %d deadline, "
-           "%d overloaded, %d other; the daemon counted %lld requests, %lld overloaded, %lld queued at the end\n",
+    printf("daemon: %d requests in %.1f ms behind one %s plan of %.1f ms: all answered once: %d ok, %d "
+           "deadline, "
+           "%d overloaded, %d other; the daemon counted %lld requests, %lld overloaded, %lld queued at "
+           "the end\n",
            OVERLOAD_COUNT, published_us / 1000.0, uwmp_status_name((uwmp_status_t)reply_status[0]),
-           reply_plan_us[0] / 1000.0, counts[UWMP_STATUS_OK], counts[UWMP_STATUS_DEADLINE], counts[UWMP_STATUS_OVERLOADED],
-           OVERLOAD_COUNT + 1 - counts[UWMP_STATUS_OK] - counts[UWMP_STATUS_DEADLINE] - counts[UWMP_STATUS_OVERLOADED],
-           (long long)(after->requests - before.requests), (long long)(after->overloaded - before.overloaded),
-           (long long)after->queued);
+           reply_plan_us[0] / 1000.0, counts[UWMP_STATUS_OK], counts[UWMP_STATUS_DEADLINE],
+           counts[UWMP_STATUS_OVERLOADED],
+           OVERLOAD_COUNT + 1 - counts[UWMP_STATUS_OK] - counts[UWMP_STATUS_DEADLINE] -
+               counts[UWMP_STATUS_OVERLOADED],
+           (long long)(after->requests - before.requests),
+           (long long)(after->overloaded - before.overloaded), (long long)after->queued);
     assert_int_equal(after->requests - before.requests, OVERLOAD_COUNT + 1);
     assert_int_equal(after->overloaded - before.overloaded, counts[UWMP_STATUS_OVERLOADED]);
     assert_int_equal(after->queued, 0);
@@ -282,7 +290,8 @@ static void test_6000_behind_a_long_plan(void **state)
     /* More than the queue holds arrived during the long plan: some were refused at once. */
     assert_true(counts[UWMP_STATUS_OVERLOADED] > 0);
     for (int i = 1; i <= OVERLOAD_COUNT; i++)
-        if (reply_status[i] == UWMP_STATUS_OVERLOADED && strstr(reply_message[i], "queue is full") == NULL)
+        if (reply_status[i] == UWMP_STATUS_OVERLOADED &&
+            strstr(reply_message[i], "queue is full") == NULL)
             fail_msg("OVERLOADED with '%s'", reply_message[i]);
     assert_int_equal(uwmp_h.invariant_violations, 0);
     write_settings("uwmp-settings 1\n");
@@ -310,8 +319,10 @@ static void test_sigterm_after_a_burst_answers_all(void **state)
     expect_each_answered_once(SHUTDOWN_BURST, counts);
     int shutting = 0;
     for (int i = 0; i < SHUTDOWN_BURST; i++)
-        shutting += reply_status[i] == UWMP_STATUS_DEADLINE && strstr(reply_message[i], "shutting down") != NULL;
-    printf("daemon: SIGTERM right after %d requests: all answered once: %d ok, %d DEADLINE 'shutting down', "
+        shutting += reply_status[i] == UWMP_STATUS_DEADLINE && strstr(reply_message[i], "shutting "
+                                                                                        "down") != NULL;
+    printf("daemon: SIGTERM right after %d requests: all answered once: %d ok, %d DEADLINE 'shutting "
+           "down', "
            "%d other deadline, %d overloaded; exit %d\n",
            SHUTDOWN_BURST, counts[UWMP_STATUS_OK], shutting, counts[UWMP_STATUS_DEADLINE] - shutting,
            counts[UWMP_STATUS_OVERLOADED], WIFEXITED(wst) ? WEXITSTATUS(wst) : -1);

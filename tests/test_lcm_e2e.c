@@ -20,12 +20,12 @@
 #include "support/lcm/harness.h"
 
 #define REPLY_TIMEOUT_MS 5000
-#define DEADLINE_US UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US /* the most the daemon allows: the sanitizer build plans several times slower */
+#define DEADLINE_US \
+    UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US /* the most the daemon allows: the sanitizer build plans several times slower */
 #ifndef UWMP_E2E_BURST
 #define UWMP_E2E_BURST 1000
 #endif
 #define LATENCY_RUNS 200
-
 
 static int64_t seen_id[UWMP_E2E_BURST + 16];
 static int64_t burst_base = -1;
@@ -76,14 +76,16 @@ static void test_table1_gets_one_ok_trajectory(void **state)
 {
     (void)state;
     uwmp_h_publish_scene(1);
-    uwmp_h_drain(100); /* the scene is built before the request is read either way; this keeps the order obvious */
+    uwmp_h_drain(
+        100); /* the scene is built before the request is read either way; this keeps the order obvious */
     const int64_t before = uwmp_h.replies;
     uwmp_h_ask(&uwmp_h.problem.request, 2, 1);
     if (uwmp_h.last.status != UWMP_LCM_TRAJECTORY_T_OK)
         fail_msg("status %d: %s", uwmp_h.last.status, uwmp_h.last.message);
     assert_true(uwmp_h.last.num_waypoints >= 2);
     for (int a = 0; a < 3; a++)
-        assert_double_equal(uwmp_h.last.last_tip[a], uwmp_h.problem.request.goal_mm[a], uwmp_h.problem.scene.cube_mm);
+        assert_double_equal(uwmp_h.last.last_tip[a], uwmp_h.problem.request.goal_mm[a],
+                            uwmp_h.problem.scene.cube_mm);
     uwmp_h_drain(300); /* and no second reply */
     assert_int_equal(uwmp_h.replies, before + 1);
     assert_int_equal(uwmp_h.status.state, UWMP_LCM_PLANNER_STATUS_T_IDLE);
@@ -137,8 +139,9 @@ static int cmp_i64(const void *a, const void *b)
 /* Bounds of the latency test: generous on purpose, so that only a broken
  * daemon fails them, never a loaded machine. A latency figure belongs to a
  * benchmark (it is printed here, not asserted). */
-#define PLAN_SLACK_US 50000      /* plan_us may pass deadline_us by this much: the deadline is read between steps */
-#define REPLY_MARGIN_US 1000000  /* the reply arrives within deadline_us + this of the publish */
+#define PLAN_SLACK_US \
+    50000 /* plan_us may pass deadline_us by this much: the deadline is read between steps */
+#define REPLY_MARGIN_US 1000000 /* the reply arrives within deadline_us + this of the publish */
 
 /* LATENCY_RUNS Table I requests, each published after the previous reply.
  * Asserts only what is deterministic: exactly one reply per request (none
@@ -165,20 +168,24 @@ static void test_latency(void **state)
         const int64_t t0 = uwmp_bridge_wall_us();
         uwmp_h_ask(&uwmp_h.problem.request, id, 2); /* waits for a reply and checks its request_id */
         clock_gettime(CLOCK_MONOTONIC, &m1);
-        const int64_t elapsed_us = (int64_t)(m1.tv_sec - m0.tv_sec) * 1000000 + (m1.tv_nsec - m0.tv_nsec) / 1000;
+        const int64_t elapsed_us = (int64_t)(m1.tv_sec - m0.tv_sec) * 1000000 +
+                                   (m1.tv_nsec - m0.tv_nsec) / 1000;
         if (uwmp_h.replies != before + 1)
-            fail_msg("request %lld: %lld replies, expected exactly one", (long long)id, (long long)(uwmp_h.replies - before));
+            fail_msg("request %lld: %lld replies, expected exactly one", (long long)id,
+                     (long long)(uwmp_h.replies - before));
         assert_int_equal(uwmp_h.last.request_id, id);
         if (uwmp_h.last.status != UWMP_LCM_TRAJECTORY_T_OK)
-            fail_msg("request %lld: status %d: %s", (long long)id, uwmp_h.last.status, uwmp_h.last.message);
+            fail_msg("request %lld: status %d: %s", (long long)id, uwmp_h.last.status,
+                     uwmp_h.last.message);
         if (uwmp_h.last.num_waypoints < 2)
-            fail_msg("request %lld: OK with %d waypoints", (long long)id, (int)uwmp_h.last.num_waypoints);
+            fail_msg("request %lld: OK with %d waypoints", (long long)id,
+                     (int)uwmp_h.last.num_waypoints);
         if (!(uwmp_h.last.plan_us > 0 && uwmp_h.last.plan_us <= deadline_us + PLAN_SLACK_US))
-            fail_msg("request %lld: plan_us %ld, expected 0 < plan_us <= deadline %lld + slack %d us", (long long)id,
-                     (long)uwmp_h.last.plan_us, (long long)deadline_us, PLAN_SLACK_US);
+            fail_msg("request %lld: plan_us %ld, expected 0 < plan_us <= deadline %lld + slack %d us",
+                     (long long)id, (long)uwmp_h.last.plan_us, (long long)deadline_us, PLAN_SLACK_US);
         if (elapsed_us > bound_us)
-            fail_msg("request %lld: reply after %.3f ms, bound deadline %.0f ms + margin %.0f ms", (long long)id,
-                     elapsed_us / 1000.0, deadline_us / 1000.0, REPLY_MARGIN_US / 1000.0);
+            fail_msg("request %lld: reply after %.3f ms, bound deadline %.0f ms + margin %.0f ms",
+                     (long long)id, elapsed_us / 1000.0, deadline_us / 1000.0, REPLY_MARGIN_US / 1000.0);
         if (elapsed_us > worst_us)
             worst_us = elapsed_us;
         rtt[i] = uwmp_h.last.recv_utime - t0;
@@ -190,12 +197,15 @@ static void test_latency(void **state)
         fail_msg("%lld replies after the last request's", (long long)(uwmp_h.replies - total));
     qsort(rtt, LATENCY_RUNS, sizeof rtt[0], cmp_i64);
     qsort(over, LATENCY_RUNS, sizeof over[0], cmp_i64);
-    printf("e2e: Table I request to reply over udpm loopback, %d runs: median %.3f ms, p99 %.3f ms, max %.3f ms; "
-           "less plan_us: median %.3f ms, max %.3f ms; bound (asserted) deadline %.0f ms + %.0f ms margin, "
+    printf("e2e: Table I request to reply over udpm loopback, %d runs: median %.3f ms, p99 %.3f ms, max "
+           "%.3f ms; "
+           "less plan_us: median %.3f ms, max %.3f ms; bound (asserted) deadline %.0f ms + %.0f ms "
+           "margin, "
            "worst seen %.3f ms\n",
            LATENCY_RUNS, rtt[LATENCY_RUNS / 2] / 1000.0, rtt[LATENCY_RUNS * 99 / 100] / 1000.0,
-           rtt[LATENCY_RUNS - 1] / 1000.0, over[LATENCY_RUNS / 2] / 1000.0, over[LATENCY_RUNS - 1] / 1000.0,
-           deadline_us / 1000.0, REPLY_MARGIN_US / 1000.0, worst_us / 1000.0);
+           rtt[LATENCY_RUNS - 1] / 1000.0, over[LATENCY_RUNS / 2] / 1000.0,
+           over[LATENCY_RUNS - 1] / 1000.0, deadline_us / 1000.0, REPLY_MARGIN_US / 1000.0,
+           worst_us / 1000.0);
 }
 
 static void test_burst_gets_every_reply(void **state)
@@ -213,15 +223,17 @@ static void test_burst_gets_every_reply(void **state)
             lcm_handle_timeout(uwmp_h.lcm, 0); /* keep our own receive queue moving */
     }
     if (!uwmp_h_wait_for(&uwmp_h.replies, before + UWMP_E2E_BURST, 15000))
-        fail_msg("%lld of %d replies; the daemon saw %lld requests", (long long)(uwmp_h.replies - before), UWMP_E2E_BURST, (long long)uwmp_h.status.requests);
+        fail_msg("%lld of %d replies; the daemon saw %lld requests",
+                 (long long)(uwmp_h.replies - before), UWMP_E2E_BURST,
+                 (long long)uwmp_h.status.requests);
     uwmp_h_drain(200);
     assert_int_equal(uwmp_h.replies - before, UWMP_E2E_BURST);
     assert_int_equal(burst_dupes, 0);
     for (int i = 0; i < UWMP_E2E_BURST; i++)
         assert_int_equal(seen_id[i], 1);
     const long rss1 = uwmp_h_daemon_rss_kib();
-    printf("e2e: %d requests back to back: %d replies (%lld ok), daemon RSS %ld -> %ld KiB\n", UWMP_E2E_BURST,
-           UWMP_E2E_BURST, (long long)uwmp_h.status.replies_ok, rss0, rss1);
+    printf("e2e: %d requests back to back: %d replies (%lld ok), daemon RSS %ld -> %ld KiB\n",
+           UWMP_E2E_BURST, UWMP_E2E_BURST, (long long)uwmp_h.status.replies_ok, rss0, rss1);
     /* Flat after warm-up: the latency runs warmed it; LCM's queues and glib's
      * slices may settle a little. */
     assert_true(rss1 - rss0 < 4096);

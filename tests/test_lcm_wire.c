@@ -139,7 +139,8 @@ static void on_traj(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_tra
     reply.decoded = uwmp_lcm_trajectory_t_encoded_size(m);
 }
 
-static void on_status(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_planner_status_t *m, void *u)
+static void on_status(const lcm_recv_buf_t *rb, const char *ch, const uwmp_lcm_planner_status_t *m,
+                      void *u)
 {
     (void)ch;
     (void)u;
@@ -237,7 +238,8 @@ static size_t encode_scene(const uwmp_scene_t *s, int32_t id, uint8_t *out)
 
 /* A request whose start and goal lie inside s (its bounds' centre, and a
  * quarter of the way towards the max corner), for scene_id id. */
-static void request_for(const uwmp_scene_t *s, int64_t request_id, int32_t scene_id, uwmp_lcm_plan_request_t *m)
+static void request_for(const uwmp_scene_t *s, int64_t request_id, int32_t scene_id,
+                        uwmp_lcm_plan_request_t *m)
 {
     uwmp_request_t r;
     uwmp_request_default(&r);
@@ -263,7 +265,8 @@ static int8_t ask_msg(const uwmp_lcm_plan_request_t *m)
     const int before = reply.count;
     publish(UWMP_CH_PLAN_REQUEST, tx, (size_t)n);
     if (reply.count != before + 1)
-        fail_msg("request %lld: %d replies, expected exactly 1", (long long)m->request_id, reply.count - before);
+        fail_msg("request %lld: %d replies, expected exactly 1", (long long)m->request_id,
+                 reply.count - before);
     assert_int_equal(reply.request_id, m->request_id);
     return reply.status;
 }
@@ -282,7 +285,8 @@ static void expect_plans(const uwmp_scene_t *want, int32_t scene_id)
     const int p = plans;
     const int8_t st = ask(want, scene_id);
     if (st != UWMP_LCM_TRAJECTORY_T_OK)
-        fail_msg("a request for scene %ld: status %d '%s', expected OK", (long)scene_id, st, reply.message);
+        fail_msg("a request for scene %ld: status %d '%s', expected OK", (long)scene_id, st,
+                 reply.message);
     assert_int_equal(plans, p + 1);
     assert_int_equal(plan_scene_mismatch, 0);
     assert_true(scene_same(&planner_scene, want));
@@ -358,7 +362,8 @@ static void expect_scene_bytes_rejected(const uint8_t *bytes, size_t n, const ch
     char stale[256] = "";
     if (after_bad == KEEPS_CURRENT) {
         if (!after.have_scene || after.scene_id != GOOD_ID)
-            fail_msg("%zu bytes that are not a scene_t dropped or replaced the current scene %d (now %s, %ld)",
+            fail_msg("%zu bytes that are not a scene_t dropped or replaced the current scene %d (now "
+                     "%s, %ld)",
                      n, GOOD_ID, after.have_scene ? "a scene" : "none", (long)after.scene_id);
         expect_plans(&good, GOOD_ID);
     } else {
@@ -392,7 +397,8 @@ static void expect_scene_bytes_rejected(const uint8_t *bytes, size_t n, const ch
 }
 
 /* A core scene with one field changed, encoded and rejected. */
-static void expect_scene_rejected(const uwmp_scene_t *s, const char *field, long index, after_bad_t after_bad)
+static void expect_scene_rejected(const uwmp_scene_t *s, const char *field, long index,
+                                  after_bad_t after_bad)
 {
     const size_t n = encode_scene(s, GOOD_ID + 1, buf);
     expect_scene_bytes_rejected(buf, n, field, index, after_bad);
@@ -457,7 +463,8 @@ static int setup(void **state)
     bridge.log = open_memstream(&log_buf, &log_size);
     assert_non_null(bridge.log);
     traj_sub = uwmp_lcm_trajectory_t_subscribe(lcm, bridge.channel[UWMP_CH_TRAJECTORY], on_traj, NULL);
-    status_sub = uwmp_lcm_planner_status_t_subscribe(lcm, bridge.channel[UWMP_CH_STATUS], on_status, NULL);
+    status_sub = uwmp_lcm_planner_status_t_subscribe(lcm, bridge.channel[UWMP_CH_STATUS], on_status,
+                                                     NULL);
     memset(&reply, 0, sizeof reply);
     scenes_set = plans = plan_scene_mismatch = 0;
     memset(&canned, 0, sizeof canned);
@@ -529,8 +536,8 @@ static void test_scene_truncated_at_every_length(void **state)
         publish(UWMP_CH_SCENE, buf, len);
         const uwmp_bridge_stats_t s = stats();
         if (s.bad_messages != bad0 + (int64_t)len + 1)
-            fail_msg("%zu of %zu bytes: bad_messages %lld, expected %lld", len, n, (long long)s.bad_messages,
-                     (long long)(bad0 + (int64_t)len + 1));
+            fail_msg("%zu of %zu bytes: bad_messages %lld, expected %lld", len, n,
+                     (long long)s.bad_messages, (long long)(bad0 + (int64_t)len + 1));
         if (!s.have_scene || s.scene_id != GOOD_ID)
             fail_msg("%zu of %zu bytes dropped or replaced the current scene", len, n);
         expect_plans(&good, GOOD_ID);
@@ -569,7 +576,8 @@ static void test_scene_at_capacity_and_one_byte_off(void **state)
         big.cubes[i][2] = i / 40000 - 100;
     }
     const size_t n = encode_scene(&big, GOOD_ID + 1, buf);
-    assert_int_equal(n, NB_AT + 4 + 48 * (size_t)UWMP_MAX_SCENE_BOXES + 4 + 12 * (size_t)UWMP_MAX_SCENE_CUBES);
+    assert_int_equal(n, NB_AT + 4 + 48 * (size_t)UWMP_MAX_SCENE_BOXES + 4 +
+                            12 * (size_t)UWMP_MAX_SCENE_CUBES);
     expect_scene_bytes_rejected(buf, n - 1, "cubes", -1, KEEPS_CURRENT);
     buf[n] = 0;
     expect_scene_bytes_rejected(buf, n + 1, "cubes", -1, KEEPS_CURRENT);
@@ -634,12 +642,20 @@ static void test_scene_counts_at_and_past_capacity(void **state)
         uint32_t value;
         const char *field;
     } lies[] = {
-        {NB_AT, 0xffffffffu, "num_boxes"}, {NB_AT, 0x80000000u, "num_boxes"}, {NB_AT, 0x7fffffffu, "num_boxes"},
+        {NB_AT, 0xffffffffu, "num_boxes"},
+        {NB_AT, 0x80000000u, "num_boxes"},
+        {NB_AT, 0x7fffffffu, "num_boxes"},
         {NB_AT, 1025, "num_boxes"},
-        {nc_at, 0xffffffffu, "num_cubes"}, {nc_at, 0x80000000u, "num_cubes"}, {nc_at, 0x7fffffffu, "num_cubes"},
+        {nc_at, 0xffffffffu, "num_cubes"},
+        {nc_at, 0x80000000u, "num_cubes"},
+        {nc_at, 0x7fffffffu, "num_cubes"},
         {nc_at, 131073, "num_cubes"},
-        {nc_at, 4, "cubes"}, {nc_at, 2, "cubes"}, {nc_at, 0, "cubes"},   /* more or fewer than follow */
-        {NB_AT, 3, "boxes"}, {NB_AT, 1, NULL}, {NB_AT, 0, NULL}, /* the rest is read at the wrong place */
+        {nc_at, 4, "cubes"},
+        {nc_at, 2, "cubes"},
+        {nc_at, 0, "cubes"}, /* more or fewer than follow */
+        {NB_AT, 3, "boxes"},
+        {NB_AT, 1, NULL},
+        {NB_AT, 0, NULL}, /* the rest is read at the wrong place */
     };
     for (size_t i = 0; i < sizeof lies / sizeof lies[0]; i++) {
         memcpy(buf2, buf, n);
@@ -661,8 +677,14 @@ static void test_scene_counts_at_and_past_capacity(void **state)
 
 /* ---- scene_t: numbers ------------------------------------------------------------- */
 
-static double up(double v) { return nextafter(v, INFINITY); }
-static double down(double v) { return nextafter(v, -INFINITY); }
+static double up(double v)
+{
+    return nextafter(v, INFINITY);
+}
+static double down(double v)
+{
+    return nextafter(v, -INFINITY);
+}
 
 /* Every double of a scene_t: NaN, +inf and -inf are refused naming the
  * field (and the box); a decoded scene_t that does not validate drops the
@@ -676,18 +698,34 @@ static void test_scene_non_finite_fields(void **state)
     static uwmp_scene_t s;
     for (size_t b = 0; b < 3; b++) {
         const double v = bad[b];
-        base_scene(&s); s.cube_mm = v;               expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
+        base_scene(&s);
+        s.cube_mm = v;
+        expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
         for (int a = 0; a < 3; a++) {
-            base_scene(&s); s.bounds_min_mm[a] = v;  expect_scene_rejected(&s, "bounds_min_mm", -1, DROPS_CURRENT);
-            base_scene(&s); s.bounds_max_mm[a] = v;  expect_scene_rejected(&s, "bounds_max_mm", -1, DROPS_CURRENT);
-            base_scene(&s); s.current_mps[a] = v;    expect_scene_rejected(&s, "current_mps", -1, DROPS_CURRENT);
-            base_scene(&s); s.boxes[1].min_mm[a] = v; expect_scene_rejected(&s, "boxes", 1, DROPS_CURRENT);
-            base_scene(&s); s.boxes[0].max_mm[a] = v; expect_scene_rejected(&s, "boxes", 0, DROPS_CURRENT);
+            base_scene(&s);
+            s.bounds_min_mm[a] = v;
+            expect_scene_rejected(&s, "bounds_min_mm", -1, DROPS_CURRENT);
+            base_scene(&s);
+            s.bounds_max_mm[a] = v;
+            expect_scene_rejected(&s, "bounds_max_mm", -1, DROPS_CURRENT);
+            base_scene(&s);
+            s.current_mps[a] = v;
+            expect_scene_rejected(&s, "current_mps", -1, DROPS_CURRENT);
+            base_scene(&s);
+            s.boxes[1].min_mm[a] = v;
+            expect_scene_rejected(&s, "boxes", 1, DROPS_CURRENT);
+            base_scene(&s);
+            s.boxes[0].max_mm[a] = v;
+            expect_scene_rejected(&s, "boxes", 0, DROPS_CURRENT);
         }
         for (int i = 0; i < 6; i++) {
-            base_scene(&s); s.base_pose[i] = v;      expect_scene_rejected(&s, "base_pose", -1, DROPS_CURRENT);
+            base_scene(&s);
+            s.base_pose[i] = v;
+            expect_scene_rejected(&s, "base_pose", -1, DROPS_CURRENT);
         }
-        base_scene(&s); s.fluid_density = v;         expect_scene_rejected(&s, "fluid_density", -1, DROPS_CURRENT);
+        base_scene(&s);
+        s.fluid_density = v;
+        expect_scene_rejected(&s, "fluid_density", -1, DROPS_CURRENT);
     }
 }
 
@@ -706,70 +744,136 @@ static void test_scene_numeric_limits(void **state)
     static uwmp_scene_t s;
     int32_t id = 100;
     /* A scene of bounds lo..hi, no entries (so that only the frame matters). */
-#define FRAME(lo, hi, c)                                        \
-    do {                                                        \
-        base_scene(&s);                                         \
-        s.num_boxes = s.num_cubes = 0;                          \
-        s.cube_mm = (c);                                        \
-        for (int a_ = 0; a_ < 3; a_++)                          \
+#define FRAME(lo, hi, c)                                            \
+    do {                                                            \
+        base_scene(&s);                                             \
+        s.num_boxes = s.num_cubes = 0;                              \
+        s.cube_mm = (c);                                            \
+        for (int a_ = 0; a_ < 3; a_++)                              \
             s.bounds_min_mm[a_] = (lo), s.bounds_max_mm[a_] = (hi); \
     } while (0)
 
     /* cube_mm */
-    FRAME(0, 100, 0.1);          expect_scene_accepted(&s, ++id);
-    FRAME(0, 100, down(0.1));    expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
-    FRAME(-1000, 1000, 1e5);     expect_scene_accepted(&s, ++id);
-    FRAME(-1000, 1000, up(1e5)); expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
-    FRAME(-1000, 1000, 0);       expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
-    FRAME(-1000, 1000, -10);     expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
+    FRAME(0, 100, 0.1);
+    expect_scene_accepted(&s, ++id);
+    FRAME(0, 100, down(0.1));
+    expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
+    FRAME(-1000, 1000, 1e5);
+    expect_scene_accepted(&s, ++id);
+    FRAME(-1000, 1000, up(1e5));
+    expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
+    FRAME(-1000, 1000, 0);
+    expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
+    FRAME(-1000, 1000, -10);
+    expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
     /* 4096 cubes on an axis fit, 4097 do not (UWMP_MAX_GRID_AXIS) */
-    FRAME(0, 40960, 10);         expect_scene_accepted(&s, ++id);
-    FRAME(0, 40970, 10);         expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
+    FRAME(0, 40960, 10);
+    expect_scene_accepted(&s, ++id);
+    FRAME(0, 40970, 10);
+    expect_scene_rejected(&s, "cube_mm", -1, DROPS_CURRENT);
     /* bounds */
-    FRAME(-1e7, 1e7, 1e5);       expect_scene_accepted(&s, ++id);
+    FRAME(-1e7, 1e7, 1e5);
+    expect_scene_accepted(&s, ++id);
     for (int a = 0; a < 3; a++) {
-        FRAME(-1e7, 1e7, 1e5); s.bounds_min_mm[a] = down(-1e7); expect_scene_rejected(&s, "bounds_min_mm", -1, DROPS_CURRENT);
-        FRAME(-1e7, 1e7, 1e5); s.bounds_max_mm[a] = up(1e7);    expect_scene_rejected(&s, "bounds_max_mm", -1, DROPS_CURRENT);
-        FRAME(-1000, 1000, 10); s.bounds_min_mm[a] = down(1000); expect_scene_accepted(&s, ++id); /* min < max by one ulp */
-        FRAME(-1000, 1000, 10); s.bounds_min_mm[a] = 1000;      expect_scene_rejected(&s, "bounds_max_mm", -1, DROPS_CURRENT);
+        FRAME(-1e7, 1e7, 1e5);
+        s.bounds_min_mm[a] = down(-1e7);
+        expect_scene_rejected(&s, "bounds_min_mm", -1, DROPS_CURRENT);
+        FRAME(-1e7, 1e7, 1e5);
+        s.bounds_max_mm[a] = up(1e7);
+        expect_scene_rejected(&s, "bounds_max_mm", -1, DROPS_CURRENT);
+        FRAME(-1000, 1000, 10);
+        s.bounds_min_mm[a] = down(1000);
+        expect_scene_accepted(&s, ++id); /* min < max by one ulp */
+        FRAME(-1000, 1000, 10);
+        s.bounds_min_mm[a] = 1000;
+        expect_scene_rejected(&s, "bounds_max_mm", -1, DROPS_CURRENT);
     }
     /* base_pose */
     for (int i = 0; i < 6; i++) {
         const double lim = i < 3 ? 1e7 : 4.0 * PI;
-        base_scene(&s); s.base_pose[i] = lim;       expect_scene_accepted(&s, ++id);
-        base_scene(&s); s.base_pose[i] = -lim;      expect_scene_accepted(&s, ++id);
-        base_scene(&s); s.base_pose[i] = up(lim);   expect_scene_rejected(&s, "base_pose", -1, DROPS_CURRENT);
-        base_scene(&s); s.base_pose[i] = down(-lim); expect_scene_rejected(&s, "base_pose", -1, DROPS_CURRENT);
+        base_scene(&s);
+        s.base_pose[i] = lim;
+        expect_scene_accepted(&s, ++id);
+        base_scene(&s);
+        s.base_pose[i] = -lim;
+        expect_scene_accepted(&s, ++id);
+        base_scene(&s);
+        s.base_pose[i] = up(lim);
+        expect_scene_rejected(&s, "base_pose", -1, DROPS_CURRENT);
+        base_scene(&s);
+        s.base_pose[i] = down(-lim);
+        expect_scene_rejected(&s, "base_pose", -1, DROPS_CURRENT);
     }
     /* current_mps */
     for (int a = 0; a < 3; a++) {
-        base_scene(&s); s.current_mps[a] = 100;        expect_scene_accepted(&s, ++id);
-        base_scene(&s); s.current_mps[a] = -100;       expect_scene_accepted(&s, ++id);
-        base_scene(&s); s.current_mps[a] = up(100);    expect_scene_rejected(&s, "current_mps", -1, DROPS_CURRENT);
-        base_scene(&s); s.current_mps[a] = down(-100); expect_scene_rejected(&s, "current_mps", -1, DROPS_CURRENT);
+        base_scene(&s);
+        s.current_mps[a] = 100;
+        expect_scene_accepted(&s, ++id);
+        base_scene(&s);
+        s.current_mps[a] = -100;
+        expect_scene_accepted(&s, ++id);
+        base_scene(&s);
+        s.current_mps[a] = up(100);
+        expect_scene_rejected(&s, "current_mps", -1, DROPS_CURRENT);
+        base_scene(&s);
+        s.current_mps[a] = down(-100);
+        expect_scene_rejected(&s, "current_mps", -1, DROPS_CURRENT);
     }
     /* fluid_density */
-    base_scene(&s); s.fluid_density = 1;         expect_scene_accepted(&s, ++id);
-    base_scene(&s); s.fluid_density = 1e4;       expect_scene_accepted(&s, ++id);
-    base_scene(&s); s.fluid_density = down(1);   expect_scene_rejected(&s, "fluid_density", -1, DROPS_CURRENT);
-    base_scene(&s); s.fluid_density = up(1e4);   expect_scene_rejected(&s, "fluid_density", -1, DROPS_CURRENT);
-    base_scene(&s); s.fluid_density = 0;         expect_scene_rejected(&s, "fluid_density", -1, DROPS_CURRENT);
+    base_scene(&s);
+    s.fluid_density = 1;
+    expect_scene_accepted(&s, ++id);
+    base_scene(&s);
+    s.fluid_density = 1e4;
+    expect_scene_accepted(&s, ++id);
+    base_scene(&s);
+    s.fluid_density = down(1);
+    expect_scene_rejected(&s, "fluid_density", -1, DROPS_CURRENT);
+    base_scene(&s);
+    s.fluid_density = up(1e4);
+    expect_scene_rejected(&s, "fluid_density", -1, DROPS_CURRENT);
+    base_scene(&s);
+    s.fluid_density = 0;
+    expect_scene_rejected(&s, "fluid_density", -1, DROPS_CURRENT);
     /* boxes: anywhere within +-1e7 (beyond the bounds marks nothing), min <= max */
     for (int a = 0; a < 3; a++) {
-        base_scene(&s); s.boxes[1].min_mm[a] = -1e7; s.boxes[1].max_mm[a] = 1e7; expect_scene_accepted(&s, ++id);
-        base_scene(&s); s.boxes[1].min_mm[a] = down(-1e7); expect_scene_rejected(&s, "boxes", 1, DROPS_CURRENT);
-        base_scene(&s); s.boxes[0].max_mm[a] = up(1e7);    expect_scene_rejected(&s, "boxes", 0, DROPS_CURRENT);
-        base_scene(&s); s.boxes[1].min_mm[a] = s.boxes[1].max_mm[a]; expect_scene_accepted(&s, ++id); /* flat */
-        base_scene(&s); s.boxes[1].min_mm[a] = up(s.boxes[1].max_mm[a]); expect_scene_rejected(&s, "boxes", 1, DROPS_CURRENT);
+        base_scene(&s);
+        s.boxes[1].min_mm[a] = -1e7;
+        s.boxes[1].max_mm[a] = 1e7;
+        expect_scene_accepted(&s, ++id);
+        base_scene(&s);
+        s.boxes[1].min_mm[a] = down(-1e7);
+        expect_scene_rejected(&s, "boxes", 1, DROPS_CURRENT);
+        base_scene(&s);
+        s.boxes[0].max_mm[a] = up(1e7);
+        expect_scene_rejected(&s, "boxes", 0, DROPS_CURRENT);
+        base_scene(&s);
+        s.boxes[1].min_mm[a] = s.boxes[1].max_mm[a];
+        expect_scene_accepted(&s, ++id); /* flat */
+        base_scene(&s);
+        s.boxes[1].min_mm[a] = up(s.boxes[1].max_mm[a]);
+        expect_scene_rejected(&s, "boxes", 1, DROPS_CURRENT);
     }
     /* cubes: the grid's first and last index on each axis, and one past */
     for (int a = 0; a < 3; a++) {
-        base_scene(&s); s.cubes[2][a] = -100; expect_scene_accepted(&s, ++id);
-        base_scene(&s); s.cubes[2][a] = 99;   expect_scene_accepted(&s, ++id);
-        base_scene(&s); s.cubes[2][a] = -101; expect_scene_rejected(&s, "cubes", 2, DROPS_CURRENT);
-        base_scene(&s); s.cubes[1][a] = 100;  expect_scene_rejected(&s, "cubes", 1, DROPS_CURRENT);
-        base_scene(&s); s.cubes[0][a] = INT32_MIN; expect_scene_rejected(&s, "cubes", 0, DROPS_CURRENT);
-        base_scene(&s); s.cubes[0][a] = INT32_MAX; expect_scene_rejected(&s, "cubes", 0, DROPS_CURRENT);
+        base_scene(&s);
+        s.cubes[2][a] = -100;
+        expect_scene_accepted(&s, ++id);
+        base_scene(&s);
+        s.cubes[2][a] = 99;
+        expect_scene_accepted(&s, ++id);
+        base_scene(&s);
+        s.cubes[2][a] = -101;
+        expect_scene_rejected(&s, "cubes", 2, DROPS_CURRENT);
+        base_scene(&s);
+        s.cubes[1][a] = 100;
+        expect_scene_rejected(&s, "cubes", 1, DROPS_CURRENT);
+        base_scene(&s);
+        s.cubes[0][a] = INT32_MIN;
+        expect_scene_rejected(&s, "cubes", 0, DROPS_CURRENT);
+        base_scene(&s);
+        s.cubes[0][a] = INT32_MAX;
+        expect_scene_rejected(&s, "cubes", 0, DROPS_CURRENT);
     }
     /* utime and scene_id: any value */
     base_scene(&s);
@@ -804,7 +908,8 @@ static void test_invalid_scene_is_never_planned(void **state)
     publish(UWMP_CH_SCENE, buf, n);
     const int p = plans;
     assert_int_equal(ask(&s, GOOD_ID + 1), UWMP_LCM_TRAJECTORY_T_STALE_SCENE);
-    assert_non_null(strstr(reply.message, "scene_id 11) was rejected: boxes[1]: min z (400) > max z (310)"));
+    assert_non_null(strstr(reply.message, "scene_id 11) was rejected: boxes[1]: min z (400) > max z "
+                                          "(310)"));
     assert_int_equal(ask(&good, GOOD_ID), UWMP_LCM_TRAJECTORY_T_STALE_SCENE);
     assert_int_equal(plans, p);
     assert_int_equal(scenes_set, 1);
@@ -888,11 +993,11 @@ static void test_request_lengths(void **state)
 
 typedef struct {
     const char *field;
-    size_t at;          /* offset of the double in uwmp_lcm_plan_request_t */
-    double lo, hi;      /* accepted */
+    size_t at;           /* offset of the double in uwmp_lcm_plan_request_t */
+    double lo, hi;       /* accepted */
     double below, above; /* refused (NAN: none on that side) */
-    size_t planned_at;  /* offset of the value in uwmp_request_t, or (size_t)-1 */
-    double lo_planned;  /* what lo becomes (NAN: lo itself) */
+    size_t planned_at;   /* offset of the value in uwmp_request_t, or (size_t)-1 */
+    double lo_planned;   /* what lo becomes (NAN: lo itself) */
 } double_field_t;
 
 #define RQ(f) offsetof(uwmp_lcm_plan_request_t, f)
@@ -1006,12 +1111,14 @@ static void test_request_integer_limits(void **state)
     } ints[] = {
         {"population", RQ(population), CR(settings.population), 2, 1024, UWMP_DEFAULT_POPULATION},
         {"generations", RQ(generations), CR(settings.generations), 1, 100000, UWMP_DEFAULT_GENERATIONS},
-        {"theta3_samples", RQ(theta3_samples), CR(settings.theta3_samples), 1, 720, UWMP_DEFAULT_THETA3_SAMPLES},
+        {"theta3_samples", RQ(theta3_samples), CR(settings.theta3_samples), 1, 720,
+         UWMP_DEFAULT_THETA3_SAMPLES},
     };
     int64_t id = 8000;
     char what[96];
     for (size_t i = 0; i < sizeof ints / sizeof ints[0]; i++) {
-        const int32_t ok[] = {ints[i].lo, ints[i].hi, 0}, bad[] = {ints[i].lo - 1, ints[i].hi + 1, -1, INT32_MIN, INT32_MAX};
+        const int32_t ok[] = {ints[i].lo, ints[i].hi, 0},
+                      bad[] = {ints[i].lo - 1, ints[i].hi + 1, -1, INT32_MIN, INT32_MAX};
         for (size_t e = 0; e < 3; e++) {
             uwmp_lcm_plan_request_t m;
             table_request(++id, &m);
@@ -1041,7 +1148,8 @@ static void test_request_integer_limits(void **state)
     table_request(++id, &m);
     m.deadline_us = 0;
     expect_request_ok(&m, "deadline_us = 0");
-    assert_true(planned.deadline_us <= 25000 && planned.deadline_us > 0); /* the daemon's default, less the queueing */
+    assert_true(planned.deadline_us <= 25000 &&
+                planned.deadline_us > 0); /* the daemon's default, less the queueing */
     table_request(++id, &m);
     m.deadline_us = 1;
     const int8_t st = ask_msg(&m);
@@ -1069,7 +1177,8 @@ static void test_request_integer_limits(void **state)
 
 /* ---- joint_state_t ------------------------------------------------------------------ */
 
-static const uwmp_lcm_joint_state_t good_joints = {.utime = 5, .joints = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7}};
+static const uwmp_lcm_joint_state_t good_joints = {.utime = 5,
+                                                   .joints = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7}};
 
 /* A request without start joints gets the last accepted joint state. */
 static void expect_planner_joints(const double want[7])
@@ -1080,7 +1189,8 @@ static void expect_planner_joints(const double want[7])
     expect_request_ok(&m, "a request using the last joint state");
     assert_true(planned_with_joints);
     if (memcmp(planned_joints, want, sizeof planned_joints))
-        fail_msg("the planner got joints %.17g %.17g ... , not the last good joint state %.17g %.17g ...",
+        fail_msg("the planner got joints %.17g %.17g ... , not the last good joint state %.17g %.17g "
+                 "...",
                  planned_joints[0], planned_joints[1], want[0], want[1]);
 }
 
@@ -1102,7 +1212,8 @@ static void test_joint_state_lengths(void **state)
     for (int j = 0; j < 7; j++)
         other.joints[j] = -1.0 - j;
     const size_t n2 = (size_t)uwmp_lcm_joint_state_t_encode(buf2, 0, (int)sizeof buf2, &other);
-    memcpy(buf2 + n2, buf2, n2); /* another state's bytes: what trailing or truncated bytes would carry */
+    memcpy(buf2 + n2, buf2,
+           n2); /* another state's bytes: what trailing or truncated bytes would carry */
     for (size_t len = 0; len <= 2 * n; len++) {
         if (len == n)
             continue;

@@ -9,8 +9,8 @@
 #include "uwmp/linalg.h"
 #include "uwmp/rng.h"
 
-#define TOL_EXACT 1e-15  /* small integer arithmetic */
-#define TOL_ROUND 1e-12  /* a few roundings of O(1) numbers */
+#define TOL_EXACT 1e-15 /* small integer arithmetic */
+#define TOL_ROUND 1e-12 /* a few roundings of O(1) numbers */
 #define PI 3.14159265358979323846
 
 static int forbid_heap(void **state)
@@ -62,7 +62,7 @@ static void test_products_against_hand_values(void **state)
     double t[16] = {0}, u[16] = {0}, tu[16];
     for (int i = 0; i < 4; i++)
         t[5 * i] = u[5 * i] = 1.0;
-    t[3] = 10, t[7] = 20, t[11] = 30; /* translation */
+    t[3] = 10, t[7] = 20, t[11] = 30;     /* translation */
     u[1] = -1, u[4] = 1, u[0] = u[5] = 0; /* rotation by 90 deg about z */
     uwmp_la_mat4_mul(t, u, tu);
     assert_double_equal(tu[1], -1, TOL_EXACT);
@@ -190,9 +190,15 @@ static void rpy_by_hand(const double rpy[3], double r[9])
 {
     const double cr = cos(rpy[0]), sr = sin(rpy[0]), cp = cos(rpy[1]), sp = sin(rpy[1]),
                  cy = cos(rpy[2]), sy = sin(rpy[2]);
-    const double m[9] = {cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
-                         sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
-                         -sp,     cp * sr,                cp * cr};
+    const double m[9] = {cy * cp,
+                         cy * sp * sr - sy * cr,
+                         cy * sp * cr + sy * sr,
+                         sy * cp,
+                         sy * sp * sr + cy * cr,
+                         sy * sp * cr - cy * sr,
+                         -sp,
+                         cp * sr,
+                         cp * cr};
     memcpy(r, m, sizeof m);
 }
 
@@ -257,8 +263,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_svd_known_values, forbid_heap, allow_heap),
         cmocka_unit_test_setup_teardown(test_dls_matches_formula, forbid_heap, allow_heap),
         cmocka_unit_test_setup_teardown(test_rpy_convention_is_urdf, forbid_heap, allow_heap),
-        cmocka_unit_test_setup_teardown(test_rpy_round_trip_random_and_gimbal, forbid_heap,
-                                        allow_heap),
+        cmocka_unit_test_setup_teardown(test_rpy_round_trip_random_and_gimbal, forbid_heap, allow_heap),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

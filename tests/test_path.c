@@ -277,7 +277,8 @@ static void test_segment_checks(void **state)
             lo[a] = -50 + 80 * uwmp_rng_uniform(&rng);
             hi[a] = lo[a] + 40 * uwmp_rng_uniform(&rng);
         }
-        assert_double_equal(uwmp_segment_box_distance2(p0, d, lo, hi), seg_box_d2_ternary(p0, p1, lo, hi), 1e-6);
+        assert_double_equal(uwmp_segment_box_distance2(p0, d, lo, hi),
+                            seg_box_d2_ternary(p0, p1, lo, hi), 1e-6);
     }
     load_table1();
     long clear = 0, blocked = 0;
@@ -343,7 +344,8 @@ static void test_rank_after(void **state)
             within += costs[0] <= best * 1.02 + 1e-9;
             for (int32_t a = 1; a < n; a++)
                 assert_true(costs[a] >= costs[a - 1]);
-            const int32_t n2 = uwmp_path_rank_after(&path, i, prev, again, costs2, UWMP_MAX_ALTERNATIVES);
+            const int32_t n2 = uwmp_path_rank_after(&path, i, prev, again, costs2,
+                                                    UWMP_MAX_ALTERNATIVES);
             assert_int_equal(n2, n);
             assert_memory_equal(again, cubes, sizeof cubes[0] * (size_t)n);
             memcpy(prev, cubes[0], sizeof prev);
@@ -374,7 +376,8 @@ static void test_segment_corner_cases(void **state)
             a[k] = -8 + (int32_t)uwmp_rng_below(&rng, 17);
             b[k] = -8 + (int32_t)uwmp_rng_below(&rng, 17);
         }
-        if ((abs(a[0]) < 2 && abs(a[1]) < 2 && abs(a[2]) < 2) || (abs(b[0]) < 2 && abs(b[1]) < 2 && abs(b[2]) < 2))
+        if ((abs(a[0]) < 2 && abs(a[1]) < 2 && abs(a[2]) < 2) ||
+            (abs(b[0]) < 2 && abs(b[1]) < 2 && abs(b[2]) < 2))
             continue;
         double pa[3], pb[3];
         uwmp_ws_cube_centre_mm(&ws, a, pa);

@@ -107,8 +107,8 @@ static void check_trajectory(const uwmp_trajectory_t *t)
         if (w->clearance_mm < 2 * planner.ws.cube_mm)
             assert_double_equal(w->clearance_mm, c, 1e-3);
         else
-            assert_true(w->clearance_mm >= fmin(c, UWMP_LINK_INFLUENCE_MM) -
-                                               (sqrt(3.0) + 0.5) * planner.ws.cube_mm - 1e-6);
+            assert_true(w->clearance_mm >=
+                        fmin(c, UWMP_LINK_INFLUENCE_MM) - (sqrt(3.0) + 0.5) * planner.ws.cube_mm - 1e-6);
         if (i == 0)
             continue;
         /* The motion from the previous posture: 50 interpolated postures. */
@@ -199,8 +199,12 @@ static void test_far_obstacles_change_nothing(void **state)
                 uwmp_box_t *b = &sc->boxes[sc->num_boxes++];
                 const double x = -990.0 + 30.0 * (k % 10), y = 700.0 + 30.0 * ((k / 10) % 10),
                              z = 900.0 + 30.0 * (k / 100);
-                b->min_mm[0] = x; b->min_mm[1] = y; b->min_mm[2] = z;
-                b->max_mm[0] = x + 10.0; b->max_mm[1] = y + 10.0; b->max_mm[2] = z + 10.0;
+                b->min_mm[0] = x;
+                b->min_mm[1] = y;
+                b->min_mm[2] = z;
+                b->max_mm[0] = x + 10.0;
+                b->max_mm[1] = y + 10.0;
+                b->max_mm[2] = z + 10.0;
             }
             uwmp_fault_t f;
             assert_int_equal(uwmp_planner_set_scene(&planner, sc, &f), UWMP_OK);
@@ -241,8 +245,8 @@ static void test_far_obstacles_families(void **state)
     for (int fam = 0; fam < 3; fam++)
         for (int32_t index = 0; index < 4; index++) {
             chk_gen_info_t info;
-            if (!chk_generate(&planner, NULL, 4242, index, (chk_family_t)fam, 10.0, false, 50000, &scene, &req,
-                              NULL, &info))
+            if (!chk_generate(&planner, NULL, 4242, index, (chk_family_t)fam, 10.0, false, 50000, &scene,
+                              &req, NULL, &info))
                 continue;
             const int32_t boxes = scene.num_boxes;
             int32_t n = -1;
@@ -250,8 +254,8 @@ static void test_far_obstacles_families(void **state)
                 scene.num_boxes = boxes;
                 for (int k = 0; k < extra; k++) { /* a corner of the workspace, far from the arm */
                     uwmp_box_t *b = &scene.boxes[scene.num_boxes++];
-                    const double lo[3] = {scene.bounds_min_mm[0] + 10.0 + 30.0 * k, scene.bounds_max_mm[1] - 40.0,
-                                          scene.bounds_max_mm[2] - 40.0};
+                    const double lo[3] = {scene.bounds_min_mm[0] + 10.0 + 30.0 * k,
+                                          scene.bounds_max_mm[1] - 40.0, scene.bounds_max_mm[2] - 40.0};
                     for (int a = 0; a < 3; a++) {
                         b->min_mm[a] = lo[a];
                         b->max_mm[a] = lo[a] + 10.0;
@@ -268,7 +272,8 @@ static void test_far_obstacles_families(void **state)
                 planned++;
                 assert_int_equal(planner.traj.num_waypoints, n);
                 if (memcmp(first, planner.traj.waypoint, sizeof first[0] * (size_t)n) != 0)
-                    fail_msg("%s scene %d: far boxes changed the waypoints", chk_family_name[fam], index);
+                    fail_msg("%s scene %d: far boxes changed the waypoints", chk_family_name[fam],
+                             index);
             }
         }
     print_message("far obstacles: %d generated scenes compared\n", planned);

@@ -66,8 +66,8 @@ static void test_limit_term_by_hand(void **state)
     world(0, 0, 0, 0);
     double q[7] = {0, 0, 0, 0, 0, 0, 0};
     assert_double_equal(uwmp_posture_limit_term(&arm, q), 0.0, 0);
-    q[0] = arm.upper_rad[0];                                  /* at the limit: 1 */
-    q[4] = arm.lower_rad[4] + 0.5 * UWMP_LIMIT_MARGIN_RAD;    /* half the margin: 1/4 */
+    q[0] = arm.upper_rad[0];                               /* at the limit: 1 */
+    q[4] = arm.lower_rad[4] + 0.5 * UWMP_LIMIT_MARGIN_RAD; /* half the margin: 1/4 */
     assert_double_equal(uwmp_posture_limit_term(&arm, q), 1.25, 1e-12);
 }
 
@@ -132,7 +132,8 @@ static void test_excluded_over_step(void **state)
     memset(&prev, 0, sizeof prev);
     prev.joints_rad[0] = 3.0; /* theta1 far from the pose's */
     /* theta3 at a sample, so that the sweep does reach the IK */
-    prev.joints_rad[2] = arm.lower_rad[2] + 18.5 * (arm.upper_rad[2] - arm.lower_rad[2]) / settings.theta3_samples;
+    prev.joints_rad[2] = arm.lower_rad[2] +
+                         18.5 * (arm.upper_rad[2] - arm.lower_rad[2]) / settings.theta3_samples;
     uwmp_posture_stats_t st = {0};
     settings.max_joint_step_rad = 0.05;
     assert_false(uwmp_posture_select(&ctx, &pose, &prev, v, 1.0, &out, &st));
@@ -313,7 +314,7 @@ static void test_drag_terms_are_scaled(void **state)
         most_area = fmax(most_area, now.drag_area_m2 / ctx.drag_area_sum_m2);
         most_force = fmax(most_force, now.drag_n / ctx.drag_ref_n);
     }
-    assert_true(most_area > 0.3);   /* some posture stands well across the flow */
+    assert_true(most_area > 0.3); /* some posture stands well across the flow */
     assert_true(most_force > 1e-3 && most_force < 1e3);
     /* the scale of the paper's term is sum a_m in m^2: PA-10 links are
      * decimetres thick and long, so between 0.01 and 1 m^2 */

@@ -106,14 +106,16 @@ static void test_write_then_read_is_identical(void **state)
     assert_int_equal(uwmp_problem_load("tools/scenes/table1.problem", &p, &err), 0);
     round_trip();
     /* Awkward values: every form survives exactly. */
-    assert_int_equal(parse(HEAD "start_mm 0.1 -0.30000000000000004 1e-7\ngoal_mm 123.456 -999.999 1199.5\n"
+    assert_int_equal(parse(HEAD "start_mm 0.1 -0.30000000000000004 1e-7\ngoal_mm 123.456 -999.999 "
+                                "1199.5\n"
                                 "box_mm -1 -2 -3 1 2 3\ncube -100 -100 -20\ncube 99 99 119\n"
                                 "start_joints 0 0.1 -0.2 0.3 -0.4 0.5 3.14159265358979\n"
                                 "base_pose 1 2 3 0.1 0.2 0.3\ncurrent_mps 0.5 -0.25 0\n"
                                 "seed 9223372036854775807\ndeadline_ms 12.345\nalpha 1 2.5 0\n"
                                 "k 0 0 1e-3\nfitness_stop 0.5\nmutation_p 0.001\n"
                                 "sweep_axis auto\npath_mode exact\nga_stall 0\nga_seed_near 0.125\n"
-                                "ga_refine 0\nmax_backtracks 7\nlink_clearance_min_mm 12.300000000000001\n"),
+                                "ga_refine 0\nmax_backtracks 7\nlink_clearance_min_mm "
+                                "12.300000000000001\n"),
                      0);
     assert_int_equal(p.request.settings.sweep_axis, UWMP_SWEEP_AUTO);
     assert_int_equal(p.request.settings.path_mode, UWMP_PATH_EXACT);
@@ -140,9 +142,10 @@ static void test_link_clearance(void **state)
                  "100.5 is outside [0, 100]");
     expect_error(HEAD ENDS "# a comment line\nlink_clearance_min_mm -1\nseed 3\n", 7,
                  "link_clearance_min_mm", "-1 is outside [0, 100]");
-    expect_error(HEAD ENDS "link_clearance_min_mm nan\n", 6, "link_clearance_min_mm", "not a finite decimal");
-    expect_error(HEAD ENDS "link_clearance_min_mm 5\nlink_clearance_min_mm 6\n", 7, "link_clearance_min_mm",
-                 "given twice (first on line 6)");
+    expect_error(HEAD ENDS "link_clearance_min_mm nan\n", 6, "link_clearance_min_mm",
+                 "not a finite decimal");
+    expect_error(HEAD ENDS "link_clearance_min_mm 5\nlink_clearance_min_mm 6\n", 7,
+                 "link_clearance_min_mm", "given twice (first on line 6)");
 }
 
 /* ga_mode sets the preset; ga_* keys given explicitly win, in any order. */
@@ -188,7 +191,8 @@ static void test_unknown_and_duplicate_keys(void **state)
     expect_error(HEAD ENDS "cube_mm 5\n", 6, "cube_mm", "given twice (first on line 2)");
     expect_error(HEAD ENDS "start_mm 1 2 3\n", 6, "start_mm", "conflicts with start_cube on line 4");
     /* Repeatable keys may repeat. */
-    assert_int_equal(parse(HEAD ENDS "cube 0 0 0\ncube 0 0 0\nbox_mm 0 0 0 1 1 1\nbox_mm 0 0 0 1 1 1\n"), 0);
+    assert_int_equal(parse(HEAD ENDS "cube 0 0 0\ncube 0 0 0\nbox_mm 0 0 0 1 1 1\nbox_mm 0 0 0 1 1 1\n"),
+                     0);
 }
 
 static void test_counts_and_number_forms(void **state)
@@ -236,20 +240,25 @@ static void test_geometry_errors(void **state)
 {
     (void)state;
     expect_error(HEAD ENDS "box_mm 0 0 0 10 -10 10\n", 6, "box_mm", "min y (0) > max y (-10)");
-    expect_error(HEAD ENDS "cube 0 0 0\ncube 100 0 0\n", 7, "cube", "outside the bounds: x index must be in -100..99");
-    expect_error("uwmp-problem 1\nbounds_mm 0 0 0 100 -100 100\n" ENDS, 2, "bounds_mm", "min y (0) must be below max y (-100)");
+    expect_error(HEAD ENDS "cube 0 0 0\ncube 100 0 0\n", 7, "cube",
+                 "outside the bounds: x index must be in -100..99");
+    expect_error("uwmp-problem 1\nbounds_mm 0 0 0 100 -100 100\n" ENDS, 2, "bounds_mm",
+                 "min y (0) must be below max y (-100)");
     expect_error("uwmp-problem 1\nbounds_mm 0 0 0 1000 1000 1000\nstart_mm -1 0 0\ngoal_mm 5 5 5\n", 3,
                  "start_mm", "outside bounds_mm on x");
-    expect_error(HEAD "start_cube 40 -30 60\ngoal_cube 25 -80 150\n", 5, "goal_cube", "outside bounds_mm on z");
+    expect_error(HEAD "start_cube 40 -30 60\ngoal_cube 25 -80 150\n", 5, "goal_cube",
+                 "outside bounds_mm on z");
 }
 
 static void test_degenerate_cube_mm(void **state)
 {
     (void)state;
-    expect_error("uwmp-problem 1\ncube_mm 0\nbounds_mm 0 0 0 100 100 100\nstart_mm 1 1 1\ngoal_mm 2 2 2\n", 2,
-                 "cube_mm", "outside [0.1, 100000]");
-    expect_error("uwmp-problem 1\ncube_mm -10\nbounds_mm 0 0 0 100 100 100\nstart_mm 1 1 1\ngoal_mm 2 2 2\n", 2,
-                 "cube_mm", "-10 is outside");
+    expect_error("uwmp-problem 1\ncube_mm 0\nbounds_mm 0 0 0 100 100 100\nstart_mm 1 1 1\ngoal_mm 2 2 "
+                 "2\n",
+                 2, "cube_mm", "outside [0.1, 100000]");
+    expect_error("uwmp-problem 1\ncube_mm -10\nbounds_mm 0 0 0 100 100 100\nstart_mm 1 1 1\ngoal_mm 2 2 "
+                 "2\n",
+                 2, "cube_mm", "-10 is outside");
 }
 
 static void test_settings_errors(void **state)
@@ -307,11 +316,41 @@ static void test_missing_file(void **state)
  * each pair, as given; start_joints only when given; ga_mode never (a
  * preset: the ga_* keys it sets are written instead). */
 static const char *const singular_keys[] = {
-    "cube_mm", "bounds_mm", "base_pose", "current_mps", "fluid_density", "start_rpy", "goal_rpy", "seed",
-    "deadline_ms", "population", "generations", "crossover_p", "mutation_p", "alpha", "fitness_stop",
-    "theta3_samples", "k", "clearance_min_mm", "link_clearance_min_mm", "max_joint_step_rad", "sweep_axis",
-    "path_mode", "ga_elitism", "ga_seed_near", "ga_refine", "ga_stall", "ga_rescue", "max_backtracks",
-    "drag_model", "tip_speed_mps", "evaluation_max", "max_fallbacks", "k_limit", "guide", "posture_beam",
+    "cube_mm",
+    "bounds_mm",
+    "base_pose",
+    "current_mps",
+    "fluid_density",
+    "start_rpy",
+    "goal_rpy",
+    "seed",
+    "deadline_ms",
+    "population",
+    "generations",
+    "crossover_p",
+    "mutation_p",
+    "alpha",
+    "fitness_stop",
+    "theta3_samples",
+    "k",
+    "clearance_min_mm",
+    "link_clearance_min_mm",
+    "max_joint_step_rad",
+    "sweep_axis",
+    "path_mode",
+    "ga_elitism",
+    "ga_seed_near",
+    "ga_refine",
+    "ga_stall",
+    "ga_rescue",
+    "max_backtracks",
+    "drag_model",
+    "tip_speed_mps",
+    "evaluation_max",
+    "max_fallbacks",
+    "k_limit",
+    "guide",
+    "posture_beam",
     "posture_search",
 };
 
@@ -336,8 +375,8 @@ static void write_and_check_keys(void)
     fclose(out);
     for (size_t i = 0; i < sizeof singular_keys / sizeof singular_keys[0]; i++)
         if (lines_with_key(text, singular_keys[i]) != 1)
-            fail_msg("%s written %d times, expected once:\n%s", singular_keys[i], lines_with_key(text, singular_keys[i]),
-                     text);
+            fail_msg("%s written %d times, expected once:\n%s", singular_keys[i],
+                     lines_with_key(text, singular_keys[i]), text);
     assert_int_equal(lines_with_key(text, "uwmp-problem"), 1);
     assert_true(strncmp(text, "uwmp-problem 1\n", 15) == 0);
     assert_int_equal(lines_with_key(text, "box_mm"), p.scene.num_boxes);
@@ -419,12 +458,15 @@ static void test_every_key_non_default_round_trips(void **state)
     const uwmp_settings_t *st = &p.request.settings, *d = &dr.settings;
     assert_true(p.scene.cube_mm != ds.cube_mm && p.scene.fluid_density != ds.fluid_density);
     for (int i = 0; i < 3; i++) {
-        assert_true(p.scene.base_pose[i] != ds.base_pose[i] && p.scene.base_pose[3 + i] != ds.base_pose[3 + i]);
+        assert_true(p.scene.base_pose[i] != ds.base_pose[i] &&
+                    p.scene.base_pose[3 + i] != ds.base_pose[3 + i]);
         assert_true(p.scene.current_mps[i] != ds.current_mps[i]);
-        assert_true(p.request.start_rpy[i] != dr.start_rpy[i] && p.request.goal_rpy[i] != dr.goal_rpy[i]);
+        assert_true(p.request.start_rpy[i] != dr.start_rpy[i] &&
+                    p.request.goal_rpy[i] != dr.goal_rpy[i]);
         assert_true(st->alpha[i] != d->alpha[i] && st->k[i] != d->k[i]);
     }
-    assert_true(p.request.has_start_joints && p.request.seed != dr.seed && p.request.deadline_us != dr.deadline_us);
+    assert_true(p.request.has_start_joints && p.request.seed != dr.seed &&
+                p.request.deadline_us != dr.deadline_us);
     assert_true(st->population != d->population && st->generations != d->generations);
     assert_true(st->crossover_p != d->crossover_p && st->mutation_p != d->mutation_p);
     assert_true(st->fitness_stop != d->fitness_stop && st->theta3_samples != d->theta3_samples);
@@ -432,7 +474,8 @@ static void test_every_key_non_default_round_trips(void **state)
     assert_true(st->link_clearance_min_mm != d->link_clearance_min_mm);
     assert_true(st->max_joint_step_rad != d->max_joint_step_rad);
     assert_true(st->sweep_axis != d->sweep_axis && st->path_mode != d->path_mode);
-    assert_true(st->ga.elitism != d->ga.elitism && st->ga.seed_near_fraction != d->ga.seed_near_fraction);
+    assert_true(st->ga.elitism != d->ga.elitism &&
+                st->ga.seed_near_fraction != d->ga.seed_near_fraction);
     assert_true(st->ga.refine != d->ga.refine && st->ga.stall_generations != d->ga.stall_generations);
     assert_true(st->ga.rescue_scan != d->ga.rescue_scan && st->max_backtracks != d->max_backtracks);
     assert_true(st->drag_model != d->drag_model && st->tip_speed_mps != d->tip_speed_mps);
@@ -465,11 +508,15 @@ static void test_every_key_non_default_round_trips(void **state)
 static void test_version_line_has_exactly_two_tokens(void **state)
 {
     (void)state;
-    expect_error("uwmp-problem 1 extra\n" "cube_mm 10\nbounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS, 1,
-                 "uwmp-problem", "");
-    expect_error("uwmp-problem 1 1\n" "bounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS, 1, "uwmp-problem", "");
-    expect_error("uwmp-problem\n" "bounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS, 1, "uwmp-problem",
-                 "expected 1");
+    expect_error("uwmp-problem 1 extra\n"
+                 "cube_mm 10\nbounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS,
+                 1, "uwmp-problem", "");
+    expect_error("uwmp-problem 1 1\n"
+                 "bounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS,
+                 1, "uwmp-problem", "");
+    expect_error("uwmp-problem\n"
+                 "bounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS,
+                 1, "uwmp-problem", "expected 1");
     assert_int_equal(parse("uwmp-problem 1 # a comment is not a token\n"
                            "bounds_mm -1000 -1000 -200 1000 1000 1200\n" ENDS),
                      0);
@@ -491,8 +538,8 @@ static void expect_settings_error(const char *text, long line, const char *key, 
     uwmp_parse_error_t err;
     assert_int_equal(read_settings_text(text, &st, &err), -1);
     if (err.line != line || strcmp(err.key, key) != 0 || !strstr(err.message, words))
-        fail_msg("got 's.settings:%ld: %s: %s', expected line %ld, key %s, words '%s'", err.line, err.key,
-                 err.message, line, key, words);
+        fail_msg("got 's.settings:%ld: %s: %s', expected line %ld, key %s, words '%s'", err.line,
+                 err.key, err.message, line, key, words);
 }
 
 /* uwmpd --settings: the setting keys of a problem file after 'uwmp-settings
@@ -505,9 +552,11 @@ static void test_settings_file(void **state)
     uwmp_settings_t st, d;
     uwmp_parse_error_t err;
     uwmp_settings_default(&d);
-    assert_int_equal(read_settings_text("uwmp-settings 1\n# margins\nlink_clearance_min_mm 20\ndrag_model morison\n"
+    assert_int_equal(read_settings_text("uwmp-settings 1\n# margins\nlink_clearance_min_mm "
+                                        "20\ndrag_model morison\n"
                                         "k 1 2 0.5\nga_mode paper\nga_refine 1\nposture_search dp\n",
-                                        &st, &err), 0);
+                                        &st, &err),
+                     0);
     assert_double_equal(st.link_clearance_min_mm, 20.0, 0.0);
     assert_int_equal(st.drag_model, UWMP_DRAG_MORISON);
     assert_double_equal(st.k[1], 2.0, 0.0);
@@ -518,11 +567,14 @@ static void test_settings_file(void **state)
     assert_double_equal(st.clearance_min_mm, d.clearance_min_mm, 0.0);
     expect_settings_error("uwmp-problem 1\n", 1, "uwmp-problem", "uwmp-settings 1");
     expect_settings_error("uwmp-settings 2\n", 1, "uwmp-settings", "unsupported version");
-    expect_settings_error("uwmp-settings 1\nbounds_mm 0 0 0 1 1 1\n", 2, "bounds_mm", "not a setting key");
+    expect_settings_error("uwmp-settings 1\nbounds_mm 0 0 0 1 1 1\n", 2, "bounds_mm",
+                          "not a setting key");
     expect_settings_error("uwmp-settings 1\nfoo 1\n", 2, "foo", "not a setting key");
-    expect_settings_error("uwmp-settings 1\npopulation 10\n\npopulation 20\n", 4, "population", "given twice");
+    expect_settings_error("uwmp-settings 1\npopulation 10\n\npopulation 20\n", 4, "population",
+                          "given twice");
     expect_settings_error("uwmp-settings 1\nguide sometimes\n", 2, "guide", "off, on or auto");
-    expect_settings_error("uwmp-settings 1\n\nlink_clearance_min_mm 500\n", 3, "link_clearance_min_mm", "outside");
+    expect_settings_error("uwmp-settings 1\n\nlink_clearance_min_mm 500\n", 3, "link_clearance_min_mm",
+                          "outside");
     expect_settings_error("", 0, "uwmp-settings", "empty file");
 }
 

@@ -47,10 +47,10 @@
 #include "uwmp/planner.h"
 #include "uwmp/problem_io.h"
 
-#define GEN_MARGIN_MM 30.0 /* the brief's solvable scenes */
+#define GEN_MARGIN_MM 30.0   /* the brief's solvable scenes */
 #define TIGHT_MARGIN_MM 12.0 /* every third family round: boxes nearer, so the 10 mm margin is tested */
-#define FAKE_STEP_NS 1000            /* 1 us per clock read */
-#define FAKE_DEADLINE_US 10000000    /* 10 s of fake time: 10 million reads */
+#define FAKE_STEP_NS 1000    /* 1 us per clock read */
+#define FAKE_DEADLINE_US 10000000 /* 10 s of fake time: 10 million reads */
 
 static uwmp_planner_t planner;
 static uwmp_scene_t scene;
@@ -146,7 +146,8 @@ static void test_checker_catches_planted_faults(void **state)
     int32_t best = 1;
     double most = 0;
     for (int32_t i = 1; i < first.num_waypoints; i++) {
-        const double b = chk_motion_bound_mm(&m, first.waypoint[i - 1].joints_rad, first.waypoint[i].joints_rad);
+        const double b = chk_motion_bound_mm(&m, first.waypoint[i - 1].joints_rad,
+                                             first.waypoint[i].joints_rad);
         if (b > most) {
             most = b;
             best = i;
@@ -198,7 +199,9 @@ static void test_checker_catches_planted_faults(void **state)
     chk_report_init(&r);
     chk_trajectory(&m, &opt, &problem.request, &planner.traj, "reported", &r);
     const int64_t before = r.violations[CHK_REPORTED];
-    planner.traj.waypoint[mid].clearance_mm = chk_arm_clearance(&m, first.waypoint[mid].joints_rad, false, NULL) + 0.2;
+    planner.traj.waypoint[mid].clearance_mm = chk_arm_clearance(&m, first.waypoint[mid].joints_rad,
+                                                                false, NULL) +
+                                              0.2;
     chk_report_init(&r);
     chk_trajectory(&m, &opt, &problem.request, &planner.traj, "reported", &r);
     assert_true(r.violations[CHK_REPORTED] >= 1);
@@ -208,7 +211,9 @@ static void test_checker_catches_planted_faults(void **state)
     /* 7. a missing waypoint, a tip segment through the obstacles, too many fallbacks */
     copy_traj(&planner.traj, &first);
     planner.traj.num_waypoints--;
-    planner.traj.fallbacks = problem.request.settings.max_fallbacks * 2 * (planner.traj.start_retries + 1) + 1;
+    planner.traj.fallbacks = problem.request.settings.max_fallbacks * 2 *
+                                 (planner.traj.start_retries + 1) +
+                             1;
     chk_report_init(&r);
     chk_trajectory(&m, &opt, &problem.request, &planner.traj, "count", &r);
     assert_true(r.violations[CHK_COUNT] >= 1);
@@ -254,8 +259,8 @@ static void test_properties_table1(void **state)
             const uwmp_status_t st = uwmp_planner_plan(&planner, &rq, NULL);
             char tag[64];
             snprintf(tag, sizeof tag, "table1 margin %.0f seed %d", margins[k], (int)seed);
-            snprintf(statuses + strlen(statuses), sizeof statuses - strlen(statuses), " %.0f/%d:%s", margins[k],
-                     (int)seed, uwmp_status_name(st));
+            snprintf(statuses + strlen(statuses), sizeof statuses - strlen(statuses), " %.0f/%d:%s",
+                     margins[k], (int)seed, uwmp_status_name(st));
             if (st != UWMP_STATUS_OK)
                 continue;
             ok++;
@@ -268,7 +273,8 @@ static void test_properties_table1(void **state)
     fflush(stdout);
     assert_int_equal(ok_at_0, 3);
     if (chk_report_total(&r))
-        fail_msg("%lld property violations in Table I plans (listed above)", (long long)chk_report_total(&r));
+        fail_msg("%lld property violations in Table I plans (listed above)",
+                 (long long)chk_report_total(&r));
 }
 
 static void test_properties_over_generated_scenes(void **state)
@@ -303,8 +309,8 @@ static void test_properties_over_generated_scenes(void **state)
         const int tight = (i / 3) % 3 == 2;
         const double gen_margin = tight ? TIGHT_MARGIN_MM : GEN_MARGIN_MM;
         chk_gen_info_t info;
-        if (!chk_generate(&planner, &clock, seed, (int32_t)i, fam, gen_margin, tight, FAKE_DEADLINE_US, &scene, &request,
-                          &reference, &info)) {
+        if (!chk_generate(&planner, &clock, seed, (int32_t)i, fam, gen_margin, tight, FAKE_DEADLINE_US,
+                          &scene, &request, &reference, &info)) {
             not_generated++;
             continue;
         }
@@ -319,7 +325,8 @@ static void test_properties_over_generated_scenes(void **state)
         /* the generator's claim: the reference solves the scene */
         chk_trajectory(&m, &ref_opt, &request, &reference, tag, &ref_report);
         if (info.reference_clearance_mm < gen_margin)
-            fail_msg("%s: the reference keeps only %.3f mm from the boxes", tag, info.reference_clearance_mm);
+            fail_msg("%s: the reference keeps only %.3f mm from the boxes", tag,
+                     info.reference_clearance_mm);
 
         assert_int_equal(uwmp_planner_set_scene(&planner, &scene, &f), UWMP_OK);
         int64_t a = chk_real_ns();
@@ -330,15 +337,18 @@ static void test_properties_over_generated_scenes(void **state)
         tight_n[tight]++;
         tight_ok[tight] += st == UWMP_STATUS_OK;
         if (only >= 0)
-            printf("%s: %s %s (%d boxes, theta3 %d, step %.3f, margin %.0f, %d waypoints, fallbacks %d)\n", tag,
-                   uwmp_status_name(st), planner.traj.message, (int)scene.num_boxes,
+            printf("%s: %s %s (%d boxes, theta3 %d, step %.3f, margin %.0f, %d waypoints, fallbacks "
+                   "%d)\n",
+                   tag, uwmp_status_name(st), planner.traj.message, (int)scene.num_boxes,
                    (int)request.settings.theta3_samples, request.settings.max_joint_step_rad,
                    request.settings.link_clearance_min_mm, (int)planner.traj.num_waypoints,
                    (int)planner.traj.fallbacks);
-        if (st == UWMP_STATUS_START_BLOCKED || st == UWMP_STATUS_GOAL_BLOCKED || st == UWMP_STATUS_UNREACHABLE ||
-            st == UWMP_STATUS_BAD_REQUEST || st == UWMP_STATUS_INTERNAL) {
+        if (st == UWMP_STATUS_START_BLOCKED || st == UWMP_STATUS_GOAL_BLOCKED ||
+            st == UWMP_STATUS_UNREACHABLE || st == UWMP_STATUS_BAD_REQUEST ||
+            st == UWMP_STATUS_INTERNAL) {
             if (!blamed++)
-                snprintf(blamed_msg, sizeof blamed_msg, "%s: %s: %s", tag, uwmp_status_name(st), planner.traj.message);
+                snprintf(blamed_msg, sizeof blamed_msg, "%s: %s: %s", tag, uwmp_status_name(st),
+                         planner.traj.message);
         }
         if (st != UWMP_STATUS_OK)
             continue;
@@ -350,10 +360,12 @@ static void test_properties_over_generated_scenes(void **state)
         const uwmp_status_t st2 = uwmp_planner_plan(&planner, &request, &clock);
         plan_ns += chk_real_ns() - a;
         if (st2 != st || planner.traj.num_waypoints != first.num_waypoints ||
-            memcmp(planner.traj.waypoint, first.waypoint, (size_t)first.num_waypoints * sizeof first.waypoint[0])) {
+            memcmp(planner.traj.waypoint, first.waypoint,
+                   (size_t)first.num_waypoints * sizeof first.waypoint[0])) {
             if (!nondeterministic++)
-                snprintf(nondet_msg, sizeof nondet_msg, "%s: second plan %s with %d waypoints (first %d)", tag,
-                         uwmp_status_name(st2), (int)planner.traj.num_waypoints, (int)first.num_waypoints);
+                snprintf(nondet_msg, sizeof nondet_msg,
+                         "%s: second plan %s with %d waypoints (first %d)", tag, uwmp_status_name(st2),
+                         (int)planner.traj.num_waypoints, (int)first.num_waypoints);
         }
         a = chk_real_ns();
         chk_trajectory(&m, &opt, &request, &first, tag, &report);
@@ -363,11 +375,12 @@ static void test_properties_over_generated_scenes(void **state)
     int64_t planned = 0;
     for (int s = 0; s < UWMP_STATUS_COUNT_; s++)
         planned += status_count[s];
-    printf("properties: %lld of %lld scenes OK (%.1f %%; sparse %lld/%lld, clutter %lld/%lld, wall %lld/%lld)",
+    printf("properties: %lld of %lld scenes OK (%.1f %%; sparse %lld/%lld, clutter %lld/%lld, wall "
+           "%lld/%lld)",
            (long long)status_count[UWMP_STATUS_OK], (long long)planned,
-           planned ? 100.0 * (double)status_count[UWMP_STATUS_OK] / (double)planned : 0.0, (long long)family_ok[0],
-           (long long)family_n[0], (long long)family_ok[1], (long long)family_n[1], (long long)family_ok[2],
-           (long long)family_n[2]);
+           planned ? 100.0 * (double)status_count[UWMP_STATUS_OK] / (double)planned : 0.0,
+           (long long)family_ok[0], (long long)family_n[0], (long long)family_ok[1],
+           (long long)family_n[1], (long long)family_ok[2], (long long)family_n[2]);
     printf("; 30 mm scenes %lld/%lld OK, 12 mm scenes %lld/%lld; not OK:", (long long)tight_ok[0],
            (long long)tight_n[0], (long long)tight_ok[1], (long long)tight_n[1]);
     int64_t not_ok = 0;
@@ -376,14 +389,17 @@ static void test_properties_over_generated_scenes(void **state)
             printf(" %s %lld", uwmp_status_name((uwmp_status_t)s), (long long)status_count[s]);
             not_ok += status_count[s];
         }
-    printf("%s; %lld not generated; %.1f boxes a scene, %.2f requests drawn a scene; margins 0/5/10 mm: %lld/%lld/%lld; "
-           "%.1f s (planning %.1f s, checking %.1f s)\n",
-           not_ok ? "" : " none", (long long)not_generated, planned ? (double)boxes / (double)planned : 0.0,
-           planned ? (double)tries / (double)planned : 0.0, (long long)margin_n[0], (long long)margin_n[1],
-           (long long)margin_n[2], secs, (double)plan_ns * 1e-9, (double)check_ns * 1e-9);
+    printf(
+        "%s; %lld not generated; %.1f boxes a scene, %.2f requests drawn a scene; margins 0/5/10 mm: "
+        "%lld/%lld/%lld; "
+        "%.1f s (planning %.1f s, checking %.1f s)\n",
+        not_ok ? "" : " none", (long long)not_generated, planned ? (double)boxes / (double)planned : 0.0,
+        planned ? (double)tries / (double)planned : 0.0, (long long)margin_n[0], (long long)margin_n[1],
+        (long long)margin_n[2], secs, (double)plan_ns * 1e-9, (double)check_ns * 1e-9);
     printf("properties: OK trajectories:\n");
     chk_report_print(&report, stdout);
-    printf("properties: %lld OK plans had more fallbacks than max_fallbacks itself (allowed: it is per attempt)\n",
+    printf("properties: %lld OK plans had more fallbacks than max_fallbacks itself (allowed: it is per "
+           "attempt)\n",
            (long long)fallbacks_over_literal);
     printf("properties: the references in their final scenes (the generator's claim):\n");
     chk_report_print(&ref_report, stdout);
@@ -393,18 +409,19 @@ static void test_properties_over_generated_scenes(void **state)
         fail_msg("the generator's references break their own scenes (%lld violations)",
                  (long long)chk_report_total(&ref_report));
     if (nondeterministic)
-        fail_msg("%lld requests planned twice gave different waypoints; first: %s", (long long)nondeterministic,
-                 nondet_msg);
+        fail_msg("%lld requests planned twice gave different waypoints; first: %s",
+                 (long long)nondeterministic, nondet_msg);
     if (blamed)
         fail_msg("%lld solvable scenes got a status that blames the scene or the request; first: %s",
                  (long long)blamed, blamed_msg);
     if (chk_report_total(&report))
-        fail_msg("%lld property violations in OK trajectories (listed above)", (long long)chk_report_total(&report));
+        fail_msg("%lld property violations in OK trajectories (listed above)",
+                 (long long)chk_report_total(&report));
     if (only < 0) {
         assert_true(planned >= count * 9 / 10); /* the generator itself must work */
         if (tight_ok[0] * 10 < tight_n[0] * 9)
-            fail_msg("only %lld of %lld solvable (30 mm) scenes planned OK (< 90 %%)", (long long)tight_ok[0],
-                     (long long)tight_n[0]);
+            fail_msg("only %lld of %lld solvable (30 mm) scenes planned OK (< 90 %%)",
+                     (long long)tight_ok[0], (long long)tight_n[0]);
     }
 }
 

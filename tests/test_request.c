@@ -38,21 +38,46 @@ static void test_defaults(void **state)
 static void test_fields(void **state)
 {
     (void)state;
-    valid(); r.start_mm[0] = 101;                 expect_fault(UWMP_ERR_OUTSIDE, "start");
-    valid(); r.goal_mm[2] = NAN;                  expect_fault(UWMP_ERR_NOT_FINITE, "goal");
-    valid(); r.goal_rpy[0] = INFINITY;            expect_fault(UWMP_ERR_NOT_FINITE, "goal_rpy");
-    valid(); r.has_start_joints = true; r.start_joints[6] = NAN;
-                                                  expect_fault(UWMP_ERR_NOT_FINITE, "start_joints");
-    valid(); r.deadline_us = 0;                   expect_fault(UWMP_ERR_RANGE, "deadline_ms");
-    valid(); r.settings.population = UWMP_MAX_POPULATION + 1;
-                                                  expect_fault(UWMP_ERR_CAPACITY, "population");
-    valid(); r.settings.generations = 0;          expect_fault(UWMP_ERR_RANGE, "generations");
-    valid(); r.settings.mutation_p = -0.1;        expect_fault(UWMP_ERR_RANGE, "mutation_p");
-    valid(); r.settings.k[2] = NAN;               expect_fault(UWMP_ERR_NOT_FINITE, "k");
-    valid(); r.settings.fitness_stop = INFINITY;  expect_fault(UWMP_ERR_NOT_FINITE, "fitness_stop");
-    valid(); r.settings.clearance_min_mm = -1;    expect_fault(UWMP_ERR_RANGE, "clearance_min_mm");
-    valid(); r.settings.max_joint_step_rad = NAN; expect_fault(UWMP_ERR_NOT_FINITE, "max_joint_step_rad");
-    valid(); r.settings.theta3_samples = 0;       expect_fault(UWMP_ERR_RANGE, "theta3_samples");
+    valid();
+    r.start_mm[0] = 101;
+    expect_fault(UWMP_ERR_OUTSIDE, "start");
+    valid();
+    r.goal_mm[2] = NAN;
+    expect_fault(UWMP_ERR_NOT_FINITE, "goal");
+    valid();
+    r.goal_rpy[0] = INFINITY;
+    expect_fault(UWMP_ERR_NOT_FINITE, "goal_rpy");
+    valid();
+    r.has_start_joints = true;
+    r.start_joints[6] = NAN;
+    expect_fault(UWMP_ERR_NOT_FINITE, "start_joints");
+    valid();
+    r.deadline_us = 0;
+    expect_fault(UWMP_ERR_RANGE, "deadline_ms");
+    valid();
+    r.settings.population = UWMP_MAX_POPULATION + 1;
+    expect_fault(UWMP_ERR_CAPACITY, "population");
+    valid();
+    r.settings.generations = 0;
+    expect_fault(UWMP_ERR_RANGE, "generations");
+    valid();
+    r.settings.mutation_p = -0.1;
+    expect_fault(UWMP_ERR_RANGE, "mutation_p");
+    valid();
+    r.settings.k[2] = NAN;
+    expect_fault(UWMP_ERR_NOT_FINITE, "k");
+    valid();
+    r.settings.fitness_stop = INFINITY;
+    expect_fault(UWMP_ERR_NOT_FINITE, "fitness_stop");
+    valid();
+    r.settings.clearance_min_mm = -1;
+    expect_fault(UWMP_ERR_RANGE, "clearance_min_mm");
+    valid();
+    r.settings.max_joint_step_rad = NAN;
+    expect_fault(UWMP_ERR_NOT_FINITE, "max_joint_step_rad");
+    valid();
+    r.settings.theta3_samples = 0;
+    expect_fault(UWMP_ERR_RANGE, "theta3_samples");
 }
 
 /* The deadline: (0, UWMP_MAX_DEADLINE_US] us. Out of range, the fault
@@ -87,8 +112,8 @@ static void test_deadline_bound_in_the_message(void **state)
         const double bound_ms = strtod(range + 4, &end);
         assert_true(*end == ']');
         if (bound_ms * 1000.0 != (double)UWMP_MAX_DEADLINE_US)
-            fail_msg("'%s': the bound %.17g ms is not UWMP_MAX_DEADLINE_US = %lld us", f.message, bound_ms,
-                     (long long)UWMP_MAX_DEADLINE_US);
+            fail_msg("'%s': the bound %.17g ms is not UWMP_MAX_DEADLINE_US = %lld us", f.message,
+                     bound_ms, (long long)UWMP_MAX_DEADLINE_US);
     }
 }
 
@@ -106,7 +131,8 @@ static void test_settings_table(void **state)
     assert_int_equal(uwmp_settings_validate(&d, NULL), UWMP_OK);
     uwmp_ga_options_t tuned;
     uwmp_ga_options_tuned(&tuned);
-    assert_true(d.ga.elitism == tuned.elitism && d.ga.refine == tuned.refine && d.ga.rescue_scan == tuned.rescue_scan);
+    assert_true(d.ga.elitism == tuned.elitism && d.ga.refine == tuned.refine &&
+                d.ga.rescue_scan == tuned.rescue_scan);
     assert_double_equal(d.ga.seed_near_fraction, tuned.seed_near_fraction, 0.0);
     assert_int_equal(d.ga.stall_generations, tuned.stall_generations);
     for (int i = 0; i < UWMP_SETTINGS_COUNT; i++) {
@@ -117,7 +143,10 @@ static void test_settings_table(void **state)
         const bool integral = row->kind != UWMP_SETTING_REAL && row->kind != UWMP_SETTING_VEC3;
         const double step_lo = integral ? 1.0 : fmax(fabs(row->lo) * 1e-9, 1e-12);
         const double step_hi = integral ? 1.0 : fmax(fabs(row->hi) * 1e-9, 1e-12);
-        const double probes[4][2] = {{row->lo, !row->lo_open}, {row->hi, 1}, {row->lo - step_lo, 0}, {row->hi + step_hi, 0}};
+        const double probes[4][2] = {{row->lo, !row->lo_open},
+                                     {row->hi, 1},
+                                     {row->lo - step_lo, 0},
+                                     {row->hi + step_hi, 0}};
         for (int p = 0; p < 4; p++) {
             if (row->kind == UWMP_SETTING_FLAG && p >= 2)
                 continue; /* a bool holds 0 or 1 only */

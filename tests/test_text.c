@@ -55,8 +55,7 @@ static bool json_decode(const char *lit, char *out, size_t size)
                 lit += 4;
                 break;
             }
-            default:
-                return false;
+            default: return false;
             }
         }
         out[n++] = (char)c;
@@ -126,8 +125,24 @@ static void test_json_round_trip(void **state)
 static void test_format_double_round_trips_shortest(void **state)
 {
     (void)state;
-    const double v[] = {0.0, -0.0, 1.0, -1.5, 0.1, 0.30000000000000004, 1e-7, 123.456, 1e300, -2.2250738585072014e-308,
-                        5e-324, 3.141592653589793, 9007199254740993.0, 60000.001, 10.0, -1000.0, 1200.0, 50.0};
+    const double v[] = {0.0,
+                        -0.0,
+                        1.0,
+                        -1.5,
+                        0.1,
+                        0.30000000000000004,
+                        1e-7,
+                        123.456,
+                        1e300,
+                        -2.2250738585072014e-308,
+                        5e-324,
+                        3.141592653589793,
+                        9007199254740993.0,
+                        60000.001,
+                        10.0,
+                        -1000.0,
+                        1200.0,
+                        50.0};
     char buf[UWMP_NUMBER_CHARS];
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
         const char *s = uwmp_format_double(v[i], buf);
@@ -145,7 +160,7 @@ static void test_format_double_round_trips_shortest(void **state)
     const struct {
         double v;
         const char *text;
-    } plain[] = {{10.0, "10"}, {-1000.0, "-1000"}, {1200.0, "1200"}, {50.0, "50"}, {0.1, "0.1"},
+    } plain[] = {{10.0, "10"}, {-1000.0, "-1000"},   {1200.0, "1200"}, {50.0, "50"},  {0.1, "0.1"},
                  {0.5, "0.5"}, {100000.0, "100000"}, {1025.0, "1025"}, {0.05, "0.05"}};
     for (size_t i = 0; i < sizeof plain / sizeof plain[0]; i++)
         assert_string_equal(uwmp_format_double(plain[i].v, buf), plain[i].text);

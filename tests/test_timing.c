@@ -84,7 +84,8 @@ static void test_straight_move_is_the_trapezoid(void **state)
         uwmp_timing_state_at(&arm, &traj, 0.0, t, q, qd, qdd);
         const double expect = -0.6 + trapezoid_q(1.2, 1.0, 2.0, t, &total);
         assert_double_equal(q[1], expect, 1e-12);
-        assert_double_equal(q[4], -1.0 + (expect + 0.6) / 1.2 * 2.0, 1e-12); /* on the straight segment */
+        assert_double_equal(q[4], -1.0 + (expect + 0.6) / 1.2 * 2.0,
+                            1e-12); /* on the straight segment */
         assert_double_equal(q[3], 0.3, 0.0);
     }
     assert_double_equal(traj.peak_velocity_ratio, 1.0, 1e-12);
@@ -137,7 +138,8 @@ static void check_limits_densely(const uwmp_trajectory_t *t, double tip_speed_mp
             uwmp_timing_state_at(&arm, t, tip_speed_mps, tk + h, qp, NULL, NULL);
             for (int j = 0; j < n; j++) {
                 const double v = fabs(qp[j] - qm[j]) / (2 * h) / arm.max_velocity_rad_s[j];
-                const double a = fabs(qp[j] - 2 * q0[j] + qm[j]) / (h * h) / arm.max_acceleration_rad_s2[j];
+                const double a = fabs(qp[j] - 2 * q0[j] + qm[j]) / (h * h) /
+                                 arm.max_acceleration_rad_s2[j];
                 worst_v = fmax(worst_v, v);
                 worst_a = fmax(worst_a, a);
             }
@@ -189,17 +191,18 @@ static void test_tip_speed_when_the_limits_allow(void **state)
     uwmp_timing_segment(&arm, q0, q1, 0.05, &p); /* 10 mm at 50 mm/s: 5 per s */
     assert_double_equal(p.rate_per_s, 5.0, 1e-9);
     assert_double_equal(p.duration_s, 1.0 / 5.0 + 5.0 / (2.0 / 0.01), 1e-9);
-    uwmp_timing_segment(&arm, q0, q1, 50.0, &p); /* asked too fast: the acceleration limit binds (a triangle) */
+    uwmp_timing_segment(&arm, q0, q1, 50.0,
+                        &p); /* asked too fast: the acceleration limit binds (a triangle) */
     assert_double_equal(p.rate_per_s, sqrt(arm.max_acceleration_rad_s2[1] / 0.01), 1e-12);
     const double far[UWMP_MAX_JOINTS] = {0, 0.8, 0, 0, 0, 0, 0}; /* long enough to cruise */
-    uwmp_timing_segment(&arm, q0, far, 50.0, &p);                 /* asked too fast: the speed limit binds */
+    uwmp_timing_segment(&arm, q0, far, 50.0, &p); /* asked too fast: the speed limit binds */
     assert_double_equal(p.rate_per_s * 0.8, arm.max_velocity_rad_s[1], 1e-12);
     uwmp_timing_segment(&arm, q0, far, 0.0, &p); /* no tip speed: the joint limits alone */
     assert_double_equal(p.rate_per_s * 0.8, arm.max_velocity_rad_s[1], 1e-12);
     const double spin[UWMP_MAX_JOINTS] = {0.8, 0, 0, 0, 0, 0, 0}; /* turns the tip about its own axis */
     uwmp_timing_segment(&arm, q0, spin, 0.05, &p);
     assert_double_equal(p.rate_per_s * 0.8, arm.max_velocity_rad_s[0], 1e-12); /* the tip stands still */
-    uwmp_timing_segment(&arm, q0, q0, 0.05, &p); /* nothing moves */
+    uwmp_timing_segment(&arm, q0, q0, 0.05, &p);                               /* nothing moves */
     assert_double_equal(p.duration_s, 0.0, 0.0);
 }
 
@@ -260,7 +263,8 @@ static void test_table1_is_timed_within_the_limits(void **state)
     for (int32_t i = 1; i < t->num_waypoints; i++) {
         const double *a = t->waypoint[i - 1].tip_mm, *b = t->waypoint[i].tip_mm;
         const double chord_m = sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
-                                    (b[2] - a[2]) * (b[2] - a[2])) * 1e-3;
+                                    (b[2] - a[2]) * (b[2] - a[2])) *
+                               1e-3;
         const double dt = t->waypoint[i].time_s - t->waypoint[i - 1].time_s;
         assert_true(chord_m <= problem.request.settings.tip_speed_mps * dt * (1 + 1e-12));
     }
@@ -288,7 +292,7 @@ static void test_drag_models_in_a_current(void **state)
         assert_true(t->peak_base_force_n >= t->mean_base_force_n && t->mean_base_force_n > 0.0);
         double f[3], m[3];
         const double still[UWMP_ARM_POINTS][3] = {{0}};
-        uwmp_drag_arm_wrench(&arm, (const double (*)[3])t->waypoint[0].link_points_mm, still, current,
+        uwmp_drag_arm_wrench(&arm, (const double(*)[3])t->waypoint[0].link_points_mm, still, current,
                              problem.scene.fluid_density, planner.posture.base_in_w.t_mm, f, m);
         for (int c = 0; c < 3; c++) {
             assert_double_equal(t->waypoint[0].base_force_n[c], f[c], 1e-9);
@@ -312,7 +316,7 @@ static void check_wrench_summary(const uwmp_trajectory_t *t, const double curren
         uwmp_fk_t fk;
         uwmp_arm_fk(&arm, q, &planner.posture.base_in_w, &fk);
         uwmp_timing_point_velocities(&arm, &fk, qd, v);
-        uwmp_drag_arm_wrench(&arm, (const double (*)[3])fk.point_mm, (const double (*)[3])v, current,
+        uwmp_drag_arm_wrench(&arm, (const double(*)[3])fk.point_mm, (const double(*)[3])v, current,
                              problem.scene.fluid_density, planner.posture.base_in_w.t_mm, f, m);
         const double nf = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
         const double nm = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
@@ -400,7 +404,8 @@ static void test_point_velocities_against_fk(void **state)
         uwmp_timing_point_velocities(&arm, &fk, qd, v);
         for (int k = 0; k < UWMP_ARM_POINTS; k++)
             for (int c = 0; c < 3; c++)
-                assert_double_equal(v[k][c], (fp.point_mm[k][c] - fm.point_mm[k][c]) / (2 * h) * 1e-3, 1e-6);
+                assert_double_equal(v[k][c], (fp.point_mm[k][c] - fm.point_mm[k][c]) / (2 * h) * 1e-3,
+                                    1e-6);
         for (int c = 0; c < 3; c++)
             assert_double_equal(v[0][c], 0.0, 0.0); /* the base does not move */
     }

@@ -11,8 +11,8 @@
 #include "uwmp/rng.h"
 #include "uwmp/urdf.h"
 
-#define TOL_MM 1e-9  /* FK through the parsed URDF vs the model */
-#define TOL_M 1e-12  /* lengths parsed back, metres */
+#define TOL_MM 1e-9 /* FK through the parsed URDF vs the model */
+#define TOL_M 1e-12 /* lengths parsed back, metres */
 #define MAX_JOINTS_URDF 16
 #define MAX_CYLINDERS 8
 
@@ -240,8 +240,7 @@ static void test_urdf_fk_equals_model_fk(void **state)
             urdf_pose(u.joint[i].xyz, u.joint[i].rpy, &o);
             uwmp_pose_mul(&link[i], &o, &link[i + 1]);
             if (i < 7) {
-                uwmp_pose_from_xyz_rpy(&turn, (const double[3]){0, 0, 0},
-                                       (const double[3]){0, 0, q[i]});
+                uwmp_pose_from_xyz_rpy(&turn, (const double[3]){0, 0, 0}, (const double[3]){0, 0, q[i]});
                 uwmp_pose_mul(&link[i + 1], &turn, &link[i + 1]);
             }
         }
@@ -341,8 +340,9 @@ static void urdf_links(const urdf_t *u, const double q[7], uwmp_pose_t link[9])
 static void test_cylinders_follow_off_axis_link_vectors(void **state)
 {
     (void)state;
-    const double offsets[][3] = {{30, 0, 100},  {-30, 0, 100}, {0, 40, 100}, {0, -40, 100}, {30, 40, 100},
-                                 {-25, 60, -10}, {50, -20, 0},  {0, 35, -80}, {-45, -45, 20}};
+    const double offsets[][3] = {{30, 0, 100},  {-30, 0, 100}, {0, 40, 100},
+                                 {0, -40, 100}, {30, 40, 100}, {-25, 60, -10},
+                                 {50, -20, 0},  {0, 35, -80},  {-45, -45, 20}};
     static char t2[1 << 16];
     uwmp_rng_t rng;
     uwmp_rng_seed(&rng, 31);
@@ -374,13 +374,15 @@ static void test_cylinders_follow_off_axis_link_vectors(void **state)
                 uwmp_pose_apply(&cp, (const double[3]){0, 0, -h}, e0);
                 uwmp_pose_apply(&cp, (const double[3]){0, 0, h}, e1);
                 for (int i = 0; i < 3; i++)
-                    if (fabs(e0[i] - fk.point_mm[c][i]) > TOL_MM || fabs(e1[i] - fk.point_mm[c + 1][i]) > TOL_MM)
-                        fail_msg("tool offset (%g, %g, %g), cylinder %d (rpy %g %g %g): ends (%.3f %.3f %.3f) - "
+                    if (fabs(e0[i] - fk.point_mm[c][i]) > TOL_MM ||
+                        fabs(e1[i] - fk.point_mm[c + 1][i]) > TOL_MM)
+                        fail_msg("tool offset (%g, %g, %g), cylinder %d (rpy %g %g %g): ends (%.3f %.3f "
+                                 "%.3f) - "
                                  "(%.3f %.3f %.3f), link points (%.3f %.3f %.3f) - (%.3f %.3f %.3f)",
-                                 offsets[k][0], offsets[k][1], offsets[k][2], c + 1, cy->rpy[0], cy->rpy[1],
-                                 cy->rpy[2], e0[0], e0[1], e0[2], e1[0], e1[1], e1[2], fk.point_mm[c][0],
-                                 fk.point_mm[c][1], fk.point_mm[c][2], fk.point_mm[c + 1][0],
-                                 fk.point_mm[c + 1][1], fk.point_mm[c + 1][2]);
+                                 offsets[k][0], offsets[k][1], offsets[k][2], c + 1, cy->rpy[0],
+                                 cy->rpy[1], cy->rpy[2], e0[0], e0[1], e0[2], e1[0], e1[1], e1[2],
+                                 fk.point_mm[c][0], fk.point_mm[c][1], fk.point_mm[c][2],
+                                 fk.point_mm[c + 1][0], fk.point_mm[c + 1][1], fk.point_mm[c + 1][2]);
             }
         }
     }

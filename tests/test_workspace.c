@@ -10,8 +10,8 @@
 #include "uwmp/rng.h"
 #include "uwmp/workspace.h"
 
-#define MM_TOL 1e-9   /* distances computed two ways agree to this, mm */
-#define PEN_TOL 1e-3  /* the penalty field is float: relative tolerance */
+#define MM_TOL 1e-9  /* distances computed two ways agree to this, mm */
+#define PEN_TOL 1e-3 /* the penalty field is float: relative tolerance */
 
 static uwmp_workspace_t ws;
 static uwmp_scene_t scene;
@@ -37,8 +37,12 @@ static void add_cube(int32_t i, int32_t j, int32_t k)
 static void add_box(double x0, double y0, double z0, double x1, double y1, double z1)
 {
     uwmp_box_t *b = &scene.boxes[scene.num_boxes++];
-    b->min_mm[0] = x0; b->min_mm[1] = y0; b->min_mm[2] = z0;
-    b->max_mm[0] = x1; b->max_mm[1] = y1; b->max_mm[2] = z1;
+    b->min_mm[0] = x0;
+    b->min_mm[1] = y0;
+    b->min_mm[2] = z0;
+    b->max_mm[0] = x1;
+    b->max_mm[1] = y1;
+    b->max_mm[2] = z1;
 }
 
 static void build(void)
@@ -92,7 +96,8 @@ static void test_distance_definition(void **state)
     const int exact_n = (int)(ws.options.range_mm / c); /* (n - 1/2) c < range */
     for (int n = 1; n <= exact_n; n++)
         assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, n}), (n - 0.5) * c, MM_TOL);
-    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, exact_n + 1}), ws.options.range_mm, 0);
+    assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, exact_n + 1}), ws.options.range_mm,
+                        0);
     assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){90, 90, 90}), ws.options.range_mm, 0);
     /* Arbitrary points: exact reference and the O(1) lower bound. */
     assert_double_equal(uwmp_ws_point_distance_mm(&ws, (double[3]){5, 5, 5}), 0.0, MM_TOL);
@@ -125,9 +130,9 @@ static void test_box_marking_rules(void **state)
     assert_true(uwmp_ws_is_obstacle(&ws, (int32_t[3]){10, 10, 10}));
 
     small_scene(10, -1000, 1000);
-    add_box(990, 0, 0, 1200, 10, 10);   /* half outside: clipped to the grid */
-    add_box(2000, 0, 0, 3000, 10, 10);  /* wholly outside: counted, marks nothing */
-    add_cube(99, 0, 0);                 /* the same cube again: counted once */
+    add_box(990, 0, 0, 1200, 10, 10);  /* half outside: clipped to the grid */
+    add_box(2000, 0, 0, 3000, 10, 10); /* wholly outside: counted, marks nothing */
+    add_cube(99, 0, 0);                /* the same cube again: counted once */
     build();
     assert_int_equal(ws.num_cubes, 1);
     assert_int_equal(ws.num_boxes_outside, 1);
@@ -138,8 +143,8 @@ static void test_domains_are_26_connected(void **state)
     (void)state;
     small_scene(10, -500, 500);
     add_cube(0, 0, 0);
-    add_cube(1, 1, 1);   /* corner-touching: same domain */
-    add_cube(3, 1, 1);   /* one free cube between: a new domain */
+    add_cube(1, 1, 1); /* corner-touching: same domain */
+    add_cube(3, 1, 1); /* one free cube between: a new domain */
     add_cube(-5, -5, -5);
     build();
     assert_int_equal(ws.num_domains, 3);
@@ -271,8 +276,7 @@ static void test_threshold_agrees_with_clearance(void **state)
         for (int32_t x = 0; x < 25; x++)
             for (int32_t y = 0; y < 25; y += 3) {
                 const int32_t cube[3] = {x, y, 1};
-                assert_int_equal(uwmp_ws_d2q(&ws, cube) >= t,
-                                 uwmp_ws_clearance_mm(&ws, cube) >= mms[m]);
+                assert_int_equal(uwmp_ws_d2q(&ws, cube) >= t, uwmp_ws_clearance_mm(&ws, cube) >= mms[m]);
             }
     }
 }
@@ -362,12 +366,14 @@ static int random_edit(uwmp_rng_t *rng, const uwmp_scene_t *from, uwmp_scene_t *
                 }
         } else if (what == 2 || to->num_boxes <= 1) { /* add, at a random place in the list */
             const int32_t at = (int32_t)uwmp_rng_below(rng, (uint64_t)to->num_boxes + 1);
-            memmove(&to->boxes[at + 1], &to->boxes[at], (size_t)(to->num_boxes - at) * sizeof to->boxes[0]);
+            memmove(&to->boxes[at + 1], &to->boxes[at],
+                    (size_t)(to->num_boxes - at) * sizeof to->boxes[0]);
             random_box(rng, &to->boxes[at], lo_mm, span_mm, 50.0);
             to->num_boxes++;
         } else { /* remove */
             const int32_t at = (int32_t)uwmp_rng_below(rng, (uint64_t)to->num_boxes);
-            memmove(&to->boxes[at], &to->boxes[at + 1], (size_t)(to->num_boxes - at - 1) * sizeof to->boxes[0]);
+            memmove(&to->boxes[at], &to->boxes[at + 1],
+                    (size_t)(to->num_boxes - at - 1) * sizeof to->boxes[0]);
             to->num_boxes--;
         }
     }
@@ -453,7 +459,8 @@ static void test_update_falls_back(void **state)
     assert_double_equal(ws.cube_mm, 12.5, 0);
     build();
     edited = scene;
-    edited.cubes[edited.num_cubes][0] = edited.cubes[edited.num_cubes][1] = edited.cubes[edited.num_cubes][2] = 1;
+    edited.cubes[edited.num_cubes][0] = edited.cubes[edited.num_cubes][1] =
+        edited.cubes[edited.num_cubes][2] = 1;
     edited.num_cubes++;
     assert_int_equal(uwmp_ws_update(&ws, &scene, &edited, NULL, &incremental, &f), UWMP_OK);
     assert_false(incremental);
@@ -511,7 +518,8 @@ static void test_planner_plans_equal_after_update(void **state)
     int ok = 0;
     for (int step = 0; step < 12; step++) {
         random_edit(&rng, &scene, &edited, 150, 300);
-        assert_int_equal(uwmp_planner_set_scene(&planner, &edited, &f), UWMP_OK); /* in place when it can */
+        assert_int_equal(uwmp_planner_set_scene(&planner, &edited, &f),
+                         UWMP_OK); /* in place when it can */
         const uwmp_status_t st = uwmp_planner_plan(&planner, &req, &clock);
         traj_incremental = planner.traj;
         planner.have_scene = false; /* the next load is whole */

@@ -21,8 +21,8 @@
 #include "uwmp/config.h"
 #include "uwmp/error.h"
 
-#define UWMP_ARM_LINKS 4                     /* the paper's link vectors, m = 1..4 */
-#define UWMP_ARM_POINTS (UWMP_ARM_LINKS + 1) /* base, shoulder, elbow, wrist, tip */
+#define UWMP_ARM_LINKS 4                          /* the paper's link vectors, m = 1..4 */
+#define UWMP_ARM_POINTS (UWMP_ARM_LINKS + 1)      /* base, shoulder, elbow, wrist, tip */
 #define UWMP_ARM_MAX_FRAMES (UWMP_MAX_JOINTS + 2) /* B, n DH frames, tool */
 
 /* Drag coefficient of a circular cylinder across the flow, eq. (6): 1.2 for
@@ -47,25 +47,26 @@ typedef struct {
 /* The model. Immutable once validated; every core function takes it const.
  * Nothing outside uwmp_arm_default_pa10() holds PA-10 numbers. */
 typedef struct {
-    char name[32];                        /* model name, e.g. "pa10-7c" (URDF robot name) */
-    int num_joints;                       /* n, 1..UWMP_MAX_JOINTS; the planner wants 7 */
-    int redundant_joint;                  /* 0-based index of the joint fixed at N values (theta3 -> 2) */
-    uwmp_dh_t dh[UWMP_MAX_JOINTS];        /* standard DH, see above */
-    double lower_rad[UWMP_MAX_JOINTS];    /* joint limits, inclusive, |limit| <= 2 pi */
+    char name[32];                     /* model name, e.g. "pa10-7c" (URDF robot name) */
+    int num_joints;                    /* n, 1..UWMP_MAX_JOINTS; the planner wants 7 */
+    int redundant_joint;               /* 0-based index of the joint fixed at N values (theta3 -> 2) */
+    uwmp_dh_t dh[UWMP_MAX_JOINTS];     /* standard DH, see above */
+    double lower_rad[UWMP_MAX_JOINTS]; /* joint limits, inclusive, |limit| <= 2 pi */
     double upper_rad[UWMP_MAX_JOINTS];
-    double max_velocity_rad_s[UWMP_MAX_JOINTS];      /* |dq/dt| limit, > 0 (timing.h; URDF <limit velocity>) */
+    double
+        max_velocity_rad_s[UWMP_MAX_JOINTS]; /* |dq/dt| limit, > 0 (timing.h; URDF <limit velocity>) */
     double max_acceleration_rad_s2[UWMP_MAX_JOINTS]; /* |d2q/dt2| limit, > 0 (timing.h) */
     double max_effort_nm[UWMP_MAX_JOINTS];           /* URDF <limit effort>; not used by the planner */
-    int point_frame[UWMP_ARM_POINTS];     /* link point k = origin of this frame (0..n+1), increasing */
-    double link_radius_mm[UWMP_ARM_LINKS];   /* collision radius of link vector m (capsule) */
+    int point_frame[UWMP_ARM_POINTS];      /* link point k = origin of this frame (0..n+1), increasing */
+    double link_radius_mm[UWMP_ARM_LINKS]; /* collision radius of link vector m (capsule) */
     /* Drag (eq. 6-9): each link vector is a cylinder of this diameter and
      * length; its projected area across the flow is
      * a_m = drag_diameter_mm * drag_length_mm (eq. 8's a_j), and
      * A_m = a_m sin(angle between link and flow). */
     double drag_diameter_mm[UWMP_ARM_LINKS];
     double drag_length_mm[UWMP_ARM_LINKS];
-    double drag_cd[UWMP_ARM_LINKS];       /* C_D of eq. (6), UWMP_DEFAULT_DRAG_CD */
-    uwmp_pose_t tool;                     /* tool frame in the last DH frame (flange) */
+    double drag_cd[UWMP_ARM_LINKS]; /* C_D of eq. (6), UWMP_DEFAULT_DRAG_CD */
+    uwmp_pose_t tool;               /* tool frame in the last DH frame (flange) */
 } uwmp_arm_t;
 
 /* The Mitsubishi PA-10 7C (standard DH: alpha = -pi/2, pi/2, -pi/2, pi/2,
@@ -102,9 +103,9 @@ void uwmp_pose_error(const uwmp_pose_t *a, const uwmp_pose_t *b, double *err_mm,
 
 /* ---- forward kinematics ---- */
 typedef struct {
-    int num_frames;                        /* n + 2 */
+    int num_frames;                         /* n + 2 */
     uwmp_pose_t frame[UWMP_ARM_MAX_FRAMES]; /* 0: B itself, i: DH frame i, n+1: tool */
-    double point_mm[UWMP_ARM_POINTS][3];   /* link points: base, shoulder, elbow, wrist, tip */
+    double point_mm[UWMP_ARM_POINTS][3];    /* link points: base, shoulder, elbow, wrist, tip */
 } uwmp_fk_t;
 
 /* Every frame and link point for joints q_rad[0..n-1]. With base_in_w NULL

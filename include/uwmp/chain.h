@@ -52,7 +52,7 @@
 #define UWMP_CHAIN_MAX_NODES (1L << 18) /* node records of one plan */
 #endif
 #ifndef UWMP_CHAIN_MAX_SITES
-#define UWMP_CHAIN_MAX_SITES 8192       /* (point, cube) pairs of one plan */
+#define UWMP_CHAIN_MAX_SITES 8192 /* (point, cube) pairs of one plan */
 #endif
 #ifndef UWMP_CHAIN_MAX_SAMPLE_REFS
 #define UWMP_CHAIN_MAX_SAMPLE_REFS (1L << 20) /* (site, theta3 sample) entries of one plan */
@@ -61,7 +61,8 @@
 #define UWMP_CHAIN_FIRST_BUDGET 16 /* next-best cubes a start posture may take in the first round */
 #endif
 #ifndef UWMP_CHAIN_FIRST_ENTRIES
-#define UWMP_CHAIN_FIRST_ENTRIES 4 /* postures a start posture may enter in the first round, per path point */
+#define UWMP_CHAIN_FIRST_ENTRIES \
+    4 /* postures a start posture may enter in the first round, per path point */
 #endif
 /* IK solutions kept per theta3 sample: every one the IK returns (the PA-10
  * gives up to 18 with the +-2 pi copies its +-255 deg joints allow; keeping
@@ -70,11 +71,14 @@
 #define UWMP_CHAIN_MAX_GOAL (UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS)
 #define UWMP_CHAIN_HASH (2 * UWMP_CHAIN_MAX_SITES)
 
-_Static_assert(UWMP_CHAIN_SOLUTIONS >= UWMP_IK_MAX_SOLUTIONS, "a sample keeps every IK solution (complete search)");
+_Static_assert(UWMP_CHAIN_SOLUTIONS >= UWMP_IK_MAX_SOLUTIONS, "a sample keeps every IK solution "
+                                                              "(complete search)");
 _Static_assert(UWMP_CHAIN_MAX_NODES >= (long)UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS * 2,
                "the node pool must hold at least two whole sites at the largest theta3_samples");
-_Static_assert(UWMP_CHAIN_MAX_SAMPLE_REFS >= (long)UWMP_MAX_THETA3_SAMPLES * 64,
-               "the sample table must hold 64 sites at the largest theta3_samples");
+_Static_assert(UWMP_CHAIN_MAX_SAMPLE_REFS >= (long)UWMP_MAX_THETA3_SAMPLES * 64, "the sample table must "
+                                                                                 "hold 64 sites at the "
+                                                                                 "largest "
+                                                                                 "theta3_samples");
 _Static_assert(UWMP_CHAIN_MAX_NODES <= INT32_MAX, "node indices are int32");
 _Static_assert((UWMP_CHAIN_HASH & (UWMP_CHAIN_HASH - 1)) == 0, "the site table is a power of two");
 
@@ -87,8 +91,8 @@ typedef enum {
 
 typedef struct {
     double joints_rad[UWMP_MAX_JOINTS];
-    double node_cost;  /* k3 g3' + k_limit g4', then + k2 g2' once scored */
-    double g1_term;    /* k1 g1' from node g1_from (INFINITY: over the step limit) */
+    double node_cost; /* k3 g3' + k_limit g4', then + k2 g2' once scored */
+    double g1_term;   /* k1 g1' from node g1_from (INFINITY: over the step limit) */
     int32_t g1_from;
     int32_t site;
     int32_t parent;    /* node at the point before; -1 for a root */
@@ -101,55 +105,56 @@ typedef struct {
 typedef struct {
     int32_t point;
     int32_t cube[3];
-    int32_t rank;             /* its rank among the cubes of its plane after the parent site's */
-    double cost;              /* F of eq. (1), mm */
+    int32_t rank; /* its rank among the cubes of its plane after the parent site's */
+    double cost;  /* F of eq. (1), mm */
     uwmp_pose_t tool_in_b;
     double tip_velocity_mps[3]; /* arriving from the site that first reached it */
-    int32_t table;            /* its samples' entries in sample_first/sample_count; -1 not yet */
-    int32_t num_next;         /* ranked successor sites; -1: not ranked yet */
+    int32_t table;              /* its samples' entries in sample_first/sample_count; -1 not yet */
+    int32_t num_next;           /* ranked successor sites; -1: not ranked yet */
     int32_t next[UWMP_MAX_ALTERNATIVES];
     uint8_t segment[UWMP_MAX_ALTERNATIVES]; /* tip segment to next[a]: unknown, clear, blocked */
 } uwmp_chain_site_t;
 
 typedef struct {
-    int32_t node;           /* the node at this level */
-    int32_t alt;            /* successors come from next[alt] of its site */
-    double last_key;        /* of that site, (last_key, last_node) and below have been tried */
+    int32_t node;    /* the node at this level */
+    int32_t alt;     /* successors come from next[alt] of its site */
+    double last_key; /* of that site, (last_key, last_node) and below have been tried */
     int32_t last_node;
-    bool motion_ok;         /* the motion from the node below has been checked clear */
+    bool motion_ok; /* the motion from the node below has been checked clear */
 } uwmp_chain_frame_t;
 
 typedef struct {
     int64_t entered, scored, invalid, pruned, motion_blocked, ik_calls, truncated;
-    int64_t fallbacks;      /* next-best cubes taken (the paper's fallback) from the last root, <= max_fallbacks */
-    int64_t fallbacks_total; /* the same over every root and round */
-    int64_t capped;         /* next-best cubes not tried: max_fallbacks reached */
-    int64_t rounds;         /* rounds of growing fallback budgets */
+    int64_t
+        fallbacks; /* next-best cubes taken (the paper's fallback) from the last root, <= max_fallbacks */
+    int64_t fallbacks_total;  /* the same over every root and round */
+    int64_t capped;           /* next-best cubes not tried: max_fallbacks reached */
+    int64_t rounds;           /* rounds of growing fallback budgets */
     int64_t collision_checks; /* link checks, motions included */
-    int64_t dead_ends;      /* cubes with no usable cube after them */
+    int64_t dead_ends;        /* cubes with no usable cube after them */
 } uwmp_chain_stats_t;
 
 typedef struct {
     uwmp_posture_ctx_t *ctx;
-    uwmp_path_t *path;       /* planes, ends, and the ranking of cubes */
+    uwmp_path_t *path; /* planes, ends, and the ranking of cubes */
     const uwmp_request_t *request;
-    int32_t num_points;      /* start and goal included */
-    int32_t samples;         /* theta3_samples */
-    bool fixed_start;        /* the start is the given start_joints */
+    int32_t num_points; /* start and goal included */
+    int32_t samples;    /* theta3_samples */
+    bool fixed_start;   /* the start is the given start_joints */
     double start_rad[UWMP_MAX_JOINTS];
-    int32_t top;             /* stack: frames [0 .. top]; -1: empty */
+    int32_t top; /* stack: frames [0 .. top]; -1: empty */
     double root_last_key;
     int32_t root_last_node;
-    int64_t fallback_budget; /* this round's next-best cubes per root */
-    int64_t root_fallbacks;  /* taken from the current root */
-    int64_t entry_budget;    /* this round's postures a start posture may enter */
-    int64_t root_entered0;   /* stats.entered when the current start posture was taken */
-    bool round_capped;       /* this round left some untried */
+    int64_t fallback_budget;  /* this round's next-best cubes per root */
+    int64_t root_fallbacks;   /* taken from the current root */
+    int64_t entry_budget;     /* this round's postures a start posture may enter */
+    int64_t root_entered0;    /* stats.entered when the current start posture was taken */
+    bool round_capped;        /* this round left some untried */
     bool one_root_per_branch; /* this round takes the best start posture of each IK branch only */
     uint32_t branches_tried;
     int32_t num_sites;
-    int32_t pool_used;        /* node records */
-    int32_t table_used;       /* sample entries */
+    int32_t pool_used;  /* node records */
+    int32_t table_used; /* sample entries */
     bool goal_known;
     int32_t num_goal;
     uwmp_pose_t goal_in_b;
@@ -157,9 +162,10 @@ typedef struct {
     double goal_rad[UWMP_CHAIN_MAX_GOAL][UWMP_MAX_JOINTS];
     uwmp_chain_stats_t stats;
     uwmp_chain_frame_t frame[UWMP_MAX_PLANES];
-    int32_t hash[UWMP_CHAIN_HASH];                /* site ids by (point, cube); -1 empty */
+    int32_t hash[UWMP_CHAIN_HASH]; /* site ids by (point, cube); -1 empty */
     uwmp_chain_site_t site[UWMP_CHAIN_MAX_SITES];
-    int32_t sample_first[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* per (site, sample): first node, -1 not solved yet */
+    int32_t
+        sample_first[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* per (site, sample): first node, -1 not solved yet */
     uint8_t sample_count[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* its solutions */
     uwmp_chain_node_t node[UWMP_CHAIN_MAX_NODES];
 } uwmp_chain_t;

@@ -146,24 +146,22 @@ double uwmp_capsule_clearance_bound(const uwmp_workspace_t *ws, const uwmp_capsu
  * most max_iterations iterations. True on intersection, and when the budget
  * ran out (*exhausted set, may be NULL). *iterations (may be NULL) gets the
  * GJK iterations used. Reliable at >= 1e-4 box edges from touching. */
-bool uwmp_capsule_box_intersect(const uwmp_capsule_t *cap, const double lo_mm[3],
-                                const double hi_mm[3], unsigned long max_iterations,
-                                int32_t *iterations, bool *exhausted);
+bool uwmp_capsule_box_intersect(const uwmp_capsule_t *cap, const double lo_mm[3], const double hi_mm[3],
+                                unsigned long max_iterations, int32_t *iterations, bool *exhausted);
 
 typedef struct {
     bool contact;
-    bool inside;           /* p0 lies in an obstacle cube (no GJK needed) */
-    bool gjk_exhausted;    /* a GJK run hit its budget and was counted as contact */
-    int32_t cube[3];       /* the cube in contact, when contact */
-    int32_t candidates;    /* cubes looked at */
-    int32_t gjk_calls;     /* cubes that went to GJK */
+    bool inside;                /* p0 lies in an obstacle cube (no GJK needed) */
+    bool gjk_exhausted;         /* a GJK run hit its budget and was counted as contact */
+    int32_t cube[3];            /* the cube in contact, when contact */
+    int32_t candidates;         /* cubes looked at */
+    int32_t gjk_calls;          /* cubes that went to GJK */
     int32_t gjk_iterations_max; /* most iterations of one GJK run */
 } uwmp_contact_t;
 
 /* GJK (capsule inflated by tau) against every candidate cube; stops at
  * the first cube in contact. */
-bool uwmp_capsule_contact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
-                          uwmp_contact_t *out);
+bool uwmp_capsule_contact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, uwmp_contact_t *out);
 
 /* ---- 3. exact distance ---- */
 
@@ -215,9 +213,8 @@ typedef struct {
     bool rejected;        /* proven below reject_below_mm by the bound */
 } uwmp_clearance_t;
 
-double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
-                           double reject_below_mm, double exact_below_mm, double accurate_below_mm,
-                           uwmp_clearance_t *out);
+double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double reject_below_mm,
+                           double exact_below_mm, double accurate_below_mm, uwmp_clearance_t *out);
 
 /* An upper bound of the clearance from nine points of the segment (the
  * field's point bounds; INFINITY when every point is beyond the range). */
@@ -239,10 +236,10 @@ static inline bool uwmp_clearance_keeps(double clearance_mm, double margin_mm)
  * for the tests and tools that ask "contact?"): contact iff the exact
  * clearance is <= 0. */
 typedef struct {
-    double clearance_mm;  /* exact when exact, else a lower bound >= max(margin, cube) */
+    double clearance_mm; /* exact when exact, else a lower bound >= max(margin, cube) */
     bool exact;
-    bool contact;         /* Fig. 9 (iii) */
-    uwmp_fig9_t pattern;  /* NONE when not exact */
+    bool contact;        /* Fig. 9 (iii) */
+    uwmp_fig9_t pattern; /* NONE when not exact */
 } uwmp_link_check_t;
 
 bool uwmp_capsule_check(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double margin_mm,

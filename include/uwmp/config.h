@@ -86,11 +86,12 @@ _Static_assert(UWMP_MAX_FIELD_CELLS <= INT32_MAX, "field cell indices are int32"
  * largest is 3 * (2 * axis)^2, which must fit below the 'far' sentinel. */
 _Static_assert(3LL * (2LL * UWMP_MAX_FIELD_AXIS) * (2LL * UWMP_MAX_FIELD_AXIS) < (1LL << 30),
                "field axis too large for uint32 squared distances");
-_Static_assert((long long)UWMP_MAX_GRID_AXIS * UWMP_MAX_GRID_AXIS * UWMP_MAX_GRID_AXIS <= INT64_MAX / 4,
+_Static_assert((long long)UWMP_MAX_GRID_AXIS *UWMP_MAX_GRID_AXIS *UWMP_MAX_GRID_AXIS <= INT64_MAX / 4,
                "grid cell ids are int64");
 _Static_assert(UWMP_MAX_DOMAINS < 65535, "domain labels are uint16, 0 meaning free");
 _Static_assert(UWMP_MAX_OBSTACLE_CUBES <= UWMP_MAX_FIELD_CELLS, "obstacle cubes lie in the field box");
-_Static_assert(UWMP_MAX_SCENE_CUBES <= UWMP_MAX_OBSTACLE_CUBES, "every explicit cube is an obstacle cube");
+_Static_assert(UWMP_MAX_SCENE_CUBES <= UWMP_MAX_OBSTACLE_CUBES, "every explicit cube is an obstacle "
+                                                                "cube");
 _Static_assert(UWMP_MAX_ALTERNATIVES >= 2, "the paper needs at least the second-best cube");
 _Static_assert(UWMP_MAX_PLANES >= 2 && UWMP_MAX_PLANES <= UWMP_MAX_GRID_AXIS, "planes lie in the grid");
 _Static_assert(UWMP_MAX_GRID_AXIS <= 4096, "GA genotypes hold two 12-bit plane indices");

@@ -56,8 +56,8 @@
 #include "uwmp/error.h"
 #include "uwmp/request.h" /* uwmp_drag_model_t (the setting), UWMP_DEFAULT_TIP_SPEED_MPS */
 
-#define UWMP_DRAG_GAUSS_ORDER 8         /* Gauss-Legendre points per sub-span */
-#define UWMP_DRAG_GRADED_SPANS 2        /* sub-spans per side of s* */
+#define UWMP_DRAG_GAUSS_ORDER 8  /* Gauss-Legendre points per sub-span */
+#define UWMP_DRAG_GRADED_SPANS 2 /* sub-spans per side of s* */
 
 /* What the posture stage knows about the water and the motion. */
 typedef struct {
@@ -99,10 +99,10 @@ double uwmp_drag_link_area_m2(const double p0_mm[3], const double p1_mm[3], doub
  * (a0, a1) (end points, mm) in dt_s, in the current: the force in N (W)
  * into force_n; returns |force|. 0 when dt_s <= 0 or the link has no
  * length. */
-double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3],
-                                const double a0_mm[3], const double a1_mm[3], double dt_s,
-                                const double current_mps[3], double density, double cd,
-                                double diameter_mm, double length_mm, double force_n[3]);
+double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3], const double a0_mm[3],
+                                const double a1_mm[3], double dt_s, const double current_mps[3],
+                                double density, double cd, double diameter_mm, double length_mm,
+                                double force_n[3]);
 
 /* The drag wrench of one rigid link cylinder from p0 to p1 (mm) whose end
  * points move at v0, v1 (m/s; the velocity is linear along a rigid link),
@@ -130,7 +130,8 @@ void uwmp_drag_arm_wrench(const uwmp_arm_t *arm, const double points_mm[UWMP_ARM
  * mid-step posture with the step's mean point velocities, N m. */
 double uwmp_drag_motion_moment_nm(const uwmp_arm_t *arm, const double before_mm[UWMP_ARM_POINTS][3],
                                   const double after_mm[UWMP_ARM_POINTS][3], double dt_s,
-                                  const double current_mps[3], double density, const double origin_mm[3]);
+                                  const double current_mps[3], double density,
+                                  const double origin_mm[3]);
 
 /* The paper's g3 (eq. 9): sum of A_m in the relative flow, m^2; the terms
  * into area_m2 (may be NULL). */

@@ -6,12 +6,12 @@
 /* What went wrong with the input; every core entry point returns one. */
 typedef enum {
     UWMP_OK = 0,
-    UWMP_ERR_BAD_ARG,       /* a null pointer or an out-of-range argument */
-    UWMP_ERR_NOT_FINITE,    /* NaN or infinity in a numeric field */
-    UWMP_ERR_RANGE,         /* a value outside its documented range */
-    UWMP_ERR_CAPACITY,      /* more entries than a UWMP_MAX_* capacity */
-    UWMP_ERR_EMPTY_BOX,     /* a box with min > max on some axis */
-    UWMP_ERR_OUTSIDE,       /* a cube or point outside the workspace bounds */
+    UWMP_ERR_BAD_ARG,    /* a null pointer or an out-of-range argument */
+    UWMP_ERR_NOT_FINITE, /* NaN or infinity in a numeric field */
+    UWMP_ERR_RANGE,      /* a value outside its documented range */
+    UWMP_ERR_CAPACITY,   /* more entries than a UWMP_MAX_* capacity */
+    UWMP_ERR_EMPTY_BOX,  /* a box with min > max on some axis */
+    UWMP_ERR_OUTSIDE,    /* a cube or point outside the workspace bounds */
     UWMP_ERR_COUNT_
 } uwmp_err_t;
 

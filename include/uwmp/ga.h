@@ -67,7 +67,7 @@ typedef struct {
     int32_t lo_u, lo_v; /* grid index of local 0 */
     int bits_u, bits_v; /* genotype bits for u and v */
     double alpha[3];
-    uint32_t d2q_min;   /* feasible iff d2q >= this */
+    uint32_t d2q_min; /* feasible iff d2q >= this */
     /* Offsets from the goal and from the previous cube centre, mm: along
      * the sweep axis (fixed for the plane), and the u, v origins. */
     double goal_w, goal_u0, goal_v0;
@@ -78,8 +78,8 @@ typedef struct {
 } uwmp_plane_t;
 
 typedef struct {
-    uint32_t key;  /* u | v << bits_u */
-    double cost;   /* F, mm */
+    uint32_t key; /* u | v << bits_u */
+    double cost;  /* F, mm */
 } uwmp_candidate_t;
 
 /* Result of one plane: the best feasible cube and the next-best distinct
@@ -137,8 +137,7 @@ void uwmp_plane_exact_until(const uwmp_plane_t *pl, const uwmp_clock_t *clock, i
 /* ---- the operators, exposed for their tests ---- */
 
 /* Two-point crossover: bits [cut1, cut2) of a and b are exchanged. */
-void uwmp_ga_crossover(uint32_t a, uint32_t b, int cut1, int cut2, uint32_t *child_a,
-                       uint32_t *child_b);
+void uwmp_ga_crossover(uint32_t a, uint32_t b, int cut1, int cut2, uint32_t *child_a, uint32_t *child_b);
 
 /* Flip each of the bits low bits of n genomes with probability pm, by
  * geometric skips between flips. Returns the number of flips. */

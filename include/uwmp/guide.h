@@ -87,8 +87,7 @@
 #define UWMP_GUIDE_BUCKETS 2048
 
 _Static_assert(UWMP_MAX_GUIDE_CELLS >= 1024 &&
-                   (long long)UWMP_MAX_GUIDE_CELLS * UWMP_GUIDE_STEP3 <
-                       (long long)UINT32_MAX - 1,
+                   (long long)UWMP_MAX_GUIDE_CELLS * UWMP_GUIDE_STEP3 < (long long)UINT32_MAX - 1,
                "guide keys are uint32: the longest path (cells x a sqrt 3 step) must fit");
 _Static_assert(((UWMP_MAX_GRID_AXIS + UWMP_GUIDE_MAX_FACTOR - 1) / UWMP_GUIDE_MAX_FACTOR + 2) *
                        ((UWMP_MAX_GRID_AXIS + UWMP_GUIDE_MAX_FACTOR - 1) / UWMP_GUIDE_MAX_FACTOR + 2) *
@@ -100,8 +99,9 @@ _Static_assert(UWMP_GUIDE_STEP3 < UWMP_GUIDE_BUCKETS &&
                "the bucket ring must span a sqrt 3 step and be a power of two");
 
 typedef struct {
-    int32_t factor;       /* fine cubes per coarse edge, 2..64; 0 = automatic: 4, raised until the slab fits */
-    int32_t margin_cells; /* coarse layers added beyond the start's and the goal's, 0..UWMP_MAX_GRID_AXIS */
+    int32_t factor; /* fine cubes per coarse edge, 2..64; 0 = automatic: 4, raised until the slab fits */
+    int32_t
+        margin_cells; /* coarse layers added beyond the start's and the goal's, 0..UWMP_MAX_GRID_AXIS */
 } uwmp_guide_options_t;
 
 typedef struct {
@@ -111,7 +111,7 @@ typedef struct {
     int axis;
     int32_t factor;
     int32_t lo[3];
-    int32_t dims[3];      /* 0 when not built */
+    int32_t dims[3]; /* 0 when not built */
     int32_t cells;
     int32_t grid_lo[3], grid_hi[3]; /* the fine grid, inclusive */
     double cube_mm, cell_mm;

@@ -45,22 +45,23 @@
 #include "uwmp/error.h"
 
 /* Branches: 3 bits. A solution's tag is the OR of these. */
-#define UWMP_IK_BRANCH_SHOULDER 1u /* the second theta1 root: W behind the shoulder in the theta1 plane */
-#define UWMP_IK_BRANCH_ELBOW 2u    /* sin theta4 < 0 */
-#define UWMP_IK_BRANCH_WRIST 4u    /* sin theta6 < 0 */
+#define UWMP_IK_BRANCH_SHOULDER \
+    1u                          /* the second theta1 root: W behind the shoulder in the theta1 plane */
+#define UWMP_IK_BRANCH_ELBOW 2u /* sin theta4 < 0 */
+#define UWMP_IK_BRANCH_WRIST 4u /* sin theta6 < 0 */
 #define UWMP_IK_NUM_BRANCHES 8
 
 /* 8 branches x 2 turns of each of two wrist joints. */
 #define UWMP_IK_MAX_SOLUTIONS 32
 
 /* Result flags: what the solver met. */
-#define UWMP_IK_OUT_OF_REACH 1u      /* |W - shoulder| beyond the elbow's range */
+#define UWMP_IK_OUT_OF_REACH 1u       /* |W - shoulder| beyond the elbow's range */
 #define UWMP_IK_THETA3_UNREACHABLE 2u /* W's direction not reachable with this theta3 */
-#define UWMP_IK_SINGULAR_WRIST 4u    /* sin theta6 ~ 0: branches merged, theta5 = hint */
-#define UWMP_IK_SINGULAR_ELBOW 8u    /* sin theta4 ~ 0: elbow branches merged */
+#define UWMP_IK_SINGULAR_WRIST 4u     /* sin theta6 ~ 0: branches merged, theta5 = hint */
+#define UWMP_IK_SINGULAR_ELBOW 8u     /* sin theta4 ~ 0: elbow branches merged */
 #define UWMP_IK_SINGULAR_SHOULDER 16u /* the two theta1 roots merged */
-#define UWMP_IK_SINGULAR_AXIS 32u    /* W on the axis of joint 1: theta1 = hint */
-#define UWMP_IK_TRUNCATED 64u        /* more than UWMP_IK_MAX_SOLUTIONS (not for the PA-10) */
+#define UWMP_IK_SINGULAR_AXIS 32u     /* W on the axis of joint 1: theta1 = hint */
+#define UWMP_IK_TRUNCATED 64u         /* more than UWMP_IK_MAX_SOLUTIONS (not for the PA-10) */
 
 /* Singularity thresholds, chosen so that a merged solution still
  * reproduces the pose within 1e-9 mm:
@@ -80,9 +81,9 @@ typedef struct {
 } uwmp_ik_solution_t;
 
 typedef struct {
-    int count;                /* solutions within the limits, 0..UWMP_IK_MAX_SOLUTIONS */
-    uint32_t flags;           /* UWMP_IK_* flags above */
-    int num_outside_limits;   /* branch candidates dropped: some joint outside its limits */
+    int count;              /* solutions within the limits, 0..UWMP_IK_MAX_SOLUTIONS */
+    uint32_t flags;         /* UWMP_IK_* flags above */
+    int num_outside_limits; /* branch candidates dropped: some joint outside its limits */
     uwmp_ik_solution_t solution[UWMP_IK_MAX_SOLUTIONS]; /* ordered by branch tag */
     /* The elbow (origin of DH frames 3 and 4) in B of each shoulder/elbow
      * pair, index branch & 3, from the solver's own sines and cosines; set
@@ -144,8 +145,8 @@ uwmp_err_t uwmp_ik_solve_prepared(const uwmp_arm_t *arm, const uwmp_ik_pose_t *p
  * elbow_mm; flags and num_outside_limits are what this branch met. For the
  * posture stage, which knows the branch it wants. */
 uwmp_err_t uwmp_ik_solve_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
-                                const uwmp_ik_theta3_t *theta3, uint32_t branch,
-                                const double hint_rad[], uwmp_ik_result_t *out);
+                                const uwmp_ik_theta3_t *theta3, uint32_t branch, const double hint_rad[],
+                                uwmp_ik_result_t *out);
 
 /* The link points (arm.h: base, shoulder, elbow, wrist, tip) of solution
  * branch `branch` of `res`, from the solver's own trigonometry instead of
@@ -165,12 +166,12 @@ double uwmp_ik_atan2(double y, double x);
 
 /* ---- damped least squares ---- */
 typedef struct {
-    int max_iterations;  /* bound on iterations (one FK + one 6x7 DLS each) */
-    double tol_mm;       /* converged when the position error is below this, mm */
-    double tol_rad;      /* ... and the rotation error below this, rad */
-    double length_mm;    /* length that weighs mm against rad in the error */
-    double lambda;       /* initial damping (Levenberg-Marquardt: adapted per step) */
-    int fixed_joint;     /* joint held at its seed value (theta3 -> 2), or -1 */
+    int max_iterations; /* bound on iterations (one FK + one 6x7 DLS each) */
+    double tol_mm;      /* converged when the position error is below this, mm */
+    double tol_rad;     /* ... and the rotation error below this, rad */
+    double length_mm;   /* length that weighs mm against rad in the error */
+    double lambda;      /* initial damping (Levenberg-Marquardt: adapted per step) */
+    int fixed_joint;    /* joint held at its seed value (theta3 -> 2), or -1 */
 } uwmp_dls_options_t;
 
 #define UWMP_DEFAULT_DLS_MAX_ITERATIONS 200

@@ -36,26 +36,26 @@ typedef struct {
     const uwmp_workspace_t *ws;
     const uwmp_request_t *request;
     const uwmp_clock_t *clock;
-    int axis;                 /* the sweep axis used (auto resolved) */
+    int axis;                  /* the sweep axis used (auto resolved) */
     int32_t first_plane, step; /* plane of point i = first_plane + i * step */
-    int32_t num_points;       /* start and goal included */
+    int32_t num_points;        /* start and goal included */
     int32_t start_cube[3], goal_cube[3];
     double clearance_mm;
-    int64_t deadline_ns;      /* absolute, on the injected clock */
+    int64_t deadline_ns; /* absolute, on the injected clock */
 
     /* The path so far: points [0, depth). */
     int32_t depth;
     int32_t lowest_changed; /* lowest point (re)chosen since the caller last reset it */
     int32_t cube[UWMP_MAX_PLANES][3];
-    double cost[UWMP_MAX_PLANES];   /* F of each chosen cube, eq. (1); 0 at the start */
-    int32_t alt[UWMP_MAX_PLANES];   /* rank of the chosen cube in its plane's list */
+    double cost[UWMP_MAX_PLANES]; /* F of each chosen cube, eq. (1); 0 at the start */
+    int32_t alt[UWMP_MAX_PLANES]; /* rank of the chosen cube in its plane's list */
     bool have_ranked[UWMP_MAX_PLANES];
     int32_t ga_runs[UWMP_MAX_PLANES];
     uwmp_plane_result_t ranked[UWMP_MAX_PLANES];
     uwmp_plane_result_t scratch; /* uwmp_path_rank_after's */
     uwmp_ga_work_t ga;
-    bool use_guide;           /* f1 from the guide below */
-    int32_t backtrack_limit;  /* max_backtracks, or fewer before an automatic guide */
+    bool use_guide;          /* f1 from the guide below */
+    int32_t backtrack_limit; /* max_backtracks, or fewer before an automatic guide */
     uwmp_guide_t guide;
 
     /* Counters. */
@@ -66,7 +66,7 @@ typedef struct {
     int32_t planes_rescued;   /* planes whose cube came from the rescue scan */
     int64_t generations_total;
     int64_t evaluations_total;
-    int64_t rank_ns;          /* time in uwmp_path_rank_after (the chain search's path share) */
+    int64_t rank_ns; /* time in uwmp_path_rank_after (the chain search's path share) */
     uwmp_status_t status;
     char message[160];
 } uwmp_path_t;

@@ -45,16 +45,16 @@
 /* One point of the trajectory (waypoint_t of protocol.md). */
 typedef struct {
     int32_t cube[3];
-    double tip_mm[3];      /* W */
-    double rpy[3];         /* tool posture, URDF roll pitch yaw, rad */
+    double tip_mm[3]; /* W */
+    double rpy[3];    /* tool posture, URDF roll pitch yaw, rad */
     double joints_rad[UWMP_MAX_JOINTS];
-    uint32_t branch;       /* IK branch tag (ik.h) */
+    uint32_t branch; /* IK branch tag (ik.h) */
     double link_points_mm[UWMP_ARM_POINTS][3];
-    double clearance_mm;   /* smallest link-surface clearance (posture.h: exact near contact) */
-    double drag_area_m2;   /* the paper's g3 */
-    double drag_n;         /* cross-flow drag of the motion into this posture (timed, timing.h) */
-    double evaluation;     /* E, eq. (3) */
-    double time_s;         /* from the start of the motion (timing.h) */
+    double clearance_mm; /* smallest link-surface clearance (posture.h: exact near contact) */
+    double drag_area_m2; /* the paper's g3 */
+    double drag_n;       /* cross-flow drag of the motion into this posture (timed, timing.h) */
+    double evaluation;   /* E, eq. (3) */
+    double time_s;       /* from the start of the motion (timing.h) */
     double joint_velocities_rad_s[UWMP_MAX_JOINTS]; /* at this waypoint */
     double base_force_n[3];   /* drag on the vehicle at the arm's base, W axes (timing.h) */
     double base_moment_nm[3]; /* about the arm's base, W axes */
@@ -63,15 +63,15 @@ typedef struct {
 typedef struct {
     uwmp_status_t status;
     char message[192];
-    int axis;                /* sweep axis used: 0 x, 1 y, 2 z */
+    int axis; /* sweep axis used: 0 x, 1 y, 2 z */
     int32_t num_waypoints;
     uwmp_waypoint_t waypoint[UWMP_MAX_PLANES];
-    int64_t plan_us;         /* on the injected clock, the whole call */
-    int64_t path_us;         /* of it, choosing tip-path points (GA, segments, guide) */
-    int64_t posture_us;      /* of it, choosing postures */
+    int64_t plan_us;    /* on the injected clock, the whole call */
+    int64_t path_us;    /* of it, choosing tip-path points (GA, segments, guide) */
+    int64_t posture_us; /* of it, choosing postures */
     int64_t generations_total;
-    int32_t fallbacks;       /* cubes replaced by their plane's next-best for want of a posture */
-    int32_t backtracks;      /* path dead ends */
+    int32_t fallbacks;  /* cubes replaced by their plane's next-best for want of a posture */
+    int32_t backtracks; /* path dead ends */
     int64_t ik_calls;
     int64_t collision_checks;
     int32_t planes_cut;      /* planes whose GA the deadline stopped early */
@@ -84,23 +84,23 @@ typedef struct {
     double max_velocity_rad_s[UWMP_MAX_JOINTS];
     double max_acceleration_rad_s2[UWMP_MAX_JOINTS];
     double duration_s;
-    double peak_velocity_ratio;     /* max over joints and time of |q_j'| / vmax_j */
-    double peak_acceleration_ratio; /* max over joints and time of |q_j''| / amax_j */
+    double peak_velocity_ratio;                      /* max over joints and time of |q_j'| / vmax_j */
+    double peak_acceleration_ratio;                  /* max over joints and time of |q_j''| / amax_j */
     double peak_base_force_n, mean_base_force_n;     /* |F| on the vehicle: peak, time mean */
     double peak_base_moment_nm, mean_base_moment_nm; /* |M| about the arm's base */
 } uwmp_trajectory_t;
 
 typedef struct {
     uwmp_arm_t arm;
-    uwmp_scene_t scene;      /* the current scene (a copy) */
+    uwmp_scene_t scene; /* the current scene (a copy) */
     bool have_scene;
     uwmp_workspace_t ws;
-    uwmp_request_t request;  /* the request being planned (a copy) */
-    uwmp_budget_t budget;    /* this plan's deadline, carried through every stage */
+    uwmp_request_t request; /* the request being planned (a copy) */
+    uwmp_budget_t budget;   /* this plan's deadline, carried through every stage */
     uwmp_path_t path;
     uwmp_posture_ctx_t posture;
-    uwmp_posture_t postures[UWMP_MAX_PLANES]; /* the chosen chain, once complete */
-    uwmp_chain_t chain;      /* the chain search's state */
+    uwmp_posture_t postures[UWMP_MAX_PLANES];       /* the chosen chain, once complete */
+    uwmp_chain_t chain;                             /* the chain search's state */
     uwmp_posture_t starts[UWMP_START_ALTERNATIVES]; /* greedy */
     uwmp_posture_t start_pool[UWMP_START_POOL];
     int32_t num_starts;

@@ -75,22 +75,22 @@
 #define UWMP_LINK_INFLUENCE_MM 100.0 /* R of g2 */
 #define UWMP_G2_SAMPLES 5            /* field samples per link for g2 beyond the exact range */
 #define UWMP_LIMIT_MARGIN_RAD 0.25   /* mu of the joint-limit term */
-#define UWMP_EXACT_BELOW_CUBES 2.0   /* link clearances are exact below this many cubes (or the margin) */
-#define UWMP_MOTION_STEP_MM 1.0      /* finest capsule growth of the motion check */
-#define UWMP_MOTION_MAX_DEPTH 24     /* static bound on the halvings */
-#define UWMP_MOTION_MAX_CHECKS 4096  /* and on the postures checked per motion */
+#define UWMP_EXACT_BELOW_CUBES 2.0  /* link clearances are exact below this many cubes (or the margin) */
+#define UWMP_MOTION_STEP_MM 1.0     /* finest capsule growth of the motion check */
+#define UWMP_MOTION_MAX_DEPTH 24    /* static bound on the halvings */
+#define UWMP_MOTION_MAX_CHECKS 4096 /* and on the postures checked per motion */
 #define UWMP_POSTURE_MAX_CANDIDATES (UWMP_MAX_THETA3_SAMPLES * UWMP_IK_MAX_SOLUTIONS)
 
 typedef struct {
     double joints_rad[UWMP_MAX_JOINTS];
     uint32_t branch;
-    double g1_rad, g2_mm, g3;      /* raw terms; g3 in m^2 (paper) or N (morison) */
-    double evaluation;             /* E, eq. (3) */
-    double clearance_mm;           /* smallest link-surface clearance: exact below
+    double g1_rad, g2_mm, g3;                  /* raw terms; g3 in m^2 (paper) or N (morison) */
+    double evaluation;                         /* E, eq. (3) */
+    double clearance_mm;                       /* smallest link-surface clearance: exact below
                                       UWMP_EXACT_BELOW_CUBES cubes, else a lower bound at most
                                       (sqrt 3 + 1/2) cubes low, capped at the field range */
-    double drag_area_m2;           /* the paper's g3 for this posture */
-    double drag_n;                 /* the cross-flow drag force of this motion */
+    double drag_area_m2;                       /* the paper's g3 for this posture */
+    double drag_n;                             /* the cross-flow drag force of this motion */
     double link_points_mm[UWMP_ARM_POINTS][3]; /* base, shoulder, elbow, wrist, tip; W */
 } uwmp_posture_t;
 
@@ -109,7 +109,7 @@ typedef struct {
     double joints_rad[UWMP_MAX_JOINTS];
     uint32_t branch;
     double g1_rad, g3, drag_area_m2, drag_n;
-    double bound;             /* k1 g1' + k3 g3' + k_limit g4' */
+    double bound; /* k1 g1' + k3 g3' + k_limit g4' */
     bool done;
     double points_mm[UWMP_ARM_POINTS][3];
 } uwmp_posture_candidate_t;
@@ -121,20 +121,22 @@ typedef struct {
     const uwmp_settings_t *settings;
     uwmp_pose_t base_in_w, w_in_base;
     double current_mps[3];
-    double fluid_density;     /* kg/m^3 */
+    double fluid_density;           /* kg/m^3 */
     double weight[UWMP_MAX_JOINTS]; /* w_j of eq. (4) */
-    double point_reach_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS]; /* D(j, k): link point k from joint j's axis, bound */
-    double drag_area_sum_m2;  /* sum a_m: the scale of the paper's g3 */
-    double drag_ref_n;        /* the scale of the Morison g3 */
-    double drag_ref_nm;       /* the scale of the moment g3: drag_ref_n's links at the stretched arm's lever arms */
-    uwmp_budget_t *budget;     /* the plan's time budget (NULL: never runs out) */
-    bool late;                 /* a search was stopped because the budget ran out */
+    double point_reach_mm[UWMP_MAX_JOINTS]
+                         [UWMP_ARM_POINTS]; /* D(j, k): link point k from joint j's axis, bound */
+    double drag_area_sum_m2;                /* sum a_m: the scale of the paper's g3 */
+    double drag_ref_n;                      /* the scale of the Morison g3 */
+    double
+        drag_ref_nm; /* the scale of the moment g3: drag_ref_n's links at the stretched arm's lever arms */
+    uwmp_budget_t *budget; /* the plan's time budget (NULL: never runs out) */
+    bool late;             /* a search was stopped because the budget ran out */
     /* The IK's per-plan and per-pose parts: theta3 sample k with its sine
      * and cosine (built once per plan), and the pose part of the last
      * tool pose solved (ik_pose_of: that pose in B; ik_pose_err: what
      * uwmp_ik_prepare said), reused while the pose stays the same. */
     uwmp_ik_theta3_t theta3[UWMP_MAX_THETA3_SAMPLES];
-    int32_t num_theta3;       /* the table's theta3_samples */
+    int32_t num_theta3; /* the table's theta3_samples */
     uwmp_pose_t ik_pose_of;
     uwmp_ik_pose_t ik_pose;
     uwmp_err_t ik_pose_err;
@@ -165,15 +167,14 @@ double uwmp_posture_g2(const double clearance_mm[UWMP_ARM_LINKS]);
  * time of the motion from prev (Morison drag). False when no candidate is
  * left; stats say why. */
 bool uwmp_posture_select(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
-                         const uwmp_posture_t *prev, const double tip_velocity_mps[3],
-                         double segment_s, uwmp_posture_t *out, uwmp_posture_stats_t *stats);
+                         const uwmp_posture_t *prev, const double tip_velocity_mps[3], double segment_s,
+                         uwmp_posture_t *out, uwmp_posture_stats_t *stats);
 
 /* The max best postures (fewer when fewer fit), best first: the start of a
  * plan keeps alternatives in case its first choice leads nowhere. */
 int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
-                          const uwmp_posture_t *prev, const double tip_velocity_mps[3],
-                          double segment_s, uwmp_posture_t *out, int32_t max,
-                          uwmp_posture_stats_t *stats);
+                          const uwmp_posture_t *prev, const double tip_velocity_mps[3], double segment_s,
+                          uwmp_posture_t *out, int32_t max, uwmp_posture_stats_t *stats);
 
 /* Score a given posture (the start joints of a request) with g1 = 0:
  * false on contact. */

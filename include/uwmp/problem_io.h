@@ -28,8 +28,8 @@ typedef struct {
 
 typedef struct {
     char file[256];
-    long line;        /* 1-based; 0 when the error is not on one line */
-    char key[32];     /* the key of that line, or the missing key */
+    long line;    /* 1-based; 0 when the error is not on one line */
+    char key[32]; /* the key of that line, or the missing key */
     char message[200];
 } uwmp_parse_error_t;
 

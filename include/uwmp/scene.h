@@ -9,10 +9,10 @@
 #include "uwmp/config.h"
 #include "uwmp/error.h"
 
-#define UWMP_DEFAULT_CUBE_MM 10.0        /* the paper's cube edge */
+#define UWMP_DEFAULT_CUBE_MM 10.0         /* the paper's cube edge */
 #define UWMP_DEFAULT_FLUID_DENSITY 1025.0 /* kg/m^3, sea water */
-#define UWMP_MIN_CUBE_MM 0.1             /* below this a cube is degenerate */
-#define UWMP_MAX_COORD_MM 1.0e7          /* |any position| (10 km) */
+#define UWMP_MIN_CUBE_MM 0.1              /* below this a cube is degenerate */
+#define UWMP_MAX_COORD_MM 1.0e7           /* |any position| (10 km) */
 
 /* An axis-aligned obstacle box in W, mm. It marks every cube whose interior
  * it overlaps; touching a face marks nothing (problem-format.md). */
@@ -22,12 +22,12 @@ typedef struct {
 } uwmp_box_t;
 
 typedef struct {
-    double cube_mm;             /* cube edge, mm */
-    double bounds_min_mm[3];    /* the workspace box cut into cubes, W, mm */
+    double cube_mm;          /* cube edge, mm */
+    double bounds_min_mm[3]; /* the workspace box cut into cubes, W, mm */
     double bounds_max_mm[3];
-    double base_pose[6];        /* B in W: x y z mm, roll pitch yaw rad (URDF) */
-    double current_mps[3];      /* water current in W, m/s */
-    double fluid_density;       /* kg/m^3 */
+    double base_pose[6];   /* B in W: x y z mm, roll pitch yaw rad (URDF) */
+    double current_mps[3]; /* water current in W, m/s */
+    double fluid_density;  /* kg/m^3 */
     int32_t num_boxes;
     uwmp_box_t boxes[UWMP_MAX_SCENE_BOXES];
     int32_t num_cubes;

@@ -61,16 +61,16 @@
 
 /* The rest-to-rest profile of one straight joint segment. */
 typedef struct {
-    double duration_s; /* T; 0 when no joint moves */
-    double accel_s;    /* t_a, the acceleration (and deceleration) phase */
-    double rate_per_s; /* v: the top of s'(t), 1/s */
+    double duration_s;   /* T; 0 when no joint moves */
+    double accel_s;      /* t_a, the acceleration (and deceleration) phase */
+    double rate_per_s;   /* v: the top of s'(t), 1/s */
     double accel_per_s2; /* a: |s''| in the ramps, 1/s^2 */
 } uwmp_segment_profile_t;
 
 /* The profile of q0 -> q1, the tip at most at tip_speed_mps where the limits
  * allow (tip_speed_mps <= 0: the joint limits alone). */
-void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double tip_speed_mps,
-                         uwmp_segment_profile_t *out);
+void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[],
+                         double tip_speed_mps, uwmp_segment_profile_t *out);
 
 /* s, s' and s'' of the profile at time t in [0, T] (clamped). */
 void uwmp_timing_profile_at(const uwmp_segment_profile_t *p, double t_s, double *s, double *s_rate,

@@ -35,7 +35,8 @@
 #include "uwmp/error.h"
 #include "uwmp/scene.h"
 
-#define UWMP_DEFAULT_RANGE_MM 200.0     /* distances are exact below this: the link clearance bound needs R of g2 (100 mm) + the largest link radius (60 mm) + its slack */
+#define UWMP_DEFAULT_RANGE_MM \
+    200.0 /* distances are exact below this: the link clearance bound needs R of g2 (100 mm) + the largest link radius (60 mm) + its slack */
 #define UWMP_DEFAULT_INFLUENCE_MM 100.0 /* R of the f2 penalty, eq. (1) */
 
 /* The field box's faces lie on multiples of this many cubes (when the
@@ -74,8 +75,8 @@ typedef struct {
 
 /* A 26-connected component of obstacle cubes (Fig. 2). */
 typedef struct {
-    int32_t lo[3], hi[3];  /* bounding box, grid indices, inclusive */
-    int32_t first_cube;    /* its cubes: ws->cubes[first_cube .. + num_cubes) */
+    int32_t lo[3], hi[3]; /* bounding box, grid indices, inclusive */
+    int32_t first_cube;   /* its cubes: ws->cubes[first_cube .. + num_cubes) */
     int32_t num_cubes;
     int32_t first_surface; /* its outer cubes: ws->surface[first_surface .. + num_surface) */
     int32_t num_surface;
@@ -104,8 +105,8 @@ typedef struct {
 
     /* Per field cell (index (z * ny + y) * nx + x, local coordinates). */
     uint16_t label[UWMP_MAX_FIELD_CELLS]; /* 0 free, d + 1 in domain d */
-    uint32_t d2q[UWMP_MAX_FIELD_CELLS];   /* squared distance to any obstacle, quarter units, <= d2q_cap */
-    float penalty[UWMP_MAX_FIELD_CELLS];  /* f2 of eq. (1), mm (see uwmp_ws_penalty_mm) */
+    uint32_t d2q[UWMP_MAX_FIELD_CELLS]; /* squared distance to any obstacle, quarter units, <= d2q_cap */
+    float penalty[UWMP_MAX_FIELD_CELLS]; /* f2 of eq. (1), mm (see uwmp_ws_penalty_mm) */
 
     float penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q (workspace.c) */
     int32_t penalty_terms;
@@ -141,9 +142,8 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
  * result is bit for bit what uwmp_ws_build(ws, scene) gives, which it
  * falls back to otherwise. *incremental (may be NULL) says which was done.
  * Errors as uwmp_ws_build. */
-uwmp_err_t uwmp_ws_update(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
-                          const uwmp_scene_t *scene, const uwmp_ws_options_t *options,
-                          bool *incremental, uwmp_fault_t *fault);
+uwmp_err_t uwmp_ws_update(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene, const uwmp_scene_t *scene,
+                          const uwmp_ws_options_t *options, bool *incremental, uwmp_fault_t *fault);
 
 /* ---- cubes and points ---- */
 

@@ -35,8 +35,7 @@ typedef struct {
  * Returns 0 with optind at the first operand; 1 after printing usage on
  * stdout for --help (exit 0); -1 after printing why and usage on stderr
  * (exit 2). */
-int uwmp_bench_options(int argc, char **argv, const uwmp_bench_option_t *opts,
-                       void (*usage)(FILE *out));
+int uwmp_bench_options(int argc, char **argv, const uwmp_bench_option_t *opts, void (*usage)(FILE *out));
 /* What a subcommand returns for uwmp_bench_options's result r != 0. */
 #define UWMP_BENCH_OPTIONS_EXIT(r) ((r) > 0 ? 0 : 2)
 

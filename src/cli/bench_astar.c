@@ -39,10 +39,10 @@ typedef struct {
 } heap_item_t;
 
 typedef struct {
-    int64_t cap; /* nodes the arrays below are sized for */
+    int64_t cap;     /* nodes the arrays below are sized for */
     uint32_t *stamp; /* == epoch: seen in this search */
     float *g;
-    uint8_t *dir;    /* parent direction (0..25), 255 none; bit 7 set: closed */
+    uint8_t *dir; /* parent direction (0..25), 255 none; bit 7 set: closed */
     heap_item_t *heap;
     int64_t heap_n, heap_cap;
     uint32_t epoch;
@@ -149,8 +149,9 @@ uwmp_astar_result_t uwmp_bench_astar_run(const uwmp_workspace_t *ws, const int32
         aw.epoch = 1;
     }
     const uint32_t need = uwmp_ws_d2q_threshold(ws, clearance_mm);
-#define IDX(x, y, z) (((int64_t)(z) * n[1] + (y)) * n[0] + (x))
-    const int32_t s[3] = {start[0] - ws->grid_lo[0], start[1] - ws->grid_lo[1], start[2] - ws->grid_lo[2]};
+#define IDX(x, y, z) (((int64_t)(z)*n[1] + (y)) * n[0] + (x))
+    const int32_t s[3] = {start[0] - ws->grid_lo[0], start[1] - ws->grid_lo[1],
+                          start[2] - ws->grid_lo[2]};
     const int32_t gl[3] = {goal[0] - ws->grid_lo[0], goal[1] - ws->grid_lo[1], goal[2] - ws->grid_lo[2]};
     const int64_t snode = IDX(s[0], s[1], s[2]), gnode = IDX(gl[0], gl[1], gl[2]);
     aw.heap_n = 0;
@@ -158,8 +159,9 @@ uwmp_astar_result_t uwmp_bench_astar_run(const uwmp_workspace_t *ws, const int32
     aw.g[snode] = 0.0f;
     aw.dir[snode] = 255;
     const float c = (float)ws->cube_mm;
-#define H(x, y, z) (c * sqrtf((float)(((x) - gl[0]) * ((x) - gl[0]) + ((y) - gl[1]) * ((y) - gl[1]) + \
-                                      ((z) - gl[2]) * ((z) - gl[2]))))
+#define H(x, y, z) \
+    (c *           \
+     sqrtf((float)(((x)-gl[0]) * ((x)-gl[0]) + ((y)-gl[1]) * ((y)-gl[1]) + ((z)-gl[2]) * ((z)-gl[2]))))
     heap_push(H(s[0], s[1], s[2]), snode);
     const int64_t plane = (int64_t)n[0] * n[1];
     while (aw.heap_n > 0) {
@@ -218,15 +220,16 @@ uwmp_astar_result_t uwmp_bench_astar_run(const uwmp_workspace_t *ws, const int32
         if (v == snode)
             break;
         const int d = aw.dir[v] & 0x3f;
-        const int32_t vz = (int32_t)(v / plane), vy = (int32_t)((v % plane) / n[0]), vx = (int32_t)(v % n[0]);
+        const int32_t vz = (int32_t)(v / plane), vy = (int32_t)((v % plane) / n[0]),
+                      vx = (int32_t)(v % n[0]);
         v = IDX(vx - dirs[d][0], vy - dirs[d][1], vz - dirs[d][2]);
     }
     r.nodes = count;
-#define CUBE_OF(v, out)                                                       \
-    do {                                                                      \
-        (out)[2] = (int32_t)((v) / plane) + ws->grid_lo[2];                   \
-        (out)[1] = (int32_t)(((v) % plane) / n[0]) + ws->grid_lo[1];          \
-        (out)[0] = (int32_t)((v) % n[0]) + ws->grid_lo[0];                    \
+#define CUBE_OF(v, out)                                              \
+    do {                                                             \
+        (out)[2] = (int32_t)((v) / plane) + ws->grid_lo[2];          \
+        (out)[1] = (int32_t)(((v) % plane) / n[0]) + ws->grid_lo[1]; \
+        (out)[0] = (int32_t)((v) % n[0]) + ws->grid_lo[0];           \
     } while (0)
     for (int64_t i = 0; i + 1 < count; i++) {
         int32_t a[3], b[3];
@@ -316,8 +319,8 @@ int uwmp_bench_astar(int argc, char **argv)
     double astar_ms_sum = 0.0;
     const int tty = isatty(2);
     if (!jsonl)
-        printf("%-44s %8s %10s %10s %10s %8s %8s %9s\n", "scene", "ga", "ga_mm", "astar_mm",
-               "short_mm", "ga/A*", "ga/short", "astar_ms");
+        printf("%-44s %8s %10s %10s %10s %8s %8s %9s\n", "scene", "ga", "ga_mm", "astar_mm", "short_mm",
+               "ga/A*", "ga/short", "astar_ms");
     for (int f = optind; f < argc; f++) {
         if (tty)
             fprintf(stderr, "\r%ld/%ld %s ", (long)f - optind + 1, files, argv[f]);
@@ -342,7 +345,8 @@ int uwmp_bench_astar(int argc, char **argv)
             st != UWMP_STATUS_BAD_REQUEST)
             a = uwmp_bench_astar_run(&workspace, path.start_cube, path.goal_cube, path.clearance_mm);
         const double ga_mm = st == UWMP_STATUS_OK
-                                 ? uwmp_bench_cube_path_mm(&workspace, (const int32_t(*)[3])path.cube, path.num_points)
+                                 ? uwmp_bench_cube_path_mm(&workspace, (const int32_t(*)[3])path.cube,
+                                                           path.num_points)
                                  : 0.0;
         astar_ok += a.ok;
         ga_ok += st == UWMP_STATUS_OK;
@@ -373,8 +377,10 @@ int uwmp_bench_astar(int argc, char **argv)
         long within = 0;
         for (long i = 0; i < nratio; i++)
             within += ratio[i] <= 1.10;
-        printf("\n%ld files: GA path ok %ld, A* ok %ld (%ld A* paths with an edge nearer than the clearance)\n"
-               "GA / A*: median %.4f, p90 %.4f, max %.4f, within 10%% %.1f%%; GA / shortened A*: median %.4f\n"
+        printf("\n%ld files: GA path ok %ld, A* ok %ld (%ld A* paths with an edge nearer than the "
+               "clearance)\n"
+               "GA / A*: median %.4f, p90 %.4f, max %.4f, within 10%% %.1f%%; GA / shortened A*: median "
+               "%.4f\n"
                "A* mean time %.3f ms\n",
                files, ga_ok, astar_ok, unclear_paths, ratio[nratio / 2],
                ratio[(long)((double)(nratio - 1) * 0.9)], ratio[nratio - 1], 100.0 * within / nratio,

@@ -8,12 +8,15 @@
 #include "bench.h"
 
 typedef struct {
-    int depth;        /* indentation: 0 the whole, 1 a member, 2 a member's member */
+    int depth; /* indentation: 0 the whole, 1 a member, 2 a member's member */
     const char *name;
     size_t bytes;
 } footprint_row_t;
 
-#define MEMBER(depth, type, member) {depth, #type "." #member, sizeof(((type *)0)->member)}
+#define MEMBER(depth, type, member)                           \
+    {                                                         \
+        depth, #type "." #member, sizeof(((type *)0)->member) \
+    }
 
 static const footprint_row_t rows[] = {
     {0, "uwmp_planner_t", sizeof(uwmp_planner_t)},

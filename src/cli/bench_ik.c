@@ -20,8 +20,8 @@
 #define MAX_REPS 101
 #define RECOVER_TOL_RAD 1e-9
 #define EXACT_TOL_MM 1e-9
-#define NEAR_SINGULAR 1e-6 /* |sin theta4|, |sin theta6|, axis distance (mm) */
-#define TARGET_NS 350.0        /* issue 13: all branches, pose part included */
+#define NEAR_SINGULAR 1e-6      /* |sin theta4|, |sin theta6|, axis distance (mm) */
+#define TARGET_NS 350.0         /* issue 13: all branches, pose part included */
 #define TARGET_ONE_FRACTION 0.5 /* issue 13: one branch below half of that */
 #define TARGET_RECOVERED 0.9999
 
@@ -34,21 +34,17 @@ static uwmp_ik_theta3_t theta3s[MAX_POSES];
 static uint32_t own_branch[MAX_POSES];
 
 typedef enum {
-    CALL_WHOLE,    /* uwmp_ik_solve: the pose, all branches */
-    CALL_PREPARED, /* uwmp_ik_solve_prepared: all branches from the pose part (posture stage) */
-    CALL_BRANCH,   /* uwmp_ik_solve_branch: the vector's own branch from the pose part */
+    CALL_WHOLE,       /* uwmp_ik_solve: the pose, all branches */
+    CALL_PREPARED,    /* uwmp_ik_solve_prepared: all branches from the pose part (posture stage) */
+    CALL_BRANCH,      /* uwmp_ik_solve_branch: the vector's own branch from the pose part */
     CALL_BRANCH_WHOLE /* uwmp_ik_prepare + uwmp_ik_solve_branch: one branch from the pose */
 } call_t;
 
 static int call_ik(const uwmp_arm_t *arm, call_t call, long k, uwmp_ik_result_t *res)
 {
     switch (call) {
-    case CALL_WHOLE:
-        uwmp_ik_solve(arm, &poses[k], joints[k][2], NULL, res);
-        break;
-    case CALL_PREPARED:
-        uwmp_ik_solve_prepared(arm, &prepared[k], &theta3s[k], NULL, res);
-        break;
+    case CALL_WHOLE: uwmp_ik_solve(arm, &poses[k], joints[k][2], NULL, res); break;
+    case CALL_PREPARED: uwmp_ik_solve_prepared(arm, &prepared[k], &theta3s[k], NULL, res); break;
     case CALL_BRANCH:
         uwmp_ik_solve_branch(arm, &prepared[k], &theta3s[k], own_branch[k], NULL, res);
         break;
@@ -132,8 +128,8 @@ static double time_ik(const uwmp_arm_t *arm, call_t call, long count, int reps, 
 
 /* Run the KDL peer on poses [0, m). Returns the number of poses it answered
  * (m), or -1 when it could not run. */
-static long run_peer(const char *peer, const uwmp_arm_t *arm, long m, long *converged,
-                     long *in_limits, double *mean_ns, double *median_ns, double *median_ok_ns)
+static long run_peer(const char *peer, const uwmp_arm_t *arm, long m, long *converged, long *in_limits,
+                     double *mean_ns, double *median_ns, double *median_ok_ns)
 {
     char in_path[] = "/tmp/uwmp-bench-ik-XXXXXX";
     const int fd = mkstemp(in_path);
@@ -147,8 +143,7 @@ static long run_peer(const char *peer, const uwmp_arm_t *arm, long m, long *conv
     }
     fprintf(in, "chain %d %d\n", arm->num_joints, arm->redundant_joint);
     for (int i = 0; i < arm->num_joints; i++)
-        fprintf(in, "dh %.17g %.17g %.17g\n", arm->dh[i].alpha_rad, arm->dh[i].a_mm,
-                arm->dh[i].d_mm);
+        fprintf(in, "dh %.17g %.17g %.17g\n", arm->dh[i].alpha_rad, arm->dh[i].a_mm, arm->dh[i].d_mm);
     fprintf(in, "tool");
     for (int i = 0; i < 9; i++)
         fprintf(in, " %.17g", arm->tool.r[i]);
@@ -214,19 +209,18 @@ int uwmp_bench_ik(int argc, char **argv)
     int reps = 5;
     unsigned long long seed = 1;
     char peer[4096] = "";
-    const uwmp_bench_option_t opts[] = {
-        {"poses", UWMP_BENCH_LONG, &n, 1, MAX_POSES, 0},
-        {"reps", UWMP_BENCH_INT, &reps, 1, MAX_REPS, 0},
-        {"seed", UWMP_BENCH_U64, &seed, 0, INT64_MAX, 0},
-        {"peer", UWMP_BENCH_STRING, peer, 0, 0, sizeof peer},
-        {"peer-poses", UWMP_BENCH_LONG, &peer_poses, 0, MAX_POSES, 0},
-        {NULL, 0, NULL, 0, 0, 0}};
+    const uwmp_bench_option_t opts[] = {{"poses", UWMP_BENCH_LONG, &n, 1, MAX_POSES, 0},
+                                        {"reps", UWMP_BENCH_INT, &reps, 1, MAX_REPS, 0},
+                                        {"seed", UWMP_BENCH_U64, &seed, 0, INT64_MAX, 0},
+                                        {"peer", UWMP_BENCH_STRING, peer, 0, 0, sizeof peer},
+                                        {"peer-poses", UWMP_BENCH_LONG, &peer_poses, 0, MAX_POSES, 0},
+                                        {NULL, 0, NULL, 0, 0, 0}};
     const int parsed = uwmp_bench_options(argc, argv, opts, usage);
     if (parsed)
         return UWMP_BENCH_OPTIONS_EXIT(parsed);
     if (n < 1 || n > MAX_POSES || reps < 1 || reps > MAX_REPS || peer_poses < 0 || optind != argc) {
-        fprintf(stderr, "uwmp-bench ik: --poses 1..%d, --reps 1..%d, --peer-poses >= 0\n",
-                MAX_POSES, MAX_REPS);
+        fprintf(stderr, "uwmp-bench ik: --poses 1..%d, --reps 1..%d, --peer-poses >= 0\n", MAX_POSES,
+                MAX_REPS);
         return 2;
     }
     if (peer_poses > n)
@@ -254,8 +248,8 @@ int uwmp_bench_ik(int argc, char **argv)
     }
 
     /* ---- round trip and exactness (untimed) ---- */
-    long recovered = 0, missed_near_singular = 0, total_solutions = 0, outside = 0,
-         tag_mismatch = 0, min_sol = UWMP_IK_MAX_SOLUTIONS, max_sol = 0;
+    long recovered = 0, missed_near_singular = 0, total_solutions = 0, outside = 0, tag_mismatch = 0,
+         min_sol = UWMP_IK_MAX_SOLUTIONS, max_sol = 0;
     double worst_mm = 0.0, worst_rad = 0.0, worst_miss = 0.0;
     for (long k = 0; k < n; k++) {
         uwmp_ik_result_t res;
@@ -323,8 +317,8 @@ int uwmp_bench_ik(int argc, char **argv)
                n - recovered, missed_near_singular, worst_miss);
     printf("exactness    %ld solutions (%.2f per call, %ld..%ld); worst pose error %.3g mm, "
            "%.3g rad (target %g mm): %s\n",
-           total_solutions, (double)total_solutions / (double)n, min_sol, max_sol, worst_mm,
-           worst_rad, EXACT_TOL_MM, worst_mm <= EXACT_TOL_MM ? "met" : "NOT MET");
+           total_solutions, (double)total_solutions / (double)n, min_sol, max_sol, worst_mm, worst_rad,
+           EXACT_TOL_MM, worst_mm <= EXACT_TOL_MM ? "met" : "NOT MET");
     printf("             %ld solutions outside the limits, %ld branch-tag mismatches\n", outside,
            tag_mismatch);
     printf("time         %.1f ns per call, all branches (median of %d repetitions x %ld calls; "
@@ -347,8 +341,8 @@ int uwmp_bench_ik(int argc, char **argv)
         } else {
             long conv = 0, lim = 0;
             double mean_kdl = 0, med_kdl = 0, med_ok_kdl = 0;
-            const long got =
-                run_peer(peer, &arm, peer_poses, &conv, &lim, &mean_kdl, &med_kdl, &med_ok_kdl);
+            const long got = run_peer(peer, &arm, peer_poses, &conv, &lim, &mean_kdl, &med_kdl,
+                                      &med_ok_kdl);
             if (got < 0) {
                 printf("peer         %s failed to run: uwmp alone\n", peer);
             } else {

@@ -24,16 +24,42 @@ typedef struct {
     void (*apply)(uwmp_settings_t *s);
 } variant_t;
 
-static void v_tuned(uwmp_settings_t *s) { uwmp_ga_options_tuned(&s->ga); }
-static void v_paper(uwmp_settings_t *s) { uwmp_ga_options_paper(&s->ga); }
-static void v_elitism(uwmp_settings_t *s) { uwmp_ga_options_paper(&s->ga); s->ga.elitism = true; }
-static void v_seed(uwmp_settings_t *s) { uwmp_ga_options_paper(&s->ga); s->ga.seed_near_fraction = 0.25; }
-static void v_refine(uwmp_settings_t *s) { uwmp_ga_options_paper(&s->ga); s->ga.refine = true; }
-static void v_stall(uwmp_settings_t *s) { uwmp_ga_options_paper(&s->ga); s->ga.stall_generations = 5; }
-static void v_rescue(uwmp_settings_t *s) { uwmp_ga_options_paper(&s->ga); s->ga.rescue_scan = true; }
+static void v_tuned(uwmp_settings_t *s)
+{
+    uwmp_ga_options_tuned(&s->ga);
+}
+static void v_paper(uwmp_settings_t *s)
+{
+    uwmp_ga_options_paper(&s->ga);
+}
+static void v_elitism(uwmp_settings_t *s)
+{
+    uwmp_ga_options_paper(&s->ga);
+    s->ga.elitism = true;
+}
+static void v_seed(uwmp_settings_t *s)
+{
+    uwmp_ga_options_paper(&s->ga);
+    s->ga.seed_near_fraction = 0.25;
+}
+static void v_refine(uwmp_settings_t *s)
+{
+    uwmp_ga_options_paper(&s->ga);
+    s->ga.refine = true;
+}
+static void v_stall(uwmp_settings_t *s)
+{
+    uwmp_ga_options_paper(&s->ga);
+    s->ga.stall_generations = 5;
+}
+static void v_rescue(uwmp_settings_t *s)
+{
+    uwmp_ga_options_paper(&s->ga);
+    s->ga.rescue_scan = true;
+}
 
 static const variant_t variants[] = {
-    {"tuned (default)", v_tuned}, {"paper", v_paper},     {"paper+elitism", v_elitism},
+    {"tuned (default)", v_tuned}, {"paper", v_paper},         {"paper+elitism", v_elitism},
     {"paper+seed_near", v_seed},  {"paper+refine", v_refine}, {"paper+stall", v_stall},
     {"paper+rescue", v_rescue},
 };
@@ -159,10 +185,10 @@ int uwmp_bench_path(int argc, char **argv)
     if (tty)
         fputs("\r\033[K", stderr);
     const double exact_ms = uwmp_stats(tally[NUM_VARIANTS].time_ms, (size_t)files).median;
-    printf("%ld problem file%s, GA time median of %ld runs each, quality over %ld seeds each\n\n",
-           files, files == 1 ? "" : "s", runs, seeds);
-    printf("%-18s %10s %10s %9s %12s %12s %11s %9s\n", "variant", "median_ms", "max_ms",
-           "vs_exact", "ok", "planes<=2%", "cost/exact", "worst");
+    printf("%ld problem file%s, GA time median of %ld runs each, quality over %ld seeds each\n\n", files,
+           files == 1 ? "" : "s", runs, seeds);
+    printf("%-18s %10s %10s %9s %12s %12s %11s %9s\n", "variant", "median_ms", "max_ms", "vs_exact",
+           "ok", "planes<=2%", "cost/exact", "worst");
     for (size_t v = 0; v <= NUM_VARIANTS; v++) {
         tally_t *t = &tally[v];
         const uwmp_stats_t s = uwmp_stats(t->time_ms, (size_t)t->times);

@@ -88,10 +88,9 @@ static void print_row(const char *name, tally_t *t)
     char clearance[16] = "-"; /* no OK plan: no clearance to report */
     if (t->ok)
         snprintf(clearance, sizeof clearance, "%.1f", t->min_clearance);
-    printf("%-12s %8ld/%-5ld %9ld %11s %10.3f %9.3f %11.5f %9.3f %10.1f %11.4f\n", name, t->ok,
-           t->plans, t->fallbacks, clearance, med.median, mx.max,
-           t->sum_drag_area / n, t->sum_drag_n / n, t->sum_clearance / n,
-           t->sum_joint_motion / n);
+    printf("%-12s %8ld/%-5ld %9ld %11s %10.3f %9.3f %11.5f %9.3f %10.1f %11.4f\n", name, t->ok, t->plans,
+           t->fallbacks, clearance, med.median, mx.max, t->sum_drag_area / n, t->sum_drag_n / n,
+           t->sum_clearance / n, t->sum_joint_motion / n);
 }
 
 int uwmp_bench_plan(int argc, char **argv)
@@ -142,8 +141,11 @@ int uwmp_bench_plan(int argc, char **argv)
     printf("\nper waypoint means over successful plans; dq_rad: sum of |joint changes|.\n");
     if (without.sum_drag_area > 0 && with.waypoints && without.waypoints)
         printf("drag term: mean A %.1f%% lower, mean clearance %+.1f mm, joint motion %+.1f%%\n",
-               100.0 * (1.0 - (with.sum_drag_area / with.waypoints) / (without.sum_drag_area / without.waypoints)),
+               100.0 * (1.0 - (with.sum_drag_area / with.waypoints) /
+                                  (without.sum_drag_area / without.waypoints)),
                with.sum_clearance / with.waypoints - without.sum_clearance / without.waypoints,
-               100.0 * ((with.sum_joint_motion / with.waypoints) / (without.sum_joint_motion / without.waypoints) - 1.0));
+               100.0 * ((with.sum_joint_motion / with.waypoints) /
+                            (without.sum_joint_motion / without.waypoints) -
+                        1.0));
     return 0;
 }

@@ -179,23 +179,28 @@ int uwmp_bench_record(int argc, char **argv)
             pst = uwmp_path_plan(&path, ws, &req, &clock);
             samples[r] = (double)(uwmp_now_ns() - t0) / 1e6;
         }
-        printf(",\"path_status\":\"%s\",\"path_planes\":%d,\"path_planes_cut\":%d,\"path_backtracks\":%d",
+        printf(",\"path_status\":\"%s\",\"path_planes\":%d,\"path_planes_cut\":%d,\"path_backtracks\":%"
+               "d",
                uwmp_status_name(pst), path.num_points, path.planes_cut, path.backtracks);
         printf(",\"path_mm\":%.3f",
-               pst == UWMP_STATUS_OK ? uwmp_bench_cube_path_mm(ws, (const int32_t(*)[3])path.cube, path.num_points) : 0.0);
+               pst == UWMP_STATUS_OK
+                   ? uwmp_bench_cube_path_mm(ws, (const int32_t(*)[3])path.cube, path.num_points)
+                   : 0.0);
         print_samples("path_ms", samples, runs);
         uwmp_astar_result_t a = {0};
         if (astar && pst != UWMP_STATUS_START_BLOCKED && pst != UWMP_STATUS_GOAL_BLOCKED &&
             pst != UWMP_STATUS_BAD_REQUEST)
             a = uwmp_bench_astar_run(ws, path.start_cube, path.goal_cube, path.clearance_mm);
         {
-            const double dx = path.goal_cube[0] - path.start_cube[0], dy = path.goal_cube[1] - path.start_cube[1],
+            const double dx = path.goal_cube[0] - path.start_cube[0],
+                         dy = path.goal_cube[1] - path.start_cube[1],
                          dz = path.goal_cube[2] - path.start_cube[2];
             printf(",\"straight_mm\":%.3f", ws->cube_mm * sqrt(dx * dx + dy * dy + dz * dz));
         }
         printf(",\"astar\":{\"ok\":%d,\"mm\":%.3f,\"shortcut_mm\":%.3f,\"ms\":%.4f,\"expanded\":%lld,"
                "\"edges_unclear\":%lld}",
-               a.ok, a.length_mm, a.shortcut_mm, a.ms, (long long)a.expanded, (long long)a.edges_unclear);
+               a.ok, a.length_mm, a.shortcut_mm, a.ms, (long long)a.expanded,
+               (long long)a.edges_unclear);
         /* Whole plans. */
         for (long r = 0; r < runs; r++) {
             const int64_t t0 = uwmp_now_ns();

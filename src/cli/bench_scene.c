@@ -60,8 +60,10 @@ static int bench_move_box(char **files, int num_files, long runs, double move_mm
             }
             bool incremental = false;
             int64_t t0 = uwmp_now_ns();
-            if (uwmp_ws_update(&workspace, &problem.scene, &edited, NULL, &incremental, &fault) != UWMP_OK) {
-                fprintf(stderr, "%s: moved box %d: %s: %s\n", files[f], (int)box, fault.field, fault.message);
+            if (uwmp_ws_update(&workspace, &problem.scene, &edited, NULL, &incremental, &fault) !=
+                UWMP_OK) {
+                fprintf(stderr, "%s: moved box %d: %s: %s\n", files[f], (int)box, fault.field,
+                        fault.message);
                 return 2;
             }
             samples[n] = (double)(uwmp_now_ns() - t0) / 1e3;
@@ -75,7 +77,8 @@ static int bench_move_box(char **files, int num_files, long runs, double move_mm
     printf("incremental update: %.0f us, full load: %.0f us, ratio %.3f\n", inc.median, full.median,
            inc.median / full.median);
     fflush(stdout);
-    fprintf(stderr, "(%zu moves of %.1f mm over %d files; %ld updated in place, %zu fell back to a full load)\n",
+    fprintf(stderr,
+            "(%zu moves of %.1f mm over %d files; %ld updated in place, %zu fell back to a full load)\n",
             n, move_mm, num_files, in_place, n - (size_t)in_place);
     return 0;
 }
@@ -103,8 +106,8 @@ int uwmp_bench_scene(int argc, char **argv)
     }
     if (move)
         return bench_move_box(argv + optind, argc - optind, runs, move_mm);
-    printf("%-32s %15s %10s %7s %7s %10s %10s %10s\n", "scene", "grid", "field", "cubes",
-           "domains", "median_ms", "p99_ms", "max_ms");
+    printf("%-32s %15s %10s %7s %7s %10s %10s %10s\n", "scene", "grid", "field", "cubes", "domains",
+           "median_ms", "p99_ms", "max_ms");
     for (int f = optind; f < argc; f++) {
         if (uwmp_cli_load_problem(argv[f], &problem) != 0)
             return 2;
@@ -123,8 +126,8 @@ int uwmp_bench_scene(int argc, char **argv)
                  workspace.grid_hi[1] - workspace.grid_lo[1] + 1,
                  workspace.grid_hi[2] - workspace.grid_lo[2] + 1);
         printf("%-32s %15s %10lld %7d %7d %10.3f %10.3f %10.3f\n", argv[f], grid,
-               (long long)workspace.field_cells, workspace.num_cubes, workspace.num_domains,
-               s.median, s.p99, s.max);
+               (long long)workspace.field_cells, workspace.num_cubes, workspace.num_domains, s.median,
+               s.p99, s.max);
     }
     printf("(%ld runs each; peak RSS %ld KiB)\n", runs, uwmp_peak_rss_kib());
     return 0;

@@ -68,8 +68,8 @@ static int parse_numbers(const char *s, double *v, int n, char *msg, size_t msg_
         const double x = strtod(p, &end);
         if (end == p) {
             const int len = (int)strcspn(p, " \t,\r\n");
-            snprintf(msg, msg_size, "value %d: \"%.*s\" is not a number", got + 1,
-                     len > 20 ? 20 : len, p);
+            snprintf(msg, msg_size, "value %d: \"%.*s\" is not a number", got + 1, len > 20 ? 20 : len,
+                     p);
             return -1;
         }
         if (!isfinite(x) || errno == ERANGE) {
@@ -96,8 +96,8 @@ static void put_vec(const double *v, int n)
     putchar(']');
 }
 
-static int do_fk(const uwmp_arm_t *arm, const uwmp_pose_t *base, const double q[], long line,
-                 char *msg, size_t msg_size)
+static int do_fk(const uwmp_arm_t *arm, const uwmp_pose_t *base, const double q[], long line, char *msg,
+                 size_t msg_size)
 {
     const int bad = uwmp_arm_first_outside_limits(arm, q);
     if (bad >= 0) {
@@ -136,8 +136,8 @@ static const struct {
     {UWMP_IK_TRUNCATED, "truncated"},
 };
 
-static int do_ik(const uwmp_arm_t *arm, const uwmp_pose_t *base, const double v[7], long line,
-                 char *msg, size_t msg_size)
+static int do_ik(const uwmp_arm_t *arm, const uwmp_pose_t *base, const double v[7], long line, char *msg,
+                 size_t msg_size)
 {
     uwmp_pose_t pose, tool_in_b;
     uwmp_pose_from_xyz_rpy(&pose, v, v + 3);
@@ -151,8 +151,8 @@ static int do_ik(const uwmp_arm_t *arm, const uwmp_pose_t *base, const double v[
     uwmp_ik_result_t r;
     const uwmp_err_t e = uwmp_ik_solve(arm, &tool_in_b, v[6], NULL, &r);
     if (e == UWMP_ERR_RANGE) {
-        snprintf(msg, msg_size, "theta3 = %.17g rad is outside [%.17g, %.17g]", v[6],
-                 arm->lower_rad[2], arm->upper_rad[2]);
+        snprintf(msg, msg_size, "theta3 = %.17g rad is outside [%.17g, %.17g]", v[6], arm->lower_rad[2],
+                 arm->upper_rad[2]);
         return -1;
     }
     if (e != UWMP_OK) {

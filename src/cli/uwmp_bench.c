@@ -8,9 +8,12 @@
 static const uwmp_bench_command_t commands[] = {
     {"scene", "scene-load time: validation, domains, distance and penalty fields", uwmp_bench_scene},
     {"ik", "IK with theta3 fixed: round trip, exactness, time per call, ratio to KDL", uwmp_bench_ik},
-    {"path", "GA tip path against the exhaustive per-plane minimum: time, gap, options", uwmp_bench_path},
-    {"plan", "whole plans (path + postures): success, fallbacks, clearance, time, drag", uwmp_bench_plan},
-    {"astar", "A* on the cube grid, same clearance: GA path length / shortest grid path", uwmp_bench_astar},
+    {"path", "GA tip path against the exhaustive per-plane minimum: time, gap, options",
+     uwmp_bench_path},
+    {"plan", "whole plans (path + postures): success, fallbacks, clearance, time, drag",
+     uwmp_bench_plan},
+    {"astar", "A* on the cube grid, same clearance: GA path length / shortest grid path",
+     uwmp_bench_astar},
     {"record", "per-scene JSON lines for `make bench`: load, path, plan, A*, memory", uwmp_bench_record},
     {"footprint", "static memory: sizeof the planner and of every large member", uwmp_bench_footprint},
 };

@@ -73,21 +73,20 @@ static void print_summary(const char *path, const uwmp_problem_t *p, const uwmp_
     printf("\n");
     for (int32_t d = 0; d < ws->num_domains && d < 20; d++) {
         const uwmp_domain_t *dom = &ws->domains[d];
-        printf("  domain %-3d %5d cubes, x %d..%d, y %d..%d, z %d..%d\n", d, dom->num_cubes,
-               dom->lo[0], dom->hi[0], dom->lo[1], dom->hi[1], dom->lo[2], dom->hi[2]);
+        printf("  domain %-3d %5d cubes, x %d..%d, y %d..%d, z %d..%d\n", d, dom->num_cubes, dom->lo[0],
+               dom->hi[0], dom->lo[1], dom->hi[1], dom->lo[2], dom->hi[2]);
     }
     if (ws->num_domains > 20)
         printf("  ... %d more domains\n", ws->num_domains - 20);
-    printf("field        %d x %d x %d cubes (%lld), distances exact below %g mm\n",
-           ws->field_dims[0], ws->field_dims[1], ws->field_dims[2], (long long)ws->field_cells,
-           ws->options.range_mm);
+    printf("field        %d x %d x %d cubes (%lld), distances exact below %g mm\n", ws->field_dims[0],
+           ws->field_dims[1], ws->field_dims[2], (long long)ws->field_cells, ws->options.range_mm);
     const char *names[2] = {"start", "goal"};
     const double *pts[2] = {r->start_mm, r->goal_mm};
     for (int i = 0; i < 2; i++) {
         int32_t c[3];
         uwmp_ws_cube_of_point(ws, pts[i], c);
-        printf("%-12s (%g, %g, %g) mm, cube (%d, %d, %d), clearance %.1f mm%s\n", names[i],
-               pts[i][0], pts[i][1], pts[i][2], c[0], c[1], c[2], uwmp_ws_clearance_mm(ws, c),
+        printf("%-12s (%g, %g, %g) mm, cube (%d, %d, %d), clearance %.1f mm%s\n", names[i], pts[i][0],
+               pts[i][1], pts[i][2], c[0], c[1], c[2], uwmp_ws_clearance_mm(ws, c),
                uwmp_ws_clearance_mm(ws, c) >= ws->options.range_mm ? " or more" : "");
     }
     printf("settings     population %d, generations %d, theta3_samples %d, seed %llu, "
@@ -110,8 +109,8 @@ static void print_summary_json(const uwmp_problem_t *p, const uwmp_workspace_t *
            "  \"boxes\": %d,\n  \"cubes\": %d,\n  \"boxes_outside\": %d,\n",
            ws->num_cubes, ws->num_domains, ws->num_surface, p->scene.num_boxes, p->scene.num_cubes,
            ws->num_boxes_outside);
-    printf("  \"field\": [%d, %d, %d],\n  \"range_mm\": %s,\n", ws->field_dims[0],
-           ws->field_dims[1], ws->field_dims[2], uwmp_format_double(ws->options.range_mm, b[0]));
+    printf("  \"field\": [%d, %d, %d],\n  \"range_mm\": %s,\n", ws->field_dims[0], ws->field_dims[1],
+           ws->field_dims[2], uwmp_format_double(ws->options.range_mm, b[0]));
     const char *names[2] = {"start", "goal"};
     const double *pts[2] = {r->start_mm, r->goal_mm};
     for (int i = 0; i < 2; i++) {
@@ -175,7 +174,8 @@ static void print_plan(const uwmp_planner_t *pl, uwmp_status_t st)
     else
         printf("waypoints    none (no link clearance to report)\n");
     if (t->num_waypoints)
-        printf("motion       %.2f s rest to rest, peak joint speed %.0f %% of its limit; drag on the vehicle "
+        printf("motion       %.2f s rest to rest, peak joint speed %.0f %% of its limit; drag on the "
+               "vehicle "
                "|F| peak %.3g N mean %.3g N, |M| peak %.3g N m mean %.3g N m\n",
                t->duration_s, 100.0 * t->peak_velocity_ratio, t->peak_base_force_n, t->mean_base_force_n,
                t->peak_base_moment_nm, t->mean_base_moment_nm);

@@ -70,8 +70,8 @@ uwmp_err_t uwmp_arm_validate(const uwmp_arm_t *arm, uwmp_fault_t *fault)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "num_joints", -1, "%d joints, expected 1..%d", n,
                           UWMP_MAX_JOINTS);
     if (arm->redundant_joint < 0 || arm->redundant_joint >= n)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "redundant_joint", -1,
-                          "joint index %d, expected 0..%d", arm->redundant_joint, n - 1);
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "redundant_joint", -1, "joint index %d, expected 0..%d",
+                          arm->redundant_joint, n - 1);
     uwmp_err_t e;
     for (int i = 0; i < n; i++) {
         const double row[3] = {arm->dh[i].alpha_rad, arm->dh[i].a_mm, arm->dh[i].d_mm};
@@ -81,8 +81,8 @@ uwmp_err_t uwmp_arm_validate(const uwmp_arm_t *arm, uwmp_fault_t *fault)
                                   2 * PI)) ||
             (e = uwmp_check_range(fault, "max_velocity_rad_s", i, arm->max_velocity_rad_s[i], 1e-6,
                                   1e6)) ||
-            (e = uwmp_check_range(fault, "max_acceleration_rad_s2", i,
-                                  arm->max_acceleration_rad_s2[i], 1e-6, 1e8)) ||
+            (e = uwmp_check_range(fault, "max_acceleration_rad_s2", i, arm->max_acceleration_rad_s2[i],
+                                  1e-6, 1e8)) ||
             (e = uwmp_check_range(fault, "max_effort_nm", i, arm->max_effort_nm[i], 0, 1e9)))
             return e;
     }
@@ -95,8 +95,7 @@ uwmp_err_t uwmp_arm_validate(const uwmp_arm_t *arm, uwmp_fault_t *fault)
     }
     for (int m = 0; m < UWMP_ARM_LINKS; m++)
         if ((e = uwmp_check_range(fault, "link_radius_mm", m, arm->link_radius_mm[m], 1e-3, 1e4)) ||
-            (e = uwmp_check_range(fault, "drag_diameter_mm", m, arm->drag_diameter_mm[m], 1e-3,
-                                  1e4)) ||
+            (e = uwmp_check_range(fault, "drag_diameter_mm", m, arm->drag_diameter_mm[m], 1e-3, 1e4)) ||
             (e = uwmp_check_range(fault, "drag_length_mm", m, arm->drag_length_mm[m], 1e-3, 1e5)) ||
             (e = uwmp_check_range(fault, "drag_cd", m, arm->drag_cd[m], 1e-3, 100.0)))
             return e;
@@ -110,8 +109,8 @@ uwmp_err_t uwmp_arm_validate(const uwmp_arm_t *arm, uwmp_fault_t *fault)
                                r[3 * i + 2] * r[3 * j + 2];
             if (fabs(dot - (i == j)) > ARM_ORTHO_TOL)
                 return uwmp_fault(fault, UWMP_ERR_RANGE, "tool", -1,
-                                  "tool rotation is not orthonormal (row %d . row %d = %.17g)", i,
-                                  j, dot);
+                                  "tool rotation is not orthonormal (row %d . row %d = %.17g)", i, j,
+                                  dot);
         }
     const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
                        r[2] * (r[3] * r[7] - r[4] * r[6]);
@@ -213,8 +212,7 @@ void uwmp_pose_error(const uwmp_pose_t *a, const uwmp_pose_t *b, double *err_mm,
         double m[9];
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++)
-                m[3 * i + j] = a->r[i] * b->r[j] + a->r[3 + i] * b->r[3 + j] +
-                               a->r[6 + i] * b->r[6 + j];
+                m[3 * i + j] = a->r[i] * b->r[j] + a->r[3 + i] * b->r[3 + j] + a->r[6 + i] * b->r[6 + j];
         const double sx = m[7] - m[5], sy = m[2] - m[6], sz = m[3] - m[1];
         const double s = 0.5 * sqrt(sx * sx + sy * sy + sz * sz);
         const double c = 0.5 * (m[0] + m[4] + m[8] - 1.0);

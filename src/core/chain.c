@@ -79,13 +79,14 @@ static int32_t site_of(uwmp_chain_t *c, int32_t point, const int32_t cube[3], in
     s->tip_velocity_mps[0] = s->tip_velocity_mps[1] = s->tip_velocity_mps[2] = 0.0;
     if (parent < 0) { /* the start: the drag of the motion toward the goal (as the paper's g3 assumes) */
         double dt_s;
-        uwmp_drag_tip_motion(c->request->start_mm, c->request->goal_mm, c->request->settings.tip_speed_mps,
-                             s->tip_velocity_mps, &dt_s);
+        uwmp_drag_tip_motion(c->request->start_mm, c->request->goal_mm,
+                             c->request->settings.tip_speed_mps, s->tip_velocity_mps, &dt_s);
     } else {
         uwmp_pose_t from;
         double dt_s;
         uwmp_chain_point_pose(c->path, c->request, c->site[parent].point, c->site[parent].cube, &from);
-        uwmp_drag_tip_motion(from.t_mm, w.t_mm, c->request->settings.tip_speed_mps, s->tip_velocity_mps, &dt_s);
+        uwmp_drag_tip_motion(from.t_mm, w.t_mm, c->request->settings.tip_speed_mps, s->tip_velocity_mps,
+                             &dt_s);
     }
     return id;
 }
@@ -113,7 +114,8 @@ static bool rank_next(uwmp_chain_t *c, int32_t id)
         return true;
     int32_t cubes[UWMP_MAX_ALTERNATIVES][3];
     double costs[UWMP_MAX_ALTERNATIVES];
-    const int32_t n = uwmp_path_rank_after(c->path, s->point + 1, s->cube, cubes, costs, UWMP_MAX_ALTERNATIVES);
+    const int32_t n = uwmp_path_rank_after(c->path, s->point + 1, s->cube, cubes, costs,
+                                           UWMP_MAX_ALTERNATIVES);
     c->stats.dead_ends += n == 0;
     int32_t kept = 0;
     for (int32_t a = 0; a < n; a++) {
@@ -131,7 +133,8 @@ static bool rank_next(uwmp_chain_t *c, int32_t id)
 
 /* ---- nodes ---- */
 
-static void init_node(uwmp_chain_t *c, int32_t site, uwmp_chain_node_t *n, const double q[], uint32_t branch)
+static void init_node(uwmp_chain_t *c, int32_t site, uwmp_chain_node_t *n, const double q[],
+                      uint32_t branch)
 {
     memcpy(n->joints_rad, q, sizeof n->joints_rad);
     n->site = site;
@@ -196,8 +199,8 @@ static void score_node(uwmp_chain_t *c, uwmp_chain_node_t *n)
     c->stats.scored++;
     const uwmp_chain_site_t *s = &c->site[n->site];
     const bool given = s->point == 0 && c->fixed_start; /* the start_joints, not an IK solution */
-    const bool ok = uwmp_posture_node_score(c->ctx, given ? NULL : &s->tool_in_b, n->joints_rad, n->branch,
-                                            s->tip_velocity_mps, &terms, &ps);
+    const bool ok = uwmp_posture_node_score(c->ctx, given ? NULL : &s->tool_in_b, n->joints_rad,
+                                            n->branch, s->tip_velocity_mps, &terms, &ps);
     c->stats.collision_checks += ps.collision_checks;
     if (ok) {
         n->state = NODE_VALID;
@@ -220,12 +223,13 @@ static void find_goal_postures(uwmp_chain_t *c)
         uwmp_ik_result_t ik;
         c->stats.ik_calls++;
         const int32_t n = uwmp_posture_solve_sample(c->ctx, &c->goal_in_b, k, &ik);
-        for (int32_t j = 0; j < n && j < UWMP_CHAIN_SOLUTIONS && c->num_goal < UWMP_CHAIN_MAX_GOAL; j++) {
+        for (int32_t j = 0; j < n && j < UWMP_CHAIN_SOLUTIONS && c->num_goal < UWMP_CHAIN_MAX_GOAL;
+             j++) {
             uwmp_posture_stats_t ps = {0};
             double terms;
             static const double still[3] = {0, 0, 0};
-            if (uwmp_posture_node_score(c->ctx, &c->goal_in_b, ik.solution[j].joints_rad, ik.solution[j].branch,
-                                        still, &terms, &ps))
+            if (uwmp_posture_node_score(c->ctx, &c->goal_in_b, ik.solution[j].joints_rad,
+                                        ik.solution[j].branch, still, &terms, &ps))
                 memcpy(c->goal_rad[c->num_goal++], ik.solution[j].joints_rad, sizeof c->goal_rad[0]);
             c->stats.collision_checks += ps.collision_checks;
         }
@@ -249,8 +253,9 @@ static bool cannot_reach_goal(uwmp_chain_t *c, uwmp_chain_node_t *n)
         return false;
     if (n->goal_reach < 0) {
         const int32_t i = c->site[n->site].point;
-        const double allowance =
-            (c->num_points - 1 - i) * c->request->settings.max_joint_step_rad * (1.0 + 1e-9) + 1e-9;
+        const double allowance = (c->num_points - 1 - i) * c->request->settings.max_joint_step_rad *
+                                     (1.0 + 1e-9) +
+                                 1e-9;
         const double *w = c->ctx->weight;
         double near2 = 0.0, far2 = 0.0;
         for (int j = 0; j < c->ctx->arm->num_joints; j++) {
@@ -283,7 +288,8 @@ static void sample_window(const uwmp_chain_t *c, double t, int32_t *k0, int32_t 
     const int r = c->ctx->arm->redundant_joint;
     const double lo = c->ctx->arm->lower_rad[r], hi = c->ctx->arm->upper_rad[r];
     const double step = (hi - lo) / c->samples;
-    const double a = ceil((t - reach - lo) / step - 0.5) - 1.0, b = floor((t + reach - lo) / step - 0.5) + 1.0;
+    const double a = ceil((t - reach - lo) / step - 0.5) - 1.0,
+                 b = floor((t + reach - lo) / step - 0.5) + 1.0;
     *k0 = a > 0.0 ? (int32_t)a : 0;
     *k1 = b < c->samples - 1 ? (int32_t)b : c->samples - 1;
 }
@@ -326,7 +332,7 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
                         const double g1 = uwmp_posture_g1(c->ctx, from->joints_rad, nd->joints_rad);
                         nd->g1_from = from_id;
                         nd->g1_term = g1 > s->max_joint_step_rad ? INFINITY
-                                                                  : s->k[0] * g1 / s->max_joint_step_rad;
+                                                                 : s->k[0] * g1 / s->max_joint_step_rad;
                     }
                     if (nd->g1_term == INFINITY)
                         continue;
@@ -334,7 +340,8 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
                     if (key >= threshold)
                         continue; /* the paper's E threshold (§4 end) */
                 }
-                if (!after(key, id, *last_key, *last_node) || !(key < best_key || (key == best_key && id < best)))
+                if (!after(key, id, *last_key, *last_node) ||
+                    !(key < best_key || (key == best_key && id < best)))
                     continue;
                 if (cannot_reach_goal(c, nd))
                     continue;
@@ -368,8 +375,9 @@ static int32_t next_successor(uwmp_chain_t *c, uwmp_chain_frame_t *f)
         const int32_t site = c->site[from_site].next[f->alt];
         uint8_t *seg = &c->site[from_site].segment[f->alt];
         if (*seg == SEGMENT_UNKNOWN) /* the tip segment, checked when first needed */
-            *seg = uwmp_path_segment_ok(c->path, c->site[from_site].cube, c->site[site].cube) ? SEGMENT_CLEAR
-                                                                                              : SEGMENT_BLOCKED;
+            *seg = uwmp_path_segment_ok(c->path, c->site[from_site].cube, c->site[site].cube)
+                       ? SEGMENT_CLEAR
+                       : SEGMENT_BLOCKED;
         if (*seg == SEGMENT_BLOCKED)
             continue;
         if (!reserve(c, &c->site[site]))
@@ -424,7 +432,8 @@ static uwmp_chain_result_t verify_motions(uwmp_chain_t *c, bool *all_clear)
             return UWMP_CHAIN_LATE;
         const uwmp_chain_node_t *parent = &c->node[c->frame[l - 1].node];
         uwmp_posture_stats_t ps = {0};
-        const bool clear = uwmp_motion_clear(c->ctx, parent->joints_rad, c->node[f->node].joints_rad, &ps);
+        const bool clear = uwmp_motion_clear(c->ctx, parent->joints_rad, c->node[f->node].joints_rad,
+                                             &ps);
         c->stats.collision_checks += ps.collision_checks;
         if (clear) {
             f->motion_ok = true;
@@ -551,7 +560,8 @@ uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c)
     const int32_t max = c->request->settings.max_fallbacks;
     int64_t budget = max < UWMP_CHAIN_FIRST_BUDGET ? max : UWMP_CHAIN_FIRST_BUDGET;
     int64_t entries = UWMP_CHAIN_FIRST_ENTRIES * (int64_t)c->num_points;
-    for (int round = 0; round < 32; round++, entries = entries < INT64_MAX / 8 ? entries * 4 : INT64_MAX) {
+    for (int round = 0; round < 32;
+         round++, entries = entries < INT64_MAX / 8 ? entries * 4 : INT64_MAX) {
         c->fallback_budget = budget;
         c->entry_budget = budget >= max ? INT64_MAX : entries; /* the last round is unlimited */
         c->round_capped = false;

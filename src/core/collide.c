@@ -157,7 +157,7 @@ double uwmp_capsule_clearance_bound(const uwmp_workspace_t *ws, const uwmp_capsu
     uwmp_sub3(cap->p1_mm, cap->p0_mm, tr.d);
     tr.length = sqrt(uwmp_dot3(tr.d, tr.d));
     const double r = cap->radius_mm;
-    const double eps = ws->cube_mm;          /* step floor: c/2 of the error bound */
+    const double eps = ws->cube_mm;            /* step floor: c/2 of the error bound */
     const double ceiling = exact_below_mm + r; /* segment distances from here on */
     const double stop = stop_below_mm + r;
     out->known_below = out->exhausted = false;
@@ -262,9 +262,8 @@ static void first_dir(const void *obj1, const void *obj2, ccd_vec3_t *dir)
         ccdVec3Set(dir, 1.0, 0.0, 0.0);
 }
 
-bool uwmp_capsule_box_intersect(const uwmp_capsule_t *cap, const double lo_mm[3],
-                                const double hi_mm[3], unsigned long max_iterations,
-                                int32_t *iterations, bool *exhausted)
+bool uwmp_capsule_box_intersect(const uwmp_capsule_t *cap, const double lo_mm[3], const double hi_mm[3],
+                                unsigned long max_iterations, int32_t *iterations, bool *exhausted)
 {
     double centre[3], extent = 0.0;
     for (int k = 0; k < 3; k++) {
@@ -332,7 +331,7 @@ typedef struct {
     const uwmp_workspace_t *ws;
     const uwmp_capsule_t *cap;
     double d[3];
-    double reach2; /* (radius + half diagonal)^2: farther cube centres cannot touch */
+    double reach2;           /* (radius + half diagonal)^2: farther cube centres cannot touch */
     uwmp_capsule_t inflated; /* the capsule grown by tau for GJK */
     uwmp_contact_t *out;
 } contact_scan_t;
@@ -349,8 +348,8 @@ static bool contact_cube(contact_scan_t *sc, const int32_t q[3])
     int32_t iters = 0;
     bool spent = false;
     sc->out->gjk_calls++;
-    const bool hit = uwmp_capsule_box_intersect(&sc->inflated, lo, hi,
-                                                UWMP_COLLIDE_GJK_MAX_ITERATIONS, &iters, &spent);
+    const bool hit = uwmp_capsule_box_intersect(&sc->inflated, lo, hi, UWMP_COLLIDE_GJK_MAX_ITERATIONS,
+                                                &iters, &spent);
     if (iters > sc->out->gjk_iterations_max)
         sc->out->gjk_iterations_max = iters;
     if (hit) {
@@ -366,8 +365,8 @@ static bool contact_domain(contact_scan_t *sc, int32_t d, const int32_t lo[3], c
 {
     const uwmp_workspace_t *ws = sc->ws;
     const uwmp_domain_t *dom = &ws->domains[d];
-    const int64_t volume =
-        (int64_t)(hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (int64_t)(hi[2] - lo[2] + 1);
+    const int64_t volume = (int64_t)(hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) *
+                           (int64_t)(hi[2] - lo[2] + 1);
     int32_t q[3];
     if (volume <= dom->num_surface) { /* every cube of d there, interior ones included */
         for (q[2] = lo[2]; q[2] <= hi[2]; q[2]++)
@@ -385,8 +384,7 @@ static bool contact_domain(contact_scan_t *sc, int32_t d, const int32_t lo[3], c
     return false;
 }
 
-bool uwmp_capsule_contact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
-                          uwmp_contact_t *out)
+bool uwmp_capsule_contact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, uwmp_contact_t *out)
 {
     memset(out, 0, sizeof *out);
     int32_t q[3];
@@ -398,8 +396,11 @@ bool uwmp_capsule_contact(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
     const double half_diagonal = 0.5 * sqrt(3.0) * ws->cube_mm;
     const double tau = UWMP_COLLIDE_GJK_INFLATE * ws->cube_mm;
     const double reach = cap->radius_mm + tau + half_diagonal;
-    contact_scan_t sc = {.ws = ws, .cap = cap, .reach2 = reach * reach * (1.0 + 1e-12),
-                         .inflated = *cap, .out = out};
+    contact_scan_t sc = {.ws = ws,
+                         .cap = cap,
+                         .reach2 = reach * reach * (1.0 + 1e-12),
+                         .inflated = *cap,
+                         .out = out};
     sc.inflated.radius_mm += tau;
     uwmp_sub3(cap->p1_mm, cap->p0_mm, sc.d);
     for (int32_t d = 0; d < ws->num_domains; d++) {
@@ -455,8 +456,8 @@ static double domain_distance2(const distance_scan_t *sc, int32_t d)
 
 /* Fig. 9 for a cube that the capsule does not touch: (ii) when an end
  * point is as near as the segment, else (i). */
-static uwmp_fig9_t pattern_of(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
-                              const int32_t q[3], double segment2)
+static uwmp_fig9_t pattern_of(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, const int32_t q[3],
+                              double segment2)
 {
     double lo[3], hi[3];
     cube_box_mm(ws, q, lo, hi);
@@ -585,15 +586,20 @@ double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_ca
     uwmp_capsule_t grown = *cap;
     grown.radius_mm += limit_mm;
     const double reach = limit_mm + cap->radius_mm;
-    window_scan_t sc = {.ws = ws, .p0 = cap->p0_mm, .half_diagonal = 0.5 * sqrt(3.0) * ws->cube_mm,
-                        .best2 = reach * reach, .found = false, .out = out};
+    window_scan_t sc = {.ws = ws,
+                        .p0 = cap->p0_mm,
+                        .half_diagonal = 0.5 * sqrt(3.0) * ws->cube_mm,
+                        .best2 = reach * reach,
+                        .found = false,
+                        .out = out};
     uwmp_sub3(cap->p1_mm, cap->p0_mm, sc.d);
     for (int32_t dn = 0; dn < ws->num_domains; dn++) {
         const uwmp_domain_t *dom = &ws->domains[dn];
         int32_t lo[3], hi[3];
         if (!capsule_cube_range(ws, &grown, dom->lo, dom->hi, lo, hi))
             continue;
-        const int64_t volume = (int64_t)(hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (int64_t)(hi[2] - lo[2] + 1);
+        const int64_t volume = (int64_t)(hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) *
+                               (int64_t)(hi[2] - lo[2] + 1);
         if (volume <= 8 * (int64_t)dom->num_surface) {
             window_blocks(&sc, dn, lo, hi);
             continue;
@@ -608,7 +614,8 @@ double uwmp_capsule_distance_within_mm(const uwmp_workspace_t *ws, const uwmp_ca
         return out->clearance_mm;
     out->segment_mm = sqrt(sc.best2);
     out->clearance_mm = out->segment_mm - cap->radius_mm;
-    out->pattern = out->clearance_mm <= 0.0 ? UWMP_FIG9_CONTACT : pattern_of(ws, cap, out->cube, sc.best2);
+    out->pattern = out->clearance_mm <= 0.0 ? UWMP_FIG9_CONTACT
+                                            : pattern_of(ws, cap, out->cube, sc.best2);
     return out->clearance_mm;
 }
 
@@ -625,9 +632,8 @@ static double exact_answer(uwmp_clearance_t *out, const uwmp_link_distance_t *d)
     return out->clearance_mm;
 }
 
-double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap,
-                           double reject_below_mm, double exact_below_mm, double accurate_below_mm,
-                           uwmp_clearance_t *out)
+double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap, double reject_below_mm,
+                           double exact_below_mm, double accurate_below_mm, uwmp_clearance_t *out)
 {
     memset(out, 0, sizeof *out);
     out->domain = -1;

@@ -10,10 +10,10 @@
 #define MM2_TO_M2 1e-6
 
 /* 8-point Gauss-Legendre on [-1, 1]: nodes +-x[i], weights w[i]. */
-static const double gl_x[UWMP_DRAG_GAUSS_ORDER / 2] = {
-    0.1834346424956498049, 0.5255324099163289858, 0.7966664774136267396, 0.9602898564975362317};
-static const double gl_w[UWMP_DRAG_GAUSS_ORDER / 2] = {
-    0.3626837833783619830, 0.3137066458778872873, 0.2223810344533744706, 0.1012285362903762592};
+static const double gl_x[UWMP_DRAG_GAUSS_ORDER / 2] = {0.1834346424956498049, 0.5255324099163289858,
+                                                       0.7966664774136267396, 0.9602898564975362317};
+static const double gl_w[UWMP_DRAG_GAUSS_ORDER / 2] = {0.3626837833783619830, 0.3137066458778872873,
+                                                       0.2223810344533744706, 0.1012285362903762592};
 
 _Static_assert(UWMP_DRAG_GAUSS_ORDER == 8, "the node table is for 8 points");
 
@@ -125,10 +125,10 @@ static void normal_part(const double v[3], const double e[3], double out[3])
         out[k] = v[k] - along * e[k];
 }
 
-double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3],
-                                const double a0_mm[3], const double a1_mm[3], double dt_s,
-                                const double current_mps[3], double density, double cd,
-                                double diameter_mm, double length_mm, double force_n[3])
+double uwmp_drag_link_morison_n(const double b0_mm[3], const double b1_mm[3], const double a0_mm[3],
+                                const double a1_mm[3], double dt_s, const double current_mps[3],
+                                double density, double cd, double diameter_mm, double length_mm,
+                                double force_n[3])
 {
     double e[3], w0[3], w1[3], dw[3], A[3], B[3], integral[3], first_moment[3];
     for (int k = 0; k < 3; k++) {
@@ -219,7 +219,8 @@ double uwmp_drag_motion_moment_nm(const uwmp_arm_t *arm, const double before_mm[
             mid[k][c] = 0.5 * (before_mm[k][c] + after_mm[k][c]);
             v[k][c] = dt_s > 0.0 ? (after_mm[k][c] - before_mm[k][c]) * MM_TO_M / dt_s : 0.0;
         }
-    uwmp_drag_arm_wrench(arm, (const double (*)[3])mid, (const double (*)[3])v, current_mps, density, origin_mm, f, m);
+    uwmp_drag_arm_wrench(arm, (const double(*)[3])mid, (const double(*)[3])v, current_mps, density,
+                         origin_mm, f, m);
     return sqrt(uwmp_dot3(m, m));
 }
 
@@ -247,10 +248,9 @@ double uwmp_drag_morison_n(const uwmp_arm_t *arm, const double before_mm[UWMP_AR
     double sum = 0.0;
     for (int m = 0; m < UWMP_ARM_LINKS; m++) {
         double f[3];
-        sum += uwmp_drag_link_morison_n(before_mm[m], before_mm[m + 1], after_mm[m],
-                                        after_mm[m + 1], dt_s, current_mps, density,
-                                        arm->drag_cd[m], arm->drag_diameter_mm[m],
-                                        arm->drag_length_mm[m], f);
+        sum += uwmp_drag_link_morison_n(before_mm[m], before_mm[m + 1], after_mm[m], after_mm[m + 1],
+                                        dt_s, current_mps, density, arm->drag_cd[m],
+                                        arm->drag_diameter_mm[m], arm->drag_length_mm[m], f);
         if (force_n)
             memcpy(force_n[m], f, sizeof f);
     }
@@ -267,8 +267,8 @@ double uwmp_drag_eval(const uwmp_arm_t *arm, const uwmp_drag_input_t *in,
     memset(out, 0, sizeof *out);
     out->drag_area_m2 = uwmp_drag_paper_area_m2(arm, after_mm, flow, out->area_m2);
     if (before_mm) {
-        uwmp_drag_morison_n(arm, before_mm, after_mm, in->dt_s, in->current_mps,
-                            in->fluid_density, out->force_n);
+        uwmp_drag_morison_n(arm, before_mm, after_mm, in->dt_s, in->current_mps, in->fluid_density,
+                            out->force_n);
         for (int m = 0; m < UWMP_ARM_LINKS; m++) {
             const double *f = out->force_n[m];
             out->link_drag_n[m] = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);

@@ -62,8 +62,7 @@ uwmp_err_t uwmp_fault(uwmp_fault_t *fault, uwmp_err_t err, const char *field, lo
     return err;
 }
 
-uwmp_err_t uwmp_check_finite(uwmp_fault_t *fault, const char *field, long index,
-                             const double *v, int n)
+uwmp_err_t uwmp_check_finite(uwmp_fault_t *fault, const char *field, long index, const double *v, int n)
 {
     for (int i = 0; i < n; i++)
         if (!isfinite(v[i]))
@@ -90,15 +89,14 @@ static number_text_t number_text(double x)
     return n;
 }
 
-uwmp_err_t uwmp_check_range(uwmp_fault_t *fault, const char *field, long index, double v,
-                            double lo, double hi)
+uwmp_err_t uwmp_check_range(uwmp_fault_t *fault, const char *field, long index, double v, double lo,
+                            double hi)
 {
     if (!isfinite(v))
         return uwmp_fault(fault, UWMP_ERR_NOT_FINITE, field, index,
                           "value is %s, expected a finite number", isnan(v) ? "NaN" : "infinite");
     if (v < lo || v > hi)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, field, index,
-                          "value %s is outside [%s, %s]", number_text(v).s, number_text(lo).s,
-                          number_text(hi).s);
+        return uwmp_fault(fault, UWMP_ERR_RANGE, field, index, "value %s is outside [%s, %s]",
+                          number_text(v).s, number_text(lo).s, number_text(hi).s);
     return UWMP_OK;
 }

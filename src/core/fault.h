@@ -9,14 +9,13 @@
 #if defined(__GNUC__)
 __attribute__((format(printf, 5, 6)))
 #endif
-uwmp_err_t uwmp_fault(uwmp_fault_t *fault, uwmp_err_t err, const char *field, long index,
-                      const char *fmt, ...);
+uwmp_err_t
+uwmp_fault(uwmp_fault_t *fault, uwmp_err_t err, const char *field, long index, const char *fmt, ...);
 
 /* Field checks shared by every validate function; each returns UWMP_OK or
  * records the fault. */
-uwmp_err_t uwmp_check_finite(uwmp_fault_t *fault, const char *field, long index,
-                             const double *v, int n);
-uwmp_err_t uwmp_check_range(uwmp_fault_t *fault, const char *field, long index, double v,
-                            double lo, double hi);
+uwmp_err_t uwmp_check_finite(uwmp_fault_t *fault, const char *field, long index, const double *v, int n);
+uwmp_err_t uwmp_check_range(uwmp_fault_t *fault, const char *field, long index, double v, double lo,
+                            double hi);
 
 #endif

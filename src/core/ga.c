@@ -125,8 +125,7 @@ static inline void offer(uwmp_plane_result_t *r, uint32_t key, double cost)
 
 /* ---- operators ---- */
 
-void uwmp_ga_crossover(uint32_t a, uint32_t b, int cut1, int cut2, uint32_t *child_a,
-                       uint32_t *child_b)
+void uwmp_ga_crossover(uint32_t a, uint32_t b, int cut1, int cut2, uint32_t *child_a, uint32_t *child_b)
 {
     const uint32_t hi = cut2 >= 32 ? 0xffffffffu : (1u << cut2) - 1u;
     const uint32_t lo = cut1 >= 32 ? 0xffffffffu : (1u << cut1) - 1u;
@@ -235,8 +234,8 @@ static uint32_t genome_near_previous(const uwmp_plane_t *pl, uwmp_rng_t *rng)
  * parent's F: the same genome has the same cost, so nothing is lost, and
  * a converged population costs almost no evaluations. */
 static void evaluate(const uwmp_plane_t *pl, const uint32_t *g, double *cost, int32_t n,
-                     const uint32_t *parent_genome, const double *parent_cost,
-                     const int32_t *parent, uwmp_plane_result_t *out, int32_t *best)
+                     const uint32_t *parent_genome, const double *parent_cost, const int32_t *parent,
+                     uwmp_plane_result_t *out, int32_t *best)
 {
     int64_t evaluated = 0;
     for (int32_t i = 0; i < n; i++) {
@@ -266,8 +265,7 @@ static double feasible_mean(const double *cost, int32_t n)
 }
 
 static void next_generation(const uwmp_plane_t *pl, const uwmp_settings_t *s, uwmp_rng_t *rng,
-                            uwmp_ga_work_t *w, const uint32_t *cur, const double *cost,
-                            uint32_t *next)
+                            uwmp_ga_work_t *w, const uint32_t *cur, const double *cost, uint32_t *next)
 {
     const int32_t P = s->population;
     const int bits = pl->bits_u + pl->bits_v;

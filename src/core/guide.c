@@ -6,7 +6,7 @@
 #include "fault.h"
 #include "uwmp/guide.h"
 
-#define BLOCKED UINT32_MAX        /* key of a cell with no feasible cube */
+#define BLOCKED UINT32_MAX         /* key of a cell with no feasible cube */
 #define UNREACHED (UINT32_MAX - 1) /* key of a free cell not (yet) reached */
 #define RING_MASK (UWMP_GUIDE_BUCKETS - 1)
 
@@ -20,8 +20,8 @@ void uwmp_guide_options_default(uwmp_guide_options_t *o)
 
 /* Coarse index range along each axis for a factor: the whole grid across
  * the sweep axis, the layers from start to goal (plus margin) along it. */
-static int64_t lay_out(uwmp_guide_t *g, const uwmp_workspace_t *ws, int axis,
-                       const int32_t s[3], const int32_t t[3], int32_t factor, int32_t margin)
+static int64_t lay_out(uwmp_guide_t *g, const uwmp_workspace_t *ws, int axis, const int32_t s[3],
+                       const int32_t t[3], int32_t factor, int32_t margin)
 {
     int64_t cells = 1;
     for (int a = 0; a < 3; a++) {
@@ -61,9 +61,21 @@ static int32_t abs32(int32_t v)
 static uint32_t lattice_key(int32_t dx, int32_t dy, int32_t dz)
 {
     int32_t a = abs32(dx), b = abs32(dy), c = abs32(dz), t;
-    if (a < b) { t = a; a = b; b = t; }
-    if (b < c) { t = b; b = c; c = t; }
-    if (a < b) { t = a; a = b; b = t; }
+    if (a < b) {
+        t = a;
+        a = b;
+        b = t;
+    }
+    if (b < c) {
+        t = b;
+        b = c;
+        c = t;
+    }
+    if (a < b) {
+        t = a;
+        a = b;
+        b = t;
+    }
     return (uint32_t)c * UWMP_GUIDE_STEP3 + (uint32_t)(b - c) * UWMP_GUIDE_STEP2 +
            (uint32_t)(a - b) * UWMP_GUIDE_UNITS;
 }
@@ -74,8 +86,7 @@ static uint32_t lattice_key(int32_t dx, int32_t dy, int32_t dz)
  * the field box are all feasible (they are at least range_mm from every
  * obstacle, and clearance < range_mm), so only a cell wholly inside the
  * field box is read, and the read stops at its first feasible cube. */
-static bool cell_free(uwmp_guide_t *g, const uwmp_workspace_t *ws, const int32_t c[3],
-                      uint32_t need)
+static bool cell_free(uwmp_guide_t *g, const uwmp_workspace_t *ws, const int32_t c[3], uint32_t need)
 {
     int32_t lo[3], hi[3];
     for (int a = 0; a < 3; a++) {
@@ -196,9 +207,8 @@ static uwmp_err_t fail(uwmp_guide_t *g, uwmp_err_t err)
     return err;
 }
 
-static uwmp_err_t validate(const uwmp_workspace_t *ws, int axis,
-                           const int32_t s[3], const int32_t t[3], double clearance,
-                           const uwmp_guide_options_t *o, uwmp_fault_t *fault)
+static uwmp_err_t validate(const uwmp_workspace_t *ws, int axis, const int32_t s[3], const int32_t t[3],
+                           double clearance, const uwmp_guide_options_t *o, uwmp_fault_t *fault)
 {
     if (!ws || !s || !t)
         return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "guide", -1, "no workspace, start or goal given");
@@ -219,9 +229,8 @@ static uwmp_err_t validate(const uwmp_workspace_t *ws, int axis,
                           "guide_factor %d must be 0 (automatic) or %d..%d", (int)o->factor,
                           UWMP_GUIDE_MIN_FACTOR, UWMP_GUIDE_MAX_FACTOR);
     if (o->margin_cells < 0 || o->margin_cells > UWMP_MAX_GRID_AXIS)
-        return uwmp_fault(fault, UWMP_ERR_RANGE, "guide_margin", -1,
-                          "guide_margin %d must be in 0..%d", (int)o->margin_cells,
-                          UWMP_MAX_GRID_AXIS);
+        return uwmp_fault(fault, UWMP_ERR_RANGE, "guide_margin", -1, "guide_margin %d must be in 0..%d",
+                          (int)o->margin_cells, UWMP_MAX_GRID_AXIS);
     return UWMP_OK;
 }
 
@@ -307,7 +316,8 @@ uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, const uwmp_workspace_t *ws, int axi
                 }
                 g->num_reached++;
                 const uint32_t free_key = lattice_key(c[0] - gc[0], c[1] - gc[1], c[2] - gc[2]);
-                const uint32_t extra = g->key[i] > free_key ? g->key[i] - free_key : 0u; /* never below */
+                const uint32_t extra = g->key[i] > free_key ? g->key[i] - free_key
+                                                            : 0u; /* never below */
                 g->excess_mm[i] = (float)((double)extra * unit_mm);
             }
     return UWMP_OK;

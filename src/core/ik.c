@@ -39,8 +39,8 @@ uwmp_err_t uwmp_ik_closed_form_check(const uwmp_arm_t *arm, uwmp_fault_t *fault)
                               arm->dh[i].a_mm);
         if (i < 6 && fabs(arm->dh[i].alpha_rad - alpha[i]) > IK_STRUCT_TOL)
             return uwmp_fault(fault, UWMP_ERR_RANGE, "dh", i,
-                              "alpha = %.17g rad, the closed form needs %.17g",
-                              arm->dh[i].alpha_rad, alpha[i]);
+                              "alpha = %.17g rad, the closed form needs %.17g", arm->dh[i].alpha_rad,
+                              alpha[i]);
         if ((i == 1 || i == 3 || i == 5) && fabs(arm->dh[i].d_mm) > IK_STRUCT_TOL)
             return uwmp_fault(fault, UWMP_ERR_RANGE, "dh", i,
                               "d = %g mm, the closed form needs 0 (spherical shoulder/wrist)",
@@ -150,13 +150,15 @@ static inline void flange_pose(const uwmp_pose_t *tool_in_b, const uwmp_pose_t *
         for (int j = 0; j < 3; j++)
             ir[3 * i + j] = tool->r[3 * j + i];
     for (int i = 0; i < 3; i++)
-        it[i] = -(ir[3 * i] * tool->t_mm[0] + ir[3 * i + 1] * tool->t_mm[1] + ir[3 * i + 2] * tool->t_mm[2]);
+        it[i] = -(ir[3 * i] * tool->t_mm[0] + ir[3 * i + 1] * tool->t_mm[1] +
+                  ir[3 * i + 2] * tool->t_mm[2]);
     const double *a = tool_in_b->r;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             f->r[3 * i + j] = a[3 * i] * ir[j] + a[3 * i + 1] * ir[3 + j] + a[3 * i + 2] * ir[6 + j];
     for (int i = 0; i < 3; i++)
-        f->t_mm[i] = (a[3 * i] * it[0] + a[3 * i + 1] * it[1] + a[3 * i + 2] * it[2]) + tool_in_b->t_mm[i];
+        f->t_mm[i] = (a[3 * i] * it[0] + a[3 * i + 1] * it[1] + a[3 * i + 2] * it[2]) +
+                     tool_in_b->t_mm[i];
 }
 
 uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, uwmp_ik_pose_t *pose)
@@ -175,8 +177,7 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
     if (zero != 0.0)
         return UWMP_ERR_NOT_FINITE;
 
-    const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm,
-                 d7 = arm->dh[6].d_mm;
+    const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm, d7 = arm->dh[6].d_mm;
     const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5); /* mm */
 
     /* Flange pose T_07 = T_tool_in_b * tool^-1, then R' = R_07 Rx(-alpha7). */
@@ -250,8 +251,8 @@ enum { JOINT_NARROW, JOINT_WIDE, JOINT_ONE_SIDED };
 /* What one theta3 and one elbow branch share. */
 typedef struct {
     double s4, t4, px, py, pz;
-    double h;          /* half-gap of the two theta1 roots */
-    int num_shoulder;  /* 2, 1 (merged or on the axis), 0 (unreachable) */
+    double h;         /* half-gap of the two theta1 roots */
+    int num_shoulder; /* 2, 1 (merged or on the axis), 0 (unreachable) */
     bool on_axis;
 } elbow_t;
 
@@ -259,10 +260,10 @@ typedef struct {
  * mirror needs. */
 typedef struct {
     double c1, s1, c2, s2;
-    double a1, a5;     /* first-quadrant angles of (s1, c1) and (M12, M02) */
-    double m2, m5;     /* M02, M12 */
+    double a1, a5; /* first-quadrant angles of (s1, c1) and (M12, M02) */
+    double m2, m5; /* M02, M12 */
     double q[7];
-    bool mirrorable;   /* the mirror of this pair may be derived from it (see mirror_pair) */
+    bool mirrorable; /* the mirror of this pair may be derived from it (see mirror_pair) */
 } pair_t;
 
 /* Everything solve_pair needs besides the pair. */
@@ -275,11 +276,11 @@ typedef struct {
     uwmp_ik_result_t *out;
     double cand[UWMP_IK_NUM_BRANCHES][7]; /* candidates by branch tag, emitted in tag order */
     bool have[UWMP_IK_NUM_BRANCHES];
-    int kind[7];           /* JOINT_* of each solved joint */
+    int kind[7];                /* JOINT_* of each solved joint */
     int wide[IK_SOLVED_JOINTS]; /* the JOINT_WIDE ones */
     int num_wide;
-    bool all_plain;        /* no JOINT_ONE_SIDED */
-    int wrist_narrow[3];   /* the narrow ones of joints 5, 6, 7 */
+    bool all_plain;      /* no JOINT_ONE_SIDED */
+    int wrist_narrow[3]; /* the narrow ones of joints 5, 6, 7 */
     int num_wrist_narrow;
     const double *lo, *hi; /* the arm's limits */
 } solver_t;
@@ -493,8 +494,8 @@ static void solve_pair(solver_t *sv, int e, int s, const elbow_t *el, pair_t *pr
     pr->m2 = m[2], pr->m5 = m[5];
     /* The mirror is exact only away from every special case, and where
      * no sum it relies on is an exact zero (whose sign could differ). */
-    pr->mirrorable = !el->on_axis && !folded && !wrist_singular && c1 != 0.0 && s1 != 0.0 &&
-                     s2 != 0.0 && m[2] != 0.0 && m[5] != 0.0 && n00 != 0.0 && n10 != 0.0;
+    pr->mirrorable = !el->on_axis && !folded && !wrist_singular && c1 != 0.0 && s1 != 0.0 && s2 != 0.0 &&
+                     m[2] != 0.0 && m[5] != 0.0 && n00 != 0.0 && n10 != 0.0;
 }
 
 /* Both theta1 roots of elbow branch e at once, in the general case: the
@@ -540,7 +541,7 @@ static bool solve_roots(solver_t *sv, int e, const elbow_t *el, pair_t pr[2])
     double m[2][9], s6[2];
     for (int i = 0; i < 2; i++) {
         const double a[9] = {c1[i] * c2[i], -s1[i], c1[i] * s2[i], s1[i] * c2[i], c1[i],
-                             s1[i] * s2[i], -s2[i], 0.0, c2[i]};
+                             s1[i] * s2[i], -s2[i], 0.0,           c2[i]};
         double r04[9];
         for (int r = 0; r < 3; r++)
             for (int c = 0; c < 3; c++)
@@ -776,8 +777,8 @@ uwmp_err_t uwmp_ik_solve_prepared(const uwmp_arm_t *arm, const uwmp_ik_pose_t *p
 }
 
 uwmp_err_t uwmp_ik_solve_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
-                                const uwmp_ik_theta3_t *theta3, uint32_t branch,
-                                const double hint_rad[], uwmp_ik_result_t *out)
+                                const uwmp_ik_theta3_t *theta3, uint32_t branch, const double hint_rad[],
+                                uwmp_ik_result_t *out)
 {
     if (branch >= UWMP_IK_NUM_BRANCHES)
         return UWMP_ERR_RANGE;
@@ -945,8 +946,8 @@ uwmp_err_t uwmp_ik_dls(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, cons
         uwmp_check_finite(NULL, "pose", -1, tool_in_b->t_mm, 3))
         return UWMP_ERR_NOT_FINITE;
     if (opt->max_iterations < 0 || opt->max_iterations > 100000 || !(opt->length_mm > 0) ||
-        !(opt->lambda >= 0) || opt->fixed_joint < -1 || opt->fixed_joint >= n ||
-        !(opt->tol_mm >= 0) || !(opt->tol_rad >= 0))
+        !(opt->lambda >= 0) || opt->fixed_joint < -1 || opt->fixed_joint >= n || !(opt->tol_mm >= 0) ||
+        !(opt->tol_rad >= 0))
         return UWMP_ERR_RANGE;
 
     double q[UWMP_MAX_JOINTS] = {0};

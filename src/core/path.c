@@ -106,7 +106,8 @@ bool uwmp_segment_clear(const uwmp_workspace_t *ws, const int32_t a[3], const in
         if (uwmp_ws_clearance_mm(ws, q) - half_diagonal < clearance_mm &&
             !near_cube_clear(ws, q, p0, d, clearance_mm))
             return false;
-        const int k = t_max[0] <= t_max[1] ? (t_max[0] <= t_max[2] ? 0 : 2) : (t_max[1] <= t_max[2] ? 1 : 2);
+        const int k = t_max[0] <= t_max[1] ? (t_max[0] <= t_max[2] ? 0 : 2)
+                                           : (t_max[1] <= t_max[2] ? 1 : 2);
         if (!(t_max[k] < 1.0))
             break;
         q[k] += step[k];
@@ -120,7 +121,8 @@ bool uwmp_segment_clear(const uwmp_workspace_t *ws, const int32_t a[3], const in
 #if defined(__GNUC__)
 __attribute__((format(printf, 3, 4)))
 #endif
-static uwmp_status_t fail(uwmp_path_t *p, uwmp_status_t st, const char *fmt, ...)
+static uwmp_status_t
+fail(uwmp_path_t *p, uwmp_status_t st, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
@@ -147,8 +149,8 @@ static int choose_axis(uwmp_sweep_t sweep, const int32_t s[3], const int32_t g[3
     return best;
 }
 
-uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws,
-                              const uwmp_request_t *r, const uwmp_clock_t *clock)
+uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws, const uwmp_request_t *r,
+                              const uwmp_clock_t *clock)
 {
     memset(p->have_ranked, 0, sizeof p->have_ranked);
     memset(p->ga_runs, 0, sizeof p->ga_runs);
@@ -192,8 +194,8 @@ uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws,
     const bool same_cube = !memcmp(p->start_cube, p->goal_cube, sizeof p->start_cube);
     p->num_points = span ? (span > 0 ? span : -span) + 1 : (same_cube ? 1 : 2);
     if (p->num_points > UWMP_MAX_PLANES)
-        return fail(p, UWMP_STATUS_BAD_REQUEST, "%d planes exceed UWMP_MAX_PLANES (%d)",
-                    p->num_points, UWMP_MAX_PLANES);
+        return fail(p, UWMP_STATUS_BAD_REQUEST, "%d planes exceed UWMP_MAX_PLANES (%d)", p->num_points,
+                    UWMP_MAX_PLANES);
     memcpy(p->cube[0], p->start_cube, sizeof p->start_cube);
     p->cost[0] = 0.0;
     p->alt[0] = 0;
@@ -248,8 +250,8 @@ static void rank_plane(uwmp_path_t *p, int32_t i)
 static double goal_cost(const uwmp_path_t *p, int32_t i)
 {
     uwmp_plane_t pl;
-    uwmp_plane_init(&pl, p->ws, p->axis, p->goal_cube[p->axis], p->cube[i - 1],
-                    p->request->goal_mm, p->request->settings.alpha, p->clearance_mm);
+    uwmp_plane_init(&pl, p->ws, p->axis, p->goal_cube[p->axis], p->cube[i - 1], p->request->goal_mm,
+                    p->request->settings.alpha, p->clearance_mm);
     pl.guide = p->use_guide ? &p->guide : NULL;
     return uwmp_plane_cost(&pl, p->goal_cube[pl.au] - pl.lo_u, p->goal_cube[pl.av] - pl.lo_v);
 }
@@ -318,8 +320,8 @@ uwmp_status_t uwmp_path_advance(uwmp_path_t *p)
                         p->first_plane + p->step, p->axis == 1 ? " (Y)" : "", p->clearance_mm);
         if (p->backtracks >= max_backtracks)
             return fail(p, UWMP_STATUS_NO_PATH,
-                        "no path after %d backtracks; stuck at plane %d (point %d of %d)",
-                        p->backtracks, p->first_plane + i * p->step, i, p->num_points);
+                        "no path after %d backtracks; stuck at plane %d (point %d of %d)", p->backtracks,
+                        p->first_plane + i * p->step, i, p->num_points);
         p->backtracks++;
         p->depth = i - 1;
         p->alt[i - 1]++;
@@ -341,8 +343,8 @@ void uwmp_path_restart(uwmp_path_t *p)
 uwmp_status_t uwmp_path_use_guide(uwmp_path_t *p)
 {
     uwmp_fault_t fault;
-    if (uwmp_guide_build(&p->guide, p->ws, p->axis, p->start_cube, p->goal_cube, p->clearance_mm,
-                         NULL, &fault) != UWMP_OK)
+    if (uwmp_guide_build(&p->guide, p->ws, p->axis, p->start_cube, p->goal_cube, p->clearance_mm, NULL,
+                         &fault) != UWMP_OK)
         return fail(p, UWMP_STATUS_BAD_REQUEST, "guide: %s", fault.message);
     p->use_guide = true;
     p->backtrack_limit = p->request->settings.max_backtracks;
@@ -373,8 +375,8 @@ uwmp_status_t uwmp_path_reject_last(uwmp_path_t *p)
     return UWMP_STATUS_OK;
 }
 
-uwmp_status_t uwmp_path_plan(uwmp_path_t *p, const uwmp_workspace_t *ws,
-                             const uwmp_request_t *request, const uwmp_clock_t *clock)
+uwmp_status_t uwmp_path_plan(uwmp_path_t *p, const uwmp_workspace_t *ws, const uwmp_request_t *request,
+                             const uwmp_clock_t *clock)
 {
     uwmp_status_t st = uwmp_path_begin(p, ws, request, clock);
     /* Each advance nets one point minus the backtracks it made, and those

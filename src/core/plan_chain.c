@@ -11,12 +11,14 @@ static void take_chain(uwmp_planner_t *pl)
     int32_t nodes[UWMP_MAX_PLANES];
     const int32_t n = uwmp_chain_best(&pl->chain, nodes);
     for (int32_t i = 0; i < n; i++)
-        memcpy(pl->path.cube[i], pl->chain.site[pl->chain.node[nodes[i]].site].cube, sizeof pl->path.cube[i]);
+        memcpy(pl->path.cube[i], pl->chain.site[pl->chain.node[nodes[i]].site].cube,
+               sizeof pl->path.cube[i]);
     pl->path.depth = n;
     for (int32_t i = 0; i < n; i++) {
         uwmp_posture_stats_t stats = {0};
         double v[3];
-        (void)uwmp_budget_spent(&pl->budget); /* read the clock as the work goes (write_trajectory stops) */
+        (void)uwmp_budget_spent(
+            &pl->budget); /* read the clock as the work goes (write_trajectory stops) */
         const double dt = uwmp_plan_tip_motion(pl, i, v);
         const uwmp_chain_node_t *d = &pl->chain.node[nodes[i]];
         uwmp_posture_describe(&pl->posture, d->joints_rad, i > 0 ? &pl->postures[i - 1] : NULL, v, dt,
@@ -58,36 +60,40 @@ uwmp_status_t uwmp_plan_chain(uwmp_planner_t *pl, const uwmp_clock_t *clock)
             return UWMP_STATUS_OK;
         }
         if (r == UWMP_CHAIN_LATE)
-            return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE, "deadline reached after %lld postures of the search",
-                          (long long)c->entered);
+            return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE,
+                                    "deadline reached after %lld postures of the search",
+                                    (long long)c->entered);
         if (r == UWMP_CHAIN_FULL)
             return uwmp_plan_finish(pl, UWMP_STATUS_NO_POSTURE,
-                          "the search ran out of room (UWMP_CHAIN_MAX_NODES %ld, UWMP_CHAIN_MAX_SITES %d, "
-                          "UWMP_CHAIN_MAX_SAMPLE_REFS %ld) after %lld postures: not proven; fewer "
-                          "theta3_samples need less", (long)UWMP_CHAIN_MAX_NODES, UWMP_CHAIN_MAX_SITES,
-                          (long)UWMP_CHAIN_MAX_SAMPLE_REFS, (long long)c->entered);
+                                    "the search ran out of room (UWMP_CHAIN_MAX_NODES %ld, "
+                                    "UWMP_CHAIN_MAX_SITES %d, "
+                                    "UWMP_CHAIN_MAX_SAMPLE_REFS %ld) after %lld postures: not proven; "
+                                    "fewer "
+                                    "theta3_samples need less",
+                                    (long)UWMP_CHAIN_MAX_NODES, UWMP_CHAIN_MAX_SITES,
+                                    (long)UWMP_CHAIN_MAX_SAMPLE_REFS, (long long)c->entered);
         if (c->entered == 0)
             return uwmp_plan_finish(pl, UWMP_STATUS_START_BLOCKED,
-                          "no posture at the start (%d theta3 samples, every IK branch) keeps "
-                          "link_clearance_min_mm (%.1f mm) from every obstacle", s->theta3_samples,
-                          s->link_clearance_min_mm);
+                                    "no posture at the start (%d theta3 samples, every IK branch) keeps "
+                                    "link_clearance_min_mm (%.1f mm) from every obstacle",
+                                    s->theta3_samples, s->link_clearance_min_mm);
         if (pl->chain.goal_known && pl->chain.num_goal == 0)
             return uwmp_plan_finish(pl, UWMP_STATUS_GOAL_BLOCKED,
-                          "no posture at the goal (%d theta3 samples, every IK branch) keeps "
-                          "link_clearance_min_mm (%.1f mm) from every obstacle", s->theta3_samples,
-                          s->link_clearance_min_mm);
+                                    "no posture at the goal (%d theta3 samples, every IK branch) keeps "
+                                    "link_clearance_min_mm (%.1f mm) from every obstacle",
+                                    s->theta3_samples, s->link_clearance_min_mm);
         if (pass == 0 && !pl->path.use_guide && s->guide == UWMP_GUIDE_AUTO &&
             uwmp_path_use_guide(&pl->path) == UWMP_STATUS_OK)
             continue;
         break;
     }
     const uwmp_chain_stats_t *c = &pl->chain.stats;
-    return uwmp_plan_finish(pl, UWMP_STATUS_NO_POSTURE,
-                  "no chain of postures reaches the goal: searched to the end (%lld postures entered, %lld "
-                  "scored, %lld within link_clearance_min_mm, %lld motions blocked, %lld out of the goal's "
-                  "reach, %lld cubes without a next cube)%s",
-                  (long long)c->entered, (long long)c->scored, (long long)c->invalid,
-                  (long long)c->motion_blocked, (long long)c->pruned, (long long)c->dead_ends,
-                  c->capped ? "; next-best cubes were left untried: max_fallbacks reached" : "");
+    return uwmp_plan_finish(
+        pl, UWMP_STATUS_NO_POSTURE,
+        "no chain of postures reaches the goal: searched to the end (%lld postures entered, %lld "
+        "scored, %lld within link_clearance_min_mm, %lld motions blocked, %lld out of the goal's "
+        "reach, %lld cubes without a next cube)%s",
+        (long long)c->entered, (long long)c->scored, (long long)c->invalid, (long long)c->motion_blocked,
+        (long long)c->pruned, (long long)c->dead_ends,
+        c->capped ? "; next-best cubes were left untried: max_fallbacks reached" : "");
 }
-

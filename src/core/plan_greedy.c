@@ -14,10 +14,10 @@ typedef enum { EXTEND_OK, EXTEND_FAILED, EXTEND_LATE, EXTEND_FULL } extend_t;
 
 /* The greedy strategy's steps (the chain search has its own loop). */
 typedef struct {
-    int32_t (*attempts)(uwmp_planner_t *pl);                 /* start alternatives to try in turn */
+    int32_t (*attempts)(uwmp_planner_t *pl); /* start alternatives to try in turn */
     bool (*begin)(uwmp_planner_t *pl, int32_t attempt);
     extend_t (*extend)(uwmp_planner_t *pl, int32_t from, int32_t to, int32_t *failed);
-    void (*take)(uwmp_planner_t *pl);                        /* the chain into pl->postures */
+    void (*take)(uwmp_planner_t *pl); /* the chain into pl->postures */
 } steps_t;
 
 /* greedy: the paper's choice, point by point. */
@@ -31,7 +31,8 @@ static int32_t greedy_attempts(uwmp_planner_t *pl)
     uwmp_posture_stats_t stats = {0};
     uwmp_pose_t pose;
     double v[3], dt_s; /* the drag of the motion toward the goal, as the paper's g3 assumes */
-    uwmp_drag_tip_motion(pl->request.start_mm, pl->request.goal_mm, pl->request.settings.tip_speed_mps, v, &dt_s);
+    uwmp_drag_tip_motion(pl->request.start_mm, pl->request.goal_mm, pl->request.settings.tip_speed_mps,
+                         v, &dt_s);
     uwmp_plan_point_pose(pl, 0, &pose);
     const int32_t pool = uwmp_posture_rank(&pl->posture, &pose, NULL, v, 1.0, pl->start_pool,
                                            UWMP_START_POOL, &stats);
@@ -86,9 +87,10 @@ static uwmp_status_t no_posture(uwmp_planner_t *pl, int32_t i)
 {
     const int32_t plane = pl->path.first_plane + i * pl->path.step;
     return uwmp_plan_finish(pl, UWMP_STATUS_NO_POSTURE,
-                  "no posture at plane %d (%c) after %d fallbacks (greedy search: other posture chains "
-                  "were not tried; posture_search chain tries them)", plane, "xyz"[pl->path.axis],
-                  pl->path.fallbacks);
+                            "no posture at plane %d (%c) after %d fallbacks (greedy search: other "
+                            "posture chains "
+                            "were not tried; posture_search chain tries them)",
+                            plane, "xyz"[pl->path.axis], pl -> path.fallbacks);
 }
 
 /* A failed point: the start itself, or a goal no posture of which keeps the
@@ -99,11 +101,12 @@ static uwmp_status_t after_failure(uwmp_planner_t *pl, int32_t failed, bool *ret
     *retry = false;
     if (failed <= 0)
         return uwmp_plan_finish(pl, UWMP_STATUS_START_BLOCKED,
-                      "no posture at the start keeps link_clearance_min_mm (%.1f mm) from every obstacle",
-                      pl->request.settings.link_clearance_min_mm);
+                                "no posture at the start keeps link_clearance_min_mm (%.1f mm) from "
+                                "every obstacle",
+                                pl->request.settings.link_clearance_min_mm);
     if (p->fallbacks >= pl->request.settings.max_fallbacks)
         return no_posture(pl, failed);
-    uwmp_path_truncate(p, failed + 1); /* drop the points from the failed one on ... */
+    uwmp_path_truncate(p, failed + 1);                 /* drop the points from the failed one on ... */
     const uwmp_status_t st = uwmp_path_reject_last(p); /* ... its plane's next-best follows */
     if (st != UWMP_STATUS_OK)
         return no_posture(pl, failed);
@@ -136,8 +139,9 @@ static uwmp_status_t fig10(uwmp_planner_t *pl, const steps_t *sg, const uwmp_clo
         if (e == EXTEND_OK)
             continue;
         if (e == EXTEND_LATE)
-            return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE, "deadline reached with postures for %d of %d points",
-                          p->depth - 1, p->num_points);
+            return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE,
+                                    "deadline reached with postures for %d of %d points", p->depth - 1,
+                                    p->num_points);
         bool retry;
         last_failed = failed;
         const uwmp_status_t fst = after_failure(pl, failed, &retry);
@@ -158,11 +162,13 @@ static uwmp_status_t run_steps(uwmp_planner_t *pl, const steps_t *sg, const uwmp
     const int32_t attempts = sg->attempts(pl);
     uwmp_status_t st = attempts > 0 ? UWMP_STATUS_OK
                                     : uwmp_plan_finish(pl, UWMP_STATUS_START_BLOCKED,
-                                             "no posture at the start keeps link_clearance_min_mm (%.1f mm)",
-                                             pl->request.settings.link_clearance_min_mm);
+                                                       "no posture at the start keeps "
+                                                       "link_clearance_min_mm (%.1f mm)",
+                                                       pl->request.settings.link_clearance_min_mm);
     for (int32_t a = 0; st == UWMP_STATUS_OK && a < attempts; a++) {
         if (uwmp_budget_spent(&pl->budget))
-            return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE, "deadline reached after %d start postures", a);
+            return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE, "deadline reached after %d start postures",
+                                    a);
         if (a > 0) {
             t->start_retries++;
             uwmp_path_restart(&pl->path);
@@ -171,7 +177,8 @@ static uwmp_status_t run_steps(uwmp_planner_t *pl, const steps_t *sg, const uwmp
         st = fig10(pl, sg, clock);
         t->fallbacks += pl->path.fallbacks;
         t->backtracks += pl->path.backtracks;
-        if (st == UWMP_STATUS_NO_PATH && !pl->path.use_guide && pl->request.settings.guide == UWMP_GUIDE_AUTO) {
+        if (st == UWMP_STATUS_NO_PATH && !pl->path.use_guide &&
+            pl->request.settings.guide == UWMP_GUIDE_AUTO) {
             st = uwmp_path_use_guide(&pl->path);
             if (st == UWMP_STATUS_OK) {
                 sg->begin(pl, a);

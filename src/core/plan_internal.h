@@ -9,7 +9,8 @@
 #if defined(__GNUC__)
 __attribute__((format(printf, 3, 4)))
 #endif
-uwmp_status_t uwmp_plan_finish(uwmp_planner_t *pl, uwmp_status_t st, const char *fmt, ...);
+uwmp_status_t
+uwmp_plan_finish(uwmp_planner_t *pl, uwmp_status_t st, const char *fmt, ...);
 
 /* The tool pose (W) of path point i: the exact start and goal at the
  * ends, cube centres between, the tool turning by slerp. */

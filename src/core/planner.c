@@ -104,7 +104,8 @@ static uwmp_status_t check_ends(uwmp_planner_t *pl)
     if (r->has_start_joints) {
         const int bad = uwmp_arm_first_outside_limits(&pl->arm, r->start_joints);
         if (bad >= 0)
-            return uwmp_plan_finish(pl, UWMP_STATUS_BAD_REQUEST, "start_joints: joint %d is outside its limits", bad + 1);
+            return uwmp_plan_finish(pl, UWMP_STATUS_BAD_REQUEST,
+                                    "start_joints: joint %d is outside its limits", bad + 1);
         uwmp_fk_t fk;
         uwmp_arm_fk(&pl->arm, r->start_joints, &pl->posture.base_in_w, &fk);
         double d2 = 0.0;
@@ -113,21 +114,25 @@ static uwmp_status_t check_ends(uwmp_planner_t *pl)
                   (fk.point_mm[UWMP_ARM_POINTS - 1][k] - r->start_mm[k]);
         if (sqrt(d2) > UWMP_START_TOLERANCE_MM)
             return uwmp_plan_finish(pl, UWMP_STATUS_BAD_REQUEST,
-                          "start_joints put the tip %.1f mm from start; expected within %.1f mm",
-                          sqrt(d2), UWMP_START_TOLERANCE_MM);
+                                    "start_joints put the tip %.1f mm from start; expected within %.1f "
+                                    "mm",
+                                    sqrt(d2), UWMP_START_TOLERANCE_MM);
         if (!uwmp_posture_evaluate(&pl->posture, r->start_joints, &pl->starts[0], &stats))
             st = uwmp_plan_finish(pl, UWMP_STATUS_START_BLOCKED,
-                        "the arm at start_joints comes within link_clearance_min_mm (%.1f mm) of an obstacle",
-                        r->settings.link_clearance_min_mm);
+                                  "the arm at start_joints comes within link_clearance_min_mm (%.1f mm) "
+                                  "of an obstacle",
+                                  r->settings.link_clearance_min_mm);
     } else {
         uwmp_plan_point_pose(pl, 0, &pose);
         if (!uwmp_posture_reachable(&pl->posture, &pose, &stats))
-            st = uwmp_plan_finish(pl, UWMP_STATUS_UNREACHABLE, "the start pose is outside the arm's reach or joint limits");
+            st = uwmp_plan_finish(pl, UWMP_STATUS_UNREACHABLE,
+                                  "the start pose is outside the arm's reach or joint limits");
     }
     if (st == UWMP_STATUS_OK) {
         uwmp_plan_point_pose(pl, pl->path.num_points - 1, &pose);
         if (!uwmp_posture_reachable(&pl->posture, &pose, &stats))
-            st = uwmp_plan_finish(pl, UWMP_STATUS_UNREACHABLE, "the goal pose is outside the arm's reach or joint limits");
+            st = uwmp_plan_finish(pl, UWMP_STATUS_UNREACHABLE,
+                                  "the goal pose is outside the arm's reach or joint limits");
     }
     uwmp_plan_count(&pl->traj, &stats);
     return st;
@@ -138,14 +143,16 @@ static uwmp_status_t check_ends(uwmp_planner_t *pl)
  * path or start exists. */
 static uwmp_status_t honest_status(uwmp_planner_t *pl, uwmp_status_t st)
 {
-    const bool time_ran_out = pl->budget.spent || pl->posture.late || pl->path.status == UWMP_STATUS_DEADLINE;
+    const bool time_ran_out = pl->budget.spent || pl->posture.late ||
+                              pl->path.status == UWMP_STATUS_DEADLINE;
     if (st == UWMP_STATUS_OK || st == UWMP_STATUS_DEADLINE || st == UWMP_STATUS_BAD_REQUEST ||
         st == UWMP_STATUS_STALE_SCENE || !time_ran_out)
         return st;
     char why[sizeof pl->traj.message];
     memcpy(why, pl->traj.message, sizeof why);
-    return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE, "deadline of %.3f ms reached before the search ended (%.120s)",
-                  (double)pl->request.deadline_us / 1000.0, why);
+    return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE,
+                            "deadline of %.3f ms reached before the search ended (%.120s)",
+                            (double)pl->request.deadline_us / 1000.0, why);
 }
 
 /* The waypoints, with exact clearances; false when the budget ran out
@@ -166,8 +173,8 @@ static bool write_trajectory(uwmp_planner_t *pl)
         memcpy(w->cube, pl->path.cube[i], sizeof w->cube);
         memcpy(w->tip_mm, pose.t_mm, sizeof w->tip_mm);
         const int32_t n = pl->path.num_points;
-        uwmp_tool_rpy_near(&pose, pl->request.start_rpy, pl->request.goal_rpy, n > 1 ? (double)i / (n - 1) : 0.0,
-                           w->rpy);
+        uwmp_tool_rpy_near(&pose, pl->request.start_rpy, pl->request.goal_rpy,
+                           n > 1 ? (double)i / (n - 1) : 0.0, w->rpy);
         memcpy(w->joints_rad, q->joints_rad, sizeof w->joints_rad);
         w->branch = q->branch;
         memcpy(w->link_points_mm, q->link_points_mm, sizeof w->link_points_mm);
@@ -253,8 +260,9 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
             t->message[0] = '\0';
         else
             st = t->status = uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE,
-                                    "deadline of %.3f ms reached while the waypoints were written and timed",
-                                    (double)pl->request.deadline_us / 1000.0);
+                                              "deadline of %.3f ms reached while the waypoints were "
+                                              "written and timed",
+                                              (double)pl->request.deadline_us / 1000.0);
     }
     t->plan_us = (uwmp_clock_now(clock) - t0) / 1000;
     return st;

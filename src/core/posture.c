@@ -51,7 +51,8 @@ void uwmp_joint_weights(const uwmp_arm_t *arm, double weight[UWMP_MAX_JOINTS])
 static void point_reaches(const uwmp_arm_t *arm, double reach_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS])
 {
     const int n = arm->num_joints;
-    const double tool = sqrt(arm->tool.t_mm[0] * arm->tool.t_mm[0] + arm->tool.t_mm[1] * arm->tool.t_mm[1] +
+    const double tool = sqrt(arm->tool.t_mm[0] * arm->tool.t_mm[0] +
+                             arm->tool.t_mm[1] * arm->tool.t_mm[1] +
                              arm->tool.t_mm[2] * arm->tool.t_mm[2]);
     for (int j = 0; j < UWMP_MAX_JOINTS; j++)
         for (int k = 0; k < UWMP_ARM_POINTS; k++) {
@@ -92,7 +93,8 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
         const double link_n = 0.5 * scene->fluid_density * arm->drag_cd[m] * arm->drag_diameter_mm[m] *
                               1e-3 * arm->drag_length_mm[m] * 1e-3 * v_ref * v_ref;
         broadside_n += link_n;
-        broadside_nm += link_n * (reach_mm + 0.5 * arm->drag_length_mm[m]) * 1e-3; /* the arm stretched */
+        broadside_nm += link_n * (reach_mm + 0.5 * arm->drag_length_mm[m]) *
+                        1e-3; /* the arm stretched */
         reach_mm += arm->drag_length_mm[m];
     }
     ctx->drag_ref_n = broadside_n > 0.0 ? broadside_n : 1.0;
@@ -104,13 +106,15 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     const int32_t N = settings->theta3_samples;
     ctx->num_theta3 = N > 0 && N <= UWMP_MAX_THETA3_SAMPLES ? N : 0;
     for (int32_t k = 0; k < ctx->num_theta3; k++) /* theta3_k, paper eq. (2) */
-        uwmp_ik_theta3(arm->lower_rad[r] + (k + 0.5) * (arm->upper_rad[r] - arm->lower_rad[r]) / N, &ctx->theta3[k]);
+        uwmp_ik_theta3(arm->lower_rad[r] + (k + 0.5) * (arm->upper_rad[r] - arm->lower_rad[r]) / N,
+                       &ctx->theta3[k]);
     ctx->ik_pose_known = false;
 }
 
 /* theta3 sample k with its sine and cosine: from the table, or worked
  * out when the settings no longer match it (they changed after init). */
-static const uwmp_ik_theta3_t *theta3_sample(const uwmp_posture_ctx_t *ctx, int32_t k, uwmp_ik_theta3_t *spare)
+static const uwmp_ik_theta3_t *theta3_sample(const uwmp_posture_ctx_t *ctx, int32_t k,
+                                             uwmp_ik_theta3_t *spare)
 {
     const int32_t N = ctx->settings->theta3_samples;
     if (N == ctx->num_theta3)
@@ -122,7 +126,8 @@ static const uwmp_ik_theta3_t *theta3_sample(const uwmp_posture_ctx_t *ctx, int3
 }
 
 /* The IK's pose part of tool_in_b, worked out when the pose is new. */
-static const uwmp_ik_pose_t *ik_pose_of(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, uwmp_err_t *err)
+static const uwmp_ik_pose_t *ik_pose_of(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b,
+                                        uwmp_err_t *err)
 {
     if (!ctx->ik_pose_known || memcmp(&ctx->ik_pose_of, tool_in_b, sizeof *tool_in_b) != 0) {
         ctx->ik_pose_err = uwmp_ik_prepare(ctx->arm, tool_in_b, &ctx->ik_pose);
@@ -185,7 +190,7 @@ static double paper_area(const uwmp_posture_ctx_t *ctx, const double points[UWMP
 static double morison_force(const uwmp_posture_ctx_t *ctx, const double points[UWMP_ARM_POINTS][3],
                             const uwmp_posture_t *prev, double segment_s)
 {
-    const double (*before)[3] = prev ? (const double (*)[3])prev->link_points_mm : points;
+    const double(*before)[3] = prev ? (const double(*)[3])prev->link_points_mm : points;
     return uwmp_drag_morison_n(ctx->arm, before, points, prev ? segment_s : 1.0, ctx->current_mps,
                                ctx->fluid_density, NULL);
 }
@@ -193,16 +198,16 @@ static double morison_force(const uwmp_posture_ctx_t *ctx, const double points[U
 /* g3 of a candidate by the chosen model only (the other figure is worked
  * out for the chosen posture alone: Morison costs ~25 times the paper's). */
 static void drag_terms(const uwmp_posture_ctx_t *ctx, const double points[UWMP_ARM_POINTS][3],
-                       const uwmp_posture_t *prev, const double tip_velocity_mps[3],
-                       double segment_s, double *g3, double *area_m2, double *force_n)
+                       const uwmp_posture_t *prev, const double tip_velocity_mps[3], double segment_s,
+                       double *g3, double *area_m2, double *force_n)
 {
     if (ctx->settings->drag_model == UWMP_DRAG_MORISON) {
         *g3 = *force_n = morison_force(ctx, points, prev, segment_s);
         *area_m2 = NAN;
     } else if (ctx->settings->drag_model == UWMP_DRAG_MOMENT) {
-        const double (*before)[3] = prev ? (const double (*)[3])prev->link_points_mm : points;
-        *g3 = uwmp_drag_motion_moment_nm(ctx->arm, before, points, prev ? segment_s : 1.0, ctx->current_mps,
-                                         ctx->fluid_density, ctx->base_in_w.t_mm);
+        const double(*before)[3] = prev ? (const double(*)[3])prev->link_points_mm : points;
+        *g3 = uwmp_drag_motion_moment_nm(ctx->arm, before, points, prev ? segment_s : 1.0,
+                                         ctx->current_mps, ctx->fluid_density, ctx->base_in_w.t_mm);
         *area_m2 = *force_n = NAN;
     } else {
         *g3 = *area_m2 = paper_area(ctx, points, tip_velocity_mps);
@@ -214,7 +219,7 @@ static void drag_terms(const uwmp_posture_ctx_t *ctx, const double points[UWMP_A
 static void complete_drag(const uwmp_posture_ctx_t *ctx, const uwmp_posture_t *prev,
                           const double tip_velocity_mps[3], double segment_s, uwmp_posture_t *out)
 {
-    const double (*points)[3] = (const double (*)[3])out->link_points_mm;
+    const double(*points)[3] = (const double(*)[3])out->link_points_mm;
     if (isnan(out->drag_area_m2))
         out->drag_area_m2 = paper_area(ctx, points, tip_velocity_mps);
     if (isnan(out->drag_n))
@@ -341,7 +346,10 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
             point_move[k] += fabs(q1[j] - q0[j]) * ctx->point_reach_mm[j][k];
     for (int m = 0; m < UWMP_ARM_LINKS; m++)
         link_move[m] = fmax(point_move[m], point_move[m + 1]);
-    struct { double t0, t1; unsigned mask; } stack[UWMP_MOTION_MAX_DEPTH + 2];
+    struct {
+        double t0, t1;
+        unsigned mask;
+    } stack[UWMP_MOTION_MAX_DEPTH + 2];
     int top = 0;
     stack[top].t0 = 0.0;
     stack[top].t1 = 1.0;
@@ -368,7 +376,8 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
             cap.radius_mm += grow;
             stats->collision_checks++;
             uwmp_clearance_t c;
-            if (uwmp_clearance_keeps(uwmp_link_clearance(ctx->ws, &cap, margin, margin, margin, &c), margin))
+            if (uwmp_clearance_keeps(uwmp_link_clearance(ctx->ws, &cap, margin, margin, margin, &c),
+                                     margin))
                 mask &= ~(1u << m);
             else
                 worst_grow = fmax(worst_grow, grow);
@@ -389,8 +398,9 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
 
 /* ---- candidates ---- */
 
-static void add_solutions(uwmp_posture_ctx_t *ctx, const uwmp_ik_pose_t *pose, const uwmp_ik_result_t *ik,
-                          const uwmp_posture_t *prev, uwmp_posture_stats_t *stats)
+static void add_solutions(uwmp_posture_ctx_t *ctx, const uwmp_ik_pose_t *pose,
+                          const uwmp_ik_result_t *ik, const uwmp_posture_t *prev,
+                          uwmp_posture_stats_t *stats)
 {
     const double max_step = ctx->settings->max_joint_step_rad;
     for (int s = 0; s < ik->count && ctx->num_candidates < UWMP_POSTURE_MAX_CANDIDATES; s++) {
@@ -446,7 +456,7 @@ static void bound_candidates(uwmp_posture_ctx_t *ctx, const uwmp_posture_t *prev
     const uwmp_settings_t *s = ctx->settings;
     for (int32_t i = 0; i < ctx->num_candidates; i++) {
         uwmp_posture_candidate_t *c = &ctx->candidate[i];
-        drag_terms(ctx, (const double (*)[3])c->points_mm, prev, tip_velocity_mps, segment_s, &c->g3,
+        drag_terms(ctx, (const double(*)[3])c->points_mm, prev, tip_velocity_mps, segment_s, &c->g3,
                    &c->drag_area_m2, &c->drag_n);
         c->bound = s->k[0] * c->g1_rad / s->max_joint_step_rad + s->k[2] * c->g3 / g3_scale(ctx) +
                    s->k_limit * uwmp_posture_limit_term(ctx->arm, c->joints_rad);
@@ -457,7 +467,8 @@ static int32_t lowest_bound(const uwmp_posture_ctx_t *ctx)
 {
     int32_t best = -1;
     for (int32_t i = 0; i < ctx->num_candidates; i++)
-        if (!ctx->candidate[i].done && (best < 0 || ctx->candidate[i].bound < ctx->candidate[best].bound))
+        if (!ctx->candidate[i].done &&
+            (best < 0 || ctx->candidate[i].bound < ctx->candidate[best].bound))
             best = i;
     return best;
 }
@@ -513,15 +524,15 @@ static void keep_best(uwmp_posture_t *out, int32_t *n, int32_t max, const uwmp_p
 }
 
 int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
-                          const uwmp_posture_t *prev, const double tip_velocity_mps[3],
-                          double segment_s, uwmp_posture_t *out, int32_t max,
-                          uwmp_posture_stats_t *stats)
+                          const uwmp_posture_t *prev, const double tip_velocity_mps[3], double segment_s,
+                          uwmp_posture_t *out, int32_t max, uwmp_posture_stats_t *stats)
 {
     uwmp_pose_t tool_in_b;
     uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
     gather(ctx, &tool_in_b, prev, stats);
     bound_candidates(ctx, prev, tip_velocity_mps, segment_s);
-    const double threshold = ctx->settings->evaluation_max > 0.0 ? ctx->settings->evaluation_max : INFINITY;
+    const double threshold = ctx->settings->evaluation_max > 0.0 ? ctx->settings->evaluation_max
+                                                                 : INFINITY;
     int32_t n = 0;
     /* Branch and bound: each pass retires one candidate; stop when the
      * lowest bound left cannot beat the max-th best. */
@@ -553,8 +564,8 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
 }
 
 bool uwmp_posture_select(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
-                         const uwmp_posture_t *prev, const double tip_velocity_mps[3],
-                         double segment_s, uwmp_posture_t *out, uwmp_posture_stats_t *stats)
+                         const uwmp_posture_t *prev, const double tip_velocity_mps[3], double segment_s,
+                         uwmp_posture_t *out, uwmp_posture_stats_t *stats)
 {
     return uwmp_posture_rank(ctx, tool_in_w, prev, tip_velocity_mps, segment_s, out, 1, stats) == 1;
 }
@@ -609,7 +620,8 @@ int32_t uwmp_posture_solve_sample(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *to
     uwmp_err_t err;
     const uwmp_ik_pose_t *pose = ik_pose_of(ctx, tool_in_b, &err);
     uwmp_ik_theta3_t spare;
-    if (err != UWMP_OK || uwmp_ik_solve_prepared(ctx->arm, pose, theta3_sample(ctx, k, &spare), zero, ik) != UWMP_OK)
+    if (err != UWMP_OK ||
+        uwmp_ik_solve_prepared(ctx->arm, pose, theta3_sample(ctx, k, &spare), zero, ik) != UWMP_OK)
         ik->count = 0;
     return ik->count;
 }
@@ -632,8 +644,8 @@ static void theta3_of(const uwmp_posture_ctx_t *ctx, double theta3_rad, uwmp_ik_
 
 /* The link points (W) of posture q: from the one-branch IK of tool_in_b
  * when q is one of its solutions, else from the FK. */
-static void node_points(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const double q[], uint32_t branch,
-                        double points_mm[UWMP_ARM_POINTS][3])
+static void node_points(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const double q[],
+                        uint32_t branch, double points_mm[UWMP_ARM_POINTS][3])
 {
     if (tool_in_b) {
         static const double zero[UWMP_MAX_JOINTS] = {0};
@@ -642,7 +654,8 @@ static void node_points(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, c
         uwmp_ik_theta3_t theta3;
         theta3_of(ctx, q[ctx->arm->redundant_joint], &theta3);
         uwmp_ik_result_t one;
-        if (err == UWMP_OK && uwmp_ik_solve_branch(ctx->arm, pose, &theta3, branch, zero, &one) == UWMP_OK &&
+        if (err == UWMP_OK &&
+            uwmp_ik_solve_branch(ctx->arm, pose, &theta3, branch, zero, &one) == UWMP_OK &&
             one.count > 0) {
             uwmp_ik_link_points(ctx->arm, pose, &one, branch, &ctx->base_in_w, points_mm);
             return;
@@ -666,7 +679,7 @@ bool uwmp_posture_node_score(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in
         return false;
     }
     double g3, area, force;
-    drag_terms(ctx, (const double (*)[3])fk.point_mm, NULL, tip_velocity_mps, 1.0, &g3, &area, &force);
+    drag_terms(ctx, (const double(*)[3])fk.point_mm, NULL, tip_velocity_mps, 1.0, &g3, &area, &force);
     *terms = s->k[1] * uwmp_posture_g2(cl) / UWMP_LINK_INFLUENCE_MM + s->k[2] * g3 / g3_scale(ctx);
     return true;
 }
@@ -685,7 +698,9 @@ bool uwmp_posture_reachable(const uwmp_posture_ctx_t *ctx, const uwmp_pose_t *to
         uwmp_ik_result_t ik;
         stats->ik_calls++;
         uwmp_ik_theta3_t spare;
-        if (err == UWMP_OK && uwmp_ik_solve_prepared(ctx->arm, &pose, theta3_sample(ctx, k, &spare), zero, &ik) == UWMP_OK &&
+        if (err == UWMP_OK &&
+            uwmp_ik_solve_prepared(ctx->arm, &pose, theta3_sample(ctx, k, &spare), zero, &ik) ==
+                UWMP_OK &&
             ik.count > 0)
             return true;
     }

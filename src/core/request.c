@@ -37,13 +37,23 @@ static const char *const uwmp_search_words[] = {"greedy", "chain", "auto", NULL}
 static const char *const word_aliases[][3] = {{"posture_search", "dp", "chain"}};
 
 _Static_assert(sizeof(uwmp_sweep_t) == sizeof(int32_t) && sizeof(uwmp_path_mode_t) == sizeof(int32_t) &&
-                   sizeof(uwmp_drag_model_t) == sizeof(int32_t) && sizeof(uwmp_guide_mode_t) == sizeof(int32_t) &&
+                   sizeof(uwmp_drag_model_t) == sizeof(int32_t) &&
+                   sizeof(uwmp_guide_mode_t) == sizeof(int32_t) &&
                    sizeof(uwmp_posture_search_t) == sizeof(int32_t),
                "WORD settings are stored as 32-bit enums");
 
 #define UWMP_SETTING_ROW_(key, member, kind, def, lo, hi, lo_open, capacity, words, wire, meaning) \
-    {#key, UWMP_SETTING_##kind, (unsigned)offsetof(uwmp_settings_t, member), (double)(def), (double)(lo),    \
-     (double)(hi), (lo_open) != 0, capacity, words, UWMP_WIRE_##wire, meaning},
+    {#key,                                                                                         \
+     UWMP_SETTING_##kind,                                                                          \
+     (unsigned)offsetof(uwmp_settings_t, member),                                                  \
+     (double)(def),                                                                                \
+     (double)(lo),                                                                                 \
+     (double)(hi),                                                                                 \
+     (lo_open) != 0,                                                                               \
+     capacity,                                                                                     \
+     words,                                                                                        \
+     UWMP_WIRE_##wire,                                                                             \
+     meaning},
 const uwmp_setting_t uwmp_settings_table[UWMP_SETTINGS_COUNT] = {UWMP_SETTINGS(UWMP_SETTING_ROW_)};
 
 static int str_equal(const char *a, const char *b)
@@ -133,7 +143,8 @@ void uwmp_request_default(uwmp_request_t *r)
     uwmp_settings_default(&r->settings);
 }
 
-uwmp_err_t uwmp_setting_validate(const uwmp_settings_t *s, const uwmp_setting_t *row, uwmp_fault_t *fault)
+uwmp_err_t uwmp_setting_validate(const uwmp_settings_t *s, const uwmp_setting_t *row,
+                                 uwmp_fault_t *fault)
 {
     const double lo = row->lo, hi = row->hi;
     for (int i = 0; i < uwmp_setting_count(row); i++) {
@@ -153,8 +164,8 @@ uwmp_err_t uwmp_setting_validate(const uwmp_settings_t *s, const uwmp_setting_t 
         case UWMP_SETTING_REAL:
         case UWMP_SETTING_VEC3:
             if (row->lo_open && isfinite(v) && !(v > lo))
-                return uwmp_fault(fault, UWMP_ERR_RANGE, row->key, -1, "value %.17g is outside (%.17g, %.17g]", v,
-                                  lo, hi);
+                return uwmp_fault(fault, UWMP_ERR_RANGE, row->key, -1,
+                                  "value %.17g is outside (%.17g, %.17g]", v, lo, hi);
             {
                 const uwmp_err_t e = uwmp_check_range(fault, row->key, -1, v, lo, hi);
                 if (e)
@@ -185,8 +196,8 @@ static uwmp_err_t check_inside(uwmp_fault_t *fault, const char *field, const dou
     for (int a = 0; a < 3; a++)
         if (p[a] < scene->bounds_min_mm[a] || p[a] > scene->bounds_max_mm[a])
             return uwmp_fault(fault, UWMP_ERR_OUTSIDE, field, -1,
-                              "(%.17g, %.17g, %.17g) mm is outside bounds_mm on %c", p[0], p[1],
-                              p[2], "xyz"[a]);
+                              "(%.17g, %.17g, %.17g) mm is outside bounds_mm on %c", p[0], p[1], p[2],
+                              "xyz"[a]);
     return UWMP_OK;
 }
 
@@ -200,8 +211,7 @@ static uwmp_err_t check_angles(uwmp_fault_t *fault, const char *field, const dou
     return UWMP_OK;
 }
 
-uwmp_err_t uwmp_request_validate(const uwmp_request_t *r, const uwmp_scene_t *scene,
-                                 uwmp_fault_t *fault)
+uwmp_err_t uwmp_request_validate(const uwmp_request_t *r, const uwmp_scene_t *scene, uwmp_fault_t *fault)
 {
     if (!r || !scene)
         return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "request", -1, "no request or scene given");
@@ -211,7 +221,8 @@ uwmp_err_t uwmp_request_validate(const uwmp_request_t *r, const uwmp_scene_t *sc
         (e = check_angles(fault, "start_rpy", r->start_rpy, 3)) ||
         (e = check_angles(fault, "goal_rpy", r->goal_rpy, 3)))
         return e;
-    if (r->has_start_joints && (e = check_angles(fault, "start_joints", r->start_joints, UWMP_MAX_JOINTS)))
+    if (r->has_start_joints &&
+        (e = check_angles(fault, "start_joints", r->start_joints, UWMP_MAX_JOINTS)))
         return e;
     if (r->deadline_us <= 0 || r->deadline_us > UWMP_MAX_DEADLINE_US)
         return uwmp_fault(fault, UWMP_ERR_RANGE, "deadline_ms", -1,

@@ -45,9 +45,10 @@ static uwmp_err_t validate_frame(const uwmp_scene_t *s, uwmp_fault_t *fault)
         (e = uwmp_check_finite(fault, "bounds_mm", -1, s->bounds_max_mm, 3)))
         return e;
     for (int a = 0; a < 3; a++) {
-        if (fabs(s->bounds_min_mm[a]) > UWMP_MAX_COORD_MM || fabs(s->bounds_max_mm[a]) > UWMP_MAX_COORD_MM)
-            return uwmp_fault(fault, UWMP_ERR_RANGE, "bounds_mm", -1,
-                              "%c beyond +-%.0f mm", axis_name[a], UWMP_MAX_COORD_MM);
+        if (fabs(s->bounds_min_mm[a]) > UWMP_MAX_COORD_MM ||
+            fabs(s->bounds_max_mm[a]) > UWMP_MAX_COORD_MM)
+            return uwmp_fault(fault, UWMP_ERR_RANGE, "bounds_mm", -1, "%c beyond +-%.0f mm",
+                              axis_name[a], UWMP_MAX_COORD_MM);
         if (!(s->bounds_min_mm[a] < s->bounds_max_mm[a]))
             return uwmp_fault(fault, UWMP_ERR_EMPTY_BOX, "bounds_mm", -1,
                               "min %c (%.17g) must be below max %c (%.17g)", axis_name[a],
@@ -69,7 +70,8 @@ static uwmp_err_t validate_frame(const uwmp_scene_t *s, uwmp_fault_t *fault)
     for (int a = 0; a < 3; a++) /* as start_rpy / goal_rpy: within +-4 pi */
         if (fabs(s->base_pose[3 + a]) > 4.0 * 3.14159265358979323846)
             return uwmp_fault(fault, UWMP_ERR_RANGE, "base_pose", -1,
-                              "%s %.17g rad is outside [-4 pi, 4 pi]", angle_name[a], s->base_pose[3 + a]);
+                              "%s %.17g rad is outside [-4 pi, 4 pi]", angle_name[a],
+                              s->base_pose[3 + a]);
     for (int a = 0; a < 3; a++)
         if (fabs(s->current_mps[a]) > 100.0)
             return uwmp_fault(fault, UWMP_ERR_RANGE, "current_mps", -1,

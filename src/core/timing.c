@@ -38,8 +38,8 @@ static double tip_rate_mm(const uwmp_arm_t *arm, const double q0[], const double
     return best;
 }
 
-void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[], double tip_speed_mps,
-                         uwmp_segment_profile_t *out)
+void uwmp_timing_segment(const uwmp_arm_t *arm, const double q0[], const double q1[],
+                         double tip_speed_mps, uwmp_segment_profile_t *out)
 {
     double rate = INFINITY, accel = INFINITY;
     for (int j = 0; j < arm->num_joints; j++) {
@@ -90,7 +90,8 @@ void uwmp_timing_profile_at(const uwmp_segment_profile_t *p, double t_s, double 
 static void segment_profile(const uwmp_arm_t *arm, const uwmp_trajectory_t *traj, double tip_speed_mps,
                             int32_t i, uwmp_segment_profile_t *p)
 {
-    uwmp_timing_segment(arm, traj->waypoint[i].joints_rad, traj->waypoint[i + 1].joints_rad, tip_speed_mps, p);
+    uwmp_timing_segment(arm, traj->waypoint[i].joints_rad, traj->waypoint[i + 1].joints_rad,
+                        tip_speed_mps, p);
 }
 
 /* The segment i (waypoint i -> i + 1) that holds time t: the last whose
@@ -109,7 +110,8 @@ static int32_t segment_at(const uwmp_trajectory_t *traj, double t_s)
 }
 
 static void joint_state(const uwmp_arm_t *arm, const uwmp_waypoint_t *a, const uwmp_waypoint_t *b,
-                        const uwmp_segment_profile_t *p, double tau_s, double q[], double qd[], double qdd[])
+                        const uwmp_segment_profile_t *p, double tau_s, double q[], double qd[],
+                        double qdd[])
 {
     double s, sd, sdd;
     uwmp_timing_profile_at(p, tau_s, &s, &sd, &sdd);
@@ -142,8 +144,8 @@ void uwmp_timing_state_at(const uwmp_arm_t *arm, const uwmp_trajectory_t *traj, 
     const int32_t i = segment_at(traj, t_s);
     uwmp_segment_profile_t p;
     segment_profile(arm, traj, tip_speed_mps, i, &p);
-    joint_state(arm, &traj->waypoint[i], &traj->waypoint[i + 1], &p, t_s - traj->waypoint[i].time_s, q, qd,
-                qdd);
+    joint_state(arm, &traj->waypoint[i], &traj->waypoint[i + 1], &p, t_s - traj->waypoint[i].time_s, q,
+                qd, qdd);
 }
 
 void uwmp_timing_point_velocities(const uwmp_arm_t *arm, const uwmp_fk_t *fk, const double qd[],
@@ -155,7 +157,7 @@ void uwmp_timing_point_velocities(const uwmp_arm_t *arm, const uwmp_fk_t *fk, co
         for (int c = 0; c < 3; c++)
             velocity_mps[k][c] = 0.0;
         for (int j = 0; j < f && j < arm->num_joints; j++) { /* joints 1..f move frame f */
-            const uwmp_pose_t *axis = &fk->frame[j];     /* joint j + 1 turns about z of frame j */
+            const uwmp_pose_t *axis = &fk->frame[j];         /* joint j + 1 turns about z of frame j */
             const double z[3] = {axis->r[2], axis->r[5], axis->r[8]};
             const double r[3] = {p[0] - axis->t_mm[0], p[1] - axis->t_mm[1], p[2] - axis->t_mm[2]};
             double zxr[3];
@@ -167,22 +169,22 @@ void uwmp_timing_point_velocities(const uwmp_arm_t *arm, const uwmp_fk_t *fk, co
 }
 
 /* The drag wrench of the arm at joints q moving at qd. */
-static void wrench_at(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const double q[], const double qd[],
-                      double force_n[3], double moment_nm[3])
+static void wrench_at(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const double q[],
+                      const double qd[], double force_n[3], double moment_nm[3])
 {
     uwmp_fk_t fk;
     uwmp_arm_fk(arm, q, &env->base_in_w, &fk);
     double v[UWMP_ARM_POINTS][3];
     uwmp_timing_point_velocities(arm, &fk, qd, v);
-    uwmp_drag_arm_wrench(arm, (const double (*)[3])fk.point_mm, (const double (*)[3])v, env->current_mps,
+    uwmp_drag_arm_wrench(arm, (const double(*)[3])fk.point_mm, (const double(*)[3])v, env->current_mps,
                          env->fluid_density, env->base_in_w.t_mm, force_n, moment_nm);
 }
 
 typedef struct {
-    double peak_f, peak_m;      /* |F|, |M| */
-    double int_f, int_m;        /* time integrals, for the means */
-    double peak_v, peak_a;      /* velocity / acceleration ratios to the limits */
-    double last_f, last_m;      /* |F|, |M| at the end of the previous segment */
+    double peak_f, peak_m; /* |F|, |M| */
+    double int_f, int_m;   /* time integrals, for the means */
+    double peak_v, peak_a; /* velocity / acceleration ratios to the limits */
+    double last_f, last_m; /* |F|, |M| at the end of the previous segment */
 } summary_t;
 
 static void track_ratios(const uwmp_arm_t *arm, const double qd[], const double qdd[], summary_t *sum)
@@ -240,9 +242,9 @@ static void segment_wrench(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, 
 static double timed_drag_n(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, const uwmp_waypoint_t *a,
                            const uwmp_waypoint_t *b, double duration_s)
 {
-    return uwmp_drag_morison_n(arm, (const double (*)[3])a->link_points_mm,
-                               (const double (*)[3])b->link_points_mm, duration_s > 0.0 ? duration_s : 1.0,
-                               env->current_mps, env->fluid_density, NULL);
+    return uwmp_drag_morison_n(
+        arm, (const double(*)[3])a->link_points_mm, (const double(*)[3])b->link_points_mm,
+        duration_s > 0.0 ? duration_s : 1.0, env->current_mps, env->fluid_density, NULL);
 }
 
 bool uwmp_timing_apply(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, uwmp_trajectory_t *traj,
@@ -253,7 +255,8 @@ bool uwmp_timing_apply(const uwmp_arm_t *arm, const uwmp_timing_env_t *env, uwmp
     traj->duration_s = 0.0;
     traj->tip_speed_mps = env->tip_speed_mps;
     memcpy(traj->max_velocity_rad_s, arm->max_velocity_rad_s, sizeof traj->max_velocity_rad_s);
-    memcpy(traj->max_acceleration_rad_s2, arm->max_acceleration_rad_s2, sizeof traj->max_acceleration_rad_s2);
+    memcpy(traj->max_acceleration_rad_s2, arm->max_acceleration_rad_s2,
+           sizeof traj->max_acceleration_rad_s2);
     if (n > 0) {
         uwmp_waypoint_t *w0 = &traj->waypoint[0];
         static const double still[UWMP_MAX_JOINTS] = {0};

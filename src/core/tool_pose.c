@@ -39,9 +39,15 @@ void uwmp_quat_of_rotation(const double r[9], double q[4])
 void uwmp_rotation_of_quat(const double q[4], double r[9])
 {
     const double w = q[0], x = q[1], y = q[2], z = q[3];
-    r[0] = 1 - 2 * (y * y + z * z); r[1] = 2 * (x * y - w * z);     r[2] = 2 * (x * z + w * y);
-    r[3] = 2 * (x * y + w * z);     r[4] = 1 - 2 * (x * x + z * z); r[5] = 2 * (y * z - w * x);
-    r[6] = 2 * (x * z - w * y);     r[7] = 2 * (y * z + w * x);     r[8] = 1 - 2 * (x * x + y * y);
+    r[0] = 1 - 2 * (y * y + z * z);
+    r[1] = 2 * (x * y - w * z);
+    r[2] = 2 * (x * z + w * y);
+    r[3] = 2 * (x * y + w * z);
+    r[4] = 1 - 2 * (x * x + z * z);
+    r[5] = 2 * (y * z - w * x);
+    r[6] = 2 * (x * z - w * y);
+    r[7] = 2 * (y * z + w * x);
+    r[8] = 1 - 2 * (x * x + y * y);
 }
 
 /* The tool posture at fraction s of the path: spherical linear
@@ -112,4 +118,3 @@ void uwmp_tool_rpy_near(const uwmp_pose_t *pose, const double start_rpy[3], cons
         rpy[k] = fabs(v - ref[k]) < 1e-9 ? ref[k] : v;
     }
 }
-

@@ -18,7 +18,8 @@ typedef struct {
 #if defined(__GNUC__)
 __attribute__((format(printf, 2, 3)))
 #endif
-static void put(out_t *o, const char *fmt, ...)
+static void
+put(out_t *o, const char *fmt, ...)
 {
     const size_t at = o->len < o->size ? o->len : o->size;
     va_list ap;
@@ -149,16 +150,17 @@ size_t uwmp_urdf_write(const uwmp_arm_t *arm, char *buf, size_t size)
             uwmp_pose_identity(&origin);
         else
             dh_fixed(&arm->dh[i - 2], &origin);
-        put(&o, "  <joint name=\"joint%d\" type=\"revolute\">\n    <parent link=\"%s\"/>\n"
-                "    <child link=\"%s\"/>\n    ",
+        put(&o,
+            "  <joint name=\"joint%d\" type=\"revolute\">\n    <parent link=\"%s\"/>\n"
+            "    <child link=\"%s\"/>\n    ",
             i, parent, child);
         put_origin(&o, &origin);
         put(&o,
             "\n    <axis xyz=\"0 0 1\"/>\n"
             "    <limit lower=\"%s\" upper=\"%s\" effort=\"%s\" velocity=\"%s\"/>\n"
             "  </joint>\n",
-            num(arm->lower_rad[i - 1]).s, num(arm->upper_rad[i - 1]).s,
-            num(arm->max_effort_nm[i - 1]).s, num(arm->max_velocity_rad_s[i - 1]).s);
+            num(arm->lower_rad[i - 1]).s, num(arm->upper_rad[i - 1]).s, num(arm->max_effort_nm[i - 1]).s,
+            num(arm->max_velocity_rad_s[i - 1]).s);
         put_link(&o, arm, i, &zero);
     }
     /* The tool point: the last row's fixed part, then the tool offset. */
@@ -167,8 +169,9 @@ size_t uwmp_urdf_write(const uwmp_arm_t *arm, char *buf, size_t size)
     uwmp_pose_mul(&last, &arm->tool, &tip);
     char parent[16];
     link_name(arm, n, parent);
-    put(&o, "  <joint name=\"tip_joint\" type=\"fixed\">\n    <parent link=\"%s\"/>\n"
-            "    <child link=\"tip\"/>\n    ",
+    put(&o,
+        "  <joint name=\"tip_joint\" type=\"fixed\">\n    <parent link=\"%s\"/>\n"
+        "    <child link=\"tip\"/>\n    ",
         parent);
     put_origin(&o, &tip);
     put(&o, "\n  </joint>\n");

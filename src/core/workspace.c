@@ -59,8 +59,7 @@ bool uwmp_ws_cube_of_point(const uwmp_workspace_t *ws, const double p_mm[3], int
 
 /* The index range [lo, hi] of the cubes whose interior box b overlaps,
  * clipped to the grid; false when empty. */
-static bool box_cube_range(const uwmp_workspace_t *ws, const uwmp_box_t *b, int32_t lo[3],
-                           int32_t hi[3])
+static bool box_cube_range(const uwmp_workspace_t *ws, const uwmp_box_t *b, int32_t lo[3], int32_t hi[3])
 {
     for (int a = 0; a < 3; a++) {
         double first = floor(b->min_mm[a] / ws->cube_mm);
@@ -219,8 +218,8 @@ static bool mark(uwmp_workspace_t *ws, const int32_t cube[3])
     return true;
 }
 
-static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
-                      int32_t grow, int32_t llo[3], int32_t lhi[3]);
+static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3], int32_t grow,
+                      int32_t llo[3], int32_t lhi[3]);
 
 /* Labels are cleared first: all of them, or (clear != NULL) only the
  * box clear[0 .. 2], clear[3 .. 5] (grid indices) when every label outside
@@ -306,7 +305,8 @@ static uwmp_err_t find_domains(uwmp_workspace_t *ws, uwmp_fault_t *fault)
                     continue;
                 if (ws->num_domains >= UWMP_MAX_DOMAINS)
                     return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube", -1,
-                                      "more than %d obstacle domains (UWMP_MAX_DOMAINS)", UWMP_MAX_DOMAINS);
+                                      "more than %d obstacle domains (UWMP_MAX_DOMAINS)",
+                                      UWMP_MAX_DOMAINS);
                 flood_domain(ws, (int32_t)(row + x), ws->num_domains, &tail);
                 ws->num_domains++;
             }
@@ -319,8 +319,8 @@ static uwmp_err_t find_domains(uwmp_workspace_t *ws, uwmp_fault_t *fault)
  * lies on one of its outer cubes. */
 static bool is_outer(const uwmp_workspace_t *ws, const int32_t c[3])
 {
-    static const int32_t step[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
-                                       {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    static const int32_t step[6][3] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                       {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
     for (int s = 0; s < 6; s++) {
         const int32_t n[3] = {c[0] + step[s][0], c[1] + step[s][1], c[2] + step[s][2]};
         if (!uwmp_ws_in_grid(ws, n) || !uwmp_ws_is_obstacle(ws, n))
@@ -347,13 +347,14 @@ static void find_surfaces(uwmp_workspace_t *ws)
 
 static uwmp_edt_buf_t edt_buffers(uwmp_workspace_t *ws)
 {
-    return (uwmp_edt_buf_t){ws->line_in, ws->env_pos, ws->env_val, ws->env_from_num, ws->env_from_den, 0};
+    return (uwmp_edt_buf_t){ws->line_in,      ws->env_pos,      ws->env_val,
+                            ws->env_from_num, ws->env_from_den, 0};
 }
 
 /* Box [lo, hi] (grid indices) as local field indices, clipped to the
  * field box after growing it by grow cubes; false when empty. */
-static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3],
-                      int32_t grow, int32_t llo[3], int32_t lhi[3])
+static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3], int32_t grow,
+                      int32_t llo[3], int32_t lhi[3])
 {
     for (int a = 0; a < 3; a++) {
         llo[a] = lo[a] - grow - ws->field_lo[a];
@@ -406,8 +407,12 @@ typedef struct {
 static penalty_consts_t penalty_consts(const uwmp_workspace_t *ws)
 {
     const double R = ws->options.influence_mm, half_c = 0.5 * ws->cube_mm;
-    return (penalty_consts_t){R, half_c, (R / half_c) * (R / half_c),
-                              (int32_t)ceil(R / ws->cube_mm) + 1, ws->penalty_term, ws->penalty_terms};
+    return (penalty_consts_t){R,
+                              half_c,
+                              (R / half_c) * (R / half_c),
+                              (int32_t)ceil(R / ws->cube_mm) + 1,
+                              ws->penalty_term,
+                              ws->penalty_terms};
 }
 
 /* One domain's term R (1 - dist / R)^2 at squared distance q (quarter
@@ -472,7 +477,8 @@ static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const 
                                int32_t x1, int32_t y, int32_t z, double limit, int32_t span[2])
 {
     const int32_t *o = ws->field_lo;
-    const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) + axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+    const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
+                          axis_d2q(z + o[2], e->lo[2], e->hi[2]);
     if ((double)base >= limit)
         return false;
     /* Beyond n cubes along x, (2n - 1)^2 alone reaches the limit: visit a
@@ -686,15 +692,15 @@ typedef struct {
     int32_t num_changed;
     region_t distance[UWMP_WS_UPDATE_MAX_CHANGES]; /* where d2q may change */
     int32_t num_distance;
-    region_t penalty[UWMP_WS_UPDATE_MAX_REGIONS];  /* where the penalty may change */
+    region_t penalty[UWMP_WS_UPDATE_MAX_REGIONS]; /* where the penalty may change */
     int32_t num_penalty;
     entry_t domain_box[UWMP_WS_UPDATE_MAX_REGIONS]; /* bounding boxes of changed domains, grid indices */
     int32_t num_domain_boxes;
-    entry_t near[UWMP_WS_UPDATE_MAX_NEAR];         /* entries near the region being redone */
+    entry_t near[UWMP_WS_UPDATE_MAX_NEAR]; /* entries near the region being redone */
     int32_t num_near;
-    int32_t row_entry[UWMP_WS_UPDATE_MAX_NEAR];    /* of them, those within the cap of one row */
-    uint32_t row_base[UWMP_WS_UPDATE_MAX_NEAR];    /* and their y and z parts there */
-    uint32_t row[UWMP_MAX_FIELD_AXIS];             /* one row of per-entry distances */
+    int32_t row_entry[UWMP_WS_UPDATE_MAX_NEAR]; /* of them, those within the cap of one row */
+    uint32_t row_base[UWMP_WS_UPDATE_MAX_NEAR]; /* and their y and z parts there */
+    uint32_t row[UWMP_MAX_FIELD_AXIS];          /* one row of per-entry distances */
 } update_t;
 
 static bool same_box(const uwmp_box_t *a, const uwmp_box_t *b)
@@ -759,10 +765,12 @@ static bool diff_boxes(update_t *u, const uwmp_workspace_t *ws, const uwmp_scene
     if ((na - pre - suf) + (nb - pre - suf) > UWMP_WS_UPDATE_MAX_CHANGES)
         return false;
     for (int32_t i = pre; i < na - suf; i++)
-        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &a->boxes[i], false))
+        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) &&
+            !note_change(u, ws, &a->boxes[i], false))
             return false;
     for (int32_t i = pre; i < nb - suf; i++)
-        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) && !note_change(u, ws, &b->boxes[i], true))
+        if ((na != nb || !same_box(&a->boxes[i], &b->boxes[i])) &&
+            !note_change(u, ws, &b->boxes[i], true))
             return false;
     return true;
 }
@@ -779,7 +787,8 @@ static bool same_frame(const uwmp_workspace_t *ws, const uwmp_scene_t *old_scene
         if (lo[a] != ws->grid_lo[a] || hi[a] != ws->grid_hi[a])
             return false;
     return scene->num_cubes == old_scene->num_cubes &&
-           memcmp(scene->cubes, old_scene->cubes, (size_t)scene->num_cubes * sizeof scene->cubes[0]) == 0;
+           memcmp(scene->cubes, old_scene->cubes, (size_t)scene->num_cubes * sizeof scene->cubes[0]) ==
+               0;
 }
 
 /* Record the bounding box of every domain that has a cube in a changed
@@ -836,7 +845,8 @@ static void relayout_axis(void *field, const int32_t dims[3], int a, int32_t lo,
     const bool grows = n2 > n;
     for (int64_t step = 0; step < outer; step++) {
         const int64_t o = grows ? outer - 1 - step : step;
-        unsigned char *dst = f + (size_t)(o * n2 * inner) * cell, *src = f + (size_t)(o * n * inner) * cell;
+        unsigned char *dst = f + (size_t)(o * n2 * inner) * cell,
+                      *src = f + (size_t)(o * n * inner) * cell;
         if (k1 >= k0)
             memmove(dst + (size_t)((k0 - lo2) * inner) * cell, src + (size_t)((k0 - lo) * inner) * cell,
                     (size_t)((k1 - k0 + 1) * inner) * cell);
@@ -958,7 +968,8 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
     for (int32_t k = 0; k < u->num_near; k++) {
         is_added[k] = false;
         for (int32_t c = 0; c < u->num_changed && !is_added[k]; c++)
-            is_added[k] = u->added[c] && memcmp(u->near[k].lo, u->changed[c].lo, sizeof u->near[k].lo) == 0 &&
+            is_added[k] = u->added[c] &&
+                          memcmp(u->near[k].lo, u->changed[c].lo, sizeof u->near[k].lo) == 0 &&
                           memcmp(u->near[k].hi, u->changed[c].hi, sizeof u->near[k].hi) == 0;
     }
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
@@ -1026,7 +1037,8 @@ static void redo_penalty(update_t *u, uwmp_workspace_t *ws, const region_t *r)
 
 /* The update proper; false to fall back to a full build (anything it
  * changed is then rebuilt). */
-static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene, const uwmp_scene_t *scene)
+static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
+                            const uwmp_scene_t *scene)
 {
     update_t work; /* about 10 KiB */
     update_t *u = &work;
@@ -1053,7 +1065,8 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     ws->num_boxes_outside = outside;
     memcpy(ws->obstacle_lo, lo, sizeof lo);
     memcpy(ws->obstacle_hi, hi, sizeof hi);
-    if (build_domains(ws, scene, moves ? NULL : clear, NULL) != UWMP_OK || !note_changed_domains(u, ws)) /* and the new ones */
+    if (build_domains(ws, scene, moves ? NULL : clear, NULL) != UWMP_OK ||
+        !note_changed_domains(u, ws)) /* and the new ones */
         return false;
     for (int32_t i = 0; i < u->num_domain_boxes; i++) {
         region_t r;
@@ -1079,9 +1092,8 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     return true;
 }
 
-uwmp_err_t uwmp_ws_update(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
-                          const uwmp_scene_t *scene, const uwmp_ws_options_t *options,
-                          bool *incremental, uwmp_fault_t *fault)
+uwmp_err_t uwmp_ws_update(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene, const uwmp_scene_t *scene,
+                          const uwmp_ws_options_t *options, bool *incremental, uwmp_fault_t *fault)
 {
     if (incremental)
         *incremental = false;

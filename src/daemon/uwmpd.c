@@ -31,8 +31,8 @@
 #define DEFAULT_STATUS_HZ 2.0
 #define LCM_ERRORS_MAX 100                 /* lcm_handle failures tolerated ... */
 #define LCM_ERRORS_WINDOW_NS 10000000000LL /* ... within 10 s */
-#define DRAIN_QUIET_MS 100                 /* at shutdown: LCM is drained until this long without a message ... */
-#define DRAIN_MAX_MS 2000                  /* ... or this long in all */
+#define DRAIN_QUIET_MS 100 /* at shutdown: LCM is drained until this long without a message ... */
+#define DRAIN_MAX_MS 2000  /* ... or this long in all */
 
 /* Large (the planner holds the workspace distance fields): static, one each. */
 static uwmp_planner_t planner;
@@ -58,7 +58,8 @@ static void usage(FILE *out)
             "\n"
             "The uwmp planner daemon: subscribes to PREFIX SCENE, PLAN_REQUEST and\n"
             "JOINT_STATE, publishes exactly one PREFIX TRAJECTORY per request and a\n"
-            "PREFIX STATUS heartbeat (protocol.md, daemon.md: docs/ of the source, share/doc/uwmp/ installed).\n"
+            "PREFIX STATUS heartbeat (protocol.md, daemon.md: docs/ of the source, share/doc/uwmp/ "
+            "installed).\n"
             "\n"
             "  --lcm-url URL            LCM URL (default %s: this host only)\n"
             "  --channel-prefix P       prefix of every channel (default %s; [A-Za-z0-9_-])\n"
@@ -66,10 +67,13 @@ static void usage(FILE *out)
             "  --default-deadline-ms MS deadline of a request whose deadline_us is 0 (default %g)\n"
             "  --max-deadline-ms MS     a larger deadline_us is BAD_REQUEST (default %g, at most %g)\n"
             "  --settings FILE          planner settings: the setting keys of a problem file, after a\n"
-            "                           first line 'uwmp-settings 1'; they replace the built-in defaults\n"
-            "                           (what a zero on the wire means, and every setting the wire lacks);\n"
+            "                           first line 'uwmp-settings 1'; they replace the built-in "
+            "defaults\n"
+            "                           (what a zero on the wire means, and every setting the wire "
+            "lacks);\n"
             "                           re-read on SIGHUP\n"
-            "  --rt-priority N          run planning under SCHED_FIFO at priority N (1..98; off by default)\n"
+            "  --rt-priority N          run planning under SCHED_FIFO at priority N (1..98; off by "
+            "default)\n"
             "  --cpu N                  pin the process to CPU N\n"
             "  --mlock                  lock all memory (mlockall current and future)\n"
             "  --quiet                  no per-request log lines\n"
@@ -84,9 +88,10 @@ static void usage(FILE *out)
             "the counters. Any other fatal signal ends the process without a final status.\n"
             "Exit status: 0 stopped by a signal, 2 bad option or settings file, 3 start-up\n"
             "failure or repeated LCM failures (more than %d in %d s).\n",
-            DEFAULT_URL, UWMP_BRIDGE_DEFAULT_PREFIX, DEFAULT_STATUS_HZ, UWMP_DEFAULT_DEADLINE_US / 1000.0,
-            UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US / 1000.0, UWMP_MAX_DEADLINE_US / 1000.0, UWMP_BRIDGE_QUEUE_CAPACITY,
-            LCM_ERRORS_MAX, (int)(LCM_ERRORS_WINDOW_NS / 1000000000));
+            DEFAULT_URL, UWMP_BRIDGE_DEFAULT_PREFIX, DEFAULT_STATUS_HZ,
+            UWMP_DEFAULT_DEADLINE_US / 1000.0, UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US / 1000.0,
+            UWMP_MAX_DEADLINE_US / 1000.0, UWMP_BRIDGE_QUEUE_CAPACITY, LCM_ERRORS_MAX,
+            (int)(LCM_ERRORS_WINDOW_NS / 1000000000));
 }
 
 /* ---- the planner, as the bridge's callbacks -------------------------------------- */
@@ -192,8 +197,8 @@ static void *receive_thread(void *arg)
             last_message_ns = uwmp_now_ns();
         } else if (r < 0 && errno != EINTR) {
             if (uwmp_bridge_error_rate_exceeded(&errors, uwmp_now_ns())) {
-                fprintf(stderr, "uwmpd: lcm_handle failed more than %d times in %d s; stopping\n", LCM_ERRORS_MAX,
-                        (int)(LCM_ERRORS_WINDOW_NS / 1000000000));
+                fprintf(stderr, "uwmpd: lcm_handle failed more than %d times in %d s; stopping\n",
+                        LCM_ERRORS_MAX, (int)(LCM_ERRORS_WINDOW_NS / 1000000000));
                 lcm_failed = 1;
                 break;
             }
@@ -247,7 +252,8 @@ static void log_counters(const char *when)
     uwmp_bridge_stats_t st;
     uwmp_bridge_stats(&bridge, &st);
     fprintf(stderr,
-            "uwmpd: %s: %lld requests, %lld ok, %lld failed, %lld queued, %lld overloaded, %lld bad messages, "
+            "uwmpd: %s: %lld requests, %lld ok, %lld failed, %lld queued, %lld overloaded, %lld bad "
+            "messages, "
             "%lld deadline misses, %lld scenes (%lld superseded)\n",
             when, (long long)st.requests, (long long)st.replies_ok, (long long)st.replies_failed,
             (long long)st.queued, (long long)st.overloaded, (long long)st.bad_messages,
@@ -359,8 +365,14 @@ static int parse_options(int argc, char **argv, options_t *o)
         case 'u': o->url = optarg; break;
         case 'p': o->prefix = optarg; break;
         case 's': o->status_hz = parse_number("--status-hz", optarg, 1e-3, 1000.0); break;
-        case 'd': o->deadline_ms = parse_number("--default-deadline-ms", optarg, 1e-3, UWMP_MAX_DEADLINE_US / 1000.0); break;
-        case 'M': o->max_deadline_ms = parse_number("--max-deadline-ms", optarg, 1e-3, UWMP_MAX_DEADLINE_US / 1000.0); break;
+        case 'd':
+            o->deadline_ms = parse_number("--default-deadline-ms", optarg, 1e-3,
+                                          UWMP_MAX_DEADLINE_US / 1000.0);
+            break;
+        case 'M':
+            o->max_deadline_ms = parse_number("--max-deadline-ms", optarg, 1e-3,
+                                              UWMP_MAX_DEADLINE_US / 1000.0);
+            break;
         case 'S': settings_path = optarg; break;
         case 'r': o->rt_priority = (int)parse_number("--rt-priority", optarg, 1, 98); break;
         case 'c': o->cpu = (int)parse_number("--cpu", optarg, 0, CPU_SETSIZE - 1); break;
@@ -383,7 +395,8 @@ static int parse_options(int argc, char **argv, options_t *o)
     }
     char probe[UWMP_BRIDGE_MAX_CHANNEL];
     if (uwmp_bridge_channel_name(probe, sizeof probe, o->prefix, UWMP_CH_PLAN_REQUEST)) {
-        fprintf(stderr, "uwmpd: --channel-prefix: '%s': expected at most %d characters of [A-Za-z0-9_-]\n",
+        fprintf(stderr,
+                "uwmpd: --channel-prefix: '%s': expected at most %d characters of [A-Za-z0-9_-]\n",
                 o->prefix, UWMP_BRIDGE_MAX_CHANNEL - 14);
         return 2;
     }
@@ -424,8 +437,15 @@ static int set_up_process(const options_t *o)
 
 int main(int argc, char **argv)
 {
-    options_t o = {DEFAULT_URL, UWMP_BRIDGE_DEFAULT_PREFIX, DEFAULT_STATUS_HZ, UWMP_DEFAULT_DEADLINE_US / 1000.0,
-                   UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US / 1000.0, 0, -1, false, false};
+    options_t o = {DEFAULT_URL,
+                   UWMP_BRIDGE_DEFAULT_PREFIX,
+                   DEFAULT_STATUS_HZ,
+                   UWMP_DEFAULT_DEADLINE_US / 1000.0,
+                   UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US / 1000.0,
+                   0,
+                   -1,
+                   false,
+                   false};
     const int rc = parse_options(argc, argv, &o);
     if (rc >= 0)
         return rc;
@@ -472,16 +492,19 @@ int main(int argc, char **argv)
      * otherwise wait for the plan to end. */
     hb_rt_priority = thread_rt_priority = o.rt_priority > 0 ? o.rt_priority + 1 : 0;
     pthread_t hb, recv, plan_th;
-    if (pthread_create(&hb, NULL, heartbeat, NULL) || pthread_create(&recv, NULL, receive_thread, NULL) ||
+    if (pthread_create(&hb, NULL, heartbeat, NULL) ||
+        pthread_create(&recv, NULL, receive_thread, NULL) ||
         pthread_create(&plan_th, NULL, planner_thread, NULL)) {
         fprintf(stderr, "uwmpd: cannot start its threads\n");
         return 3;
     }
     if (!o.quiet)
-        fprintf(stderr, "uwmpd %s: serving %sSCENE, %sPLAN_REQUEST, %sJOINT_STATE on %s; status at %g Hz; "
-                "queue %d; deadlines up to %g ms%s%s\n", uwmp_version(),
-                o.prefix, o.prefix, o.prefix, o.url, o.status_hz, UWMP_BRIDGE_QUEUE_CAPACITY, o.max_deadline_ms,
-                settings_path ? "; settings " : "", settings_path ? settings_path : "");
+        fprintf(stderr,
+                "uwmpd %s: serving %sSCENE, %sPLAN_REQUEST, %sJOINT_STATE on %s; status at %g Hz; "
+                "queue %d; deadlines up to %g ms%s%s\n",
+                uwmp_version(), o.prefix, o.prefix, o.prefix, o.url, o.status_hz,
+                UWMP_BRIDGE_QUEUE_CAPACITY, o.max_deadline_ms, settings_path ? "; settings " : "",
+                settings_path ? settings_path : "");
 
     wait_for_stop(&handled);
     shut_down(recv, plan_th);

@@ -16,9 +16,24 @@ typedef enum { NUMBERS, INTEGERS, SEED, WORD, FLAG } value_kind_t;
 /* Every key of the format: how many values, of what kind, and whether it
  * may repeat. The order is the order the writer uses. */
 typedef enum {
-    K_CUBE_MM, K_BOUNDS, K_BASE_POSE, K_CURRENT, K_DENSITY, K_BOX, K_CUBE,
-    K_START_CUBE, K_START_MM, K_GOAL_CUBE, K_GOAL_MM, K_START_RPY, K_GOAL_RPY, K_START_JOINTS,
-    K_SEED, K_DEADLINE, K_GA_MODE, K_COUNT
+    K_CUBE_MM,
+    K_BOUNDS,
+    K_BASE_POSE,
+    K_CURRENT,
+    K_DENSITY,
+    K_BOX,
+    K_CUBE,
+    K_START_CUBE,
+    K_START_MM,
+    K_GOAL_CUBE,
+    K_GOAL_MM,
+    K_START_RPY,
+    K_GOAL_RPY,
+    K_START_JOINTS,
+    K_SEED,
+    K_DEADLINE,
+    K_GA_MODE,
+    K_COUNT
 } key_id_t;
 /* The settings' keys (population, ..., posture_search) are the rows of
  * request.h's one table (UWMP_SETTINGS), read and written from it. */
@@ -58,8 +73,8 @@ typedef struct {
     long line;
     long line_of[K_COUNT]; /* where each singular key was given */
     long line_of_setting[UWMP_SETTINGS_COUNT];
-    bool settings_only;    /* a settings file: setting keys and ga_mode only */
-    int ga_mode;           /* -1 none, 0 paper, 1 tuned */
+    bool settings_only; /* a settings file: setting keys and ga_mode only */
+    int ga_mode;        /* -1 none, 0 paper, 1 tuned */
     uwmp_problem_t *p;
     uwmp_parse_error_t *err;
 } parser_t;
@@ -67,7 +82,8 @@ typedef struct {
 #if defined(__GNUC__)
 __attribute__((format(printf, 4, 5)))
 #endif
-static int fail(parser_t *ps, long line, const char *key, const char *fmt, ...)
+static int
+fail(parser_t *ps, long line, const char *key, const char *fmt, ...)
 {
     uwmp_parse_error_t *e = ps->err;
     snprintf(e->file, sizeof e->file, "%s", ps->name);
@@ -146,7 +162,10 @@ static int parse_integer(parser_t *ps, const char *key, const char *tok, int i, 
 
 /* ---- applying one line ---- */
 
-static void set3(double dst[3], const double v[]) { memcpy(dst, v, 3 * sizeof v[0]); }
+static void set3(double dst[3], const double v[])
+{
+    memcpy(dst, v, 3 * sizeof v[0]);
+}
 
 static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
 {
@@ -187,7 +206,10 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
     }
     switch (k) {
     case K_CUBE_MM: s->cube_mm = v[0]; break;
-    case K_BOUNDS: set3(s->bounds_min_mm, v); set3(s->bounds_max_mm, v + 3); break;
+    case K_BOUNDS:
+        set3(s->bounds_min_mm, v);
+        set3(s->bounds_max_mm, v + 3);
+        break;
     case K_BASE_POSE: memcpy(s->base_pose, v, sizeof s->base_pose); break;
     case K_CURRENT: set3(s->current_mps, v); break;
     case K_DENSITY: s->fluid_density = v[0]; break;
@@ -241,8 +263,8 @@ static int apply_setting(parser_t *ps, const uwmp_setting_t *row, char **tok, in
 {
     const int count = uwmp_setting_count(row);
     if (ntok != count)
-        return fail(ps, ps->line, row->key, "expected %d number%s (%s), got %d", count, count == 1 ? "" : "s",
-                    row->meaning, ntok);
+        return fail(ps, ps->line, row->key, "expected %d number%s (%s), got %d", count,
+                    count == 1 ? "" : "s", row->meaning, ntok);
     uwmp_settings_t *st = &ps->p->request.settings;
     for (int i = 0; i < count; i++) {
         double v = 0.0;
@@ -329,11 +351,12 @@ static int read_version(parser_t *ps, char **tok, int ntok)
 {
     if (ps->settings_only) {
         if (strcmp(tok[0], "uwmp-settings") != 0)
-            return fail(ps, ps->line, tok[0], "the first line must be 'uwmp-settings %d' (the format and its version)",
+            return fail(ps, ps->line, tok[0],
+                        "the first line must be 'uwmp-settings %d' (the format and its version)",
                         UWMP_SETTINGS_VERSION);
         if (ntok != 2 || strcmp(tok[1], "1") != 0)
-            return fail(ps, ps->line, "uwmp-settings", "unsupported version '%s', expected %d", ntok > 1 ? tok[1] : "",
-                        UWMP_SETTINGS_VERSION);
+            return fail(ps, ps->line, "uwmp-settings", "unsupported version '%s', expected %d",
+                        ntok > 1 ? tok[1] : "", UWMP_SETTINGS_VERSION);
         return 0;
     }
     if (strcmp(tok[0], "uwmp-problem") != 0)
@@ -358,13 +381,18 @@ static int read_body_line(parser_t *ps, char **tok, int ntok)
         return apply_setting(ps, row, tok + 1, ntok - 1);
     }
     if (k < 0 || (ps->settings_only && k != K_GA_MODE))
-        return fail(ps, ps->line, tok[0], ps->settings_only ? "not a setting key (a settings file holds the setting keys of a problem file and ga_mode)" : "unknown key");
+        return fail(ps, ps->line, tok[0],
+                    ps->settings_only ? "not a setting key (a settings file holds the setting keys of a "
+                                        "problem file and ga_mode)"
+                                      : "unknown key");
     if (!keys[k].repeatable) {
         if (ps->line_of[k])
             return fail(ps, ps->line, tok[0], "given twice (first on line %ld)", ps->line_of[k]);
-        const key_id_t twin = k == K_START_CUBE ? K_START_MM : k == K_START_MM ? K_START_CUBE
-                            : k == K_GOAL_CUBE  ? K_GOAL_MM  : k == K_GOAL_MM  ? K_GOAL_CUBE
-                                                                               : K_COUNT;
+        const key_id_t twin = k == K_START_CUBE  ? K_START_MM
+                              : k == K_START_MM  ? K_START_CUBE
+                              : k == K_GOAL_CUBE ? K_GOAL_MM
+                              : k == K_GOAL_MM   ? K_GOAL_CUBE
+                                                 : K_COUNT;
         if (twin != K_COUNT && ps->line_of[twin])
             return fail(ps, ps->line, tok[0], "conflicts with %s on line %ld; give one of them",
                         keys[twin].name, ps->line_of[twin]);
@@ -391,8 +419,8 @@ static int read_lines(parser_t *ps, FILE *in)
             return fail(ps, ps->line, "line", "contains a NUL byte; the file is not text");
         const int ntok = tokenize(buf, tok, MAX_TOKENS);
         if (st == LINE_TOO_LONG)
-            return fail(ps, ps->line, ntok > 0 ? tok[0] : "line",
-                        "line longer than %d characters", UWMP_MAX_LINE);
+            return fail(ps, ps->line, ntok > 0 ? tok[0] : "line", "line longer than %d characters",
+                        UWMP_MAX_LINE);
         if (ntok == 0)
             continue;
         if (ntok > MAX_TOKENS)
@@ -406,7 +434,8 @@ static int read_lines(parser_t *ps, FILE *in)
         return fail(ps, ps->line, "file", "cannot read: %s",
                     read_errno ? strerror(read_errno) : "read error");
     if (!have_version)
-        return fail(ps, 0, ps->settings_only ? "uwmp-settings" : "uwmp-problem", "empty file; expected '%s %d' first",
+        return fail(ps, 0, ps->settings_only ? "uwmp-settings" : "uwmp-problem",
+                    "empty file; expected '%s %d' first",
                     ps->settings_only ? "uwmp-settings" : "uwmp-problem",
                     ps->settings_only ? UWMP_SETTINGS_VERSION : UWMP_PROBLEM_VERSION);
     return 0;
@@ -508,7 +537,8 @@ int uwmp_problem_read(FILE *in, const char *name, uwmp_problem_t *problem, uwmp_
     return finish(&ps);
 }
 
-_Static_assert(K_COUNT + UWMP_SETTINGS_COUNT <= UWMP_PROBLEM_MAX_KEYS, "uwmp_problem_t.line_of_key is too small");
+_Static_assert(K_COUNT + UWMP_SETTINGS_COUNT <= UWMP_PROBLEM_MAX_KEYS, "uwmp_problem_t.line_of_key is "
+                                                                       "too small");
 
 long uwmp_problem_key_line(const uwmp_problem_t *p, const char *key)
 {

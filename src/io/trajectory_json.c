@@ -49,7 +49,8 @@ static void waypoint(FILE *out, const uwmp_waypoint_t *w)
 static void timing(FILE *out, const uwmp_trajectory_t *t)
 {
     char b[UWMP_NUMBER_CHARS];
-    fprintf(out, "  \"tip_speed_mps\": %s,\n  \"max_velocity_rad_s\": ", uwmp_format_double(t->tip_speed_mps, b));
+    fprintf(out, "  \"tip_speed_mps\": %s,\n  \"max_velocity_rad_s\": ",
+            uwmp_format_double(t->tip_speed_mps, b));
     numbers(out, t->max_velocity_rad_s, UWMP_MAX_JOINTS);
     fputs(",\n  \"max_acceleration_rad_s2\": ", out);
     numbers(out, t->max_acceleration_rad_s2, UWMP_MAX_JOINTS);
@@ -77,7 +78,9 @@ int uwmp_trajectory_write_json(FILE *out, const uwmp_trajectory_t *t, const char
     uwmp_json_string(out, t->message);
     fputs(",\n  \"arm\": ", out);
     uwmp_json_string(out, arm_name);
-    fprintf(out, ",\n  \"seed\": %llu,\n  \"plan_us\": %lld,\n  \"path_us\": %lld,\n  \"posture_us\": %lld,\n",
+    fprintf(out,
+            ",\n  \"seed\": %llu,\n  \"plan_us\": %lld,\n  \"path_us\": %lld,\n  \"posture_us\": "
+            "%lld,\n",
             (unsigned long long)seed, (long long)t->plan_us, (long long)t->path_us,
             (long long)t->posture_us);
     fprintf(out, "  \"sweep_axis\": \"%c\",\n", "xyz"[t->axis % 3]);

@@ -8,11 +8,15 @@
 #include "uwmp/version.h"
 
 /* The wire and the core must agree on every capacity and on the joints. */
-_Static_assert(UWMP_LCM_SCENE_T_MAX_BOXES == UWMP_MAX_SCENE_BOXES, "scene_t.MAX_BOXES != UWMP_MAX_SCENE_BOXES");
-_Static_assert(UWMP_LCM_SCENE_T_MAX_CUBES == UWMP_MAX_SCENE_CUBES, "scene_t.MAX_CUBES != UWMP_MAX_SCENE_CUBES");
-_Static_assert(UWMP_LCM_TRAJECTORY_T_MAX_WAYPOINTS == UWMP_MAX_PLANES, "trajectory_t.MAX_WAYPOINTS != UWMP_MAX_PLANES");
+_Static_assert(UWMP_LCM_SCENE_T_MAX_BOXES == UWMP_MAX_SCENE_BOXES, "scene_t.MAX_BOXES != "
+                                                                   "UWMP_MAX_SCENE_BOXES");
+_Static_assert(UWMP_LCM_SCENE_T_MAX_CUBES == UWMP_MAX_SCENE_CUBES, "scene_t.MAX_CUBES != "
+                                                                   "UWMP_MAX_SCENE_CUBES");
+_Static_assert(UWMP_LCM_TRAJECTORY_T_MAX_WAYPOINTS == UWMP_MAX_PLANES, "trajectory_t.MAX_WAYPOINTS != "
+                                                                       "UWMP_MAX_PLANES");
 _Static_assert(UWMP_MAX_JOINTS == 7, "the wire carries 7 joints (protocol.md)");
-_Static_assert(UWMP_LCM_TRAJECTORY_T_OK == UWMP_STATUS_OK && UWMP_LCM_TRAJECTORY_T_BAD_REQUEST == UWMP_STATUS_BAD_REQUEST &&
+_Static_assert(UWMP_LCM_TRAJECTORY_T_OK == UWMP_STATUS_OK &&
+                   UWMP_LCM_TRAJECTORY_T_BAD_REQUEST == UWMP_STATUS_BAD_REQUEST &&
                    UWMP_LCM_TRAJECTORY_T_STALE_SCENE == UWMP_STATUS_STALE_SCENE &&
                    UWMP_LCM_TRAJECTORY_T_START_BLOCKED == UWMP_STATUS_START_BLOCKED &&
                    UWMP_LCM_TRAJECTORY_T_GOAL_BLOCKED == UWMP_STATUS_GOAL_BLOCKED &&
@@ -22,7 +26,8 @@ _Static_assert(UWMP_LCM_TRAJECTORY_T_OK == UWMP_STATUS_OK && UWMP_LCM_TRAJECTORY
                    UWMP_LCM_TRAJECTORY_T_DEADLINE == UWMP_STATUS_DEADLINE &&
                    UWMP_LCM_TRAJECTORY_T_INTERNAL == UWMP_STATUS_INTERNAL,
                "trajectory_t status constants != uwmp_status_t");
-_Static_assert(sizeof(((uwmp_trajectory_t *)0)->message) <= UWMP_BRIDGE_MESSAGE_BYTES, "reply message room");
+_Static_assert(sizeof(((uwmp_trajectory_t *)0)->message) <= UWMP_BRIDGE_MESSAGE_BYTES, "reply message "
+                                                                                       "room");
 
 #define PI 3.14159265358979323846
 
@@ -40,10 +45,8 @@ _Static_assert(sizeof(((uwmp_trajectory_t *)0)->message) <= UWMP_BRIDGE_MESSAGE_
 #define REQUEST_SCENE_ID_AT 24
 
 static const char *const suffixes[UWMP_CH_COUNT_] = {
-    [UWMP_CH_SCENE] = "SCENE",
-    [UWMP_CH_PLAN_REQUEST] = "PLAN_REQUEST",
-    [UWMP_CH_TRAJECTORY] = "TRAJECTORY",
-    [UWMP_CH_JOINT_STATE] = "JOINT_STATE",
+    [UWMP_CH_SCENE] = "SCENE",           [UWMP_CH_PLAN_REQUEST] = "PLAN_REQUEST",
+    [UWMP_CH_TRAJECTORY] = "TRAJECTORY", [UWMP_CH_JOINT_STATE] = "JOINT_STATE",
     [UWMP_CH_STATUS] = "STATUS",
 };
 
@@ -75,7 +78,8 @@ int64_t uwmp_bridge_wall_us(void)
 #if defined(__GNUC__)
 __attribute__((format(printf, 5, 6)))
 #endif
-static uwmp_err_t fail(uwmp_fault_t *fault, uwmp_err_t err, const char *field, long index, const char *fmt, ...)
+static uwmp_err_t
+fail(uwmp_fault_t *fault, uwmp_err_t err, const char *field, long index, const char *fmt, ...)
 {
     if (fault) {
         fault->err = err;
@@ -124,8 +128,11 @@ static void to_wire_names(uwmp_fault_t *f, const uwmp_scene_t *scene)
     static const struct {
         const char *core, *wire;
     } names[] = {
-        {"box_mm", "boxes"}, {"cube", "cubes"}, {"start", "start_mm"},
-        {"goal", "goal_mm"}, {"deadline_ms", "deadline_us"},
+        {"box_mm", "boxes"},
+        {"cube", "cubes"},
+        {"start", "start_mm"},
+        {"goal", "goal_mm"},
+        {"deadline_ms", "deadline_us"},
     };
     if (!f)
         return;
@@ -153,7 +160,8 @@ uwmp_err_t uwmp_bridge_scene_precheck(const void *data, size_t size, uwmp_fault_
 {
     const uint8_t *p = data;
     if (!p || size < 8 || get_i64(p) != __uwmp_lcm_scene_t_get_hash())
-        return fail(fault, UWMP_ERR_BAD_ARG, "scene_t", -1, "%zu bytes that are not a scene_t (fingerprint)", size);
+        return fail(fault, UWMP_ERR_BAD_ARG, "scene_t", -1,
+                    "%zu bytes that are not a scene_t (fingerprint)", size);
     if (size < SCENE_NUM_BOXES_AT + 4)
         return fail(fault, UWMP_ERR_BAD_ARG, "scene_t", -1, "truncated: %zu bytes", size);
     const int32_t nb = get_i32(p + SCENE_NUM_BOXES_AT);
@@ -162,26 +170,31 @@ uwmp_err_t uwmp_bridge_scene_precheck(const void *data, size_t size, uwmp_fault_
                     "%ld boxes, expected 0..%d (UWMP_MAX_SCENE_BOXES)", (long)nb, UWMP_MAX_SCENE_BOXES);
     const size_t at_cubes = SCENE_NUM_BOXES_AT + 4 + (size_t)nb * SCENE_BOX_BYTES;
     if (size < at_cubes + 4)
-        return fail(fault, UWMP_ERR_BAD_ARG, "boxes", -1, "truncated: %zu bytes for %ld boxes", size, (long)nb);
+        return fail(fault, UWMP_ERR_BAD_ARG, "boxes", -1, "truncated: %zu bytes for %ld boxes", size,
+                    (long)nb);
     const int32_t nc = get_i32(p + at_cubes);
     if (nc < 0 || nc > UWMP_MAX_SCENE_CUBES)
         return fail(fault, nc < 0 ? UWMP_ERR_RANGE : UWMP_ERR_CAPACITY, "num_cubes", -1,
-                    "%ld cubes, expected 0..%ld (UWMP_MAX_SCENE_CUBES)", (long)nc, (long)UWMP_MAX_SCENE_CUBES);
+                    "%ld cubes, expected 0..%ld (UWMP_MAX_SCENE_CUBES)", (long)nc,
+                    (long)UWMP_MAX_SCENE_CUBES);
     const size_t want = at_cubes + 4 + (size_t)nc * SCENE_CUBE_BYTES;
     if (size != want)
-        return fail(fault, UWMP_ERR_BAD_ARG, "cubes", -1, "%zu bytes, expected %zu for %ld boxes and %ld cubes",
-                    size, want, (long)nb, (long)nc);
+        return fail(fault, UWMP_ERR_BAD_ARG, "cubes", -1,
+                    "%zu bytes, expected %zu for %ld boxes and %ld cubes", size, want, (long)nb,
+                    (long)nc);
     return UWMP_OK;
 }
 
 uwmp_err_t uwmp_bridge_scene_from_msg(const uwmp_lcm_scene_t *m, uwmp_scene_t *s, uwmp_fault_t *fault)
 {
     if (m->num_boxes < 0 || m->num_boxes > UWMP_MAX_SCENE_BOXES || (m->num_boxes && !m->boxes))
-        return fail(fault, UWMP_ERR_CAPACITY, "num_boxes", -1, "%ld boxes, expected 0..%d (UWMP_MAX_SCENE_BOXES)",
-                    (long)m->num_boxes, UWMP_MAX_SCENE_BOXES);
+        return fail(fault, UWMP_ERR_CAPACITY, "num_boxes", -1,
+                    "%ld boxes, expected 0..%d (UWMP_MAX_SCENE_BOXES)", (long)m->num_boxes,
+                    UWMP_MAX_SCENE_BOXES);
     if (m->num_cubes < 0 || m->num_cubes > UWMP_MAX_SCENE_CUBES || (m->num_cubes && !m->cubes))
-        return fail(fault, UWMP_ERR_CAPACITY, "num_cubes", -1, "%ld cubes, expected 0..%ld (UWMP_MAX_SCENE_CUBES)",
-                    (long)m->num_cubes, (long)UWMP_MAX_SCENE_CUBES);
+        return fail(fault, UWMP_ERR_CAPACITY, "num_cubes", -1,
+                    "%ld cubes, expected 0..%ld (UWMP_MAX_SCENE_CUBES)", (long)m->num_cubes,
+                    (long)UWMP_MAX_SCENE_CUBES);
     /* Scene fields have no defaults on the wire: a zero cube_mm is a zero-size cube (protocol.md). */
     s->cube_mm = m->cube_mm;
     memcpy(s->bounds_min_mm, m->bounds_min_mm, sizeof s->bounds_min_mm);
@@ -219,8 +232,8 @@ uwmp_err_t uwmp_bridge_scene_decode(const void *data, size_t size, uwmp_scene_t 
     return e;
 }
 
-void uwmp_bridge_scene_to_msg(const uwmp_scene_t *s, int32_t scene_id, int64_t utime, uwmp_lcm_box_t *boxes,
-                              int32_t **cube_rows, uwmp_lcm_scene_t *m)
+void uwmp_bridge_scene_to_msg(const uwmp_scene_t *s, int32_t scene_id, int64_t utime,
+                              uwmp_lcm_box_t *boxes, int32_t **cube_rows, uwmp_lcm_scene_t *m)
 {
     memset(m, 0, sizeof *m);
     m->utime = utime;
@@ -272,19 +285,19 @@ static bool any_nonzero(const double v[3])
 #define FROM_WIRE_WIRE(member, kind) FROM_WIRE_##kind(member)
 /* A real zero (contact only) is asked for with a negative value; -inf and
  * NaN are nonsense and go on to validation, which names the field. */
-#define FROM_WIRE_WIRE_NEG0(member, kind)                        \
-    if (m->member < 0.0 && isfinite(m->member))                  \
-        s->member = 0.0;                                         \
-    else if (m->member != 0.0)                                   \
+#define FROM_WIRE_WIRE_NEG0(member, kind)       \
+    if (m->member < 0.0 && isfinite(m->member)) \
+        s->member = 0.0;                        \
+    else if (m->member != 0.0)                  \
         s->member = m->member;
-#define FROM_WIRE_INT(member)                                    \
-    if (m->member)                                               \
+#define FROM_WIRE_INT(member) \
+    if (m->member)            \
         s->member = m->member;
-#define FROM_WIRE_REAL(member)                                   \
-    if (m->member != 0.0)                                        \
+#define FROM_WIRE_REAL(member) \
+    if (m->member != 0.0)      \
         s->member = m->member;
-#define FROM_WIRE_VEC3(member)                                   \
-    if (any_nonzero(m->member))                                  \
+#define FROM_WIRE_VEC3(member)  \
+    if (any_nonzero(m->member)) \
         memcpy(s->member, m->member, sizeof s->member);
 
 #define SETTING_TO_WIRE(key, member, kind, def, lo, hi, lo_open, cap, words, wire, meaning) \
@@ -303,8 +316,10 @@ uwmp_err_t uwmp_bridge_request_from_msg(const uwmp_lcm_plan_request_t *m, int64_
     return uwmp_bridge_request_from_msg_with(m, NULL, default_deadline_us, r, fault);
 }
 
-uwmp_err_t uwmp_bridge_request_from_msg_with(const uwmp_lcm_plan_request_t *m, const uwmp_settings_t *defaults,
-                                             int64_t default_deadline_us, uwmp_request_t *r, uwmp_fault_t *fault)
+uwmp_err_t uwmp_bridge_request_from_msg_with(const uwmp_lcm_plan_request_t *m,
+                                             const uwmp_settings_t *defaults,
+                                             int64_t default_deadline_us, uwmp_request_t *r,
+                                             uwmp_fault_t *fault)
 {
     uwmp_request_default(r);
     if (defaults)
@@ -343,25 +358,29 @@ uwmp_err_t uwmp_bridge_request_decode(const void *data, size_t size, int64_t def
                                       uwmp_request_t *out, uwmp_bridge_ids_t *ids, bool *have_ids,
                                       uwmp_fault_t *fault)
 {
-    return uwmp_bridge_request_decode_with(data, size, NULL, default_deadline_us, out, ids, have_ids, fault);
+    return uwmp_bridge_request_decode_with(data, size, NULL, default_deadline_us, out, ids, have_ids,
+                                           fault);
 }
 
-uwmp_err_t uwmp_bridge_request_decode_with(const void *data, size_t size, const uwmp_settings_t *defaults,
-                                           int64_t default_deadline_us, uwmp_request_t *out, uwmp_bridge_ids_t *ids,
-                                           bool *have_ids, uwmp_fault_t *fault)
+uwmp_err_t uwmp_bridge_request_decode_with(const void *data, size_t size,
+                                           const uwmp_settings_t *defaults, int64_t default_deadline_us,
+                                           uwmp_request_t *out, uwmp_bridge_ids_t *ids, bool *have_ids,
+                                           uwmp_fault_t *fault)
 {
     *have_ids = uwmp_bridge_request_peek(data, size, ids);
     if (!*have_ids)
-        return fail(fault, UWMP_ERR_BAD_ARG, "plan_request_t", -1, "%zu bytes that are not a plan_request_t", size);
+        return fail(fault, UWMP_ERR_BAD_ARG, "plan_request_t", -1,
+                    "%zu bytes that are not a plan_request_t", size);
     uwmp_lcm_plan_request_t msg; /* fixed size: LCM's decode allocates nothing */
     const int n = size > INT32_MAX ? -1 : uwmp_lcm_plan_request_t_decode(data, 0, (int)size, &msg);
     if (n < 0 || (size_t)n != size)
-        return fail(fault, UWMP_ERR_BAD_ARG, "plan_request_t", -1, "%zu bytes, expected %d",
-                    size, uwmp_lcm_plan_request_t_encoded_size(&msg));
+        return fail(fault, UWMP_ERR_BAD_ARG, "plan_request_t", -1, "%zu bytes, expected %d", size,
+                    uwmp_lcm_plan_request_t_encoded_size(&msg));
     return uwmp_bridge_request_from_msg_with(&msg, defaults, default_deadline_us, out, fault);
 }
 
-uwmp_err_t uwmp_bridge_request_check_scene(const uwmp_request_t *r, const uwmp_scene_t *scene, uwmp_fault_t *fault)
+uwmp_err_t uwmp_bridge_request_check_scene(const uwmp_request_t *r, const uwmp_scene_t *scene,
+                                           uwmp_fault_t *fault)
 {
     const uwmp_err_t e = uwmp_request_validate(r, scene, fault);
     if (e)
@@ -369,7 +388,8 @@ uwmp_err_t uwmp_bridge_request_check_scene(const uwmp_request_t *r, const uwmp_s
     return e;
 }
 
-void uwmp_bridge_request_to_msg(const uwmp_request_t *r, const uwmp_bridge_ids_t *ids, uwmp_lcm_plan_request_t *m)
+void uwmp_bridge_request_to_msg(const uwmp_request_t *r, const uwmp_bridge_ids_t *ids,
+                                uwmp_lcm_plan_request_t *m)
 {
     memset(m, 0, sizeof *m);
     m->utime = ids->utime;
@@ -394,8 +414,8 @@ static int32_t clamp_i32(int64_t v)
     return v > INT32_MAX ? INT32_MAX : v < INT32_MIN ? INT32_MIN : (int32_t)v;
 }
 
-void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *t, const uwmp_bridge_ids_t *ids, int64_t utime,
-                                   uwmp_lcm_waypoint_t *w, uwmp_lcm_trajectory_t *m)
+void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *t, const uwmp_bridge_ids_t *ids,
+                                   int64_t utime, uwmp_lcm_waypoint_t *w, uwmp_lcm_trajectory_t *m)
 {
     memset(m, 0, sizeof *m);
     m->utime = utime;
@@ -421,7 +441,8 @@ void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *t, const uwmp_bridge
         w[i].drag_n = c->drag_n;
         w[i].evaluation = c->evaluation;
         w[i].time_s = c->time_s; /* issue 16: the timed motion (timing.h) */
-        memcpy(w[i].joint_velocities_rad_s, c->joint_velocities_rad_s, sizeof w[i].joint_velocities_rad_s);
+        memcpy(w[i].joint_velocities_rad_s, c->joint_velocities_rad_s,
+               sizeof w[i].joint_velocities_rad_s);
         memcpy(w[i].base_force_n, c->base_force_n, sizeof w[i].base_force_n);
         memcpy(w[i].base_moment_nm, c->base_moment_nm, sizeof w[i].base_moment_nm);
     }
@@ -435,11 +456,12 @@ uwmp_err_t uwmp_bridge_joint_state_decode(const void *data, size_t size, uwmp_lc
 {
     const int n = size > INT32_MAX ? -1 : uwmp_lcm_joint_state_t_decode(data, 0, (int)size, m);
     if (n < 0 || (size_t)n != size)
-        return fail(fault, UWMP_ERR_BAD_ARG, "joint_state_t", -1, "%zu bytes that are not a joint_state_t", size);
+        return fail(fault, UWMP_ERR_BAD_ARG, "joint_state_t", -1,
+                    "%zu bytes that are not a joint_state_t", size);
     for (int j = 0; j < 7; j++)
         if (!isfinite(m->joints[j]) || fabs(m->joints[j]) > 4.0 * PI)
-            return fail(fault, isfinite(m->joints[j]) ? UWMP_ERR_RANGE : UWMP_ERR_NOT_FINITE, "joints", j,
-                        "%.17g rad, expected a finite value within +-4 pi", m->joints[j]);
+            return fail(fault, isfinite(m->joints[j]) ? UWMP_ERR_RANGE : UWMP_ERR_NOT_FINITE, "joints",
+                        j, "%.17g rad, expected a finite value within +-4 pi", m->joints[j]);
     return UWMP_OK;
 }
 
@@ -490,7 +512,8 @@ bool uwmp_bridge_error_rate_exceeded(uwmp_bridge_error_rate_t *r, int64_t now_ns
 {
     const int64_t slot_ns = r->window_ns / UWMP_BRIDGE_ERROR_SLOTS;
     const int64_t start = now_ns - ((now_ns % slot_ns) + slot_ns) % slot_ns;
-    const int i = (int)((((start / slot_ns) % UWMP_BRIDGE_ERROR_SLOTS) + UWMP_BRIDGE_ERROR_SLOTS) % UWMP_BRIDGE_ERROR_SLOTS);
+    const int i = (int)((((start / slot_ns) % UWMP_BRIDGE_ERROR_SLOTS) + UWMP_BRIDGE_ERROR_SLOTS) %
+                        UWMP_BRIDGE_ERROR_SLOTS);
     if (r->slot_start_ns[i] != start) {
         r->slot_start_ns[i] = start;
         r->count[i] = 0;
@@ -600,14 +623,16 @@ static void send_reply(uwmp_bridge_t *b, const reply_info_t *ri, const uint8_t *
     s->last_plan_us = ri->plan_us;
     if (s->last_plan_us > s->max_plan_us)
         s->max_plan_us = s->last_plan_us;
-    b->last_reply = (uwmp_bridge_reply_t){*ri->ids, ri->status, ri->plan_us, ri->num_waypoints, reply_us};
+    b->last_reply = (uwmp_bridge_reply_t){*ri->ids, ri->status, ri->plan_us, ri->num_waypoints,
+                                          reply_us};
     publish_status_locked(b);
     pthread_mutex_unlock(&b->lock);
     if (b->log)
-        fprintf(b->log, "uwmpd: request %lld scene %ld: %s plan_us %ld reply_us %lld waypoints %ld%s%s%s\n",
+        fprintf(b->log,
+                "uwmpd: request %lld scene %ld: %s plan_us %ld reply_us %lld waypoints %ld%s%s%s\n",
                 (long long)ri->ids->request_id, (long)ri->ids->scene_id, uwmp_status_name(ri->status),
-                (long)ri->plan_us, (long long)reply_us, (long)ri->num_waypoints, ri->message[0] ? ": " : "",
-                ri->message, sent ? "" : " (publish FAILED)");
+                (long)ri->plan_us, (long long)reply_us, (long)ri->num_waypoints,
+                ri->message[0] ? ": " : "", ri->message, sent ? "" : " (publish FAILED)");
 }
 
 /* The reply to a planned request (planner side: b->waypoints, b->tx). */
@@ -616,8 +641,9 @@ static void reply_planned(uwmp_bridge_t *b, const uwmp_bridge_job_t *job, const 
     uwmp_lcm_trajectory_t m;
     uwmp_bridge_trajectory_to_msg(t, &job->ids, wall_us(b), b->waypoints, &m);
     const int n = uwmp_lcm_trajectory_t_encode(b->tx, 0, (int)sizeof b->tx, &m);
-    const reply_info_t ri = {&job->ids, t->status, m.plan_us, m.num_waypoints, job->recv_ns,
-                             job->request.deadline_us, t->message};
+    const reply_info_t ri = {&job->ids,       t->status,    m.plan_us,
+                             m.num_waypoints, job->recv_ns, job->request.deadline_us,
+                             t->message};
     send_reply(b, &ri, b->tx, n);
 }
 
@@ -626,8 +652,9 @@ static void reply_planned(uwmp_bridge_t *b, const uwmp_bridge_job_t *job, const 
 #if defined(__GNUC__)
 __attribute__((format(printf, 6, 7)))
 #endif
-static void answer(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, uwmp_status_t st, int64_t recv_ns,
-                   int64_t deadline_us, const char *fmt, ...)
+static void
+answer(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, uwmp_status_t st, int64_t recv_ns,
+       int64_t deadline_us, const char *fmt, ...)
 {
     char message[UWMP_BRIDGE_MESSAGE_BYTES];
     va_list ap;
@@ -663,7 +690,8 @@ static void on_scene(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         if (b->log) {
             char why[UWMP_BRIDGE_MESSAGE_BYTES];
             uwmp_bridge_fault_format(&fault, why, sizeof why);
-            fprintf(b->log, "uwmpd: %u bytes on %s rejected: %s\n", (unsigned)rbuf->data_size, channel, why);
+            fprintf(b->log, "uwmpd: %u bytes on %s rejected: %s\n", (unsigned)rbuf->data_size, channel,
+                    why);
         }
         return;
     }
@@ -688,14 +716,16 @@ static void on_scene(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 }
 
 /* Enqueue, or answer at once when the queue is full. */
-static void enqueue(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, int64_t recv_ns, const uwmp_request_t *r)
+static void enqueue(uwmp_bridge_t *b, const uwmp_bridge_ids_t *ids, int64_t recv_ns,
+                    const uwmp_request_t *r)
 {
     pthread_mutex_lock(&b->lock);
     if (b->job_count == UWMP_BRIDGE_QUEUE_CAPACITY) {
         const int32_t queued = b->job_count;
         pthread_mutex_unlock(&b->lock);
         answer(b, ids, UWMP_STATUS_OVERLOADED, recv_ns, r->deadline_us,
-               "the daemon's request queue is full (%ld requests waiting): ask again later", (long)queued);
+               "the daemon's request queue is full (%ld requests waiting): ask again later",
+               (long)queued);
         return;
     }
     uwmp_bridge_job_t *job = &b->jobs[(b->job_head + b->job_count++) % UWMP_BRIDGE_QUEUE_CAPACITY];
@@ -729,8 +759,8 @@ static void on_request(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     uwmp_request_t r;
     uwmp_fault_t fault;
     bool have_ids;
-    if (uwmp_bridge_request_decode_with(rbuf->data, rbuf->data_size, &defaults, b->default_deadline_us, &r, &ids,
-                                        &have_ids, &fault)) {
+    if (uwmp_bridge_request_decode_with(rbuf->data, rbuf->data_size, &defaults, b->default_deadline_us,
+                                        &r, &ids, &have_ids, &fault)) {
         count_bad(b);
         char why[UWMP_BRIDGE_MESSAGE_BYTES];
         uwmp_bridge_fault_format(&fault, why, sizeof why);
@@ -741,7 +771,8 @@ static void on_request(const lcm_recv_buf_t *rbuf, const char *channel, void *us
         count_bad(b);
         answer(b, &ids, UWMP_STATUS_BAD_REQUEST, recv_ns, 0,
                "deadline_us: %lld us is over this daemon's maximum of %lld us (--max-deadline-ms %g)",
-               (long long)r.deadline_us, (long long)b->max_deadline_us, (double)b->max_deadline_us / 1000.0);
+               (long long)r.deadline_us, (long long)b->max_deadline_us,
+               (double)b->max_deadline_us / 1000.0);
         return;
     }
     if (stopping) {
@@ -840,11 +871,12 @@ static void serve_job(uwmp_bridge_t *b, uwmp_bridge_job_t *job)
     if (stopping) {
         answer(b, ids, UWMP_STATUS_DEADLINE, recv, deadline_us, "%s", shutting_down);
     } else if (!have_scene && rejected) {
-        answer(b, ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us, "the last scene (scene_id %ld) was rejected: %s",
-               (long)b->rejected_scene_id, b->rejected_why);
+        answer(b, ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
+               "the last scene (scene_id %ld) was rejected: %s", (long)b->rejected_scene_id,
+               b->rejected_why);
     } else if (!have_scene) {
-        answer(b, ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us, "no scene yet: publish a scene_t on %s first",
-               b->channel[UWMP_CH_SCENE]);
+        answer(b, ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
+               "no scene yet: publish a scene_t on %s first", b->channel[UWMP_CH_SCENE]);
     } else if (ids->scene_id != scene_id) {
         answer(b, ids, UWMP_STATUS_STALE_SCENE, recv, deadline_us,
                "made for scene_id %ld, the current scene is %ld: ask again for it", (long)ids->scene_id,
@@ -859,19 +891,22 @@ static void serve_job(uwmp_bridge_t *b, uwmp_bridge_job_t *job)
         const int64_t waited_us = (now - recv) / 1000;
         if (waited_us >= deadline_us) {
             answer(b, ids, UWMP_STATUS_DEADLINE, recv, deadline_us,
-                   "waited %.1f ms in the queue, past its deadline of %.1f ms", (double)waited_us / 1000.0,
-                   (double)deadline_us / 1000.0);
+                   "waited %.1f ms in the queue, past its deadline of %.1f ms",
+                   (double)waited_us / 1000.0, (double)deadline_us / 1000.0);
             return;
         }
         r->deadline_us = deadline_us - (waited_us > 0 ? waited_us : 0);
         double joints[UWMP_MAX_JOINTS];
         pthread_mutex_lock(&b->lock);
         const int64_t age_ns = now - b->joints_recv_ns;
-        const bool fresh = b->have_joints && age_ns >= 0 && age_ns <= (int64_t)UWMP_BRIDGE_JOINT_STATE_MAX_AGE_US * 1000;
+        const bool fresh = b->have_joints && age_ns >= 0 &&
+                           age_ns <= (int64_t)UWMP_BRIDGE_JOINT_STATE_MAX_AGE_US * 1000;
         memcpy(joints, b->joints, sizeof joints);
         b->stats.state = UWMP_LCM_PLANNER_STATUS_T_PLANNING;
         pthread_mutex_unlock(&b->lock);
-        const uwmp_trajectory_t *t = b->planner.plan ? b->planner.plan(b->planner.ctx, r, fresh ? joints : NULL) : NULL;
+        const uwmp_trajectory_t *t = b->planner.plan
+                                         ? b->planner.plan(b->planner.ctx, r, fresh ? joints : NULL)
+                                         : NULL;
         r->deadline_us = deadline_us; /* the request's own, for the deadline-miss count */
         if (!t)
             answer(b, ids, UWMP_STATUS_INTERNAL, recv, deadline_us, "no planner");
@@ -940,7 +975,8 @@ bool uwmp_bridge_stopping(uwmp_bridge_t *b)
     return s;
 }
 
-uwmp_err_t uwmp_bridge_set_defaults(uwmp_bridge_t *b, const uwmp_settings_t *defaults, uwmp_fault_t *fault)
+uwmp_err_t uwmp_bridge_set_defaults(uwmp_bridge_t *b, const uwmp_settings_t *defaults,
+                                    uwmp_fault_t *fault)
 {
     const uwmp_err_t e = uwmp_settings_validate(defaults, fault);
     if (e)

@@ -34,22 +34,23 @@
 #include "uwmp_lcm_waypoint_t.h"
 
 #define UWMP_BRIDGE_DEFAULT_PREFIX "UWMP_"
-#define UWMP_BRIDGE_MAX_CHANNEL 64       /* bytes of a channel name, prefix included */
+#define UWMP_BRIDGE_MAX_CHANNEL 64 /* bytes of a channel name, prefix included */
 /* The receive side (issue 14): a thread of its own drains LCM into the
  * bridge's queue of UWMP_BRIDGE_QUEUE_CAPACITY requests; a request that
  * finds it full is answered OVERLOADED at once. LCM's own per-subscription
  * queue (default 64) sits before it and drops silently when full: it is
  * sized far beyond what the receive side lets accumulate. */
-#define UWMP_BRIDGE_QUEUE_CAPACITY 1024  /* requests received and waiting for the planner */
-#define UWMP_BRIDGE_LCM_QUEUE 65536      /* LCM's queue per subscription (messages) */
+#define UWMP_BRIDGE_QUEUE_CAPACITY 1024            /* requests received and waiting for the planner */
+#define UWMP_BRIDGE_LCM_QUEUE 65536                /* LCM's queue per subscription (messages) */
 #define UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US 200000 /* --max-deadline-ms 200 */
 #define UWMP_BRIDGE_LCM_HOLD_MAX_US 1000000 /* longer between LCM's receipt and ours: a clock step */
 #define UWMP_BRIDGE_JOINT_STATE_MAX_AGE_US 1000000 /* older joint states are not used as a start */
-#define UWMP_BRIDGE_MESSAGE_BYTES 256    /* trajectory_t.message, NUL included */
+#define UWMP_BRIDGE_MESSAGE_BYTES 256              /* trajectory_t.message, NUL included */
 
 /* Encoded sizes: trajectory_t with every waypoint and the longest message. */
 #define UWMP_BRIDGE_WAYPOINT_BYTES (3 * 4 + 31 * 8) /* + time_s, 7 velocities, 3 + 3 wrench (issue 16) */
-#define UWMP_BRIDGE_TX_BYTES (64 + UWMP_BRIDGE_MESSAGE_BYTES + (size_t)UWMP_MAX_PLANES * UWMP_BRIDGE_WAYPOINT_BYTES)
+#define UWMP_BRIDGE_TX_BYTES \
+    (64 + UWMP_BRIDGE_MESSAGE_BYTES + (size_t)UWMP_MAX_PLANES * UWMP_BRIDGE_WAYPOINT_BYTES)
 
 typedef enum {
     UWMP_CH_SCENE = 0,
@@ -86,11 +87,12 @@ uwmp_err_t uwmp_bridge_scene_precheck(const void *data, size_t size, uwmp_fault_
 
 /* Generated message -> core scene, then the core's uwmp_scene_validate.
  * Fault fields carry the wire names (boxes, cubes, bounds_min_mm/bounds_max_mm). */
-uwmp_err_t uwmp_bridge_scene_from_msg(const uwmp_lcm_scene_t *msg, uwmp_scene_t *out, uwmp_fault_t *fault);
+uwmp_err_t uwmp_bridge_scene_from_msg(const uwmp_lcm_scene_t *msg, uwmp_scene_t *out,
+                                      uwmp_fault_t *fault);
 
 /* precheck + decode + from_msg; *scene_id is set whenever the bytes decoded. */
-uwmp_err_t uwmp_bridge_scene_decode(const void *data, size_t size, uwmp_scene_t *out,
-                                    int32_t *scene_id, uwmp_fault_t *fault);
+uwmp_err_t uwmp_bridge_scene_decode(const void *data, size_t size, uwmp_scene_t *out, int32_t *scene_id,
+                                    uwmp_fault_t *fault);
 
 /* Core scene -> message, for the tools and tests. boxes and cube_rows are
  * caller storage of scene->num_boxes and scene->num_cubes entries; the
@@ -107,17 +109,20 @@ void uwmp_bridge_scene_to_msg(const uwmp_scene_t *scene, int32_t scene_id, int64
  * bounds are checked by uwmp_bridge_request_check_scene). */
 uwmp_err_t uwmp_bridge_request_from_msg(const uwmp_lcm_plan_request_t *msg, int64_t default_deadline_us,
                                         uwmp_request_t *out, uwmp_fault_t *fault);
-uwmp_err_t uwmp_bridge_request_from_msg_with(const uwmp_lcm_plan_request_t *msg, const uwmp_settings_t *defaults,
-                                             int64_t default_deadline_us, uwmp_request_t *out, uwmp_fault_t *fault);
+uwmp_err_t uwmp_bridge_request_from_msg_with(const uwmp_lcm_plan_request_t *msg,
+                                             const uwmp_settings_t *defaults,
+                                             int64_t default_deadline_us, uwmp_request_t *out,
+                                             uwmp_fault_t *fault);
 
 /* Decode + from_msg. ids is filled whenever they can be recovered (return
  * value of uwmp_bridge_request_peek). */
 uwmp_err_t uwmp_bridge_request_decode(const void *data, size_t size, int64_t default_deadline_us,
                                       uwmp_request_t *out, uwmp_bridge_ids_t *ids, bool *have_ids,
                                       uwmp_fault_t *fault);
-uwmp_err_t uwmp_bridge_request_decode_with(const void *data, size_t size, const uwmp_settings_t *defaults,
-                                           int64_t default_deadline_us, uwmp_request_t *out, uwmp_bridge_ids_t *ids,
-                                           bool *have_ids, uwmp_fault_t *fault);
+uwmp_err_t uwmp_bridge_request_decode_with(const void *data, size_t size,
+                                           const uwmp_settings_t *defaults, int64_t default_deadline_us,
+                                           uwmp_request_t *out, uwmp_bridge_ids_t *ids, bool *have_ids,
+                                           uwmp_fault_t *fault);
 bool uwmp_bridge_request_peek(const void *data, size_t size, uwmp_bridge_ids_t *ids);
 
 /* The scene-dependent part of uwmp_request_validate (start and goal inside the bounds). */
@@ -132,7 +137,8 @@ void uwmp_bridge_request_to_msg(const uwmp_request_t *request, const uwmp_bridge
 /* Core trajectory -> message. waypoints holds UWMP_MAX_PLANES entries; the
  * message points into it and into message (which outlives the message). */
 void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *traj, const uwmp_bridge_ids_t *ids,
-                                   int64_t utime, uwmp_lcm_waypoint_t *waypoints, uwmp_lcm_trajectory_t *msg);
+                                   int64_t utime, uwmp_lcm_waypoint_t *waypoints,
+                                   uwmp_lcm_trajectory_t *msg);
 
 /* Joint state: decode and check (7 finite values within +-4 pi). */
 uwmp_err_t uwmp_bridge_joint_state_decode(const void *data, size_t size, uwmp_lcm_joint_state_t *msg,
@@ -169,18 +175,18 @@ typedef struct {
 /* The counters of planner_status_t. At every instant (every copy taken
  * under the lock) requests = replies_ok + replies_failed + queued. */
 typedef struct {
-    int8_t state;             /* UWMP_LCM_PLANNER_STATUS_T_* */
+    int8_t state; /* UWMP_LCM_PLANNER_STATUS_T_* */
     bool have_scene;
-    int32_t scene_id;         /* -1 when none */
-    int64_t last_request_id;  /* -1 before the first request */
-    int64_t requests;         /* messages on PLAN_REQUEST that carry a request_id */
+    int32_t scene_id;        /* -1 when none */
+    int64_t last_request_id; /* -1 before the first request */
+    int64_t requests;        /* messages on PLAN_REQUEST that carry a request_id */
     int64_t replies_ok, replies_failed, bad_messages, deadline_misses;
-    int64_t overloaded;       /* answered OVERLOADED: the queue was full */
-    int64_t queued;           /* received, not yet answered (in the queue or being planned) */
-    int64_t scenes;           /* scenes accepted */
+    int64_t overloaded;        /* answered OVERLOADED: the queue was full */
+    int64_t queued;            /* received, not yet answered (in the queue or being planned) */
+    int64_t scenes;            /* scenes accepted */
     int64_t scenes_superseded; /* replaced by a newer scene before the planner took them */
     int32_t last_plan_us, max_plan_us;
-    bool fault;               /* the last reply was INTERNAL, or its publish failed */
+    bool fault; /* the last reply was INTERNAL, or its publish failed */
 } uwmp_bridge_stats_t;
 
 /* One reply, as logged. */
@@ -189,15 +195,15 @@ typedef struct {
     uwmp_status_t status;
     int32_t plan_us;
     int32_t num_waypoints;
-    int64_t reply_us;         /* receipt to publish, monotonic */
+    int64_t reply_us; /* receipt to publish, monotonic */
 } uwmp_bridge_reply_t;
 
 /* A request waiting for the planner. */
 typedef struct {
     uwmp_bridge_ids_t ids;
-    int64_t recv_ns;          /* monotonic time of LCM's receipt */
-    uint64_t scene_seq;       /* scene events received before it */
-    uwmp_request_t request;   /* decoded and validated (all but the scene's bounds) */
+    int64_t recv_ns;        /* monotonic time of LCM's receipt */
+    uint64_t scene_seq;     /* scene events received before it */
+    uwmp_request_t request; /* decoded and validated (all but the scene's bounds) */
 } uwmp_bridge_job_t;
 
 typedef enum { UWMP_SCENE_NONE = 0, UWMP_SCENE_GOOD, UWMP_SCENE_REJECTED } uwmp_bridge_scene_event_t;
@@ -208,16 +214,16 @@ typedef struct {
     lcm_t *lcm;
     char channel[UWMP_CH_COUNT_][UWMP_BRIDGE_MAX_CHANNEL];
     int64_t default_deadline_us;
-    int64_t max_deadline_us;  /* a larger deadline_us is BAD_REQUEST (--max-deadline-ms) */
+    int64_t max_deadline_us; /* a larger deadline_us is BAD_REQUEST (--max-deadline-ms) */
     uwmp_bridge_planner_t planner;
     uwmp_bridge_clock_t clock;
     uwmp_bridge_publish_fn publish; /* lcm_publish; tests make it fail */
-    FILE *log;                /* one line per request; NULL: quiet */
+    FILE *log;                      /* one line per request; NULL: quiet */
 
     /* lock guards everything below that two threads touch: stats, queue,
      * pending scene, joints, defaults, stopping, and every publish. */
     pthread_mutex_t lock;
-    pthread_cond_t work;      /* signalled on a new job, a new scene, stop */
+    pthread_cond_t work; /* signalled on a new job, a new scene, stop */
     uwmp_bridge_stats_t stats;
     uwmp_bridge_reply_t last_reply;
     uwmp_settings_t defaults; /* what a zero on the wire means (uwmpd --settings) */
@@ -225,7 +231,7 @@ typedef struct {
 
     bool have_joints;
     double joints[UWMP_MAX_JOINTS];
-    int64_t joints_recv_ns;   /* monotonic */
+    int64_t joints_recv_ns; /* monotonic */
 
     /* The request queue: a ring of UWMP_BRIDGE_QUEUE_CAPACITY jobs. */
     uwmp_bridge_job_t jobs[UWMP_BRIDGE_QUEUE_CAPACITY];
@@ -237,11 +243,11 @@ typedef struct {
     uwmp_scene_t scene_buf[3];
     uwmp_scene_t *incoming, *pending, *active;
     uwmp_bridge_scene_event_t pending_event;
-    uint64_t scene_seq;       /* scene events received so far */
+    uint64_t scene_seq; /* scene events received so far */
     int32_t pending_id;
     char pending_why[UWMP_BRIDGE_MESSAGE_BYTES];
 
-    bool scene_rejected;      /* the last scene was bad: say why in STALE_SCENE replies */
+    bool scene_rejected; /* the last scene was bad: say why in STALE_SCENE replies */
     int32_t rejected_scene_id;
     char rejected_why[UWMP_BRIDGE_MESSAGE_BYTES];
 
@@ -280,7 +286,8 @@ void uwmp_bridge_stop(uwmp_bridge_t *b);
 bool uwmp_bridge_stopping(uwmp_bridge_t *b);
 
 /* Replace what a zero setting on the wire means (validated first). */
-uwmp_err_t uwmp_bridge_set_defaults(uwmp_bridge_t *b, const uwmp_settings_t *defaults, uwmp_fault_t *fault);
+uwmp_err_t uwmp_bridge_set_defaults(uwmp_bridge_t *b, const uwmp_settings_t *defaults,
+                                    uwmp_fault_t *fault);
 
 /* Publish planner_status_t now (heartbeat, after each reply, at shutdown). */
 int uwmp_bridge_publish_status(uwmp_bridge_t *b);

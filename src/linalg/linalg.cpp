@@ -15,17 +15,15 @@
 
 #include "uwmp/linalg.h"
 
-namespace {
+namespace
+{
 
 template <int R, int C>
 using MatR = Eigen::Matrix<double, R, C, (C == 1 ? Eigen::ColMajor : Eigen::RowMajor)>;
-template <int R, int C>
-using Map = Eigen::Map<MatR<R, C>>;
-template <int R, int C>
-using CMap = Eigen::Map<const MatR<R, C>>;
+template <int R, int C> using Map = Eigen::Map<MatR<R, C>>;
+template <int R, int C> using CMap = Eigen::Map<const MatR<R, C>>;
 
-template <int N>
-void mul(const double *a, const double *b, double *out)
+template <int N> void mul(const double *a, const double *b, double *out)
 {
     // Products may alias: evaluate into a fixed-size temporary first.
     const CMap<N, N> ma(a), mb(b);
@@ -34,8 +32,7 @@ void mul(const double *a, const double *b, double *out)
     mo = p;
 }
 
-template <int N>
-int solve(const double *a, const double *b, double *x)
+template <int N> int solve(const double *a, const double *b, double *x)
 {
     const CMap<N, N> ma(a);
     const CMap<N, 1> mb(b);

@@ -282,7 +282,8 @@ double chk_segment_distance_per_cube(const chk_obstacles_t *o, const double p0[3
                     continue;
                 for (i[0] = b->ilo[0]; i[0] <= b->ihi[0]; i[0]++) {
                     const double lo[3] = {i[0] * c, ly, lz}, hi[3] = {i[0] * c + c, hy, hz};
-                    const double gx = lo[0] > smax[0] ? lo[0] - smax[0] : (smin[0] > hi[0] ? smin[0] - hi[0] : 0.0);
+                    const double gx = lo[0] > smax[0] ? lo[0] - smax[0]
+                                                      : (smin[0] > hi[0] ? smin[0] - hi[0] : 0.0);
                     if (gz * gz + gy * gy + gx * gx >= best)
                         continue;
                     const double d2 = chk_seg_box_d2(p0, p1, lo, hi);
@@ -296,7 +297,8 @@ double chk_segment_distance_per_cube(const chk_obstacles_t *o, const double p0[3
 
 /* ---- the arm ---- */
 
-void chk_model_init(chk_model_t *m, const uwmp_arm_t *arm, const uwmp_scene_t *scene, const chk_obstacles_t *obs)
+void chk_model_init(chk_model_t *m, const uwmp_arm_t *arm, const uwmp_scene_t *scene,
+                    const chk_obstacles_t *obs)
 {
     m->arm = arm;
     m->obs = obs;
@@ -345,7 +347,8 @@ static double points_clearance(const chk_model_t *m, double pts[UWMP_ARM_POINTS]
     return worst;
 }
 
-double chk_arm_clearance(const chk_model_t *m, const double q[], bool per_cube, double per_link[UWMP_ARM_LINKS])
+double chk_arm_clearance(const chk_model_t *m, const double q[], bool per_cube,
+                         double per_link[UWMP_ARM_LINKS])
 {
     double pts[UWMP_ARM_POINTS][3];
     chk_points(m, q, pts);
@@ -430,7 +433,8 @@ void chk_report_init(chk_report_t *r)
 #if defined(__GNUC__)
 __attribute__((format(printf, 5, 6)))
 #endif
-static void violate(chk_report_t *r, int prop, double excess, int64_t *count, const char *fmt, ...)
+static void
+violate(chk_report_t *r, int prop, double excess, int64_t *count, const char *fmt, ...)
 {
     if (r->violations[prop] == 0) {
         va_list ap;
@@ -492,10 +496,11 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
     const int32_t span = gc[ax] - sc[ax];
     const int32_t expect = span ? abs(span) + 1 : (memcmp(sc, gc, sizeof sc) ? 2 : 1);
     if (n != expect)
-        violate(rep, CHK_COUNT, fabs((double)(n - expect)), &bad, "%s: %d waypoints, expected %d (axis %c)",
-                tag, (int)n, (int)expect, "xyz"[ax]);
+        violate(rep, CHK_COUNT, fabs((double)(n - expect)), &bad,
+                "%s: %d waypoints, expected %d (axis %c)", tag, (int)n, (int)expect, "xyz"[ax]);
     if (memcmp(t->waypoint[0].cube, sc, sizeof sc) || memcmp(t->waypoint[n - 1].cube, gc, sizeof gc))
-        violate(rep, CHK_COUNT, 1, &bad, "%s: first/last cube (%d %d %d)/(%d %d %d) are not start/goal's", tag,
+        violate(rep, CHK_COUNT, 1, &bad,
+                "%s: first/last cube (%d %d %d)/(%d %d %d) are not start/goal's", tag,
                 t->waypoint[0].cube[0], t->waypoint[0].cube[1], t->waypoint[0].cube[2],
                 t->waypoint[n - 1].cube[0], t->waypoint[n - 1].cube[1], t->waypoint[n - 1].cube[2]);
     if (span)
@@ -510,8 +515,9 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
      * an attempt may run twice (straight f1, then the guide). */
     const int64_t attempts = 2 * ((int64_t)t->start_retries + 1);
     if (t->fallbacks < 0 || t->fallbacks > (int64_t)s->max_fallbacks * attempts)
-        violate(rep, CHK_FALLBACKS, t->fallbacks, &bad, "%s: %d fallbacks, max_fallbacks %d, %d start retries", tag,
-                (int)t->fallbacks, (int)s->max_fallbacks, (int)t->start_retries);
+        violate(rep, CHK_FALLBACKS, t->fallbacks, &bad,
+                "%s: %d fallbacks, max_fallbacks %d, %d start retries", tag, (int)t->fallbacks,
+                (int)s->max_fallbacks, (int)t->start_retries);
 
     double want_r[9];
     rotation_of_rpy(req->start_rpy, want_r); /* the generated requests keep one tool rotation */
@@ -533,8 +539,9 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
         for (int j = 0; j < nj; j++) {
             const double lo = m->arm->lower_rad[j], hi = m->arm->upper_rad[j], q = w->joints_rad[j];
             if (q < lo - 1e-12 || q > hi + 1e-12)
-                violate(rep, CHK_LIMITS, fmax(lo - q, q - hi), &bad, "%s: waypoint %d joint %d = %.9f outside [%.6f, %.6f]",
-                        tag, (int)i, j + 1, q, lo, hi);
+                violate(rep, CHK_LIMITS, fmax(lo - q, q - hi), &bad,
+                        "%s: waypoint %d joint %d = %.9f outside [%.6f, %.6f]", tag, (int)i, j + 1, q,
+                        lo, hi);
         }
         uwmp_fk_t fk;
         uwmp_arm_fk(m->arm, w->joints_rad, &m->base_in_w, &fk);
@@ -545,14 +552,14 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
             pts_err = fmax(pts_err, dist3(fk.point_mm[k], w->link_points_mm[k]));
         if (tip_err > 1e-6 || pts_err > 1e-6)
             violate(rep, CHK_CENTRES, fmax(tip_err, pts_err), &bad,
-                    "%s: waypoint %d: FK tip %.6f mm from tip_mm, link points %.6f mm from FK's", tag, (int)i, tip_err,
-                    pts_err);
+                    "%s: waypoint %d: FK tip %.6f mm from tip_mm, link points %.6f mm from FK's", tag,
+                    (int)i, tip_err, pts_err);
         if (i == 0 || i == n - 1) {
             const double *end = i == 0 ? req->start_mm : req->goal_mm;
             const double e = dist3(tip, end);
             if (e > 1.0)
-                violate(rep, CHK_ENDS, e, &bad, "%s: waypoint %d tip %.3f mm from the %s", tag, (int)i, e,
-                        i == 0 ? "start" : "goal");
+                violate(rep, CHK_ENDS, e, &bad, "%s: waypoint %d tip %.3f mm from the %s", tag, (int)i,
+                        e, i == 0 ? "start" : "goal");
         }
         if (i > 0 && i < n - 1) {
             double centre[3];
@@ -560,7 +567,8 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
                 centre[a] = (w->cube[a] + 0.5) * c;
             const double e = dist3(tip, centre);
             if (e > 1e-6)
-                violate(rep, CHK_CENTRES, e, &bad, "%s: waypoint %d tip %.6f mm from its cube's centre", tag, (int)i, e);
+                violate(rep, CHK_CENTRES, e, &bad, "%s: waypoint %d tip %.6f mm from its cube's centre",
+                        tag, (int)i, e);
         }
         if (constant_rpy) {
             const double *tool_r = fk.frame[fk.num_frames - 1].r;
@@ -569,8 +577,9 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
             const double e1 = rot_diff(tool_r, want_r), e2 = rot_diff(wr, want_r);
             if (e1 > 1e-6 || e2 > 1e-6)
                 violate(rep, CHK_POSE, fmax(e1, e2), &bad,
-                        "%s: waypoint %d: tool rotation off the request by %.3g, its rpy by %.3g (Frobenius)", tag,
-                        (int)i, e1, e2);
+                        "%s: waypoint %d: tool rotation off the request by %.3g, its rpy by %.3g "
+                        "(Frobenius)",
+                        tag, (int)i, e1, e2);
         }
 
         /* Link clearance at the waypoint: exact, and cube by cube. */
@@ -579,18 +588,19 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
         if (opt->per_cube) {
             const double cc = points_clearance(m, fk.point_mm, true, NULL);
             if (!(fabs(cc - cl) <= 1e-9 * fmax(1.0, fabs(cl))))
-                violate(rep, CHK_ORACLE, fabs(cc - cl), &bad, "%s: waypoint %d: blocks say %.12f mm, cubes %.12f mm",
-                        tag, (int)i, cl, cc);
+                violate(rep, CHK_ORACLE, fabs(cc - cl), &bad,
+                        "%s: waypoint %d: blocks say %.12f mm, cubes %.12f mm", tag, (int)i, cl, cc);
         }
         rep->min_waypoint_clearance_mm = fmin(rep->min_waypoint_clearance_mm, cl);
         if (cl < margin - 1e-6)
             violate(rep, CHK_WAYPOINT_CLEAR, margin - cl, &bad,
-                    "%s: waypoint %d: link clearance %.4f mm < link_clearance_min_mm %.1f (links %.2f %.2f %.2f %.2f)",
+                    "%s: waypoint %d: link clearance %.4f mm < link_clearance_min_mm %.1f (links %.2f "
+                    "%.2f %.2f %.2f)",
                     tag, (int)i, cl, margin, per_link[0], per_link[1], per_link[2], per_link[3]);
         if (opt->check_reported && cl < CHK_NO_OBSTACLE) {
             const double r = w->clearance_mm;
             const bool off = cl < opt->reported_below_mm ? fabs(r - cl) > opt->reported_tol_mm
-                                                          : r > cl + opt->reported_tol_mm;
+                                                         : r > cl + opt->reported_tol_mm;
             if (off) {
                 violate(rep, CHK_REPORTED, fabs(r - cl), &bad,
                         "%s: waypoint %d reports clearance_mm %.4f, exact %.4f", tag, (int)i, r, cl);
@@ -606,15 +616,16 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
         const uwmp_waypoint_t *p = &t->waypoint[i - 1];
         const double g1 = chk_g1(m, w->joints_rad, p->joints_rad);
         if (g1 > s->max_joint_step_rad + 1e-9)
-            violate(rep, CHK_STEP, g1 - s->max_joint_step_rad, &bad, "%s: step %d -> %d: g1 %.9f > %.9f", tag,
-                    (int)i - 1, (int)i, g1, s->max_joint_step_rad);
+            violate(rep, CHK_STEP, g1 - s->max_joint_step_rad, &bad, "%s: step %d -> %d: g1 %.9f > %.9f",
+                    tag, (int)i - 1, (int)i, g1, s->max_joint_step_rad);
         double at = 0.0;
-        const double mc = chk_motion_clearance(m, p->joints_rad, w->joints_rad, opt->step_mm, &rep->motion_samples, &at);
+        const double mc = chk_motion_clearance(m, p->joints_rad, w->joints_rad, opt->step_mm,
+                                               &rep->motion_samples, &at);
         rep->min_motion_clearance_mm = fmin(rep->min_motion_clearance_mm, mc);
         if (mc < margin - opt->step_mm)
             violate(rep, CHK_MOTION_CLEAR, margin - mc, &bad,
-                    "%s: motion %d -> %d: link clearance %.4f mm at s = %.4f < %.1f - %.1f", tag, (int)i - 1, (int)i, mc,
-                    at, margin, opt->step_mm);
+                    "%s: motion %d -> %d: link clearance %.4f mm at s = %.4f < %.1f - %.1f", tag,
+                    (int)i - 1, (int)i, mc, at, margin, opt->step_mm);
         double a[3], b[3];
         for (int k = 0; k < 3; k++) {
             a[k] = (p->cube[k] + 0.5) * c;
@@ -623,8 +634,8 @@ int64_t chk_trajectory(const chk_model_t *m, const chk_options_t *opt, const uwm
         const double td = chk_segment_distance(m->obs, a, b);
         if (td < s->clearance_min_mm - 1e-6)
             violate(rep, CHK_TIP_PATH, s->clearance_min_mm - td, &bad,
-                    "%s: tip segment %d -> %d: %.4f mm from an obstacle < clearance_min_mm %.1f", tag, (int)i - 1, (int)i,
-                    td, s->clearance_min_mm);
+                    "%s: tip segment %d -> %d: %.4f mm from an obstacle < clearance_min_mm %.1f", tag,
+                    (int)i - 1, (int)i, td, s->clearance_min_mm);
     }
     return bad;
 }
@@ -639,8 +650,10 @@ int64_t chk_report_total(const chk_report_t *r)
 
 void chk_report_print(const chk_report_t *r, FILE *out)
 {
-    fprintf(out, "  checked %lld trajectories, %lld waypoints, %lld motion samples; least clearance %.3f mm at a "
-                 "waypoint, %.3f mm sampled along a motion\n",
+    fprintf(out,
+            "  checked %lld trajectories, %lld waypoints, %lld motion samples; least clearance %.3f mm "
+            "at a "
+            "waypoint, %.3f mm sampled along a motion\n",
             (long long)r->trajectories, (long long)r->waypoints, (long long)r->motion_samples,
             r->min_waypoint_clearance_mm, r->min_motion_clearance_mm);
     if (!chk_report_total(r)) {
@@ -653,7 +666,8 @@ void chk_report_print(const chk_report_t *r, FILE *out)
         fprintf(out, "  VIOLATED %-52s %6lld times, worst excess %.4g; first: %s\n", chk_prop_name[k],
                 (long long)r->violations[k], r->worst[k], r->first[k]);
         if (k == CHK_REPORTED)
-            fprintf(out, "    (of them %lld with the exact clearance below 100 mm, %lld at 100-200 mm)\n",
+            fprintf(out,
+                    "    (of them %lld with the exact clearance below 100 mm, %lld at 100-200 mm)\n",
                     (long long)r->reported_off_below_100, (long long)r->reported_off_100_200);
     }
 }
@@ -750,7 +764,8 @@ static bool box_clear(const uwmp_scene_t *scene, const uwmp_box_t *box, const uw
            sqrt(chk_point_box_d2(req->goal_mm, b->lo, b->hi)) > 80.0;
 }
 
-static void random_end(chk_rng_t *r, const double lo[3], const double hi[3], double cube_mm, double out[3])
+static void random_end(chk_rng_t *r, const double lo[3], const double hi[3], double cube_mm,
+                       double out[3])
 {
     for (int a = 0; a < 3; a++)
         out[a] = (floor(chk_uniform(r, lo[a], hi[a]) / cube_mm) + 0.5) * cube_mm; /* a cube centre */
@@ -762,7 +777,8 @@ static uwmp_box_t corridor_box(chk_rng_t *r, const uwmp_request_t *req, double s
     const double t = chk_uniform(r, 0.15, 0.85);
     uwmp_box_t b;
     for (int a = 0; a < 3; a++) {
-        const double c = req->start_mm[a] + (req->goal_mm[a] - req->start_mm[a]) * t + chk_uniform(r, -spread, spread);
+        const double c = req->start_mm[a] + (req->goal_mm[a] - req->start_mm[a]) * t +
+                         chk_uniform(r, -spread, spread);
         const double h = chk_uniform(r, size_lo, size_hi) / 2;
         b.min_mm[a] = c - h;
         b.max_mm[a] = c + h;
@@ -800,11 +816,12 @@ static void set_box(uwmp_box_t *b, double x0, double y0, double z0, double x1, d
     b->max_mm[2] = z1;
 }
 
-bool chk_generate(uwmp_planner_t *pl, const uwmp_clock_t *clock, uint64_t seed, int32_t index, chk_family_t f,
-                  double margin_mm, bool hug, int64_t deadline_us, uwmp_scene_t *scene, uwmp_request_t *req,
-                  uwmp_trajectory_t *reference, chk_gen_info_t *info)
+bool chk_generate(uwmp_planner_t *pl, const uwmp_clock_t *clock, uint64_t seed, int32_t index,
+                  chk_family_t f, double margin_mm, bool hug, int64_t deadline_us, uwmp_scene_t *scene,
+                  uwmp_request_t *req, uwmp_trajectory_t *reference, chk_gen_info_t *info)
 {
-    chk_rng_t rng = {seed * 0x2545F4914F6CDD1Dull + (uint64_t)index * 0x9E3779B97F4A7C15ull + (uint64_t)f};
+    chk_rng_t rng = {seed * 0x2545F4914F6CDD1Dull + (uint64_t)index * 0x9E3779B97F4A7C15ull +
+                     (uint64_t)f};
     memset(info, 0, sizeof *info);
     info->family = f;
     uwmp_scene_default(scene);
@@ -888,7 +905,8 @@ bool chk_generate(uwmp_planner_t *pl, const uwmp_clock_t *clock, uint64_t seed, 
                     continue;
                 for (int e = 0; e < 2; e++) {
                     const double s = e ? tb : ta;
-                    const double x = c->p0[0] + (c->p1[0] - c->p0[0]) * s, z = c->p0[2] + (c->p1[2] - c->p0[2]) * s;
+                    const double x = c->p0[0] + (c->p1[0] - c->p0[0]) * s,
+                                 z = c->p0[2] + (c->p1[2] - c->p0[2]) * s;
                     wx0 = fmin(wx0, x - c->r - g);
                     wx1 = fmax(wx1, x + c->r + g);
                     wz0 = fmin(wz0, z - c->r - g);
@@ -897,7 +915,8 @@ bool chk_generate(uwmp_planner_t *pl, const uwmp_clock_t *clock, uint64_t seed, 
             }
             if (!(wx0 < wx1))
                 continue;
-            const double x0 = fmin(wx0 - chk_uniform(&rng, 100, 500), -200), x1 = fmax(wx1 + chk_uniform(&rng, 100, 400), 800);
+            const double x0 = fmin(wx0 - chk_uniform(&rng, 100, 500), -200),
+                         x1 = fmax(wx1 + chk_uniform(&rng, 100, 400), 800);
             const double z0 = -200, z1 = fmax(wz1 + chk_uniform(&rng, 100, 300), 900);
             uwmp_box_t wall[4];
             set_box(&wall[0], x0, y0, z0, wx0, y1, z1);
@@ -924,8 +943,9 @@ bool chk_generate(uwmp_planner_t *pl, const uwmp_clock_t *clock, uint64_t seed, 
         chk_model_init(&mf, &pl->arm, scene, &obs);
         double worst = INFINITY;
         for (int32_t i = 1; i < t->num_waypoints; i++)
-            worst = fmin(worst, chk_motion_clearance(&mf, t->waypoint[i - 1].joints_rad, t->waypoint[i].joints_rad,
-                                                     REF_STEP_MM, NULL, NULL));
+            worst = fmin(worst,
+                         chk_motion_clearance(&mf, t->waypoint[i - 1].joints_rad,
+                                              t->waypoint[i].joints_rad, REF_STEP_MM, NULL, NULL));
         info->reference_clearance_mm = worst;
         return true;
     }
@@ -940,7 +960,8 @@ static int64_t fake_now(void *ctx)
     f->calls++;
     int64_t v = (f->calls - 1) * f->step_ns;
     if (f->jump_at > 0 && f->calls >= f->jump_at)
-        v = f->jump_ns + (f->calls - f->jump_at) * (f->after_jump_step_ns ? f->after_jump_step_ns : f->step_ns);
+        v = f->jump_ns +
+            (f->calls - f->jump_at) * (f->after_jump_step_ns ? f->after_jump_step_ns : f->step_ns);
     const int64_t work = chk_work_ns();
     if (f->calls > 1 && work - f->work_last_ns > f->work_max_gap_ns)
         f->work_max_gap_ns = work - f->work_last_ns;
@@ -955,7 +976,8 @@ static int64_t fake_now(void *ctx)
     return v;
 }
 
-void chk_fake_clock(chk_fake_clock_t *f, uwmp_clock_t *clock, int64_t step_ns, int64_t jump_at, int64_t jump_ns)
+void chk_fake_clock(chk_fake_clock_t *f, uwmp_clock_t *clock, int64_t step_ns, int64_t jump_at,
+                    int64_t jump_ns)
 {
     memset(f, 0, sizeof *f);
     f->step_ns = step_ns;

@@ -37,7 +37,7 @@
 
 #include "uwmp/planner.h"
 
-#define CHK_MAX_BLOCKS 16384 /* boxes + explicit cubes a checked scene may hold */
+#define CHK_MAX_BLOCKS 16384  /* boxes + explicit cubes a checked scene may hold */
 #define CHK_NO_OBSTACLE 1e300 /* the distance when there is nothing to hit */
 
 /* ---- a seeded generator (splitmix64, as tools/gen_scenes.py) ---- */
@@ -48,7 +48,7 @@ typedef struct {
 
 uint64_t chk_next(chk_rng_t *r);
 double chk_uniform(chk_rng_t *r, double lo, double hi); /* [lo, hi) */
-int32_t chk_below(chk_rng_t *r, int32_t n);            /* [0, n), n >= 1 */
+int32_t chk_below(chk_rng_t *r, int32_t n);             /* [0, n), n >= 1 */
 
 /* ---- exact geometry ---- */
 
@@ -104,7 +104,8 @@ void chk_model_init(chk_model_t *m, const uwmp_arm_t *arm, const uwmp_scene_t *s
 void chk_points(const chk_model_t *m, const double q[], double pts[UWMP_ARM_POINTS][3]);
 /* Smallest link-surface clearance at q (mm, <= 0 is contact); per_link
  * (may be NULL) gets each link's; per_cube: brute force cube by cube. */
-double chk_arm_clearance(const chk_model_t *m, const double q[], bool per_cube, double per_link[UWMP_ARM_LINKS]);
+double chk_arm_clearance(const chk_model_t *m, const double q[], bool per_cube,
+                         double per_link[UWMP_ARM_LINKS]);
 /* g1 of eq. (4). */
 double chk_g1(const chk_model_t *m, const double q[], const double prev[]);
 /* The bound on any arm point's motion from q0 to q1 (see above), mm. */
@@ -138,22 +139,22 @@ enum {
 extern const char *const chk_prop_name[CHK_NUM_PROPS];
 
 typedef struct {
-    double step_mm;         /* motion sampling: most point motion between samples (0.5) */
-    double reported_tol_mm; /* |clearance_mm - exact| allowed (0.1) */
+    double step_mm;           /* motion sampling: most point motion between samples (0.5) */
+    double reported_tol_mm;   /* |clearance_mm - exact| allowed (0.1) */
     double reported_below_mm; /* the reported clearance is checked exactly below this (200) */
-    bool per_cube;          /* brute force cube by cube at waypoints too (and compare) */
-    bool check_reported;    /* CHK_REPORTED on (off for requests planned by another core) */
+    bool per_cube;            /* brute force cube by cube at waypoints too (and compare) */
+    bool check_reported;      /* CHK_REPORTED on (off for requests planned by another core) */
 } chk_options_t;
 
 void chk_options_default(chk_options_t *o);
 
 typedef struct {
     int64_t violations[CHK_NUM_PROPS];
-    double worst[CHK_NUM_PROPS];  /* the worst excess seen, in the property's unit */
+    double worst[CHK_NUM_PROPS];    /* the worst excess seen, in the property's unit */
     char first[CHK_NUM_PROPS][200]; /* the first violation of each, said in full */
     int64_t trajectories, waypoints, motion_samples;
-    double min_waypoint_clearance_mm; /* over every checked trajectory (exact) */
-    double min_motion_clearance_mm;   /* sampled */
+    double min_waypoint_clearance_mm;                     /* over every checked trajectory (exact) */
+    double min_motion_clearance_mm;                       /* sampled */
     int64_t reported_off_below_100, reported_off_100_200; /* CHK_REPORTED split at R of g2 */
 } chk_report_t;
 
@@ -174,8 +175,8 @@ extern const char *const chk_family_name[3];
 
 typedef struct {
     chk_family_t family;
-    int32_t reference_tries;   /* requests drawn until one planned OK without obstacles */
-    int32_t boxes_rejected;    /* candidate boxes too near the reference */
+    int32_t reference_tries;       /* requests drawn until one planned OK without obstacles */
+    int32_t boxes_rejected;        /* candidate boxes too near the reference */
     double reference_clearance_mm; /* the reference's least clearance in the final scene (sampled) */
 } chk_gen_info_t;
 
@@ -201,14 +202,14 @@ bool chk_generate(uwmp_planner_t *pl, const uwmp_clock_t *clock, uint64_t seed, 
 /* ---- fake clocks (clock.h) ---- */
 
 typedef struct {
-    int64_t step_ns;   /* each call advances this much */
-    int64_t jump_at;   /* from this call on (1-based; 0: never), return jump_ns */
+    int64_t step_ns; /* each call advances this much */
+    int64_t jump_at; /* from this call on (1-based; 0: never), return jump_ns */
     int64_t jump_ns;
     int64_t after_jump_step_ns; /* from the jump on, each read advances this much (0: step_ns) */
     int64_t calls;
-    int64_t t_ns;      /* the value of the last call */
-    int64_t budget_ns; /* set by the caller: the request's deadline, ns (0: not watched) */
-    int64_t late_ns;   /* the first read + budget_ns: a read at or past it is late */
+    int64_t t_ns;            /* the value of the last call */
+    int64_t budget_ns;       /* set by the caller: the request's deadline, ns (0: not watched) */
+    int64_t late_ns;         /* the first read + budget_ns: a read at or past it is late */
     int64_t first_late_call; /* 0 until a read was late */
     /* Work, not wall time: this thread's CPU time (CLOCK_THREAD_CPUTIME_ID),
      * so that a preemption on a shared machine does not count. */

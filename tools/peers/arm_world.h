@@ -43,7 +43,8 @@ extern "C" {
 }
 #undef _Static_assert
 
-namespace arm_world {
+namespace arm_world
+{
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kJoints = 7;
@@ -132,7 +133,8 @@ inline double point_box_distance(const double p[3], const Box &b)
 inline double segment_box_distance(const double p0[3], const double p1[3], const Box &b)
 {
     auto d = [&](double t) {
-        const double p[3] = {p0[0] + t * (p1[0] - p0[0]), p0[1] + t * (p1[1] - p0[1]), p0[2] + t * (p1[2] - p0[2])};
+        const double p[3] = {p0[0] + t * (p1[0] - p0[0]), p0[1] + t * (p1[1] - p0[1]),
+                             p0[2] + t * (p1[2] - p0[2])};
         return point_box_distance(p, b);
     };
     const double g = (std::sqrt(5.0) - 1.0) / 2.0;
@@ -140,22 +142,31 @@ inline double segment_box_distance(const double p0[3], const double p1[3], const
     double f1 = d(x1), f2 = d(x2);
     for (int it = 0; it < 90; it++) {
         if (f1 < f2) {
-            hi = x2; x2 = x1; f2 = f1; x1 = hi - g * (hi - lo); f1 = d(x1);
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - g * (hi - lo);
+            f1 = d(x1);
         } else {
-            lo = x1; x1 = x2; f1 = f2; x2 = lo + g * (hi - lo); f2 = d(x2);
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + g * (hi - lo);
+            f2 = d(x2);
         }
     }
     return std::min({d(0.0), d(1.0), f1, f2});
 }
 
-class World {
-public:
+class World
+{
+  public:
     uwmp_arm_t arm;
     uwmp_pose_t base_in_w, w_in_base;
     std::vector<Box> boxes;
     double margin_mm = 0.0;
-    long checks = 0;    // valid() calls
-    long distances = 0; // clearance() calls
+    long checks = 0;                            // valid() calls
+    long distances = 0;                         // clearance() calls
     fcl::GJKSolverType solver = fcl::GST_INDEP; // of the distance queries
 
     // ws and scene must outlive nothing here: the boxes are copied.
@@ -169,9 +180,11 @@ public:
         objects_.clear();
         manager_ = std::make_unique<fcl::DynamicAABBTreeCollisionManagerd>();
         for (const Box &b : boxes) {
-            auto shape = std::make_shared<fcl::Boxd>(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]);
+            auto shape = std::make_shared<fcl::Boxd>(b.hi[0] - b.lo[0], b.hi[1] - b.lo[1],
+                                                     b.hi[2] - b.lo[2]);
             fcl::Transform3d tf = fcl::Transform3d::Identity();
-            tf.translation() = Eigen::Vector3d(0.5 * (b.lo[0] + b.hi[0]), 0.5 * (b.lo[1] + b.hi[1]), 0.5 * (b.lo[2] + b.hi[2]));
+            tf.translation() = Eigen::Vector3d(0.5 * (b.lo[0] + b.hi[0]), 0.5 * (b.lo[1] + b.hi[1]),
+                                               0.5 * (b.lo[2] + b.hi[2]));
             objects_.push_back(std::make_unique<fcl::CollisionObjectd>(shape, tf));
         }
         std::vector<fcl::CollisionObjectd *> raw;
@@ -185,17 +198,25 @@ public:
         uwmp_arm_fk(&arm, q0, &base_in_w, &fk);
         for (int m = 0; m < kLinks; m++) {
             const double *a = fk.point_mm[m], *b = fk.point_mm[m + 1];
-            length_[m] = std::sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) + (b[2] - a[2]) * (b[2] - a[2]));
-            auto inflated = std::make_shared<fcl::Capsuled>(arm.link_radius_mm[m] + margin_mm, length_[m]);
+            length_[m] = std::sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
+                                   (b[2] - a[2]) * (b[2] - a[2]));
+            auto inflated = std::make_shared<fcl::Capsuled>(arm.link_radius_mm[m] + margin_mm,
+                                                            length_[m]);
             auto own = std::make_shared<fcl::Capsuled>(arm.link_radius_mm[m], length_[m]);
             check_[m] = std::make_unique<fcl::CollisionObjectd>(inflated);
             dist_[m] = std::make_unique<fcl::CollisionObjectd>(own);
         }
     }
 
-    void fk(const double q[kJoints], uwmp_fk_t *out) const { uwmp_arm_fk(&arm, q, &base_in_w, out); }
+    void fk(const double q[kJoints], uwmp_fk_t *out) const
+    {
+        uwmp_arm_fk(&arm, q, &base_in_w, out);
+    }
 
-    bool within_limits(const double q[kJoints]) const { return uwmp_arm_first_outside_limits(&arm, q) < 0; }
+    bool within_limits(const double q[kJoints]) const
+    {
+        return uwmp_arm_first_outside_limits(&arm, q) < 0;
+    }
 
     bool valid(const double q[kJoints])
     {
@@ -254,7 +275,8 @@ public:
         double best = 1e9;
         for (int m = 0; m < kLinks; m++)
             for (const Box &b : boxes)
-                best = std::min(best, segment_box_distance(f.point_mm[m], f.point_mm[m + 1], b) - arm.link_radius_mm[m]);
+                best = std::min(best, segment_box_distance(f.point_mm[m], f.point_mm[m + 1], b) -
+                                          arm.link_radius_mm[m]);
         return best;
     }
 
@@ -301,7 +323,7 @@ public:
         z[2] = r[8];
     }
 
-private:
+  private:
     static void mul3(double a[9], const double b[9])
     {
         double o[9];
@@ -325,7 +347,8 @@ private:
         tf.translation() = 0.5 * (pa + pb);
         const double n = d.norm();
         if (n > 1e-12)
-            tf.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d / n).toRotationMatrix();
+            tf.linear() =
+                Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d / n).toRotationMatrix();
         o->setTransform(tf);
         o->computeAABB();
     }

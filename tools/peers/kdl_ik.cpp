@@ -23,7 +23,8 @@
 #include <kdl/frames.hpp>
 #include <kdl/jntarray.hpp>
 
-namespace {
+namespace
+{
 
 KDL::Frame read_frame(FILE *in, bool &ok)
 {

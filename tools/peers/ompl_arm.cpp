@@ -88,7 +88,8 @@ using arm_world::kJoints;
 using arm_world::kPi;
 using Joints = std::vector<double>;
 
-namespace {
+namespace
+{
 
 uwmp_problem_t problem;
 uwmp_workspace_t workspace;
@@ -133,7 +134,8 @@ Plan parse_plan(const std::string &text)
     k = text.find("\"plan_us\"");
     if (k != std::string::npos)
         p.plan_us = std::strtod(text.c_str() + text.find(':', k) + 1, nullptr);
-    for (size_t at = text.find("\"joints_rad\""); at != std::string::npos; at = text.find("\"joints_rad\"", at + 1)) {
+    for (size_t at = text.find("\"joints_rad\""); at != std::string::npos;
+         at = text.find("\"joints_rad\"", at + 1)) {
         size_t b = text.find('[', at);
         size_t e = text.find(']', b);
         if (b == std::string::npos || e == std::string::npos)
@@ -191,16 +193,22 @@ struct Record {
 
     void print() const
     {
-        std::string o = "{\"peer\":" + jstr(peer) + ",\"scene\":" + jstr(scene) + ",\"mode\":" + jstr(mode) +
-                        ",\"margin_mm\":" + jnum(margin_mm) + ",\"seed\":" + std::to_string(seed) +
-                        ",\"ends\":" + jstr(ends) + ",\"ok\":" + (ok ? "true" : "false") + ",\"status\":" + jstr(status);
+        std::string o = "{\"peer\":" + jstr(peer) + ",\"scene\":" + jstr(scene) +
+                        ",\"mode\":" + jstr(mode) + ",\"margin_mm\":" + jnum(margin_mm) +
+                        ",\"seed\":" + std::to_string(seed) + ",\"ends\":" + jstr(ends) +
+                        ",\"ok\":" + (ok ? "true" : "false") + ",\"status\":" + jstr(status);
         if (!reason.empty())
             o += ",\"reason\":" + jstr(reason);
-        o += ",\"time_ms\":" + jnum(time_ms) + ",\"solve_ms\":" + jnum(solve_ms) + ",\"simplify_ms\":" + jnum(simplify_ms) +
-             ",\"joint_path_rad\":" + jnum(joint_path_rad) + ",\"raw_joint_path_rad\":" + jnum(raw_joint_path_rad) +
-             ",\"path_states\":" + std::to_string(path_states) + ",\"min_clearance_mm\":" + jnum(min_clearance_mm) +
+        o += ",\"time_ms\":" + jnum(time_ms) + ",\"solve_ms\":" + jnum(solve_ms) +
+             ",\"simplify_ms\":" + jnum(simplify_ms) + ",\"joint_path_rad\":" + jnum(joint_path_rad) +
+             ",\"raw_joint_path_rad\":" + jnum(raw_joint_path_rad) +
+             ",\"path_states\":" + std::to_string(path_states) +
+             ",\"min_clearance_mm\":" + jnum(min_clearance_mm) +
              ",\"max_tool_tilt_deg\":" + jnum(max_tilt_deg) + ",\"path_valid\":" +
-             (path_valid < 0 ? "null" : path_valid ? "true" : "false") + ",\"checks\":" + std::to_string(checks) + "}";
+             (path_valid < 0 ? "null"
+              : path_valid   ? "true"
+                             : "false") +
+             ",\"checks\":" + std::to_string(checks) + "}";
         std::puts(o.c_str());
         std::fflush(stdout);
     }
@@ -254,11 +262,13 @@ std::vector<Joints> densify(const std::vector<Joints> &wp, double res)
 
 // ---- tool axis straight down ------------------------------------------------
 
-class ToolDown : public ob::Constraint {
-public:
+class ToolDown : public ob::Constraint
+{
+  public:
     ToolDown(const arm_world::World *w, double tol) : ob::Constraint(kJoints, 2, tol), w_(w) {}
 
-    void function(const Eigen::Ref<const Eigen::VectorXd> &x, Eigen::Ref<Eigen::VectorXd> out) const override
+    void function(const Eigen::Ref<const Eigen::VectorXd> &x,
+                  Eigen::Ref<Eigen::VectorXd> out) const override
     {
         eval(x.data());
         out[0] = z_[0];
@@ -266,7 +276,8 @@ public:
     }
 
     // d z_tool / d q_j = axis_j x z_tool, axis_j the z axis of frame j - 1 (W).
-    void jacobian(const Eigen::Ref<const Eigen::VectorXd> &x, Eigen::Ref<Eigen::MatrixXd> out) const override
+    void jacobian(const Eigen::Ref<const Eigen::VectorXd> &x,
+                  Eigen::Ref<Eigen::MatrixXd> out) const override
     {
         eval(x.data());
         for (int j = 0; j < kJoints; j++) {
@@ -276,7 +287,7 @@ public:
         }
     }
 
-private:
+  private:
     const arm_world::World *w_;
     mutable double q_[kJoints] = {NAN};
     mutable double z_[3], axis_[kJoints][3];
@@ -325,7 +336,8 @@ bool ik_ends(arm_world::World &w, Joints &start, Joints &goal, std::string &why)
 {
     const uwmp_request_t &rq = problem.request;
     int32_t sc[3], gc[3];
-    if (!uwmp_ws_cube_of_point(&workspace, rq.start_mm, sc) || !uwmp_ws_cube_of_point(&workspace, rq.goal_mm, gc)) {
+    if (!uwmp_ws_cube_of_point(&workspace, rq.start_mm, sc) ||
+        !uwmp_ws_cube_of_point(&workspace, rq.goal_mm, gc)) {
         why = "start or goal outside the grid";
         return false;
     }
@@ -491,23 +503,27 @@ void self_test(arm_world::World &w, int n)
         if ((b > w.margin_mm + 1e-6) != w.valid(q) && std::fabs(b - w.margin_mm) > 1e-3)
             disagree++;
     }
-    std::printf("{\"self_test\":true,\"boxes\":%zu,\"postures\":%d,\"within_200mm\":%d,\"fcl_vs_exact_max_mm\":%.6f,"
-                "\"fcl_vs_exact_max_mm_below_30\":%.6f,\"valid_disagreements\":%d,\"tool_axis_vs_fk_max\":%.3g}\n",
+    std::printf("{\"self_test\":true,\"boxes\":%zu,\"postures\":%d,\"within_200mm\":%d,\"fcl_vs_exact_"
+                "max_mm\":%.6f,"
+                "\"fcl_vs_exact_max_mm_below_30\":%.6f,\"valid_disagreements\":%d,\"tool_axis_vs_fk_"
+                "max\":%.3g}\n",
                 w.boxes.size(), n, tested, worst, worst_near, disagree, worst_axis);
 }
 
 std::string stem_json(const std::string &dir, const std::string &file)
 {
-    std::string base = file.substr(file.find_last_of('/') == std::string::npos ? 0 : file.find_last_of('/') + 1);
+    std::string base = file.substr(
+        file.find_last_of('/') == std::string::npos ? 0 : file.find_last_of('/') + 1);
     if (base.size() > 8 && base.compare(base.size() - 8, 8, ".problem") == 0)
         base = base.substr(0, base.size() - 8);
     return dir + "/" + base + ".json";
 }
 
-const char *kUsage =
-    "usage: uwmp-ompl-arm [--mode rrt|tooldown|eval] [--margin-mm M] [--time-limit S] [--seeds K] [--seed0 S]\n"
-    "                     [--resolution-deg D] [--tolerance T] [--range R] [--plan FILE.json | --plans DIR]\n"
-    "                     [--ends uwmp|ik] [--self-test N] FILE.problem...\n";
+const char *kUsage = "usage: uwmp-ompl-arm [--mode rrt|tooldown|eval] [--margin-mm M] [--time-limit S] "
+                     "[--seeds K] [--seed0 S]\n"
+                     "                     [--resolution-deg D] [--tolerance T] [--range R] [--plan "
+                     "FILE.json | --plans DIR]\n"
+                     "                     [--ends uwmp|ik] [--self-test N] FILE.problem...\n";
 
 } // namespace
 
@@ -554,8 +570,8 @@ int main(int argc, char **argv)
             files.push_back(a);
     }
     if (files.empty() || o.seeds < 1 || o.seed0 < 1 || o.resolution_deg <= 0 || o.time_limit <= 0 ||
-        (o.mode != "rrt" && o.mode != "tooldown" && o.mode != "eval") || (ends != "uwmp" && ends != "ik") ||
-        (!plan_file.empty() && files.size() != 1)) {
+        (o.mode != "rrt" && o.mode != "tooldown" && o.mode != "eval") ||
+        (ends != "uwmp" && ends != "ik") || (!plan_file.empty() && files.size() != 1)) {
         std::fputs(kUsage, stderr);
         return 2;
     }
@@ -582,7 +598,9 @@ int main(int argc, char **argv)
             continue;
         }
         Plan plan;
-        const std::string pf = !plan_file.empty() ? plan_file : !plans_dir.empty() ? stem_json(plans_dir, file) : "";
+        const std::string pf = !plan_file.empty()   ? plan_file
+                               : !plans_dir.empty() ? stem_json(plans_dir, file)
+                                                    : "";
         std::string text;
         if (!pf.empty() && read_text(pf, text))
             plan = parse_plan(text);
@@ -632,7 +650,8 @@ int main(int argc, char **argv)
         }
         if (have && o.mode == "tooldown") {
             const double tol_deg = o.tolerance * 180.0 / kPi;
-            if (w.tilt_rad(qs.data()) * 180.0 / kPi > tol_deg || w.tilt_rad(qg.data()) * 180.0 / kPi > tol_deg) {
+            if (w.tilt_rad(qs.data()) * 180.0 / kPi > tol_deg ||
+                w.tilt_rad(qg.data()) * 180.0 / kPi > tol_deg) {
                 have = false;
                 why = "start or goal tool axis not straight down";
             }

@@ -46,7 +46,8 @@ extern "C" {
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
 
-namespace {
+namespace
+{
 
 uwmp_problem_t problem;
 uwmp_workspace_t workspace;
@@ -87,7 +88,8 @@ int main(int argc, char **argv)
             files.push_back(argv[i]);
     }
     if (files.empty() || runs < 1) {
-        std::fputs("usage: uwmp-ompl-tip [--runs N] [--time-limit S] [--seed S] FILE.problem...\n", stderr);
+        std::fputs("usage: uwmp-ompl-tip [--runs N] [--time-limit S] [--seed S] FILE.problem...\n",
+                   stderr);
         return 2;
     }
     ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
@@ -173,8 +175,8 @@ int main(int argc, char **argv)
             }
         }
         const double dx = gp[0] - sp[0], dy = gp[1] - sp[1], dz = gp[2] - sp[2];
-        std::printf("{\"file\":\"%s\",\"runs\":%d,\"ok\":%d,\"time_limit_s\":%g,\"straight_mm\":%.3f", file,
-                    runs, ok, time_limit, std::sqrt(dx * dx + dy * dy + dz * dz));
+        std::printf("{\"file\":\"%s\",\"runs\":%d,\"ok\":%d,\"time_limit_s\":%g,\"straight_mm\":%.3f",
+                    file, runs, ok, time_limit, std::sqrt(dx * dx + dy * dy + dz * dz));
         print_array("ms", total_ms);
         print_array("solve_ms", plan_ms);
         print_array("simplify_ms", simplify_ms);
