@@ -202,16 +202,16 @@ typedef enum { UWMP_WIRE_NOWIRE, UWMP_WIRE_WIRE, UWMP_WIRE_WIRE_NEG0 } uwmp_sett
 #define UWMP_SETTING_ID_(key, ...) UWMP_SETTING_ID_##key,
 typedef enum { UWMP_SETTINGS(UWMP_SETTING_ID_) UWMP_SETTINGS_COUNT } uwmp_setting_id_t;
 
-typedef struct {
+typedef struct { /* pointers and doubles first: no padding between them */
     const char *key;
-    uwmp_setting_kind_t kind;
-    unsigned offset; /* of the member in uwmp_settings_t */
     double def, lo, hi;
-    bool lo_open;
     const char *capacity;
     const char *const *words; /* WORD: NULL-terminated, in enum order */
-    uwmp_setting_wire_t wire;
     const char *meaning;
+    uwmp_setting_kind_t kind;
+    unsigned offset; /* of the member in uwmp_settings_t */
+    uwmp_setting_wire_t wire;
+    bool lo_open;
 } uwmp_setting_t;
 
 extern const uwmp_setting_t uwmp_settings_table[UWMP_SETTINGS_COUNT];

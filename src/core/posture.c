@@ -125,11 +125,21 @@ static const uwmp_ik_theta3_t *theta3_sample(const uwmp_posture_ctx_t *ctx, int3
     return spare;
 }
 
+/* The same bits (not values: atan2 tells -0 from 0), so that the cached
+ * pose part is exactly what a fresh one would be. uwmp_pose_t is doubles
+ * only: no padding. */
+static bool same_pose(const uwmp_pose_t *a, const uwmp_pose_t *b)
+{
+    _Static_assert(sizeof(uwmp_pose_t) == 12 * sizeof(double), "uwmp_pose_t has no padding");
+    // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bits on purpose
+    return memcmp(a, b, sizeof *a) == 0;
+}
+
 /* The IK's pose part of tool_in_b, worked out when the pose is new. */
 static const uwmp_ik_pose_t *ik_pose_of(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b,
                                         uwmp_err_t *err)
 {
-    if (!ctx->ik_pose_known || memcmp(&ctx->ik_pose_of, tool_in_b, sizeof *tool_in_b) != 0) {
+    if (!ctx->ik_pose_known || !same_pose(&ctx->ik_pose_of, tool_in_b)) {
         ctx->ik_pose_err = uwmp_ik_prepare(ctx->arm, tool_in_b, &ctx->ik_pose);
         ctx->ik_pose_of = *tool_in_b;
         ctx->ik_pose_known = true;

@@ -42,18 +42,19 @@ _Static_assert(sizeof(uwmp_sweep_t) == sizeof(int32_t) && sizeof(uwmp_path_mode_
                    sizeof(uwmp_posture_search_t) == sizeof(int32_t),
                "WORD settings are stored as 32-bit enums");
 
-#define UWMP_SETTING_ROW_(key, member, kind, def, lo, hi, lo_open, capacity, words, wire, meaning) \
-    {#key,                                                                                         \
-     UWMP_SETTING_##kind,                                                                          \
-     (unsigned)offsetof(uwmp_settings_t, member),                                                  \
-     (double)(def),                                                                                \
-     (double)(lo),                                                                                 \
-     (double)(hi),                                                                                 \
-     (lo_open) != 0,                                                                               \
-     capacity,                                                                                     \
-     words,                                                                                        \
-     UWMP_WIRE_##wire,                                                                             \
-     meaning},
+#define UWMP_SETTING_ROW_(key_, member_, kind_, def_, lo_, hi_, lo_open_, capacity_, words_, wire_, \
+                          meaning_)                                                                 \
+    {.key = #key_,                                                                                  \
+     .def = (double)(def_),                                                                         \
+     .lo = (double)(lo_),                                                                           \
+     .hi = (double)(hi_),                                                                           \
+     .capacity = (capacity_),                                                                       \
+     .words = (words_),                                                                             \
+     .meaning = (meaning_),                                                                         \
+     .kind = UWMP_SETTING_##kind_,                                                                  \
+     .offset = (unsigned)offsetof(uwmp_settings_t, member_),                                        \
+     .wire = UWMP_WIRE_##wire_,                                                                     \
+     .lo_open = (lo_open_) != 0},
 const uwmp_setting_t uwmp_settings_table[UWMP_SETTINGS_COUNT] = {UWMP_SETTINGS(UWMP_SETTING_ROW_)};
 
 static int str_equal(const char *a, const char *b)

@@ -356,15 +356,15 @@ static uwmp_edt_buf_t edt_buffers(uwmp_workspace_t *ws)
 static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3], int32_t grow,
                       int32_t llo[3], int32_t lhi[3])
 {
+    bool nonempty = true; /* every axis is filled in, empty or not */
     for (int a = 0; a < 3; a++) {
         llo[a] = lo[a] - grow - ws->field_lo[a];
         lhi[a] = hi[a] + grow - ws->field_lo[a];
         llo[a] = llo[a] < 0 ? 0 : llo[a];
         lhi[a] = lhi[a] > ws->field_dims[a] - 1 ? ws->field_dims[a] - 1 : lhi[a];
-        if (lhi[a] < llo[a])
-            return false;
+        nonempty = nonempty && lhi[a] >= llo[a];
     }
-    return true;
+    return nonempty;
 }
 
 /* The global field: one transform over the obstacles' box grown by the
@@ -604,7 +604,7 @@ static void penalty_field(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
         return;
     index_domain_entries(ws, scene);
     for (int32_t d = 0; d < ws->num_domains; d++) {
-        region_t r;
+        region_t r = {{0}, {0}}; /* filled by local_box */
         local_box(ws, ws->domains[d].lo, ws->domains[d].hi, k.grow, r.lo, r.hi);
         if (ws->domain_entries[d] <= UWMP_WS_CLOSED_FORM_ENTRIES)
             add_domain_rows(ws, ws->domain_entry[d], ws->domain_entries[d], &r, &k, ws->line_in[0]);
@@ -668,8 +668,11 @@ static uwmp_err_t build_domains(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
 uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
                          const uwmp_ws_options_t *options, uwmp_fault_t *fault)
 {
-    if (!ws)
-        return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "workspace", -1, "no workspace given");
+    if (!ws || !scene) {
+        uwmp_fault(fault, UWMP_ERR_BAD_ARG, ws ? "scene" : "workspace", -1, "no %s given",
+                   ws ? "scene" : "workspace");
+        return UWMP_ERR_BAD_ARG;
+    }
     uwmp_err_t e;
     if ((e = begin_build(ws, scene, options, fault)))
         return e;
@@ -703,9 +706,14 @@ typedef struct {
     uint32_t row[UWMP_MAX_FIELD_AXIS];          /* one row of per-entry distances */
 } update_t;
 
+/* The same box (equal values give the same fields; NaN never reaches
+ * here: uwmp_scene_validate). */
 static bool same_box(const uwmp_box_t *a, const uwmp_box_t *b)
 {
-    return memcmp(a, b, sizeof *a) == 0;
+    for (int i = 0; i < 3; i++)
+        if (a->min_mm[i] != b->min_mm[i] || a->max_mm[i] != b->max_mm[i])
+            return false;
+    return true;
 }
 
 /* Record the cube range of a changed box (nothing when it lies outside the
@@ -962,8 +970,10 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
     const uint32_t cap = ws->d2q_cap;
     const int32_t x0 = r->lo[0], x1 = r->hi[0], n = x1 - x0 + 1;
     uint32_t removed[UWMP_MAX_FIELD_AXIS], added[UWMP_MAX_FIELD_AXIS];
-    for (int32_t x = 0; x < n; x++)
+    for (int32_t x = 0; x < UWMP_MAX_FIELD_AXIS;
+         x++) /* all of it: a few us a region, and no cell unset */
         removed[x] = added[x] = cap;
+    (void)n;
     bool is_added[UWMP_WS_UPDATE_MAX_NEAR]; /* near entries that are added boxes: already in added[] */
     for (int32_t k = 0; k < u->num_near; k++) {
         is_added[k] = false;
@@ -1069,13 +1079,13 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
         !note_changed_domains(u, ws)) /* and the new ones */
         return false;
     for (int32_t i = 0; i < u->num_domain_boxes; i++) {
-        region_t r;
+        region_t r = {{0}, {0}};
         if (local_box(ws, u->domain_box[i].lo, u->domain_box[i].hi, penalty_grow, r.lo, r.hi) &&
             !add_region(u->penalty, &u->num_penalty, UWMP_WS_UPDATE_MAX_REGIONS, &r))
             return false;
     }
     for (int32_t c = 0; c < u->num_changed; c++) {
-        region_t r;
+        region_t r = {{0}, {0}};
         if (local_box(ws, u->changed[c].lo, u->changed[c].hi, grow, r.lo, r.hi))
             add_region(u->distance, &u->num_distance, UWMP_WS_UPDATE_MAX_CHANGES, &r); /* never full */
     }

@@ -347,25 +347,30 @@ static int tokenize(char *line, char **tok, int max)
     return n;
 }
 
+/* The first line of a file: its format's name and version. */
+typedef struct {
+    const char *magic;
+    int version;
+} file_format_t;
+static const file_format_t problem_format = {"uwmp-problem", UWMP_PROBLEM_VERSION};
+static const file_format_t settings_format = {"uwmp-settings", UWMP_SETTINGS_VERSION};
+
+static const file_format_t *format_of(const parser_t *ps)
+{
+    return ps->settings_only ? &settings_format : &problem_format;
+}
+
 static int read_version(parser_t *ps, char **tok, int ntok)
 {
-    if (ps->settings_only) {
-        if (strcmp(tok[0], "uwmp-settings") != 0)
-            return fail(ps, ps->line, tok[0],
-                        "the first line must be 'uwmp-settings %d' (the format and its version)",
-                        UWMP_SETTINGS_VERSION);
-        if (ntok != 2 || strcmp(tok[1], "1") != 0)
-            return fail(ps, ps->line, "uwmp-settings", "unsupported version '%s', expected %d",
-                        ntok > 1 ? tok[1] : "", UWMP_SETTINGS_VERSION);
-        return 0;
-    }
-    if (strcmp(tok[0], "uwmp-problem") != 0)
-        return fail(ps, ps->line, tok[0],
-                    "the first line must be 'uwmp-problem %d' (the format and its version)",
-                    UWMP_PROBLEM_VERSION);
-    if (ntok != 2 || strcmp(tok[1], "1") != 0)
-        return fail(ps, ps->line, "uwmp-problem", "unsupported version '%s', expected %d",
-                    ntok > 1 ? tok[1] : "", UWMP_PROBLEM_VERSION);
+    const file_format_t *f = format_of(ps);
+    char version[16];
+    snprintf(version, sizeof version, "%d", f->version);
+    if (strcmp(tok[0], f->magic) != 0)
+        return fail(ps, ps->line, tok[0], "the first line must be '%s %d' (the format and its version)",
+                    f->magic, f->version);
+    if (ntok != 2 || strcmp(tok[1], version) != 0)
+        return fail(ps, ps->line, f->magic, "unsupported version '%s', expected %d",
+                    ntok > 1 ? tok[1] : "", f->version);
     return 0;
 }
 
@@ -434,10 +439,8 @@ static int read_lines(parser_t *ps, FILE *in)
         return fail(ps, ps->line, "file", "cannot read: %s",
                     read_errno ? strerror(read_errno) : "read error");
     if (!have_version)
-        return fail(ps, 0, ps->settings_only ? "uwmp-settings" : "uwmp-problem",
-                    "empty file; expected '%s %d' first",
-                    ps->settings_only ? "uwmp-settings" : "uwmp-problem",
-                    ps->settings_only ? UWMP_SETTINGS_VERSION : UWMP_PROBLEM_VERSION);
+        return fail(ps, 0, format_of(ps)->magic, "empty file; expected '%s %d' first",
+                    format_of(ps)->magic, format_of(ps)->version);
     return 0;
 }
 

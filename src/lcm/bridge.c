@@ -756,7 +756,8 @@ static void on_request(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     const bool stopping = b->stopping;
     pthread_mutex_unlock(&b->lock);
 
-    uwmp_request_t r;
+    uwmp_request_t r = {
+        0}; /* filled by the decode; zero for the analyzer, which cannot see that a failed decode returns non-zero */
     uwmp_fault_t fault;
     bool have_ids;
     if (uwmp_bridge_request_decode_with(rbuf->data, rbuf->data_size, &defaults, b->default_deadline_us,
