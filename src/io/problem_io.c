@@ -552,18 +552,26 @@ long uwmp_problem_key_line(const uwmp_problem_t *p, const char *key)
     return row ? p->line_of_key[K_COUNT + (row - uwmp_settings_table)] : 0;
 }
 
-int uwmp_problem_load(const char *path, uwmp_problem_t *problem, uwmp_parse_error_t *err)
+/* path opened for reading, or NULL with err saying why ("file: cannot open"). */
+static FILE *open_input(const char *path, uwmp_parse_error_t *err)
 {
-    if (strcmp(path, "-") == 0)
-        return uwmp_problem_read(stdin, "stdin", problem, err);
     FILE *f = fopen(path, "r");
     if (!f) {
         memset(err, 0, sizeof *err);
         snprintf(err->file, sizeof err->file, "%s", path);
         snprintf(err->key, sizeof err->key, "file");
         snprintf(err->message, sizeof err->message, "cannot open: %s", strerror(errno));
-        return -1;
     }
+    return f;
+}
+
+int uwmp_problem_load(const char *path, uwmp_problem_t *problem, uwmp_parse_error_t *err)
+{
+    if (strcmp(path, "-") == 0)
+        return uwmp_problem_read(stdin, "stdin", problem, err);
+    FILE *f = open_input(path, err);
+    if (!f)
+        return -1;
     const int rc = uwmp_problem_read(f, path, problem, err);
     fclose(f);
     return rc;
@@ -673,14 +681,9 @@ int uwmp_settings_read(FILE *in, const char *name, uwmp_settings_t *settings, uw
 
 int uwmp_settings_load(const char *path, uwmp_settings_t *settings, uwmp_parse_error_t *err)
 {
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        memset(err, 0, sizeof *err);
-        snprintf(err->file, sizeof err->file, "%s", path);
-        snprintf(err->key, sizeof err->key, "file");
-        snprintf(err->message, sizeof err->message, "cannot open: %s", strerror(errno));
+    FILE *f = open_input(path, err);
+    if (!f)
         return -1;
-    }
     const int rc = uwmp_settings_read(f, path, settings, err);
     fclose(f);
     return rc;
