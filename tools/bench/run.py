@@ -595,9 +595,10 @@ def main():
                                              cwd=ROOT).stdout
     res["scene_update"] = {}
     for name in ("Table I", "solvable clutter"):
-        out = subprocess.run([B("uwmp-bench"), "scene", "--move-box", "30", "--runs",
-                              "60" if name == "Table I" else "10"] + sets[name], capture_output=True, text=True, cwd=ROOT)
-        res["scene_update"][name] = (out.stdout.strip() + " " + out.stderr.strip()).strip()
+        moved = subprocess.run([B("uwmp-bench"), "scene", "--move-box", "30", "--runs",
+                                "60" if name == "Table I" else "10"] + sets[name], capture_output=True, text=True,
+                               cwd=ROOT)
+        res["scene_update"][name] = (moved.stdout.strip() + " " + moved.stderr.strip()).strip()
     res["memory"] = memory
 
     # IK against KDL, GA against the exhaustive per-plane minimum.
