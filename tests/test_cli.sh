@@ -59,6 +59,13 @@ printf "${ok_head}cube_mm 0.01\n" > "$tmp/cube.problem"
 check "cube_mm 0.01: exit 2, 'value 0.01 is outside [0.1, 100000]' at file:line" \
   test $rc -eq 2 -a -n "$(grep -F "$tmp/cube.problem:5: cube_mm: value 0.01 is outside [0.1, 100000]" "$tmp/err")"
 
+# Cubes too small for the 16-bit distance field: exit 2 at cube_mm's line,
+# naming the build option that lifts it (an obstacle makes the field).
+printf "${ok_head}cube_mm 1\nbox_mm 0 0 0 10 10 10\n" > "$tmp/cube1.problem"
+"$PLAN" "$tmp/cube1.problem" > /dev/null 2> "$tmp/err"; rc=$?
+check "cube_mm 1: exit 2, file:5: cube_mm: ... UWMP_D2Q_BITS=32" \
+  test $rc -eq 2 -a -n "$(grep -F "$tmp/cube1.problem:5: cube_mm: " "$tmp/err" | grep -F UWMP_D2Q_BITS=32)"
+
 # A bad start_joints: exit 2 and file:line: key: on stderr, as every input error.
 printf "${ok_head}start_joints 9 0 0 0 0 0 0\n" > "$tmp/joints.problem"
 "$PLAN" "$tmp/joints.problem" > /dev/null 2> "$tmp/err"; rc=$?

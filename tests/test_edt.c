@@ -64,23 +64,24 @@ static void test_line_edge_cases(void **state)
     assert_int_equal(one, 7);
 }
 
-/* The 3-D transform over a sub-box only sees sources inside it. */
-static void test_3d_sub_box(void **state)
+/* The 3-D transform over a sub-box only sees sources inside it, and
+ * gives min(cap, the exact value). */
+static void check_3d_sub_box(uint32_t cap)
 {
-    (void)state;
+    const uwmp_edt_buf_t b3 = {line_buf, pos, val, from_num, from_den, cap};
     enum { NX = 23, NY = 17, NZ = 19 };
-    static uint32_t d[NX * NY * NZ];
+    static uwmp_d2q_t d[NX * NY * NZ];
     uwmp_rng_t rng;
     uwmp_rng_seed(&rng, 8);
     for (int trial = 0; trial < 20; trial++) {
         for (int i = 0; i < NX * NY * NZ; i++)
-            d[i] = uwmp_rng_below(&rng, 200) == 0 ? 0 : UWMP_WS_FAR;
+            d[i] = uwmp_rng_below(&rng, 200) == 0 ? 0 : (uwmp_d2q_t)cap;
         const int32_t dims[3] = {NX, NY, NZ};
         const int32_t lo[3] = {2, 1, 3}, hi[3] = {NX - 3, NY - 1, NZ - 5};
-        static uint32_t src[NX * NY * NZ];
+        static uwmp_d2q_t src[NX * NY * NZ];
         for (int i = 0; i < NX * NY * NZ; i++)
             src[i] = d[i];
-        uwmp_edt3(d, dims, lo, hi, &buf);
+        uwmp_edt3(d, dims, lo, hi, &b3);
         for (int32_t z = 0; z < NZ; z++)
             for (int32_t y = 0; y < NY; y++)
                 for (int32_t x = 0; x < NX; x++) {
@@ -91,7 +92,7 @@ static void test_3d_sub_box(void **state)
                         assert_int_equal(d[i], src[i]); /* untouched */
                         continue;
                     }
-                    uint64_t best = UWMP_WS_FAR;
+                    uint64_t best = cap; /* no source in the sub-box: the cap */
                     for (int32_t qz = lo[2]; qz <= hi[2]; qz++)
                         for (int32_t qy = lo[1]; qy <= hi[1]; qy++)
                             for (int32_t qx = lo[0]; qx <= hi[0]; qx++)
@@ -104,12 +105,28 @@ static void test_3d_sub_box(void **state)
     }
 }
 
+/* A cap above every value of the box (3 * (2 * 23)^2 = 6348): exact. */
+static void test_3d_sub_box(void **state)
+{
+    (void)state;
+    check_3d_sub_box(60000u);
+}
+
+/* A cap inside the range of values: saturated, exact below it. */
+static void test_3d_sub_box_saturated(void **state)
+{
+    (void)state;
+    check_3d_sub_box(37u);
+    check_3d_sub_box(1u);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_line_matches_brute_force),
         cmocka_unit_test(test_line_edge_cases),
         cmocka_unit_test(test_3d_sub_box),
+        cmocka_unit_test(test_3d_sub_box_saturated),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -286,7 +286,7 @@ static void test_capacity_faults_name_the_field(void **state)
     (void)state;
     /* Obstacles at opposite corners of a large grid: the field box exceeds
      * UWMP_MAX_FIELD_AXIS cubes along x. */
-    small_scene(1, -400, 400);
+    small_scene(2, -800, 800);
     add_cube(-400, 0, 0);
     add_cube(399, 0, 0);
     uwmp_fault_t f;
@@ -294,6 +294,24 @@ static void test_capacity_faults_name_the_field(void **state)
     assert_string_equal(f.field, "cube");
     assert_int_equal(ws.num_cubes, 0); /* empty but usable */
     assert_double_equal(uwmp_ws_clearance_mm(&ws, (int32_t[3]){0, 0, 0}), ws.options.range_mm, 0);
+
+    /* Cubes so small that the 200 mm range is beyond what a stored
+     * distance holds: refused, naming cube_mm and the build option (the
+     * smallest cube that fits is 200 / 127.998 = 1.5625 mm at 16 bits). */
+    small_scene(1, -100, 100);
+    add_cube(0, 0, 0);
+    if (UWMP_D2Q_BITS == 16) {
+        assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_ERR_CAPACITY);
+        assert_string_equal(f.field, "cube_mm");
+        assert_non_null(strstr(f.message, "UWMP_D2Q_BITS=32"));
+        small_scene(1.5625, -100, 100);
+        add_cube(0, 0, 0);
+        assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_ERR_CAPACITY);
+        small_scene(1.5626, -100, 100);
+        add_cube(0, 0, 0);
+    }
+    assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
+    assert_true(ws.d2q_cap <= UWMP_WS_D2Q_STORE_MAX);
 
     /* An invalid scene is refused by the one validation. */
     small_scene(10, -100, 100);

@@ -22,9 +22,14 @@
  * a cell's value then depends only on the obstacles within range_mm, which
  * is what lets uwmp_ws_update touch only the region an edit reaches.
  *
- * Memory. One uwmp_workspace_t is about 10 bytes x UWMP_MAX_FIELD_CELLS
- * (label 2, d2q 4, penalty 4; the build uses d2q as its scratch); the
- * caller owns it (a static instance in a program). Nothing allocates. */
+ * Memory. One uwmp_workspace_t is about 8 bytes x UWMP_MAX_FIELD_CELLS
+ * (label 2, d2q 2, penalty 4; the build uses d2q as its scratch); the
+ * caller owns it (a static instance in a program). Nothing allocates.
+ * Stored d2q values are 16-bit (UWMP_D2Q_BITS): they never exceed d2q_cap,
+ * which fits when range_mm is below 128 cubes (cube_mm >= 1.57 mm at the
+ * default 200 mm range); a scene with smaller cubes is refused with a
+ * capacity fault naming cube_mm, unless uwmp is built with
+ * -DUWMP_D2Q_BITS=32 (4 bytes a cell, any cube size). */
 #ifndef UWMP_WORKSPACE_H
 #define UWMP_WORKSPACE_H
 
@@ -64,8 +69,23 @@ typedef struct {
 } uwmp_ws_entry_t;
 
 /* Squared distances are kept in quarter-cube units: d2q = (2 d / cube_mm)^2,
- * an exact integer for every cube centre. UWMP_WS_FAR marks "beyond". */
+ * an exact integer for every cube centre. UWMP_WS_FAR marks "beyond" in
+ * queries (it is never stored). */
 #define UWMP_WS_FAR 0x3fffffffu
+
+/* The stored type of a squared distance (see Memory above). */
+#ifndef UWMP_D2Q_BITS
+#define UWMP_D2Q_BITS 16
+#endif
+#if UWMP_D2Q_BITS == 16
+typedef uint16_t uwmp_d2q_t;
+#define UWMP_WS_D2Q_STORE_MAX 0xffffu /* the largest d2q_cap a stored field holds */
+#elif UWMP_D2Q_BITS == 32
+typedef uint32_t uwmp_d2q_t;
+#define UWMP_WS_D2Q_STORE_MAX (UWMP_WS_FAR - 1u)
+#else
+#error "UWMP_D2Q_BITS must be 16 or 32"
+#endif
 
 /* Per-scene options of the distance data. */
 typedef struct {
@@ -105,7 +125,8 @@ typedef struct {
 
     /* Per field cell (index (z * ny + y) * nx + x, local coordinates). */
     uint16_t label[UWMP_MAX_FIELD_CELLS]; /* 0 free, d + 1 in domain d */
-    uint32_t d2q[UWMP_MAX_FIELD_CELLS]; /* squared distance to any obstacle, quarter units, <= d2q_cap */
+    uwmp_d2q_t
+        d2q[UWMP_MAX_FIELD_CELLS]; /* squared distance to any obstacle, quarter units, <= d2q_cap */
     float penalty[UWMP_MAX_FIELD_CELLS]; /* f2 of eq. (1), mm (see uwmp_ws_penalty_mm) */
 
     float penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q (workspace.c) */

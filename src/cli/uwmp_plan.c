@@ -314,7 +314,13 @@ int main(int argc, char **argv)
     const uwmp_err_t e = uwmp_planner_set_scene(&planner, &problem.scene, &fault);
     const double load_ms = (double)(uwmp_now_ns() - t0) / 1e6;
     if (e != UWMP_OK) {
-        fprintf(stderr, "%s: %s: %s\n", path, fault.field, fault.message);
+        /* a whole-scene key (cube_mm, bounds_mm) has one line; an entry's
+         * fault (box_mm i) names its index instead */
+        const long line = fault.index < 0 ? uwmp_problem_key_line(&problem, fault.field) : 0;
+        if (line > 0)
+            fprintf(stderr, "%s:%ld: %s: %s\n", path, line, fault.field, fault.message);
+        else
+            fprintf(stderr, "%s: %s: %s\n", path, fault.field, fault.message);
         return 2;
     }
     if (mode == SUMMARY && json)

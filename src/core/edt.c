@@ -2,7 +2,7 @@
 #include "uwmp/workspace.h"
 #include "edt.h"
 
-#define GATHER 16 /* lines transformed together: one 64-byte cache line of uint32 */
+#define GATHER 16 /* lines transformed together: one 64-byte cache line of the uint32 gather lines */
 
 /* The parabola of face e (position u = 2k - 1) with height h, and where it
  * starts to be the lowest of the envelope: at the rational num / den
@@ -61,9 +61,9 @@ bool uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf)
     return changed;
 }
 
-/* The first pass sees only sources (0) and FAR, so it is the distance to
- * the nearest source along the line: two sweeps, no envelope. */
-static void binary_line(uint32_t *f, int32_t n)
+/* The first pass sees only sources (0) and cap, so it is the distance to
+ * the nearest source along the line, at most cap: two sweeps, no envelope. */
+static void binary_line(uwmp_d2q_t *f, int32_t n, uint32_t cap)
 {
     int32_t last = -1;
     for (int32_t p = 0; p < n; p++) {
@@ -71,7 +71,7 @@ static void binary_line(uint32_t *f, int32_t n)
             last = p;
         else if (last >= 0) {
             const uint32_t g = (uint32_t)(2 * (p - last) - 1);
-            f[p] = g * g;
+            f[p] = (uwmp_d2q_t)(g * g < cap ? g * g : cap);
         }
     }
     last = -1;
@@ -81,72 +81,65 @@ static void binary_line(uint32_t *f, int32_t n)
         else if (last >= 0) {
             const uint32_t g = (uint32_t)(2 * (last - p) - 1);
             if (g * g < f[p])
-                f[p] = g * g;
+                f[p] = (uwmp_d2q_t)(g * g);
         }
     }
 }
 
 /* Rows along x over [lo[0], hi[0]], for y and z in [ylo, yhi] x [zlo, zhi]. */
-static void transform_rows_x(uint32_t *d, const int32_t dims[3], const int32_t lo[3],
-                             const int32_t hi[3], const int32_t rows_lo[3], const int32_t rows_hi[3])
+static void transform_rows_x(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3],
+                             const int32_t hi[3], const int32_t rows_lo[3], const int32_t rows_hi[3],
+                             uint32_t cap)
 {
     const int32_t n = hi[0] - lo[0] + 1;
     for (int32_t z = rows_lo[2]; z <= rows_hi[2]; z++)
         for (int32_t y = rows_lo[1]; y <= rows_hi[1]; y++)
-            binary_line(d + ((int64_t)z * dims[1] + y) * dims[0] + lo[0], n);
+            binary_line(d + ((int64_t)z * dims[1] + y) * dims[0] + lo[0], n, cap);
 }
 
 /* Lines along y or z: gathered GATHER at a time over consecutive x, so that
- * every cache line read is used whole. */
-static void transform_rows_yz(uint32_t *d, const int32_t dims[3], const int32_t lo[3],
+ * every cache line read is used whole. Every value stays at most cap, so
+ * only lowered lines are written back. */
+static void transform_rows_yz(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3],
                               const int32_t hi[3], int axis, int32_t other_lo, int32_t other_hi,
                               const uwmp_edt_buf_t *buf)
 {
     const int64_t stride[3] = {1, dims[0], (int64_t)dims[0] * dims[1]};
     const int other = axis == 1 ? 2 : 1;
     const int32_t n = hi[axis] - lo[axis] + 1;
-    const bool saturate = axis == 2 && buf->cap != 0;
     for (int32_t c = other_lo; c <= other_hi; c++) {
         for (int32_t x0 = lo[0]; x0 <= hi[0]; x0 += GATHER) {
             const int32_t width = hi[0] - x0 + 1 < GATHER ? hi[0] - x0 + 1 : GATHER;
-            uint32_t *base = d + c * stride[other] + lo[axis] * stride[axis] + x0;
+            uwmp_d2q_t *base = d + c * stride[other] + lo[axis] * stride[axis] + x0;
             for (int32_t t = 0; t < n; t++) {
-                const uint32_t *row = base + t * stride[axis];
+                const uwmp_d2q_t *row = base + t * stride[axis];
                 for (int32_t b = 0; b < width; b++)
                     buf->line[b][t] = row[b];
             }
             bool changed = false;
             for (int32_t b = 0; b < width; b++)
                 changed = uwmp_edt_line(buf->line[b], n, buf) || changed;
-            if (saturate) { /* the last pass writes min(value, cap) */
-                for (int32_t t = 0; t < n; t++) {
-                    uint32_t *row = base + t * stride[axis];
-                    for (int32_t b = 0; b < width; b++)
-                        row[b] = buf->line[b][t] < buf->cap ? buf->line[b][t] : buf->cap;
-                }
-                continue;
-            }
             for (int32_t t = 0; t < n && changed; t++) {
-                uint32_t *row = base + t * stride[axis];
+                uwmp_d2q_t *row = base + t * stride[axis];
                 for (int32_t b = 0; b < width; b++)
-                    row[b] = buf->line[b][t];
+                    row[b] = (uwmp_d2q_t)buf->line[b][t]; /* lowered values only: below cap */
             }
         }
     }
 }
 
-void uwmp_edt3_sources(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
+void uwmp_edt3_sources(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                        const int32_t src_lo[3], const int32_t src_hi[3], const uwmp_edt_buf_t *buf)
 {
     for (int a = 0; a < 3; a++)
         if (hi[a] < lo[a] || src_hi[a] < src_lo[a])
             return;
-    transform_rows_x(d, dims, lo, hi, src_lo, src_hi);
+    transform_rows_x(d, dims, lo, hi, src_lo, src_hi, buf->cap);
     transform_rows_yz(d, dims, lo, hi, 1, src_lo[2], src_hi[2], buf); /* slices with a source */
     transform_rows_yz(d, dims, lo, hi, 2, lo[1], hi[1], buf);
 }
 
-void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
+void uwmp_edt3(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                const uwmp_edt_buf_t *buf)
 {
     uwmp_edt3_sources(d, dims, lo, hi, lo, hi, buf);

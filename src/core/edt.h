@@ -24,6 +24,7 @@
 #include <stdint.h>
 
 #include "uwmp/config.h"
+#include "uwmp/workspace.h"
 
 typedef struct {
     uint32_t (*line)[UWMP_MAX_FIELD_AXIS]; /* 16 gather lines */
@@ -31,24 +32,25 @@ typedef struct {
     uint32_t *val;
     int64_t *from_num; /* where each parabola starts to be lowest, num/den */
     int64_t *from_den;
-    uint32_t cap; /* 0, or saturation: values at or above it come out as cap */
+    uint32_t cap; /* saturation, 1 .. UWMP_WS_D2Q_STORE_MAX: values at or above it come out as cap
+                     (0 only for uwmp_edt_line: no saturation) */
 } uwmp_edt_buf_t;
 
 /* Transform, in place, the sub-box [lo, hi] (inclusive, local indices) of
- * an nx*ny*nz array d: on entry exactly 0 at sources and UWMP_WS_FAR
- * elsewhere (the first pass relies on it), on
- * return the squared distance to the nearest source in the sub-box,
- * quarter units (UWMP_WS_FAR if the sub-box has no source). */
-void uwmp_edt3(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
+ * an nx*ny*nz array d, saturated at buf->cap: on entry exactly 0 at
+ * sources and buf->cap elsewhere (the first pass relies on it), on return
+ * min(cap, the squared distance to the nearest source in the sub-box),
+ * quarter units. Saturating every pass instead of only the last gives the
+ * same values (a height at or above cap can only give values at or above
+ * it, and h(0) = 0), which is what lets the values be stored in 16 bits. */
+void uwmp_edt3(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                const uwmp_edt_buf_t *buf);
 
-/* The same when every source lies in [src_lo, src_hi] (inside [lo, hi]),
- * saturated at buf->cap when that is set (every value of the sub-box at
- * most cap, exact below it):
- * rows along x with no source stay UWMP_WS_FAR after the first pass and
+/* The same when every source lies in [src_lo, src_hi] (inside [lo, hi]):
+ * rows along x with no source stay at cap after the first pass and
  * z-slices with no source after the second, so those passes visit only
  * the sources' rows and slices. Same result, less work. */
-void uwmp_edt3_sources(uint32_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
+void uwmp_edt3_sources(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                        const int32_t src_lo[3], const int32_t src_hi[3], const uwmp_edt_buf_t *buf);
 
 /* One 1-D pass over n contiguous values (exposed for tests); true when

@@ -380,16 +380,18 @@ static void distance_field(uwmp_workspace_t *ws)
     for (int32_t z = 0; z < dims[2]; z++)
         for (int32_t y = 0; y < dims[1]; y++) {
             const int64_t row = field_index_local(dims, 0, y, z);
-            uint32_t *d = &ws->d2q[row];
+            uwmp_d2q_t *d = &ws->d2q[row];
             const uint16_t *label = &ws->label[row];
             const bool in = z >= lo[2] && z <= hi[2] && y >= lo[1] && y <= hi[1];
             const int32_t a = in ? lo[0] : dims[0], b = in ? hi[0] : dims[0] - 1;
             for (int32_t x = 0; x < a; x++)
-                d[x] = cap;
+                d[x] = (uwmp_d2q_t)cap;
             for (int32_t x = a; x <= b; x++)
-                d[x] = label[x] ? 0u : UWMP_WS_FAR;
+                d[x] = label[x]
+                           ? 0u
+                           : (uwmp_d2q_t)cap; /* the transform's input: 0 at sources, cap elsewhere */
             for (int32_t x = b + 1; x < dims[0]; x++)
-                d[x] = cap;
+                d[x] = (uwmp_d2q_t)cap;
         }
     uwmp_edt_buf_t buf = edt_buffers(ws);
     buf.cap = cap;
@@ -440,6 +442,14 @@ static inline void add_penalty(float *sum, uint32_t q, const penalty_consts_t *k
         *sum += k->term[q];
     else if (penalty_term(q, k, &term))
         *sum += term;
+}
+
+/* The saturation of a domain's own transform: ceil(reach_q), at least 1
+ * (begin_build checks that it fits a stored d2q). */
+static uint32_t penalty_cap(const penalty_consts_t *k)
+{
+    const double q = ceil(k->reach_q);
+    return q < 1.0 ? 1u : (uint32_t)q;
 }
 
 /* The table of penalty_term for q below the reach (as far as it holds). */
@@ -546,16 +556,16 @@ static void add_domain_transform(uwmp_workspace_t *ws, int32_t d, const region_t
     uwmp_edt_buf_t buf = edt_buffers(ws);
     const uwmp_domain_t *dom = &ws->domains[d];
     const uint16_t tag = (uint16_t)(d + 1);
-    uint32_t *scratch = ws->d2q;
+    uwmp_d2q_t *scratch = ws->d2q;
     int32_t src_lo[3], src_hi[3];
     local_box(ws, dom->lo, dom->hi, 0, src_lo, src_hi);
-    if (k->reach_q < (double)UWMP_WS_FAR)
-        buf.cap = (uint32_t)ceil(k->reach_q); /* add_penalty ignores everything from reach_q on */
+    buf.cap = penalty_cap(k); /* add_penalty ignores everything from reach_q on */
+    const uwmp_d2q_t far = (uwmp_d2q_t)buf.cap;
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
             const int64_t row = field_index_local(dims, 0, y, z);
             for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
-                scratch[row + x] = ws->label[row + x] == tag ? 0u : UWMP_WS_FAR;
+                scratch[row + x] = ws->label[row + x] == tag ? 0u : far;
         }
     uwmp_edt3_sources(scratch, dims, r->lo, r->hi, src_lo, src_hi, &buf);
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
@@ -636,6 +646,14 @@ static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     ws->cube_mm = scene->cube_mm;
     uwmp_scene_grid_range(scene, ws->grid_lo, ws->grid_hi);
     ws->d2q_cap = uwmp_ws_d2q_threshold(ws, ws->options.range_mm);
+    const penalty_consts_t k = penalty_consts(ws);
+    if (ws->d2q_cap > UWMP_WS_D2Q_STORE_MAX || !(ceil(k.reach_q) <= (double)UWMP_WS_D2Q_STORE_MAX))
+        return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube_mm", -1,
+                          "cube_mm %g puts the %g mm distance range %.0f cubes away; %d-bit distances "
+                          "hold at most %.0f (cube_mm >= %.3g; or build with -DUWMP_D2Q_BITS=32)",
+                          ws->cube_mm, ws->options.range_mm, ws->options.range_mm / ws->cube_mm,
+                          UWMP_D2Q_BITS, 0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX),
+                          ws->options.range_mm / (0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX)) + 0.0005);
     fill_penalty_terms(ws);
     return UWMP_OK;
 }
@@ -837,13 +855,12 @@ static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws)
  * one piece; the new cells take fill. Blocks go up in memory when the
  * axis grows and down when it shrinks, so visiting them from the far end
  * never overwrites what is still to be read. */
-_Static_assert(sizeof(float) == 4 && sizeof(uint32_t) == 4, "relayout_axis moves 4-byte cells");
-
-static void relayout_axis(void *field, const int32_t dims[3], int a, int32_t lo, int32_t n, int32_t lo2,
-                          int32_t n2, uint32_t fill_bits)
+/* Move one field (cells of `cell` bytes: d2q or the penalty) along axis a
+ * from [lo, lo + n) to [lo2, lo2 + n2), new cells filled with *fill. */
+static void relayout_axis(void *field, size_t cell, const int32_t dims[3], int a, int32_t lo, int32_t n,
+                          int32_t lo2, int32_t n2, const void *fill)
 {
-    unsigned char *f = field; /* 4-byte cells (uint32 d2q or float penalty), moved as bytes */
-    const size_t cell = 4;
+    unsigned char *f = field; /* moved as bytes */
     int64_t inner = 1, outer = 1;
     for (int k = 0; k < a; k++)
         inner *= dims[k];
@@ -859,9 +876,9 @@ static void relayout_axis(void *field, const int32_t dims[3], int a, int32_t lo,
             memmove(dst + (size_t)((k0 - lo2) * inner) * cell, src + (size_t)((k0 - lo) * inner) * cell,
                     (size_t)((k1 - k0 + 1) * inner) * cell);
         for (int64_t i = 0; i < (k0 - lo2) * inner; i++)
-            memcpy(dst + (size_t)i * cell, &fill_bits, cell);
+            memcpy(dst + (size_t)i * cell, fill, cell);
         for (int64_t i = (k1 - lo2 + 1) * inner; i < n2 * inner; i++)
-            memcpy(dst + (size_t)i * cell, &fill_bits, cell);
+            memcpy(dst + (size_t)i * cell, fill, cell);
     }
 }
 
@@ -890,10 +907,11 @@ static bool relayout_fields(uwmp_workspace_t *ws, const int32_t lo[3], const int
                     return false; /* only in pass 0 */
                 if (pass == 1) {
                     const float zero = 0.0f;
-                    uint32_t zero_bits;
-                    memcpy(&zero_bits, &zero, sizeof zero_bits);
-                    relayout_axis(ws->d2q, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, ws->d2q_cap);
-                    relayout_axis(ws->penalty, cur_dims, a, cur_lo[a], cur_dims[a], lo2, n2, zero_bits);
+                    const uwmp_d2q_t cap = (uwmp_d2q_t)ws->d2q_cap;
+                    relayout_axis(ws->d2q, sizeof ws->d2q[0], cur_dims, a, cur_lo[a], cur_dims[a], lo2,
+                                  n2, &cap);
+                    relayout_axis(ws->penalty, sizeof ws->penalty[0], cur_dims, a, cur_lo[a],
+                                  cur_dims[a], lo2, n2, &zero);
                 }
                 cur_lo[a] = lo2;
                 cur_dims[a] = n2;
@@ -984,7 +1002,7 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
     }
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            uint32_t *d2q = &ws->d2q[field_index_local(ws->field_dims, x0, y, z)];
+            uwmp_d2q_t *d2q = &ws->d2q[field_index_local(ws->field_dims, x0, y, z)];
             int32_t span[2] = {INT32_MAX, -1}; /* cells some changed box is within the cap of */
             for (int32_t c = 0; c < u->num_changed; c++)
                 row_min_entry_span(u->added[c] ? added : removed, ws, &u->changed[c], x0, x1, y, z,
@@ -1018,9 +1036,9 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                         const uint32_t w = u->row_base[i] + axis_d2q(x0 + x + o[0], e->lo[0], e->hi[0]);
                         v = w < v ? w : v;
                     }
-                    d2q[x] = v; /* recomputed (at most cap: added[x] is) */
+                    d2q[x] = (uwmp_d2q_t)v; /* recomputed (at most cap: added[x] is) */
                 } else if (added[x] < old) {
-                    d2q[x] = added[x];
+                    d2q[x] = (uwmp_d2q_t)added[x];
                 }
                 removed[x] = added[x] = cap; /* ready for the next row */
             }
