@@ -1,3 +1,4 @@
+#include <math.h>
 /* Workspace: cube marking, domains, outer cubes, and every distance query
  * against brute force over the obstacle cubes. */
 #include <stdlib.h>
@@ -297,17 +298,19 @@ static void test_capacity_faults_name_the_field(void **state)
 
     /* Cubes so small that the 200 mm range is beyond what a stored
      * distance holds: refused, naming cube_mm and the build option (the
-     * smallest cube that fits is 200 / 127.998 = 1.5625 mm at 16 bits). */
+     * smallest cube that fits is 200 / (sqrt(61438) / 2) = 1.61 mm at 16
+     * bits). */
     small_scene(1, -100, 100);
     add_cube(0, 0, 0);
     if (UWMP_D2Q_BITS == 16) {
         assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_ERR_CAPACITY);
         assert_string_equal(f.field, "cube_mm");
         assert_non_null(strstr(f.message, "UWMP_D2Q_BITS=32"));
-        small_scene(1.5625, -100, 100);
+        const double smallest = 200.0 / (0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX));
+        small_scene(smallest * 0.9999, -100, 100);
         add_cube(0, 0, 0);
         assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_ERR_CAPACITY);
-        small_scene(1.5626, -100, 100);
+        small_scene(smallest * 1.0001, -100, 100);
         add_cube(0, 0, 0);
     }
     assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
@@ -349,10 +352,10 @@ static void assert_same_workspace(const uwmp_workspace_t *a, const uwmp_workspac
     assert_memory_equal(a->obstacle_lo, b->obstacle_lo, sizeof a->obstacle_lo);
     assert_memory_equal(a->obstacle_hi, b->obstacle_hi, sizeof a->obstacle_hi);
     for (int64_t i = 0; i < a->field_cells; i++) { /* every cell, with its index on failure */
-        if (a->label[i] != b->label[i] || a->d2q[i] != b->d2q[i] ||
+        if (a->cell[i] != b->cell[i] ||
             memcmp(&a->penalty[i], &b->penalty[i], sizeof a->penalty[i]) != 0)
-            fail_msg("field cell %lld: label %u/%u d2q %u/%u penalty %.9g/%.9g", (long long)i,
-                     a->label[i], b->label[i], a->d2q[i], b->d2q[i], a->penalty[i], b->penalty[i]);
+            fail_msg("field cell %lld: cell (d2q or label) %u/%u penalty %.9g/%.9g", (long long)i,
+                     (unsigned)a->cell[i], (unsigned)b->cell[i], a->penalty[i], b->penalty[i]);
     }
 }
 

@@ -22,14 +22,15 @@
  * a cell's value then depends only on the obstacles within range_mm, which
  * is what lets uwmp_ws_update touch only the region an edit reaches.
  *
- * Memory. One uwmp_workspace_t is about 8 bytes x UWMP_MAX_FIELD_CELLS
- * (label 2, d2q 2, penalty 4; the build uses d2q as its scratch); the
- * caller owns it (a static instance in a program). Nothing allocates.
- * Stored d2q values are 16-bit (UWMP_D2Q_BITS): they never exceed d2q_cap,
- * which fits when range_mm is below 128 cubes (cube_mm >= 1.57 mm at the
- * default 200 mm range); a scene with smaller cubes is refused with a
- * capacity fault naming cube_mm, unless uwmp is built with
- * -DUWMP_D2Q_BITS=32 (4 bytes a cell, any cube size). */
+ * Memory. One uwmp_workspace_t is about 6 bytes x UWMP_MAX_FIELD_CELLS:
+ * cell 2 (a free cell's d2q, or an obstacle cell's domain: its distance
+ * is 0, so one 16-bit value holds either; the build uses it as its
+ * scratch) and penalty 4; the caller owns it (a static instance in a
+ * program). Nothing allocates. A stored d2q never exceeds d2q_cap, which
+ * must be below UWMP_WS_LABEL_BASE: range_mm below 124 cubes at 16 bits
+ * (cube_mm >= 1.62 mm at the default 200 mm range). A scene with smaller
+ * cubes is refused with a capacity fault naming cube_mm, unless uwmp is
+ * built with -DUWMP_D2Q_BITS=32 (4 bytes a cell, any cube size). */
 #ifndef UWMP_WORKSPACE_H
 #define UWMP_WORKSPACE_H
 
@@ -79,13 +80,30 @@ typedef struct {
 #endif
 #if UWMP_D2Q_BITS == 16
 typedef uint16_t uwmp_d2q_t;
-#define UWMP_WS_D2Q_STORE_MAX 0xffffu /* the largest d2q_cap a stored field holds */
+#define UWMP_WS_STORED_MAX 0xffffu
 #elif UWMP_D2Q_BITS == 32
 typedef uint32_t uwmp_d2q_t;
-#define UWMP_WS_D2Q_STORE_MAX (UWMP_WS_FAR - 1u)
+#define UWMP_WS_STORED_MAX 0xffffffffu
 #else
 #error "UWMP_D2Q_BITS must be 16 or 32"
 #endif
+/* A field cell stores a free cube's d2q (at most UWMP_WS_D2Q_STORE_MAX),
+ * or UWMP_WS_LABEL_BASE + d for an obstacle cube of domain d (its d2q is
+ * 0); UWMP_WS_STORED_MAX marks an obstacle cube not yet given a domain
+ * while a workspace is built. */
+#define UWMP_WS_LABEL_BASE (UWMP_WS_STORED_MAX - (uint32_t)UWMP_MAX_DOMAINS)
+#define UWMP_WS_D2Q_STORE_MAX (UWMP_WS_LABEL_BASE - 1u) /* the largest d2q_cap a field holds */
+_Static_assert(UWMP_WS_LABEL_BASE > 40000u, "a 16-bit cell keeps room for d2q next to the labels");
+
+/* The d2q of a stored cell (0 for an obstacle), and whether it is one. */
+static inline uint32_t uwmp_ws_cell_d2q(uwmp_d2q_t v)
+{
+    return v >= UWMP_WS_LABEL_BASE ? 0u : (uint32_t)v;
+}
+static inline bool uwmp_ws_cell_is_obstacle(uwmp_d2q_t v)
+{
+    return v >= UWMP_WS_LABEL_BASE;
+}
 
 /* Per-scene options of the distance data. */
 typedef struct {
@@ -123,10 +141,10 @@ typedef struct {
     int32_t cubes[UWMP_MAX_OBSTACLE_CUBES];   /* field indices, grouped by domain */
     int32_t surface[UWMP_MAX_OBSTACLE_CUBES]; /* field indices, grouped by domain */
 
-    /* Per field cell (index (z * ny + y) * nx + x, local coordinates). */
-    uint16_t label[UWMP_MAX_FIELD_CELLS]; /* 0 free, d + 1 in domain d */
-    uwmp_d2q_t
-        d2q[UWMP_MAX_FIELD_CELLS]; /* squared distance to any obstacle, quarter units, <= d2q_cap */
+    /* Per field cell (index (z * ny + y) * nx + x, local coordinates):
+     * free, the squared distance to any obstacle, quarter units, at most
+     * d2q_cap; obstacle, UWMP_WS_LABEL_BASE + its domain (see above). */
+    uwmp_d2q_t cell[UWMP_MAX_FIELD_CELLS];
     float penalty[UWMP_MAX_FIELD_CELLS]; /* f2 of eq. (1), mm (see uwmp_ws_penalty_mm) */
 
     float penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q (workspace.c) */
@@ -192,7 +210,7 @@ static inline int64_t uwmp_ws_field_index(const uwmp_workspace_t *ws, const int3
 static inline uint32_t uwmp_ws_d2q(const uwmp_workspace_t *ws, const int32_t cube[3])
 {
     const int64_t i = uwmp_ws_field_index(ws, cube);
-    return i < 0 ? UWMP_WS_FAR : ws->d2q[i];
+    return i < 0 ? UWMP_WS_FAR : uwmp_ws_cell_d2q(ws->cell[i]);
 }
 
 /* The smallest d2q value at which a cube centre is at least mm from every

@@ -21,8 +21,7 @@ typedef struct {
 static const footprint_row_t rows[] = {
     {0, "uwmp_planner_t", sizeof(uwmp_planner_t)},
     MEMBER(1, uwmp_planner_t, ws),
-    MEMBER(2, uwmp_workspace_t, label),
-    MEMBER(2, uwmp_workspace_t, d2q),
+    MEMBER(2, uwmp_workspace_t, cell),
     MEMBER(2, uwmp_workspace_t, penalty),
     MEMBER(2, uwmp_workspace_t, cubes),
     MEMBER(2, uwmp_workspace_t, surface),

@@ -68,7 +68,7 @@ double uwmp_plane_cost(const uwmp_plane_t *pl, int32_t u, int32_t v)
     const int64_t i = uwmp_ws_field_index(ws, cube);
     double f2 = 0.0;
     if (i >= 0) {
-        if (ws->d2q[i] < pl->d2q_min)
+        if (uwmp_ws_cell_d2q(ws->cell[i]) < pl->d2q_min)
             return INFINITY; /* on or too near an obstacle */
         f2 = (double)ws->penalty[i];
     }

@@ -102,10 +102,10 @@ static bool cell_free(uwmp_guide_t *g, const uwmp_workspace_t *ws, const int32_t
     const int32_t nx = ws->field_dims[0], ny = ws->field_dims[1];
     for (int32_t z = lo[2]; z <= hi[2]; z++)
         for (int32_t y = lo[1]; y <= hi[1]; y++) {
-            const uwmp_d2q_t *row = &ws->d2q[((int64_t)z * ny + y) * nx];
+            const uwmp_d2q_t *row = &ws->cell[((int64_t)z * ny + y) * nx];
             for (int32_t x = lo[0]; x <= hi[0]; x++) {
                 g->fine_checked++;
-                if (row[x] >= need)
+                if (uwmp_ws_cell_d2q(row[x]) >= need)
                     return true;
             }
         }

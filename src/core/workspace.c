@@ -5,7 +5,7 @@
 #include "fault.h"
 #include "uwmp/workspace.h"
 
-#define MARKED 0xffffu /* an obstacle cube not yet given a domain */
+#define MARKED ((uwmp_d2q_t)UWMP_WS_STORED_MAX) /* an obstacle cube not yet given a domain */
 
 void uwmp_ws_options_default(uwmp_ws_options_t *o)
 {
@@ -209,11 +209,11 @@ static uwmp_err_t place_field(uwmp_workspace_t *ws, const int32_t lo[3], const i
 static bool mark(uwmp_workspace_t *ws, const int32_t cube[3])
 {
     const int64_t i = uwmp_ws_field_index(ws, cube);
-    if (ws->label[i] == MARKED)
+    if (ws->cell[i] == MARKED)
         return true;
     if (ws->num_cubes >= UWMP_MAX_OBSTACLE_CUBES)
         return false;
-    ws->label[i] = MARKED;
+    ws->cell[i] = MARKED;
     ws->num_cubes++;
     return true;
 }
@@ -221,20 +221,14 @@ static bool mark(uwmp_workspace_t *ws, const int32_t cube[3])
 static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3], int32_t grow,
                       int32_t llo[3], int32_t lhi[3]);
 
-/* Labels are cleared first: all of them, or (clear != NULL) only the
- * box clear[0 .. 2], clear[3 .. 5] (grid indices) when every label outside
- * it is known to be 0 already. */
-static uwmp_err_t mark_obstacles(uwmp_workspace_t *ws, const uwmp_scene_t *scene, const int32_t *clear,
+/* Every cell is made free first (fresh: a full build), or (an update)
+ * the caller has made the old obstacle cubes free: cells hold no label
+ * then, only (old) distances, which mark overwrites where it marks. */
+static uwmp_err_t mark_obstacles(uwmp_workspace_t *ws, const uwmp_scene_t *scene, bool fresh,
                                  uwmp_fault_t *fault)
 {
-    int32_t lo[3], hi[3];
-    if (!clear)
-        memset(ws->label, 0, (size_t)ws->field_cells * sizeof ws->label[0]);
-    else if (local_box(ws, clear, clear + 3, 0, lo, hi))
-        for (int32_t z = lo[2]; z <= hi[2]; z++)
-            for (int32_t y = lo[1]; y <= hi[1]; y++)
-                memset(&ws->label[field_index_local(ws->field_dims, lo[0], y, z)], 0,
-                       (size_t)(hi[0] - lo[0] + 1) * sizeof ws->label[0]);
+    if (fresh)
+        memset(ws->cell, 0, (size_t)ws->field_cells * sizeof ws->cell[0]);
     for (int32_t i = 0; i < scene->num_boxes; i++) {
         int32_t lo[3], hi[3], c[3];
         if (!box_cube_range(ws, &scene->boxes[i], lo, hi))
@@ -261,9 +255,9 @@ static uwmp_err_t mark_obstacles(uwmp_workspace_t *ws, const uwmp_scene_t *scene
 static void flood_domain(uwmp_workspace_t *ws, int32_t seed, int32_t d, int32_t *tail)
 {
     uwmp_domain_t *dom = &ws->domains[d];
-    const uint16_t tag = (uint16_t)(d + 1);
+    const uwmp_d2q_t tag = (uwmp_d2q_t)(UWMP_WS_LABEL_BASE + (uint32_t)d);
     dom->first_cube = *tail;
-    ws->label[seed] = tag;
+    ws->cell[seed] = tag;
     ws->cubes[(*tail)++] = seed;
     for (int a = 0; a < 3; a++) {
         dom->lo[a] = INT32_MAX;
@@ -278,8 +272,8 @@ static void flood_domain(uwmp_workspace_t *ws, int32_t seed, int32_t d, int32_t 
                 for (int dx = -1; dx <= 1; dx++) {
                     const int32_t n[3] = {c[0] + dx, c[1] + dy, c[2] + dz};
                     const int64_t i = uwmp_ws_field_index(ws, n);
-                    if (i >= 0 && ws->label[i] == MARKED) {
-                        ws->label[i] = tag;
+                    if (i >= 0 && ws->cell[i] == MARKED) {
+                        ws->cell[i] = tag;
                         ws->cubes[(*tail)++] = (int32_t)i;
                     }
                 }
@@ -301,7 +295,7 @@ static uwmp_err_t find_domains(uwmp_workspace_t *ws, uwmp_fault_t *fault)
         for (int32_t y = lo[1]; y <= hi[1]; y++) {
             const int64_t row = field_index_local(ws->field_dims, 0, y, z);
             for (int32_t x = lo[0]; x <= hi[0]; x++) {
-                if (ws->label[row + x] != MARKED)
+                if (ws->cell[row + x] != MARKED)
                     continue;
                 if (ws->num_domains >= UWMP_MAX_DOMAINS)
                     return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube", -1,
@@ -369,7 +363,8 @@ static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int
 
 /* The global field: one transform over the obstacles' box grown by the
  * range (every cube beyond is at least range_mm away), sources the
- * obstacle cubes, saturated at d2q_cap. */
+ * obstacle cubes, saturated at d2q_cap; then every obstacle cube gets its
+ * label back (the cells were scratch of the penalty's transforms). */
 static void distance_field(uwmp_workspace_t *ws)
 {
     const uint32_t cap = ws->d2q_cap;
@@ -377,25 +372,18 @@ static void distance_field(uwmp_workspace_t *ws)
     int32_t lo[3], hi[3], src_lo[3], src_hi[3];
     local_box(ws, ws->obstacle_lo, ws->obstacle_hi, range_grow(ws), lo, hi);
     local_box(ws, ws->obstacle_lo, ws->obstacle_hi, 0, src_lo, src_hi);
-    for (int32_t z = 0; z < dims[2]; z++)
-        for (int32_t y = 0; y < dims[1]; y++) {
-            const int64_t row = field_index_local(dims, 0, y, z);
-            uwmp_d2q_t *d = &ws->d2q[row];
-            const uint16_t *label = &ws->label[row];
-            const bool in = z >= lo[2] && z <= hi[2] && y >= lo[1] && y <= hi[1];
-            const int32_t a = in ? lo[0] : dims[0], b = in ? hi[0] : dims[0] - 1;
-            for (int32_t x = 0; x < a; x++)
-                d[x] = (uwmp_d2q_t)cap;
-            for (int32_t x = a; x <= b; x++)
-                d[x] = label[x]
-                           ? 0u
-                           : (uwmp_d2q_t)cap; /* the transform's input: 0 at sources, cap elsewhere */
-            for (int32_t x = b + 1; x < dims[0]; x++)
-                d[x] = (uwmp_d2q_t)cap;
-        }
+    for (int64_t i = 0; i < ws->field_cells; i++)
+        ws->cell[i] = (uwmp_d2q_t)cap; /* the transform's input: cap, and 0 at the sources */
+    for (int32_t k = 0; k < ws->num_cubes; k++)
+        ws->cell[ws->cubes[k]] = 0;
     uwmp_edt_buf_t buf = edt_buffers(ws);
     buf.cap = cap;
-    uwmp_edt3_sources(ws->d2q, dims, lo, hi, src_lo, src_hi, &buf); /* saturated: at most cap */
+    uwmp_edt3_sources(ws->cell, dims, lo, hi, src_lo, src_hi, &buf); /* saturated: at most cap */
+    for (int32_t d = 0; d < ws->num_domains; d++) {
+        const uwmp_domain_t *dom = &ws->domains[d];
+        for (int32_t k = 0; k < dom->num_cubes; k++)
+            ws->cell[ws->cubes[dom->first_cube + k]] = (uwmp_d2q_t)(UWMP_WS_LABEL_BASE + (uint32_t)d);
+    }
 }
 
 /* The constants of one domain's term of f2 (eq. 1). */
@@ -548,15 +536,14 @@ static void add_domain_rows(uwmp_workspace_t *ws, const entry_t *entries, int32_
 }
 
 /* One domain's terms from its own distance transform over region r (its
- * box grown by the influence radius), run in ws->d2q as scratch. */
+ * box grown by the influence radius), run in ws->cell as scratch. */
 static void add_domain_transform(uwmp_workspace_t *ws, int32_t d, const region_t *r,
                                  const penalty_consts_t *k)
 {
     const int32_t *dims = ws->field_dims;
     uwmp_edt_buf_t buf = edt_buffers(ws);
     const uwmp_domain_t *dom = &ws->domains[d];
-    const uint16_t tag = (uint16_t)(d + 1);
-    uwmp_d2q_t *scratch = ws->d2q;
+    uwmp_d2q_t *scratch = ws->cell; /* labels there are lost: distance_field restores them */
     int32_t src_lo[3], src_hi[3];
     local_box(ws, dom->lo, dom->hi, 0, src_lo, src_hi);
     buf.cap = penalty_cap(k); /* add_penalty ignores everything from reach_q on */
@@ -565,8 +552,10 @@ static void add_domain_transform(uwmp_workspace_t *ws, int32_t d, const region_t
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
             const int64_t row = field_index_local(dims, 0, y, z);
             for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
-                scratch[row + x] = ws->label[row + x] == tag ? 0u : far;
+                scratch[row + x] = far;
         }
+    for (int32_t c = 0; c < dom->num_cubes; c++) /* the sources: all within r */
+        scratch[ws->cubes[dom->first_cube + c]] = 0;
     uwmp_edt3_sources(scratch, dims, r->lo, r->hi, src_lo, src_hi, &buf);
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
@@ -603,7 +592,7 @@ static void index_domain_entries(uwmp_workspace_t *ws, const uwmp_scene_t *scene
 /* f2 of eq. (1): for each domain in index order, its own distance over its
  * bounding box grown by the influence radius, folded into the penalty sum.
  * The distance is exact either way: in closed form from the domain's few
- * scene entries, or from a transform of its cubes (run in ws->d2q, which
+ * scene entries, or from a transform of its cubes (run in ws->cell, which
  * distance_field fills afterwards). */
 static void penalty_field(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
 {
@@ -670,14 +659,14 @@ static uwmp_err_t fail_empty(uwmp_workspace_t *ws, uwmp_err_t e)
     return e;
 }
 
-/* Obstacle cubes, domains, outer cubes: from the scene, whole (clear: as
+/* Obstacle cubes, domains, outer cubes: from the scene, whole (fresh: as
  * mark_obstacles). */
-static uwmp_err_t build_domains(uwmp_workspace_t *ws, const uwmp_scene_t *scene, const int32_t *clear,
+static uwmp_err_t build_domains(uwmp_workspace_t *ws, const uwmp_scene_t *scene, bool fresh,
                                 uwmp_fault_t *fault)
 {
     ws->num_cubes = ws->num_surface = ws->num_domains = 0;
     uwmp_err_t e;
-    if ((e = mark_obstacles(ws, scene, clear, fault)) || (e = find_domains(ws, fault)))
+    if ((e = mark_obstacles(ws, scene, fresh, fault)) || (e = find_domains(ws, fault)))
         return e;
     find_surfaces(ws);
     return UWMP_OK;
@@ -698,7 +687,7 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     if (!obstacle_bbox(ws, scene, lo, hi, &ws->num_boxes_outside))
         return UWMP_OK;
     const char *field = scene->num_boxes > 0 ? "box_mm" : "cube";
-    if ((e = place_field(ws, lo, hi, field, fault)) || (e = build_domains(ws, scene, NULL, fault)))
+    if ((e = place_field(ws, lo, hi, field, fault)) || (e = build_domains(ws, scene, true, fault)))
         return fail_empty(ws, e);
     penalty_field(ws, scene); /* first: its transforms use d2q as scratch */
     distance_field(ws);
@@ -831,8 +820,11 @@ static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws)
             for (int32_t y = lo[1]; y <= hi[1]; y++) {
                 const int64_t row = field_index_local(ws->field_dims, 0, y, z);
                 for (int32_t x = lo[0]; x <= hi[0]; x++) {
-                    const int32_t d = (int32_t)ws->label[row + x] - 1;
-                    if (d < 0 || (seen[d / 8] >> (d % 8)) & 1)
+                    const uwmp_d2q_t v = ws->cell[row + x];
+                    if (!uwmp_ws_cell_is_obstacle(v))
+                        continue;
+                    const int32_t d = (int32_t)(v - UWMP_WS_LABEL_BASE);
+                    if ((seen[d / 8] >> (d % 8)) & 1)
                         continue;
                     seen[d / 8] |= (uint8_t)(1u << (d % 8));
                     if (u->num_domain_boxes >= UWMP_WS_UPDATE_MAX_REGIONS)
@@ -908,7 +900,7 @@ static bool relayout_fields(uwmp_workspace_t *ws, const int32_t lo[3], const int
                 if (pass == 1) {
                     const float zero = 0.0f;
                     const uwmp_d2q_t cap = (uwmp_d2q_t)ws->d2q_cap;
-                    relayout_axis(ws->d2q, sizeof ws->d2q[0], cur_dims, a, cur_lo[a], cur_dims[a], lo2,
+                    relayout_axis(ws->cell, sizeof ws->cell[0], cur_dims, a, cur_lo[a], cur_dims[a], lo2,
                                   n2, &cap);
                     relayout_axis(ws->penalty, sizeof ws->penalty[0], cur_dims, a, cur_lo[a],
                                   cur_dims[a], lo2, n2, &zero);
@@ -1002,7 +994,7 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
     }
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            uwmp_d2q_t *d2q = &ws->d2q[field_index_local(ws->field_dims, x0, y, z)];
+            uwmp_d2q_t *d2q = &ws->cell[field_index_local(ws->field_dims, x0, y, z)];
             int32_t span[2] = {INT32_MAX, -1}; /* cells some changed box is within the cap of */
             for (int32_t c = 0; c < u->num_changed; c++)
                 row_min_entry_span(u->added[c] ? added : removed, ws, &u->changed[c], x0, x1, y, z,
@@ -1016,6 +1008,10 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
             int32_t active = -1; /* entries of this row within the cap: u->row_entry[0 .. active) */
             const int32_t *o = ws->field_lo;
             for (int32_t x = span[0]; x <= span[1]; x++) {
+                if (uwmp_ws_cell_is_obstacle(d2q[x])) { /* in the new scene: its label stays */
+                    removed[x] = added[x] = cap;
+                    continue;
+                }
                 const uint32_t old = d2q[x];
                 if (removed[x] < cap && removed[x] == old && added[x] > old) {
                     if (active < 0) {
@@ -1081,11 +1077,11 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     u->num_domain_boxes = 0;
     if (!note_changed_domains(u, ws)) /* the old domains, in the old layout */
         return false;
-    /* Labels outside the old obstacles' box are 0, unless the layout moves
-     * (labels are not moved: they are rebuilt). */
-    int32_t clear[6];
-    memcpy(clear, ws->obstacle_lo, sizeof ws->obstacle_lo);
-    memcpy(clear + 3, ws->obstacle_hi, sizeof ws->obstacle_hi);
+    /* The old obstacle cubes become free cells at distance 0 (what their
+     * d2q was), so that the cells hold distances only; build_domains then
+     * labels the new ones. */
+    for (int32_t k = 0; k < ws->num_cubes; k++)
+        ws->cell[ws->cubes[k]] = 0;
     const bool moves = memcmp(field_lo, ws->field_lo, sizeof field_lo) != 0 ||
                        memcmp(dims, ws->field_dims, sizeof dims) != 0;
     if (moves && !relayout_fields(ws, field_lo, dims))
@@ -1093,7 +1089,7 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     ws->num_boxes_outside = outside;
     memcpy(ws->obstacle_lo, lo, sizeof lo);
     memcpy(ws->obstacle_hi, hi, sizeof hi);
-    if (build_domains(ws, scene, moves ? NULL : clear, NULL) != UWMP_OK ||
+    if (build_domains(ws, scene, false, NULL) != UWMP_OK ||
         !note_changed_domains(u, ws)) /* and the new ones */
         return false;
     for (int32_t i = 0; i < u->num_domain_boxes; i++) {
@@ -1161,13 +1157,14 @@ uint32_t uwmp_ws_d2q_threshold(const uwmp_workspace_t *ws, double mm)
 bool uwmp_ws_is_obstacle(const uwmp_workspace_t *ws, const int32_t cube[3])
 {
     const int64_t i = uwmp_ws_field_index(ws, cube);
-    return i >= 0 && ws->label[i] != 0;
+    return i >= 0 && uwmp_ws_cell_is_obstacle(ws->cell[i]);
 }
 
 int32_t uwmp_ws_domain_of(const uwmp_workspace_t *ws, const int32_t cube[3])
 {
     const int64_t i = uwmp_ws_field_index(ws, cube);
-    return i < 0 ? -1 : (int32_t)ws->label[i] - 1;
+    return i >= 0 && uwmp_ws_cell_is_obstacle(ws->cell[i]) ? (int32_t)(ws->cell[i] - UWMP_WS_LABEL_BASE)
+                                                           : -1;
 }
 
 static double d2q_to_mm(const uwmp_workspace_t *ws, uint32_t d2q)

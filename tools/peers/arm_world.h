@@ -65,7 +65,7 @@ inline std::vector<Box> obstacle_boxes(const uwmp_workspace_t *ws)
     const int64_t cells = (int64_t)nx * ny * nz;
     std::vector<uint8_t> todo((size_t)cells, 0);
     for (int64_t i = 0; i < cells; i++)
-        todo[(size_t)i] = ws->label[i] != 0;
+        todo[(size_t)i] = uwmp_ws_cell_is_obstacle(ws->cell[i]);
     auto at = [&](int32_t x, int32_t y, int32_t z) -> uint8_t & {
         return todo[(size_t)(((int64_t)z * ny + y) * nx + x)];
     };
