@@ -66,7 +66,7 @@ DEPFLAGS = -MMD -MP
 VERSION := $(shell cat VERSION)
 GEN := $(BUILD)/gen
 VERSION_H := $(GEN)/version_gen.h
-CPPFLAGS += -Iinclude -I$(GEN)
+override CPPFLAGS += -Iinclude -I$(GEN) # kept when CPPFLAGS=-D... is given (config.h)
 # No floating-point contraction (FMA), whatever the compiler's default:
 # gcc keeps it off under -std=c11, clang does not, and with -march=native
 # clang's FMAs changed Table I's plan in the last bits (tests/test_builds.sh).

@@ -5,7 +5,9 @@
 # -Werror); then Table I's `uwmp-plan --json --no-times` (two seeds, a
 # deadline no build reaches) and `--write` must be byte-identical across
 # all of them. ISO C keeps floating-point contraction off (-std=c11), so
-# FMA under -march=native must not change a result.
+# FMA under -march=native must not change a result. gcc-d2q32 is the
+# build with 32-bit distance cells (-DUWMP_D2Q_BITS=32, for cubes below
+# 1.614 mm): the same plans too.
 #   tests/test_builds.sh [NAME...]     (make test-builds; run by .ci/run)
 set -u
 cd "$(dirname "$0")/.."
@@ -22,9 +24,10 @@ declare -A how=(
   [gcc-native]="OPT=-O2 -march=native"
   [clang-O2]="CC=clang CXX=clang++"
   [clang-native]="CC=clang CXX=clang++ OPT=-O2 -march=native"
+  [gcc-d2q32]="CPPFLAGS=-DUWMP_D2Q_BITS=32"
 )
 names=("$@")
-((${#names[@]})) || names=(gcc-O0 gcc-O2 gcc-native clang-O2 clang-native)
+((${#names[@]})) || names=(gcc-O0 gcc-O2 gcc-native clang-O2 clang-native gcc-d2q32)
 command -v clang > /dev/null || UWMP_EXTRA_PKGS=clang tools/install-deps.sh
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 problem=tools/scenes/table1.problem

@@ -637,12 +637,13 @@ static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     ws->d2q_cap = uwmp_ws_d2q_threshold(ws, ws->options.range_mm);
     const penalty_consts_t k = penalty_consts(ws);
     if (ws->d2q_cap > UWMP_WS_D2Q_STORE_MAX || !(ceil(k.reach_q) <= (double)UWMP_WS_D2Q_STORE_MAX))
-        return uwmp_fault(fault, UWMP_ERR_CAPACITY, "cube_mm", -1,
-                          "cube_mm %g puts the %g mm distance range %.0f cubes away; %d-bit distances "
-                          "hold at most %.0f (cube_mm >= %.3g; or build with -DUWMP_D2Q_BITS=32)",
-                          ws->cube_mm, ws->options.range_mm, ws->options.range_mm / ws->cube_mm,
-                          UWMP_D2Q_BITS, 0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX),
-                          ws->options.range_mm / (0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX)) + 0.0005);
+        return uwmp_fault(
+            fault, UWMP_ERR_CAPACITY, "cube_mm", -1,
+            "cube_mm %g puts the %g mm distance range %.0f cubes away; %d-bit distances "
+            "hold at most %.0f (cube_mm >= %.4g; or build with -DUWMP_D2Q_BITS=32)",
+            ws->cube_mm, ws->options.range_mm, ws->options.range_mm / ws->cube_mm, UWMP_D2Q_BITS,
+            0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX),
+            ceil(1000.0 * ws->options.range_mm / (0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX))) / 1000.0);
     fill_penalty_terms(ws);
     return UWMP_OK;
 }
