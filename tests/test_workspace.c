@@ -11,8 +11,10 @@
 #include "uwmp/rng.h"
 #include "uwmp/workspace.h"
 
-#define MM_TOL 1e-9  /* distances computed two ways agree to this, mm */
-#define PEN_TOL 1e-3 /* the penalty field is float: relative tolerance */
+#define MM_TOL 1e-9 /* distances computed two ways agree to this, mm */
+/* The penalty field is fixed point: each domain's term is rounded to half
+ * a unit (workspace.h), so a sum of n terms is within n / 2 units. */
+#define PEN_TOL(n) ((double)(n)*0.5 * ws.penalty_unit_mm + 1e-9)
 
 static uwmp_workspace_t ws;
 static uwmp_scene_t scene;
@@ -220,6 +222,7 @@ static void test_fields_match_brute_force(void **state)
             int32_t p[3];
             uwmp_ws_field_cube(&ws, (int32_t)i, p);
             double best = 1e300, f2 = 0.0;
+            int terms = 0;
             for (int32_t d = 0; d < ws.num_domains; d++) {
                 double dd = 1e300;
                 const uwmp_domain_t *dom = &ws.domains[d];
@@ -231,12 +234,14 @@ static void test_fields_match_brute_force(void **state)
                 }
                 assert_double_equal(uwmp_ws_domain_distance_mm(&ws, p, d), dd, MM_TOL);
                 best = dd < best ? dd : best;
-                if (dd < R)
+                if (dd < R) {
                     f2 += R * (1 - dd / R) * (1 - dd / R);
+                    terms++;
+                }
             }
             const double expect = best < range ? best : range;
             assert_double_equal(uwmp_ws_clearance_mm(&ws, p), expect, MM_TOL);
-            assert_double_equal(uwmp_ws_penalty_mm(&ws, p), f2, PEN_TOL * (1 + f2));
+            assert_double_equal(uwmp_ws_penalty_mm(&ws, p), f2, PEN_TOL(terms));
             checked++;
         }
     }
@@ -354,8 +359,9 @@ static void assert_same_workspace(const uwmp_workspace_t *a, const uwmp_workspac
     for (int64_t i = 0; i < a->field_cells; i++) { /* every cell, with its index on failure */
         if (a->cell[i] != b->cell[i] ||
             memcmp(&a->penalty[i], &b->penalty[i], sizeof a->penalty[i]) != 0)
-            fail_msg("field cell %lld: cell (d2q or label) %u/%u penalty %.9g/%.9g", (long long)i,
-                     (unsigned)a->cell[i], (unsigned)b->cell[i], a->penalty[i], b->penalty[i]);
+            fail_msg("field cell %lld: cell (d2q or label) %u/%u penalty %u/%u units", (long long)i,
+                     (unsigned)a->cell[i], (unsigned)b->cell[i], (unsigned)a->penalty[i],
+                     (unsigned)b->penalty[i]);
     }
 }
 

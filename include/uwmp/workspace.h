@@ -22,10 +22,11 @@
  * a cell's value then depends only on the obstacles within range_mm, which
  * is what lets uwmp_ws_update touch only the region an edit reaches.
  *
- * Memory. One uwmp_workspace_t is about 6 bytes x UWMP_MAX_FIELD_CELLS:
+ * Memory. One uwmp_workspace_t is about 4 bytes x UWMP_MAX_FIELD_CELLS:
  * cell 2 (a free cell's d2q, or an obstacle cell's domain: its distance
  * is 0, so one 16-bit value holds either; the build uses it as its
- * scratch) and penalty 4; the caller owns it (a static instance in a
+ * scratch) and penalty 2 (fixed point, see uwmp_ws_penalty_mm); the
+ * caller owns it (a static instance in a
  * program). Nothing allocates. A stored d2q never exceeds d2q_cap, which
  * must be below UWMP_WS_LABEL_BASE: range_mm below 124 cubes at 16 bits
  * (cube_mm >= 1.62 mm at the default 200 mm range). A scene with smaller
@@ -58,6 +59,14 @@
  * distances in closed form (one box of cubes is one formula), a larger one
  * from a distance transform of its cubes. */
 #define UWMP_WS_CLOSED_FORM_ENTRIES 4
+/* The penalty is stored in fixed point: UWMP_WS_PENALTY_UNITS units make
+ * R (one domain's term at contact), each domain's term is rounded to a
+ * unit (R / 4096: 0.024 mm at R = 100 mm, far below a cube), and the sum
+ * saturates at 65535 units (16 R: sixteen domains at contact, which only
+ * a lattice of tiny domains reaches). Integer sums do not depend on the
+ * order of the domains, so an update agrees with a full build to the bit. */
+#define UWMP_WS_PENALTY_UNITS 4096
+#define UWMP_WS_PENALTY_MAX 0xffffu
 /* The penalty's per-domain term is tabled for squared distances below
  * this (quarter units: at 10 mm cubes and R = 100 mm, 400 are needed). */
 #define UWMP_WS_PENALTY_TERMS 4096
@@ -145,9 +154,10 @@ typedef struct {
      * free, the squared distance to any obstacle, quarter units, at most
      * d2q_cap; obstacle, UWMP_WS_LABEL_BASE + its domain (see above). */
     uwmp_d2q_t cell[UWMP_MAX_FIELD_CELLS];
-    float penalty[UWMP_MAX_FIELD_CELLS]; /* f2 of eq. (1), mm (see uwmp_ws_penalty_mm) */
+    uint16_t penalty[UWMP_MAX_FIELD_CELLS]; /* f2 of eq. (1), units of penalty_unit_mm */
 
-    float penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q (workspace.c) */
+    double penalty_unit_mm;                       /* influence_mm / UWMP_WS_PENALTY_UNITS */
+    uint16_t penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q, units (workspace.c) */
     int32_t penalty_terms;
 
     /* Scratch of the build, not meaningful between calls. */
@@ -229,11 +239,13 @@ double uwmp_ws_clearance_mm(const uwmp_workspace_t *ws, const int32_t cube[3]);
  * domain d (the paper: "sum ... each obstacle domain"):
  *     f2 = sum_d R * (1 - dist_d / R)^2   for dist_d < R, else 0,
  * R = influence_mm, dist_d the distance to domain d. It is R at contact
- * and falls smoothly to 0 at R, so minimising F keeps the tip away. mm. */
+ * and falls smoothly to 0 at R, so minimising F keeps the tip away. mm;
+ * each term rounded to R / UWMP_WS_PENALTY_UNITS, the sum saturated at
+ * UWMP_WS_PENALTY_MAX units (see above). */
 static inline double uwmp_ws_penalty_mm(const uwmp_workspace_t *ws, const int32_t cube[3])
 {
     const int64_t i = uwmp_ws_field_index(ws, cube);
-    return i < 0 ? 0.0 : (double)ws->penalty[i];
+    return i < 0 ? 0.0 : (double)ws->penalty[i] * ws->penalty_unit_mm;
 }
 
 /* A lower bound of the distance from any point p to the nearest obstacle

@@ -390,7 +390,7 @@ static void distance_field(uwmp_workspace_t *ws)
 typedef struct {
     double R, half_c, reach_q; /* influence mm, half a cube mm, d2q at distance R */
     int32_t grow;              /* cubes beyond a domain's box that R reaches */
-    const float *term;         /* term[q] for q < terms (ws->penalty_term) */
+    const uint16_t *term;      /* term[q] for q < terms (ws->penalty_term), units */
     int32_t terms;
 } penalty_consts_t;
 
@@ -406,8 +406,9 @@ static penalty_consts_t penalty_consts(const uwmp_workspace_t *ws)
 }
 
 /* One domain's term R (1 - dist / R)^2 at squared distance q (quarter
- * units), or nothing (false) from dist >= R on. */
-static inline bool penalty_term(uint32_t q, const penalty_consts_t *k, float *term)
+ * units), in units of R / UWMP_WS_PENALTY_UNITS rounded to the nearest,
+ * or nothing (false) from dist >= R on. */
+static inline bool penalty_term(uint32_t q, const penalty_consts_t *k, uint32_t *units)
 {
     if ((double)q >= k->reach_q)
         return false;
@@ -415,21 +416,22 @@ static inline bool penalty_term(uint32_t q, const penalty_consts_t *k, float *te
     if (!(dist < k->R))
         return false;
     const double t = 1.0 - dist / k->R;
-    *term = (float)(k->R * t * t);
+    *units = (uint32_t)floor((double)UWMP_WS_PENALTY_UNITS * t * t + 0.5);
     return true;
 }
 
 /* Add one domain's term for its squared distance q to the penalty sum at
- * one cell: the one formula of both the full build and the update, so
- * that they agree to the bit. Small q from the table (where "nothing" is
- * +0.0f: adding it to a sum >= +0 changes no bit). */
-static inline void add_penalty(float *sum, uint32_t q, const penalty_consts_t *k)
+ * one cell, saturated: the one formula of both the full build and the
+ * update. Small q from the table (where "nothing" is 0). */
+static inline void add_penalty(uint16_t *sum, uint32_t q, const penalty_consts_t *k)
 {
-    float term;
+    uint32_t term = 0;
     if (q < (uint32_t)k->terms)
-        *sum += k->term[q];
-    else if (penalty_term(q, k, &term))
-        *sum += term;
+        term = k->term[q];
+    else if (!penalty_term(q, k, &term))
+        return;
+    const uint32_t v = (uint32_t)*sum + term;
+    *sum = (uint16_t)(v < UWMP_WS_PENALTY_MAX ? v : UWMP_WS_PENALTY_MAX);
 }
 
 /* The saturation of a domain's own transform: ceil(reach_q), at least 1
@@ -447,9 +449,11 @@ static void fill_penalty_terms(uwmp_workspace_t *ws)
     const penalty_consts_t k = penalty_consts(ws);
     const double n = ceil(k.reach_q);
     const int32_t terms = n < UWMP_WS_PENALTY_TERMS ? (int32_t)n : UWMP_WS_PENALTY_TERMS;
-    for (int32_t q = 0; q < terms; q++)
-        if (!penalty_term((uint32_t)q, &k, &ws->penalty_term[q]))
-            ws->penalty_term[q] = 0.0f;
+    ws->penalty_unit_mm = k.R / UWMP_WS_PENALTY_UNITS;
+    for (int32_t q = 0; q < terms; q++) {
+        uint32_t units = 0;
+        ws->penalty_term[q] = (uint16_t)(penalty_term((uint32_t)q, &k, &units) ? units : 0u);
+    }
     ws->penalty_terms = terms;
 }
 
@@ -520,7 +524,7 @@ static void add_domain_rows(uwmp_workspace_t *ws, const entry_t *entries, int32_
     const int32_t x0 = r->lo[0], x1 = r->hi[0];
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            float *pen = &ws->penalty[field_index_local(ws->field_dims, x0, y, z)];
+            uint16_t *pen = &ws->penalty[field_index_local(ws->field_dims, x0, y, z)];
             bool near = false;
             for (int32_t i = 0; i < n; i++) {
                 if (!near)
@@ -597,8 +601,7 @@ static void index_domain_entries(uwmp_workspace_t *ws, const uwmp_scene_t *scene
 static void penalty_field(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
 {
     const penalty_consts_t k = penalty_consts(ws);
-    for (int64_t i = 0; i < ws->field_cells; i++)
-        ws->penalty[i] = 0.0f;
+    memset(ws->penalty, 0, (size_t)ws->field_cells * sizeof ws->penalty[0]);
     if (!(k.R > 0.0))
         return;
     index_domain_entries(ws, scene);
@@ -899,7 +902,7 @@ static bool relayout_fields(uwmp_workspace_t *ws, const int32_t lo[3], const int
                 if (n2 < 1 || (int64_t)next[0] * next[1] * next[2] > UWMP_MAX_FIELD_CELLS)
                     return false; /* only in pass 0 */
                 if (pass == 1) {
-                    const float zero = 0.0f;
+                    const uint16_t zero = 0;
                     const uwmp_d2q_t cap = (uwmp_d2q_t)ws->d2q_cap;
                     relayout_axis(ws->cell, sizeof ws->cell[0], cur_dims, a, cur_lo[a], cur_dims[a], lo2,
                                   n2, &cap);
@@ -1049,9 +1052,8 @@ static void redo_penalty(update_t *u, uwmp_workspace_t *ws, const region_t *r)
     const penalty_consts_t k = penalty_consts(ws);
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            float *pen = &ws->penalty[field_index_local(ws->field_dims, r->lo[0], y, z)];
-            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
-                pen[x - r->lo[0]] = 0.0f;
+            uint16_t *pen = &ws->penalty[field_index_local(ws->field_dims, r->lo[0], y, z)];
+            memset(pen, 0, (size_t)(r->hi[0] - r->lo[0] + 1) * sizeof pen[0]);
         }
     for (int32_t first = 0, last; first < u->num_near && k.R > 0.0; first = last) {
         for (last = first; last < u->num_near && u->near[last].domain == u->near[first].domain; last++)
