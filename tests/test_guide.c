@@ -18,6 +18,7 @@
 static uwmp_scene_t scene;
 static uwmp_workspace_t ws;
 static uwmp_guide_t guide;
+static uwmp_guide_queue_t queue;
 static float excess_copy[UWMP_MAX_GUIDE_CELLS];
 static uwmp_problem_t problem;
 
@@ -70,7 +71,7 @@ static void build_ws(void)
 static void build_guide(const int32_t s[3], const int32_t t[3], const uwmp_guide_options_t *o)
 {
     uwmp_fault_t f;
-    const uwmp_err_t e = uwmp_guide_build(&guide, &ws, 1, s, t, CLEARANCE, o, &f);
+    const uwmp_err_t e = uwmp_guide_build(&guide, &queue, &ws, 1, s, t, CLEARANCE, o, &f);
     if (e != UWMP_OK)
         fail_msg("guide: %s: %s", f.field, f.message);
 }
@@ -197,7 +198,7 @@ static void test_obstacle_cell_blocked_at_zero_clearance(void **state)
     build_ws();
     const int32_t s[3] = {40, 5, 40}, t[3] = {10, 55, 40}, inside[3] = {21, 22, 23};
     uwmp_fault_t f;
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, 0.0, NULL, &f), UWMP_OK);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, t, 0.0, NULL, &f), UWMP_OK);
     assert_int_equal(guide.factor, 4);
     assert_int_equal(guide.num_free, guide.cells - 1);
     assert_true(isinf(uwmp_guide_distance_mm(&guide, inside)));
@@ -242,7 +243,8 @@ static void test_capacity_grows_factor_or_fails(void **state)
     o.factor = 4;
     uwmp_fault_t f;
     memset(&f, 0, sizeof f);
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, CLEARANCE, &o, &f), UWMP_ERR_CAPACITY);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, t, CLEARANCE, &o, &f),
+                     UWMP_ERR_CAPACITY);
     assert_string_equal(f.field, "guide_factor");
     assert_non_null(strstr(f.message, "UWMP_MAX_GUIDE_CELLS"));
     assert_true(isinf(uwmp_guide_distance_mm(&guide, s)));
@@ -262,19 +264,21 @@ static void test_bad_arguments(void **state)
     uwmp_guide_options_t o;
     uwmp_guide_options_default(&o);
     uwmp_fault_t f;
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 3, s, t, CLEARANCE, NULL, &f), UWMP_ERR_BAD_ARG);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 3, s, t, CLEARANCE, NULL, &f),
+                     UWMP_ERR_BAD_ARG);
     assert_string_equal(f.field, "sweep_axis");
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, out, CLEARANCE, NULL, &f), UWMP_ERR_BAD_ARG);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, out, CLEARANCE, NULL, &f),
+                     UWMP_ERR_BAD_ARG);
     assert_string_equal(f.field, "goal");
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, 295.0, NULL, &f), UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, t, 295.0, NULL, &f), UWMP_ERR_RANGE);
     assert_string_equal(f.field, "clearance_min_mm");
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, NAN, NULL, &f), UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, t, NAN, NULL, &f), UWMP_ERR_RANGE);
     o.factor = 1;
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, CLEARANCE, &o, &f), UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, t, CLEARANCE, &o, &f), UWMP_ERR_RANGE);
     assert_string_equal(f.field, "guide_factor");
     o.factor = 0;
     o.margin_cells = -1;
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, CLEARANCE, &o, &f), UWMP_ERR_RANGE);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, t, CLEARANCE, &o, &f), UWMP_ERR_RANGE);
     assert_string_equal(f.field, "guide_margin");
     assert_true(isinf(uwmp_guide_distance_mm(&guide, s)));
     /* Outside the slab and outside the grid. */
@@ -483,7 +487,7 @@ static void test_cells_and_distances_match_brute_force(void **state)
         o.factor = k < 4 ? 2 : 3;
         const double clearance = k % 2 ? 10.0 : 0.0;
         uwmp_fault_t f;
-        if (uwmp_guide_build(&guide, &ws, 1, s, t, clearance, &o, &f) != UWMP_OK)
+        if (uwmp_guide_build(&guide, &queue, &ws, 1, s, t, clearance, &o, &f) != UWMP_OK)
             fail_msg("guide: %s: %s", f.field, f.message);
         assert_true(guide.num_free > 0 && guide.num_free < guide.cells); /* the scene blocks cells */
         check_against_brute_force(t, clearance);
@@ -517,7 +521,7 @@ static void test_cell_free_by_its_last_row_only(void **state)
     uwmp_guide_options_default(&o);
     o.factor = 2;
     uwmp_fault_t f;
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, 0.0, &o, &f), UWMP_OK);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, t, 0.0, &o, &f), UWMP_OK);
     assert_true(feasible(window, 0.0));
     assert_true(isfinite(uwmp_guide_distance_mm(&guide, window)));
     assert_true(isfinite(uwmp_guide_distance_mm(&guide, s)));
@@ -526,7 +530,7 @@ static void test_cell_free_by_its_last_row_only(void **state)
     /* The same wall with that row filled too: closed. */
     add_box(100, 90, 100, 120, 100, 120);
     build_ws();
-    assert_int_equal(uwmp_guide_build(&guide, &ws, 1, s, t, 0.0, &o, &f), UWMP_OK);
+    assert_int_equal(uwmp_guide_build(&guide, &queue, &ws, 1, s, t, 0.0, &o, &f), UWMP_OK);
     assert_true(isinf(uwmp_guide_distance_mm(&guide, s)));
 }
 

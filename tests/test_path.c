@@ -12,6 +12,7 @@
 static uwmp_problem_t problem;
 static uwmp_workspace_t ws;
 static uwmp_path_t path, path2;
+static uwmp_guide_queue_t queue; /* the guides' build scratch, shared (one build at a time) */
 
 static void load_table1(void)
 {
@@ -425,6 +426,7 @@ static void test_segment_corner_cases(void **state)
 
 int main(void)
 {
+    path.guide_queue = path2.guide_queue = &queue;
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_table1_avoids_both_domains),
         cmocka_unit_test(test_same_seed_same_path),

@@ -14,6 +14,7 @@ static uwmp_scene_t scene;
 static uwmp_workspace_t ws;
 static uwmp_settings_t settings;
 static uwmp_posture_ctx_t ctx;
+static uwmp_posture_candidate_t candidates[UWMP_POSTURE_MAX_CANDIDATES];
 
 static void world(int with_cube, int32_t ci, int32_t cj, int32_t ck)
 {
@@ -30,6 +31,7 @@ static void world(int with_cube, int32_t ci, int32_t cj, int32_t ck)
     assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
     uwmp_settings_default(&settings);
     uwmp_posture_init(&ctx, &arm, &ws, &scene, &settings);
+    ctx.candidate = candidates;
 }
 
 static void tool_down_at(double x, double y, double z, uwmp_pose_t *pose)

@@ -57,8 +57,11 @@
  * neighbourhood is taken as straight. The guide ignores that the planner
  * moves monotonically along the sweep axis.
  *
- * Memory. 12 bytes x UWMP_MAX_GUIDE_CELLS (24 MiB at the default), caller
- * owned (a static instance in a program). Nothing allocates. */
+ * Memory. 4 bytes x UWMP_MAX_GUIDE_CELLS (8 MiB at the default) in the
+ * guide, and 8 bytes a cell (16 MiB) of build scratch, Dial's queue
+ * (uwmp_guide_queue_t), meaningful only inside uwmp_guide_build: both
+ * caller owned (the planner keeps the queue in the arena it shares with the
+ * chain search's state, planner.h). Nothing allocates. */
 #ifndef UWMP_GUIDE_H
 #define UWMP_GUIDE_H
 
@@ -130,24 +133,31 @@ typedef struct {
         float excess_mm[UWMP_MAX_GUIDE_CELLS];
     };
 
-    /* Scratch of the build (Dial's queue), not meaningful between calls. */
+    uint32_t builds; /* calls of uwmp_guide_build so far (its queue's users check it) */
+} uwmp_guide_t;
+
+/* Scratch of one build, Dial's queue: doubly linked lists of cells in a
+ * ring of buckets. Not meaningful between calls, so its storage may serve
+ * other state between builds (planner.h). */
+typedef struct {
     int32_t next[UWMP_MAX_GUIDE_CELLS], prev[UWMP_MAX_GUIDE_CELLS];
     int32_t head[UWMP_GUIDE_BUCKETS];
-} uwmp_guide_t;
+} uwmp_guide_queue_t;
 
 /* factor 0 (automatic), margin 1. */
 void uwmp_guide_options_default(uwmp_guide_options_t *options);
 
 /* Build the guide towards goal_cube over the slab from start_cube along
- * axis (0 x, 1 y, 2 z), for cubes feasible at clearance_min_mm. options
- * may be NULL for the defaults. Fails with UWMP_ERR_BAD_ARG (null pointer,
+ * axis (0 x, 1 y, 2 z), for cubes feasible at clearance_min_mm, with queue
+ * as scratch (written during the call only). options may be NULL for the
+ * defaults. Fails with UWMP_ERR_BAD_ARG (null pointer,
  * axis, a cube outside the grid), UWMP_ERR_RANGE (clearance, as the path
  * requires: 0 <= clearance < range_mm - cube_mm; options) or
  * UWMP_ERR_CAPACITY (a fixed factor whose slab exceeds
  * UWMP_MAX_GUIDE_CELLS; field "guide_factor"); the guide is then empty and
  * every query INFINITY. The workspace is read during the build only. */
-uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, const uwmp_workspace_t *ws, int axis,
-                            const int32_t start_cube[3], const int32_t goal_cube[3],
+uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, uwmp_guide_queue_t *queue, const uwmp_workspace_t *ws,
+                            int axis, const int32_t start_cube[3], const int32_t goal_cube[3],
                             double clearance_min_mm, const uwmp_guide_options_t *options,
                             uwmp_fault_t *fault);
 

@@ -57,6 +57,10 @@ typedef struct {
     bool use_guide;          /* f1 from the guide below */
     int32_t backtrack_limit; /* max_backtracks, or fewer before an automatic guide */
     uwmp_guide_t guide;
+    /* The guide's build scratch, the caller's (uwmp_planner_init points it
+     * into the planner's arena); set before a guide is built. Not touched
+     * by uwmp_path_begin. NULL: a guide cannot be built (BAD_REQUEST). */
+    uwmp_guide_queue_t *guide_queue;
 
     /* Counters. */
     int32_t backtracks;       /* re-choices in an earlier plane */

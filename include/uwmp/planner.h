@@ -99,8 +99,29 @@ typedef struct {
     uwmp_budget_t budget;   /* this plan's deadline, carried through every stage */
     uwmp_path_t path;
     uwmp_posture_ctx_t posture;
-    uwmp_posture_t postures[UWMP_MAX_PLANES];       /* the chosen chain, once complete */
-    uwmp_chain_t chain;                             /* the chain search's state */
+    uwmp_posture_t postures[UWMP_MAX_PLANES]; /* the chosen chain, once complete */
+    /* The arena: three states whose lifetimes never overlap share one
+     * storage (21 MiB less than three):
+     *   chain        the chain search's state, from uwmp_chain_begin to the
+     *                end of the plan (plan_chain.c reads it back, and so
+     *                may the caller until the next plan);
+     *   guide_queue  the guide's build scratch, inside uwmp_guide_build
+     *                only (path.guide_queue points here): the guide is
+     *                built in uwmp_path_begin (guide on), between two chain
+     *                searches (guide auto; the second begins after it), or
+     *                by the greedy strategy, which has no chain;
+     *   candidates   uwmp_posture_rank's, inside that call only
+     *                (posture.candidate points here): the greedy strategy
+     *                calls it, the chain search never does.
+     * plan_chain.c proves the chain's part at run time: no guide build and
+     * no rank call happens between uwmp_chain_begin and the end of the plan
+     * (the guide's and the posture context's counters, outside the arena,
+     * are unchanged), or the plan answers INTERNAL. */
+    union {
+        uwmp_chain_t chain;
+        uwmp_guide_queue_t guide_queue;
+        uwmp_posture_candidate_t candidates[UWMP_POSTURE_MAX_CANDIDATES];
+    };
     uwmp_posture_t starts[UWMP_START_ALTERNATIVES]; /* greedy */
     uwmp_posture_t start_pool[UWMP_START_POOL];
     int32_t num_starts;

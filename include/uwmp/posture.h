@@ -141,8 +141,14 @@ typedef struct {
     uwmp_ik_pose_t ik_pose;
     uwmp_err_t ik_pose_err;
     bool ik_pose_known;
+    /* The candidates of one uwmp_posture_rank call: UWMP_POSTURE_MAX_CANDIDATES
+     * records, the caller's (the planner points it into its arena after
+     * uwmp_posture_init, planner.h), written and read only inside that call;
+     * rank_calls counts the calls, for the arena's check. NULL: rank finds
+     * no posture. */
     int32_t num_candidates;
-    uwmp_posture_candidate_t candidate[UWMP_POSTURE_MAX_CANDIDATES];
+    uwmp_posture_candidate_t *candidate;
+    int64_t rank_calls;
 } uwmp_posture_ctx_t;
 
 /* w_j of eq. (4): how many of the four link vectors joint j moves, found by

@@ -18,6 +18,13 @@ typedef struct {
         depth, #type "." #member, sizeof(((type *)0)->member) \
     }
 
+/* A member of the planner's arena (planner.h: an anonymous union, so the
+ * arena's size is that of its largest member, here the chain). */
+#define ARENA(depth, type, member, note)                                    \
+    {                                                                       \
+        depth, #type "." #member " (" note ")", sizeof(((type *)0)->member) \
+    }
+
 static const footprint_row_t rows[] = {
     {0, "uwmp_planner_t", sizeof(uwmp_planner_t)},
     MEMBER(1, uwmp_planner_t, ws),
@@ -33,22 +40,23 @@ static const footprint_row_t rows[] = {
     MEMBER(2, uwmp_path_t, ranked),
     MEMBER(2, uwmp_path_t, cube),
     MEMBER(2, uwmp_path_t, ga),
-    MEMBER(1, uwmp_planner_t, chain),
+    ARENA(1, uwmp_planner_t, chain, "arena: one storage for chain, guide_queue, candidates"),
     MEMBER(2, uwmp_chain_t, node),
     MEMBER(2, uwmp_chain_t, sample_first),
-    MEMBER(2, uwmp_chain_t, sample_count),
     MEMBER(2, uwmp_chain_t, site),
     MEMBER(2, uwmp_chain_t, goal_rad),
     MEMBER(2, uwmp_chain_t, frame),
+    ARENA(1, uwmp_planner_t, guide_queue, "in the arena"),
+    ARENA(1, uwmp_planner_t, candidates, "in the arena"),
     MEMBER(1, uwmp_planner_t, posture),
-    MEMBER(2, uwmp_posture_ctx_t, candidate),
     MEMBER(1, uwmp_planner_t, scene),
     MEMBER(1, uwmp_planner_t, traj),
     MEMBER(1, uwmp_planner_t, postures),
     {0, "uwmp_guide_t", sizeof(uwmp_guide_t)},
     MEMBER(1, uwmp_guide_t, excess_mm), /* and, during the build, the keys (a union) */
-    MEMBER(1, uwmp_guide_t, next),
-    MEMBER(1, uwmp_guide_t, prev),
+    {0, "uwmp_guide_queue_t (the guide's build scratch)", sizeof(uwmp_guide_queue_t)},
+    MEMBER(1, uwmp_guide_queue_t, next),
+    MEMBER(1, uwmp_guide_queue_t, prev),
     {0, "uwmp_problem_t (the CLI programs' problem file)", sizeof(uwmp_problem_t)},
 };
 

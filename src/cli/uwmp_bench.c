@@ -38,6 +38,9 @@ int main(int argc, char **argv)
         printf("uwmp-bench %s\n", uwmp_version());
         return 0;
     }
+    /* The subcommands that use the planner's path alone build guides with
+     * the planner's arena as scratch (planner.h). */
+    uwmp_bench_planner.path.guide_queue = &uwmp_bench_planner.guide_queue;
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name))
             return commands[i].run(argc - 1, argv + 1);

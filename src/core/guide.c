@@ -114,42 +114,42 @@ static bool cell_free(uwmp_guide_t *g, const uwmp_workspace_t *ws, const int32_t
 
 /* ---- Dial's bucket queue: doubly linked lists in a ring of buckets ---- */
 
-static void push(uwmp_guide_t *g, int32_t i, uint32_t key)
+static void push(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t i, uint32_t key)
 {
     const int32_t b = (int32_t)(key & RING_MASK);
     g->key[i] = key;
-    g->prev[i] = -1;
-    g->next[i] = g->head[b];
-    if (g->head[b] >= 0)
-        g->prev[g->head[b]] = i;
-    g->head[b] = i;
+    q->prev[i] = -1;
+    q->next[i] = q->head[b];
+    if (q->head[b] >= 0)
+        q->prev[q->head[b]] = i;
+    q->head[b] = i;
 }
 
-static void unlink_cell(uwmp_guide_t *g, int32_t i)
+static void unlink_cell(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t i)
 {
     const int32_t b = (int32_t)(g->key[i] & RING_MASK);
-    if (g->prev[i] >= 0)
-        g->next[g->prev[i]] = g->next[i];
+    if (q->prev[i] >= 0)
+        q->next[q->prev[i]] = q->next[i];
     else
-        g->head[b] = g->next[i];
-    if (g->next[i] >= 0)
-        g->prev[g->next[i]] = g->prev[i];
+        q->head[b] = q->next[i];
+    if (q->next[i] >= 0)
+        q->prev[q->next[i]] = q->prev[i];
 }
 
 /* Lower the key of free cell i if key is smaller. A settled cell never
  * qualifies (Dijkstra: its key is at most every key still to come); most
  * neighbours are settled, so that test comes first. */
-static inline void relax(uwmp_guide_t *g, int32_t i, uint32_t key)
+static inline void relax(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t i, uint32_t key)
 {
     const uint32_t old = g->key[i];
     if (key >= old || old == BLOCKED)
         return;
     if (old != UNREACHED)
-        unlink_cell(g, i);
-    push(g, i, key);
+        unlink_cell(g, q, i);
+    push(g, q, i, key);
 }
 
-static void run_dial(uwmp_guide_t *g)
+static void run_dial(uwmp_guide_t *g, uwmp_guide_queue_t *q)
 {
     const int32_t nx = g->dims[0], ny = g->dims[1], nz = g->dims[2];
     /* The 26 neighbours: offsets, index steps, step keys. */
@@ -176,23 +176,23 @@ static void run_dial(uwmp_guide_t *g)
     for (int32_t pass = 0; pass < g->cells; pass++) {
         int32_t i = -1;
         for (int32_t s = 0; s < UWMP_GUIDE_BUCKETS; s++, cursor++)
-            if (g->head[cursor & RING_MASK] >= 0) {
-                i = g->head[cursor & RING_MASK];
+            if (q->head[cursor & RING_MASK] >= 0) {
+                i = q->head[cursor & RING_MASK];
                 break;
             }
         if (i < 0)
             return; /* queue empty */
-        unlink_cell(g, i);
+        unlink_cell(g, q, i);
         const uint32_t k = g->key[i];
         const int32_t x = i % nx, y = (i / nx) % ny, z = i / nx / ny;
         if (x > 0 && x < nx - 1 && y > 0 && y < ny - 1 && z > 0 && z < nz - 1) {
             for (int m = 0; m < 26; m++)
-                relax(g, i + step[m], k + w[m]);
+                relax(g, q, i + step[m], k + w[m]);
         } else {
             for (int m = 0; m < 26; m++) {
                 const int32_t qx = x + off[m][0], qy = y + off[m][1], qz = z + off[m][2];
                 if (qx >= 0 && qx < nx && qy >= 0 && qy < ny && qz >= 0 && qz < nz)
-                    relax(g, i + step[m], k + w[m]);
+                    relax(g, q, i + step[m], k + w[m]);
             }
         }
     }
@@ -234,13 +234,14 @@ static uwmp_err_t validate(const uwmp_workspace_t *ws, int axis, const int32_t s
     return UWMP_OK;
 }
 
-uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, const uwmp_workspace_t *ws, int axis,
-                            const int32_t start_cube[3], const int32_t goal_cube[3],
+uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, uwmp_guide_queue_t *queue, const uwmp_workspace_t *ws,
+                            int axis, const int32_t start_cube[3], const int32_t goal_cube[3],
                             double clearance_min_mm, const uwmp_guide_options_t *options,
                             uwmp_fault_t *fault)
 {
     if (!g)
         return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "guide", -1, "no guide given");
+    g->builds++;
     g->cells = 0;
     g->dims[0] = g->dims[1] = g->dims[2] = 0;
     g->num_free = g->num_reached = 0;
@@ -250,7 +251,8 @@ uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, const uwmp_workspace_t *ws, int axi
         o = *options;
     else
         uwmp_guide_options_default(&o);
-    uwmp_err_t e = validate(ws, axis, start_cube, goal_cube, clearance_min_mm, &o, fault);
+    uwmp_err_t e = queue ? validate(ws, axis, start_cube, goal_cube, clearance_min_mm, &o, fault)
+                         : uwmp_fault(fault, UWMP_ERR_BAD_ARG, "guide", -1, "no build queue given");
     if (e != UWMP_OK)
         return fail(g, e);
 
@@ -292,14 +294,14 @@ uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, const uwmp_workspace_t *ws, int axi
 
     /* The source: the goal's cell, key 0. */
     for (int32_t b = 0; b < UWMP_GUIDE_BUCKETS; b++)
-        g->head[b] = -1;
+        queue->head[b] = -1;
     int32_t gc[3];
     for (int a = 0; a < 3; a++)
         gc[a] = (goal_cube[a] - g->lo[a]) / factor;
     const int32_t goal_cell = cell_index(g, gc[0], gc[1], gc[2]);
     if (g->key[goal_cell] != BLOCKED) {
-        relax(g, goal_cell, 0);
-        run_dial(g);
+        relax(g, queue, goal_cell, 0);
+        run_dial(g, queue);
     }
 
     /* Keys to excess: minus the key the same cell has without obstacles

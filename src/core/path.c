@@ -343,8 +343,8 @@ void uwmp_path_restart(uwmp_path_t *p)
 uwmp_status_t uwmp_path_use_guide(uwmp_path_t *p)
 {
     uwmp_fault_t fault;
-    if (uwmp_guide_build(&p->guide, p->ws, p->axis, p->start_cube, p->goal_cube, p->clearance_mm, NULL,
-                         &fault) != UWMP_OK)
+    if (uwmp_guide_build(&p->guide, p->guide_queue, p->ws, p->axis, p->start_cube, p->goal_cube,
+                         p->clearance_mm, NULL, &fault) != UWMP_OK)
         return fail(p, UWMP_STATUS_BAD_REQUEST, "guide: %s", fault.message);
     p->use_guide = true;
     p->backtrack_limit = p->request->settings.max_backtracks;

@@ -40,24 +40,55 @@ static void count_chain(uwmp_planner_t *pl)
     t->backtracks += (int32_t)c->dead_ends;
 }
 
+/* The arena (planner.h): the chain's state lives in the storage of the
+ * guide's build queue and of the posture candidates, so neither may have
+ * been used since uwmp_chain_begin (their counters, outside the arena,
+ * taken then). */
+typedef struct {
+    uint32_t guide_builds;
+    int64_t rank_calls;
+} arena_mark_t;
+
+static arena_mark_t arena_mark(const uwmp_planner_t *pl)
+{
+    return (arena_mark_t){pl->path.guide.builds, pl->posture.rank_calls};
+}
+
+static bool arena_intact(const uwmp_planner_t *pl, arena_mark_t mark)
+{
+    return pl->path.guide.builds == mark.guide_builds && pl->posture.rank_calls == mark.rank_calls;
+}
+
+static uwmp_status_t arena_broken(uwmp_planner_t *pl)
+{
+    return uwmp_plan_finish(pl, UWMP_STATUS_INTERNAL,
+                            "the planner's arena was used by a guide build or a posture ranking "
+                            "during the chain search (planner.h)");
+}
+
 /* The complete search (chain.h), with the straight-line f1 first and, when
  * the guide is auto and that search is exhausted, once more with the
  * obstacle-aware one. */
 uwmp_status_t uwmp_plan_chain(uwmp_planner_t *pl, const uwmp_clock_t *clock)
 {
     const uwmp_settings_t *s = &pl->request.settings;
+    uwmp_chain_stats_t last = {0}; /* of the last search: the guide's build may overwrite the chain */
     for (int pass = 0; pass < 2; pass++) {
+        const arena_mark_t mark = arena_mark(pl);
         uwmp_chain_begin(&pl->chain, &pl->posture, &pl->path, &pl->request);
         const int64_t t0 = uwmp_clock_now(clock), ranked0 = pl->path.rank_ns;
         const uwmp_chain_result_t r = uwmp_chain_search(&pl->chain);
         const int64_t ranked_ns = pl->path.rank_ns - ranked0;
         pl->traj.path_us += ranked_ns / 1000;
         pl->traj.posture_us += (uwmp_clock_now(clock) - t0 - ranked_ns) / 1000;
+        if (!arena_intact(pl, mark))
+            return arena_broken(pl);
         count_chain(pl);
-        const uwmp_chain_stats_t *c = &pl->chain.stats;
+        last = pl->chain.stats;
+        const uwmp_chain_stats_t *c = &last;
         if (r == UWMP_CHAIN_REACHED) {
             take_chain(pl);
-            return UWMP_STATUS_OK;
+            return arena_intact(pl, mark) ? UWMP_STATUS_OK : arena_broken(pl);
         }
         if (r == UWMP_CHAIN_LATE)
             return uwmp_plan_finish(pl, UWMP_STATUS_DEADLINE,
@@ -87,7 +118,7 @@ uwmp_status_t uwmp_plan_chain(uwmp_planner_t *pl, const uwmp_clock_t *clock)
             continue;
         break;
     }
-    const uwmp_chain_stats_t *c = &pl->chain.stats;
+    const uwmp_chain_stats_t *c = &last;
     return uwmp_plan_finish(
         pl, UWMP_STATUS_NO_POSTURE,
         "no chain of postures reaches the goal: searched to the end (%lld postures entered, %lld "

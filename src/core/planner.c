@@ -19,6 +19,8 @@ uwmp_err_t uwmp_planner_init(uwmp_planner_t *pl, const uwmp_arm_t *arm, uwmp_fau
     else
         uwmp_arm_default_pa10(&pl->arm);
     pl->have_scene = false;
+    pl->path.guide_queue = &pl->guide_queue; /* the arena (planner.h) */
+    pl->posture.candidate = pl->candidates;
     pl->traj.status = UWMP_STATUS_STALE_SCENE;
     pl->traj.num_waypoints = 0;
     return uwmp_arm_validate(&pl->arm, fault);
@@ -242,6 +244,8 @@ uwmp_status_t uwmp_planner_plan(uwmp_planner_t *pl, const uwmp_request_t *reques
     uwmp_budget_begin(&pl->budget, clock, request->deadline_us);
     uwmp_posture_init(&pl->posture, &pl->arm, &pl->ws, &pl->scene, &pl->request.settings);
     pl->posture.budget = &pl->budget;
+    pl->posture.candidate = pl->candidates; /* the arena (planner.h) */
+    pl->path.guide_queue = &pl->guide_queue;
     uwmp_status_t st = uwmp_path_begin(&pl->path, &pl->ws, &pl->request, clock);
     pl->path.deadline_ns = pl->budget.deadline_ns; /* one deadline for every stage */
     if (st != UWMP_STATUS_OK)

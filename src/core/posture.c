@@ -460,17 +460,22 @@ static void gather(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const 
 }
 
 /* Fill each candidate's drag and lower bound of E (its link points are set). */
+static void bound_candidate(const uwmp_posture_ctx_t *ctx, uwmp_posture_candidate_t *c,
+                            const uwmp_posture_t *prev, const double tip_velocity_mps[3],
+                            double segment_s)
+{
+    const uwmp_settings_t *s = ctx->settings;
+    drag_terms(ctx, (const double(*)[3])c->points_mm, prev, tip_velocity_mps, segment_s, &c->g3,
+               &c->drag_area_m2, &c->drag_n);
+    c->bound = s->k[0] * c->g1_rad / s->max_joint_step_rad + s->k[2] * c->g3 / g3_scale(ctx) +
+               s->k_limit * uwmp_posture_limit_term(ctx->arm, c->joints_rad);
+}
+
 static void bound_candidates(uwmp_posture_ctx_t *ctx, const uwmp_posture_t *prev,
                              const double tip_velocity_mps[3], double segment_s)
 {
-    const uwmp_settings_t *s = ctx->settings;
-    for (int32_t i = 0; i < ctx->num_candidates; i++) {
-        uwmp_posture_candidate_t *c = &ctx->candidate[i];
-        drag_terms(ctx, (const double(*)[3])c->points_mm, prev, tip_velocity_mps, segment_s, &c->g3,
-                   &c->drag_area_m2, &c->drag_n);
-        c->bound = s->k[0] * c->g1_rad / s->max_joint_step_rad + s->k[2] * c->g3 / g3_scale(ctx) +
-                   s->k_limit * uwmp_posture_limit_term(ctx->arm, c->joints_rad);
-    }
+    for (int32_t i = 0; i < ctx->num_candidates; i++)
+        bound_candidate(ctx, &ctx->candidate[i], prev, tip_velocity_mps, segment_s);
 }
 
 static int32_t lowest_bound(const uwmp_posture_ctx_t *ctx)
@@ -537,6 +542,10 @@ int32_t uwmp_posture_rank(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_w,
                           const uwmp_posture_t *prev, const double tip_velocity_mps[3], double segment_s,
                           uwmp_posture_t *out, int32_t max, uwmp_posture_stats_t *stats)
 {
+    ctx->rank_calls++;
+    ctx->num_candidates = 0;
+    if (!ctx->candidate)
+        return 0; /* no storage for the candidates given */
     uwmp_pose_t tool_in_b;
     uwmp_pose_mul(&ctx->w_in_base, tool_in_w, &tool_in_b);
     gather(ctx, &tool_in_b, prev, stats);
@@ -584,8 +593,8 @@ bool uwmp_posture_describe(uwmp_posture_ctx_t *ctx, const double q[], const uwmp
                            const double tip_velocity_mps[3], double segment_s, uwmp_posture_t *out,
                            uwmp_posture_stats_t *stats)
 {
-    uwmp_posture_candidate_t *c = &ctx->candidate[0];
-    ctx->num_candidates = 1;
+    uwmp_posture_candidate_t one; /* its own record: the candidate array is rank's alone */
+    uwmp_posture_candidate_t *c = &one;
     memcpy(c->joints_rad, q, sizeof c->joints_rad);
     c->branch = uwmp_ik_branch_of(ctx->arm, q);
     c->g1_rad = prev ? uwmp_posture_g1(ctx, q, prev->joints_rad) : 0.0;
@@ -593,7 +602,7 @@ bool uwmp_posture_describe(uwmp_posture_ctx_t *ctx, const double q[], const uwmp
     uwmp_fk_t fk; /* q is any posture here: its link points from the FK */
     uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
     memcpy(c->points_mm, fk.point_mm, sizeof c->points_mm);
-    bound_candidates(ctx, prev, tip_velocity_mps, segment_s);
+    bound_candidate(ctx, c, prev, tip_velocity_mps, segment_s);
     double g2, e, clearance;
     if (!score(ctx, c, &g2, &e, &clearance, stats))
         return false;
