@@ -89,18 +89,31 @@ typedef enum {
     UWMP_CHAIN_FULL = 3       /* the node pool or site table ran out: not proven, said so */
 } uwmp_chain_result_t;
 
+/* A node record: 80 bytes (the pool is most of the chain's memory; the
+ * node at the point before is the stack frame's, so none is kept here). */
 typedef struct {
     double joints_rad[UWMP_MAX_JOINTS];
     double node_cost; /* k3 g3' + k_limit g4', then + k2 g2' once scored */
     double g1_term;   /* k1 g1' from node g1_from (INFINITY: over the step limit) */
     int32_t g1_from;
-    int32_t site;
-    int32_t parent;    /* node at the point before; -1 for a root */
-    int8_t goal_reach; /* -1 not known yet; 1 a valid goal posture is in reach; 0 none is */
-    uint8_t branch;    /* IK branch tag */
-    uint8_t state;     /* NODE_BOUNDED, NODE_VALID, NODE_INVALID (chain.c) */
-    uint8_t closed;
+    uint16_t site;
+    uint8_t branch;            /* IK branch tag */
+    unsigned state : 2;        /* NODE_BOUNDED, NODE_VALID, NODE_INVALID (chain.c) */
+    unsigned closed : 1;       /* on the stack, or left dead this round */
+    signed int goal_reach : 2; /* -1 not known yet; 1 a valid goal posture is in reach; 0 none is */
 } uwmp_chain_node_t;
+
+_Static_assert(UWMP_CHAIN_MAX_SITES <= UINT16_MAX + 1, "a node's site is a uint16");
+_Static_assert(UWMP_IK_NUM_BRANCHES <= UINT8_MAX + 1, "a node's IK branch tag is a uint8");
+_Static_assert(sizeof(uwmp_chain_node_t) <= 80, "a node record is 80 bytes");
+
+/* A sample's entry in the sample table: its first node (low 24 bits) and
+ * how many (high 8), or UWMP_CHAIN_UNSOLVED before its IK is solved. */
+#define UWMP_CHAIN_SAMPLE_NODE_BITS 24
+#define UWMP_CHAIN_UNSOLVED UINT32_MAX
+_Static_assert(UWMP_CHAIN_MAX_NODES <= (1L << UWMP_CHAIN_SAMPLE_NODE_BITS),
+               "a sample's first node fits its 24 bits");
+_Static_assert(UWMP_CHAIN_SOLUTIONS < UINT8_MAX, "a sample's count fits its 8 bits, never all ones");
 
 typedef struct {
     int32_t point;
@@ -109,7 +122,7 @@ typedef struct {
     double cost;  /* F of eq. (1), mm */
     uwmp_pose_t tool_in_b;
     double tip_velocity_mps[3]; /* arriving from the site that first reached it */
-    int32_t table;              /* its samples' entries in sample_first/sample_count; -1 not yet */
+    int32_t table;              /* its samples' entries in sample[]; -1 not yet */
     int32_t num_next;           /* ranked successor sites; -1: not ranked yet */
     int32_t next[UWMP_MAX_ALTERNATIVES];
     uint8_t segment[UWMP_MAX_ALTERNATIVES]; /* tip segment to next[a]: unknown, clear, blocked */
@@ -164,9 +177,7 @@ typedef struct {
     uwmp_chain_frame_t frame[UWMP_MAX_PLANES];
     int32_t hash[UWMP_CHAIN_HASH]; /* site ids by (point, cube); -1 empty */
     uwmp_chain_site_t site[UWMP_CHAIN_MAX_SITES];
-    int32_t
-        sample_first[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* per (site, sample): first node, -1 not solved yet */
-    uint8_t sample_count[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* its solutions */
+    uint32_t sample[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* per (site, sample): first node and count, above */
     uwmp_chain_node_t node[UWMP_CHAIN_MAX_NODES];
 } uwmp_chain_t;
 

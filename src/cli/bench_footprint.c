@@ -42,7 +42,7 @@ static const footprint_row_t rows[] = {
     MEMBER(2, uwmp_path_t, ga),
     ARENA(1, uwmp_planner_t, chain, "arena: one storage for chain, guide_queue, candidates"),
     MEMBER(2, uwmp_chain_t, node),
-    MEMBER(2, uwmp_chain_t, sample_first),
+    MEMBER(2, uwmp_chain_t, sample),
     MEMBER(2, uwmp_chain_t, site),
     MEMBER(2, uwmp_chain_t, goal_rad),
     MEMBER(2, uwmp_chain_t, frame),

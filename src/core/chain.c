@@ -100,7 +100,7 @@ static bool reserve(uwmp_chain_t *c, uwmp_chain_site_t *s)
         return false;
     s->table = c->table_used;
     for (int32_t k = 0; k < c->samples; k++)
-        c->sample_first[s->table + k] = -1;
+        c->sample[s->table + k] = UWMP_CHAIN_UNSOLVED;
     c->table_used += c->samples;
     return true;
 }
@@ -137,14 +137,13 @@ static void init_node(uwmp_chain_t *c, int32_t site, uwmp_chain_node_t *n, const
                       uint32_t branch)
 {
     memcpy(n->joints_rad, q, sizeof n->joints_rad);
-    n->site = site;
+    n->site = (uint16_t)site;
     n->branch = (uint8_t)branch;
     n->state = NODE_BOUNDED;
     n->closed = 0;
     n->goal_reach = -1;
     n->g1_from = -1;
     n->g1_term = 0.0;
-    n->parent = -1;
     /* A lower bound until scored (g2', g3' >= 0): the joint-limit term alone, no FK. */
     n->node_cost = c->request->settings.k_limit * uwmp_posture_limit_term(c->ctx->arm, q);
 }
@@ -155,9 +154,9 @@ static int32_t sample_nodes(uwmp_chain_t *c, int32_t site, int32_t k, int32_t *f
 {
     const uwmp_chain_site_t *s = &c->site[site];
     const int32_t e = s->table + k;
-    if (c->sample_first[e] >= 0) {
-        *first = c->sample_first[e];
-        return c->sample_count[e];
+    if (c->sample[e] != UWMP_CHAIN_UNSOLVED) {
+        *first = (int32_t)(c->sample[e] & ((1u << UWMP_CHAIN_SAMPLE_NODE_BITS) - 1u));
+        return (int32_t)(c->sample[e] >> UWMP_CHAIN_SAMPLE_NODE_BITS);
     }
     uwmp_ik_result_t ik;
     int32_t n = 0;
@@ -183,8 +182,8 @@ static int32_t sample_nodes(uwmp_chain_t *c, int32_t site, int32_t k, int32_t *f
     }
     if (c->pool_used + n > UWMP_CHAIN_MAX_NODES)
         return -1;
-    *first = c->sample_first[e] = c->pool_used;
-    c->sample_count[e] = (uint8_t)n;
+    *first = c->pool_used;
+    c->sample[e] = (uint32_t)c->pool_used | (uint32_t)n << UWMP_CHAIN_SAMPLE_NODE_BITS;
     c->pool_used += n;
     for (int32_t j = 0; j < n; j++)
         init_node(c, site, &c->node[*first + j], q[j], branch[j]);
@@ -402,10 +401,9 @@ static int32_t next_successor(uwmp_chain_t *c, uwmp_chain_frame_t *f)
     return -1;
 }
 
-static void push(uwmp_chain_t *c, int32_t level, int32_t id, int32_t parent)
+static void push(uwmp_chain_t *c, int32_t level, int32_t id)
 {
     c->node[id].closed = 1;
-    c->node[id].parent = parent;
     c->top = level;
     uwmp_chain_frame_t *f = &c->frame[level];
     f->node = id;
@@ -515,7 +513,7 @@ static uwmp_chain_result_t search_round(uwmp_chain_t *c)
             }
             c->root_fallbacks = 0;
             c->root_entered0 = c->stats.entered;
-            push(c, 0, r, -1);
+            push(c, 0, r);
             continue;
         }
         if (c->stats.entered - c->root_entered0 >= c->entry_budget) {
@@ -535,7 +533,7 @@ static uwmp_chain_result_t search_round(uwmp_chain_t *c)
             c->top--;
             continue;
         }
-        push(c, c->top + 1, s, f->node);
+        push(c, c->top + 1, s);
     }
     return UWMP_CHAIN_FULL;
 }
