@@ -251,8 +251,9 @@ uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, uwmp_guide_queue_t *queue, const uw
         o = *options;
     else
         uwmp_guide_options_default(&o);
-    uwmp_err_t e = queue ? validate(ws, axis, start_cube, goal_cube, clearance_min_mm, &o, fault)
-                         : uwmp_fault(fault, UWMP_ERR_BAD_ARG, "guide", -1, "no build queue given");
+    if (!queue)
+        return fail(g, uwmp_fault(fault, UWMP_ERR_BAD_ARG, "guide", -1, "no build queue given"));
+    uwmp_err_t e = validate(ws, axis, start_cube, goal_cube, clearance_min_mm, &o, fault);
     if (e != UWMP_OK)
         return fail(g, e);
 
