@@ -7,6 +7,7 @@
 
 #include "support/uwmp_test.h"
 #include "bridge.h"
+#include "uwmp/rng.h"
 
 #define TOL 0.0 /* conversions copy doubles: exact */
 
@@ -17,6 +18,7 @@ static uwmp_lcm_planner_status_t_subscription_t *status_sub;
 static uwmp_scene_t scene, back;
 static uwmp_request_t req, req_back;
 static uwmp_trajectory_t canned;
+static uwmp_lcm_waypoint_t waypoints[UWMP_MAX_PLANES];
 static uint8_t buf[UWMP_BRIDGE_TX_BYTES + 2000000];
 static uwmp_lcm_box_t boxes[UWMP_MAX_SCENE_BOXES];
 static int32_t *rows[UWMP_MAX_SCENE_CUBES];
@@ -394,7 +396,7 @@ static void test_trajectory_round_trip(void **state)
     snprintf(canned.message, sizeof canned.message, "%s", "");
     uwmp_lcm_trajectory_t m, d;
     const uwmp_bridge_ids_t ids = {1, 55, 3};
-    uwmp_bridge_trajectory_to_msg(&canned, &ids, 999, bridge.waypoints, &m);
+    uwmp_bridge_trajectory_to_msg(&canned, &ids, 999, waypoints, &m);
     const int n = uwmp_lcm_trajectory_t_encode(buf, 0, (int)sizeof buf, &m);
     assert_true(n > 0 && (size_t)n <= UWMP_BRIDGE_TX_BYTES);
     assert_int_equal(uwmp_lcm_trajectory_t_decode(buf, 0, n, &d), n);
@@ -420,8 +422,45 @@ static void test_trajectory_round_trip(void **state)
     canned.num_waypoints = UWMP_MAX_PLANES;
     memset(canned.message, 'x', sizeof canned.message - 1);
     canned.message[sizeof canned.message - 1] = '\0';
-    uwmp_bridge_trajectory_to_msg(&canned, &ids, 999, bridge.waypoints, &m);
+    uwmp_bridge_trajectory_to_msg(&canned, &ids, 999, waypoints, &m);
     assert_true((size_t)uwmp_lcm_trajectory_t_encoded_size(&m) <= UWMP_BRIDGE_TX_BYTES);
+}
+
+/* The bridge's replies are encoded waypoint by waypoint
+ * (uwmp_bridge_trajectory_encode): the bytes of the generated encoder's,
+ * at every count from none to the largest, and the same failure when the
+ * buffer is short. */
+static void test_trajectory_encode_is_the_generated_one(void **state)
+{
+    (void)state;
+    static uint8_t a[UWMP_BRIDGE_TX_BYTES], b[UWMP_BRIDGE_TX_BYTES];
+    static const int32_t counts[] = {0, 1, 3, 17, UWMP_MAX_PLANES};
+    const uwmp_bridge_ids_t ids = {7, -3, 12};
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 13);
+    for (size_t c = 0; c < sizeof counts / sizeof counts[0]; c++) {
+        memset(&canned, 0, sizeof canned);
+        canned.status = c % 2 ? UWMP_STATUS_DEADLINE : UWMP_STATUS_OK;
+        snprintf(canned.message, sizeof canned.message, "count %d", (int)counts[c]);
+        canned.num_waypoints = counts[c];
+        canned.plan_us = 1234 + (int64_t)c;
+        canned.generations_total = 5 * (int64_t)c;
+        canned.fallbacks = (int32_t)c;
+        for (int32_t i = 0; i < counts[c]; i++) {
+            uwmp_waypoint_t *w = &canned.waypoint[i];
+            uint8_t *bytes = (uint8_t *)w; /* every field random, padding too */
+            for (size_t k = 0; k < sizeof *w; k++)
+                bytes[k] = (uint8_t)uwmp_rng_next(&rng);
+        }
+        uwmp_lcm_trajectory_t m;
+        uwmp_bridge_trajectory_to_msg(&canned, &ids, 4242, waypoints, &m);
+        const int na = uwmp_lcm_trajectory_t_encode(a, 0, (int)sizeof a, &m);
+        const int nb = uwmp_bridge_trajectory_encode(&canned, &ids, 4242, b, (int)sizeof b);
+        assert_true(na > 0);
+        assert_int_equal(nb, na);
+        assert_memory_equal(a, b, (size_t)na);
+        assert_true(uwmp_bridge_trajectory_encode(&canned, &ids, 4242, b, na - 1) < 0);
+    }
 }
 
 static void test_joint_state_and_status_round_trip(void **state)
@@ -955,6 +994,7 @@ int main(void)
         T(test_request_zero_means_default),
         T(test_request_link_clearance),
         T(test_trajectory_round_trip),
+        T(test_trajectory_encode_is_the_generated_one),
         T(test_joint_state_and_status_round_trip),
         T(test_request_gets_its_trajectory),
         T(test_stale_scene),

@@ -111,8 +111,8 @@ _Static_assert(sizeof(uwmp_chain_node_t) <= 80, "a node record is 80 bytes");
  * how many (high 8), or UWMP_CHAIN_UNSOLVED before its IK is solved. */
 #define UWMP_CHAIN_SAMPLE_NODE_BITS 24
 #define UWMP_CHAIN_UNSOLVED UINT32_MAX
-_Static_assert(UWMP_CHAIN_MAX_NODES <= (1L << UWMP_CHAIN_SAMPLE_NODE_BITS),
-               "a sample's first node fits its 24 bits");
+_Static_assert(UWMP_CHAIN_MAX_NODES <= (1L << UWMP_CHAIN_SAMPLE_NODE_BITS), "a sample's first node fits "
+                                                                            "its 24 bits");
 _Static_assert(UWMP_CHAIN_SOLUTIONS < UINT8_MAX, "a sample's count fits its 8 bits, never all ones");
 
 typedef struct {

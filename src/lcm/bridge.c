@@ -414,6 +414,22 @@ static int32_t clamp_i32(int64_t v)
     return v > INT32_MAX ? INT32_MAX : v < INT32_MIN ? INT32_MIN : (int32_t)v;
 }
 
+static void waypoint_to_msg(const uwmp_waypoint_t *c, uwmp_lcm_waypoint_t *w)
+{
+    memcpy(w->cube, c->cube, sizeof w->cube);
+    memcpy(w->tip_mm, c->tip_mm, sizeof w->tip_mm);
+    memcpy(w->rpy, c->rpy, sizeof w->rpy);
+    memcpy(w->joints, c->joints_rad, sizeof w->joints);
+    w->clearance_mm = c->clearance_mm;
+    w->drag_area_m2 = c->drag_area_m2;
+    w->drag_n = c->drag_n;
+    w->evaluation = c->evaluation;
+    w->time_s = c->time_s; /* issue 16: the timed motion (timing.h) */
+    memcpy(w->joint_velocities_rad_s, c->joint_velocities_rad_s, sizeof w->joint_velocities_rad_s);
+    memcpy(w->base_force_n, c->base_force_n, sizeof w->base_force_n);
+    memcpy(w->base_moment_nm, c->base_moment_nm, sizeof w->base_moment_nm);
+}
+
 void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *t, const uwmp_bridge_ids_t *ids,
                                    int64_t utime, uwmp_lcm_waypoint_t *w, uwmp_lcm_trajectory_t *m)
 {
@@ -430,25 +446,43 @@ void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *t, const uwmp_bridge
         n = UWMP_MAX_PLANES;
     m->num_waypoints = n;
     m->waypoints = w;
-    for (int32_t i = 0; i < n; i++) {
-        const uwmp_waypoint_t *c = &t->waypoint[i];
-        memcpy(w[i].cube, c->cube, sizeof w[i].cube);
-        memcpy(w[i].tip_mm, c->tip_mm, sizeof w[i].tip_mm);
-        memcpy(w[i].rpy, c->rpy, sizeof w[i].rpy);
-        memcpy(w[i].joints, c->joints_rad, sizeof w[i].joints);
-        w[i].clearance_mm = c->clearance_mm;
-        w[i].drag_area_m2 = c->drag_area_m2;
-        w[i].drag_n = c->drag_n;
-        w[i].evaluation = c->evaluation;
-        w[i].time_s = c->time_s; /* issue 16: the timed motion (timing.h) */
-        memcpy(w[i].joint_velocities_rad_s, c->joint_velocities_rad_s,
-               sizeof w[i].joint_velocities_rad_s);
-        memcpy(w[i].base_force_n, c->base_force_n, sizeof w[i].base_force_n);
-        memcpy(w[i].base_moment_nm, c->base_moment_nm, sizeof w[i].base_moment_nm);
-    }
+    for (int32_t i = 0; w && i < n; i++)
+        waypoint_to_msg(&t->waypoint[i], &w[i]);
     m->plan_us = clamp_i32(t->plan_us);
     m->generations_total = t->generations_total;
     m->fallbacks = t->fallbacks;
+}
+
+int uwmp_bridge_trajectory_encode(const uwmp_trajectory_t *t, const uwmp_bridge_ids_t *ids,
+                                  int64_t utime, void *buf, int maxlen)
+{
+    uwmp_lcm_trajectory_t m; /* the message without its waypoints: they go one by one */
+    uwmp_bridge_trajectory_to_msg(t, ids, utime, NULL, &m);
+    const int64_t hash = __uwmp_lcm_trajectory_t_get_hash();
+    int pos = 0, len;
+#define PUT(kind, field)                                                          \
+    if ((len = __##kind##_encode_array(buf, pos, maxlen - pos, &(field), 1)) < 0) \
+        return len;                                                               \
+    pos += len;
+    /* The fields in the order of lcm_types/uwmp/trajectory_t.lcm (the
+     * fingerprint first), as uwmp_lcm_trajectory_t_encode writes them. */
+    PUT(int64_t, hash)
+    PUT(int64_t, m.utime)
+    PUT(int64_t, m.request_id)
+    PUT(int32_t, m.scene_id)
+    PUT(int8_t, m.status)
+    PUT(string, m.message)
+    PUT(int32_t, m.num_waypoints)
+    for (int32_t i = 0; i < m.num_waypoints; i++) {
+        uwmp_lcm_waypoint_t w;
+        waypoint_to_msg(&t->waypoint[i], &w);
+        PUT(uwmp_lcm_waypoint_t, w)
+    }
+    PUT(int32_t, m.plan_us)
+    PUT(int64_t, m.generations_total)
+    PUT(int32_t, m.fallbacks)
+#undef PUT
+    return pos;
 }
 
 uwmp_err_t uwmp_bridge_joint_state_decode(const void *data, size_t size, uwmp_lcm_joint_state_t *m,
@@ -635,12 +669,12 @@ static void send_reply(uwmp_bridge_t *b, const reply_info_t *ri, const uint8_t *
                 ri->message[0] ? ": " : "", ri->message, sent ? "" : " (publish FAILED)");
 }
 
-/* The reply to a planned request (planner side: b->waypoints, b->tx). */
+/* The reply to a planned request (planner side: b->tx). */
 static void reply_planned(uwmp_bridge_t *b, const uwmp_bridge_job_t *job, const uwmp_trajectory_t *t)
 {
-    uwmp_lcm_trajectory_t m;
-    uwmp_bridge_trajectory_to_msg(t, &job->ids, wall_us(b), b->waypoints, &m);
-    const int n = uwmp_lcm_trajectory_t_encode(b->tx, 0, (int)sizeof b->tx, &m);
+    uwmp_lcm_trajectory_t m; /* for the figures the log and the status take */
+    uwmp_bridge_trajectory_to_msg(t, &job->ids, 0, NULL, &m);
+    const int n = uwmp_bridge_trajectory_encode(t, &job->ids, wall_us(b), b->tx, (int)sizeof b->tx);
     const reply_info_t ri = {&job->ids,       t->status,    m.plan_us,
                              m.num_waypoints, job->recv_ns, job->request.deadline_us,
                              t->message};

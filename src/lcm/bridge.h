@@ -135,10 +135,18 @@ void uwmp_bridge_request_to_msg(const uwmp_request_t *request, const uwmp_bridge
                                 uwmp_lcm_plan_request_t *msg);
 
 /* Core trajectory -> message. waypoints holds UWMP_MAX_PLANES entries; the
- * message points into it and into message (which outlives the message). */
+ * message points into it and into message (which outlives the message).
+ * waypoints NULL: every field but the waypoints (num_waypoints is set). */
 void uwmp_bridge_trajectory_to_msg(const uwmp_trajectory_t *traj, const uwmp_bridge_ids_t *ids,
                                    int64_t utime, uwmp_lcm_waypoint_t *waypoints,
                                    uwmp_lcm_trajectory_t *msg);
+
+/* The bytes uwmp_lcm_trajectory_t_encode gives for that message, encoded
+ * waypoint by waypoint, so that no array of wire waypoints is needed (the
+ * bridge's replies: 1 MiB less). Returns the length, or < 0 when maxlen is
+ * too small. */
+int uwmp_bridge_trajectory_encode(const uwmp_trajectory_t *traj, const uwmp_bridge_ids_t *ids,
+                                  int64_t utime, void *buf, int maxlen);
 
 /* Joint state: decode and check (7 finite values within +-4 pi). */
 uwmp_err_t uwmp_bridge_joint_state_decode(const void *data, size_t size, uwmp_lcm_joint_state_t *msg,
@@ -253,7 +261,6 @@ typedef struct {
 
     /* The planner side's storage (one thread): nothing is allocated per message. */
     uwmp_bridge_job_t current;
-    uwmp_lcm_waypoint_t waypoints[UWMP_MAX_PLANES];
     uint8_t tx[UWMP_BRIDGE_TX_BYTES];
 } uwmp_bridge_t;
 
