@@ -173,6 +173,41 @@ static void test_strategies(void **state)
     assert_non_null(strstr(planner.traj.message, "posture_beam"));
 }
 
+/* The arena (planner.h): the chain search's state, the guide's build
+ * queue and the posture candidates share one storage. Each user takes its
+ * turn (a guide build with guide on, rank calls in greedy only), and a
+ * chain plan after a greedy one that used the same storage for the other
+ * two gives the same waypoints byte for byte as the first chain plan. */
+static void test_arena_takes_turns(void **state)
+{
+    (void)state;
+    static uwmp_waypoint_t before[UWMP_MAX_PLANES];
+    load("tools/scenes/table1.problem");
+    problem.request.deadline_us = 10000000;
+    problem.request.settings.guide = UWMP_GUIDE_ON;
+    problem.request.settings.posture_search = UWMP_SEARCH_CHAIN;
+    uint32_t builds = planner.path.guide.builds;
+    int64_t ranks = planner.posture.rank_calls;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    assert_int_equal(planner.path.guide.builds, builds + 1);
+    assert_true(planner.posture.rank_calls == ranks); /* the chain search never ranks */
+    const int32_t n = planner.traj.num_waypoints;
+    memcpy(before, planner.traj.waypoint, (size_t)n * sizeof before[0]);
+
+    problem.request.settings.posture_search = UWMP_SEARCH_GREEDY; /* as test_strategies */
+    problem.request.settings.link_clearance_min_mm = 0.0;
+    problem.request.settings.guide = UWMP_GUIDE_AUTO;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    assert_true(planner.posture.rank_calls > ranks);
+
+    load("tools/scenes/table1.problem"); /* the same request again, chain */
+    problem.request.deadline_us = 10000000;
+    problem.request.settings.guide = UWMP_GUIDE_ON;
+    assert_int_equal(uwmp_planner_plan(&planner, &problem.request, NULL), UWMP_STATUS_OK);
+    assert_int_equal(planner.traj.num_waypoints, n);
+    assert_memory_equal(before, planner.traj.waypoint, (size_t)n * sizeof before[0]);
+}
+
 /* Obstacles far from everything the arm sweeps change nothing: Table I,
  * and Table I with its boxes moved, planned alone and again with 8, 9 and
  * 200 small boxes more than 300 mm from every point the arm passes (a
@@ -388,6 +423,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_table1_end_to_end),
         cmocka_unit_test(test_strategies),
+        cmocka_unit_test(test_arena_takes_turns),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_far_obstacles_change_nothing),
         cmocka_unit_test(test_chain_first_is_the_greedy_choice),

@@ -8,7 +8,7 @@
 #include "bench.h"
 
 typedef struct {
-    int depth; /* indentation: 0 the whole, 1 a member, 2 a member's member */
+    int depth; /* indentation: 0 the whole, 1 a member, 2 a member's member, ... */
     const char *name;
     size_t bytes;
 } footprint_row_t;
@@ -18,12 +18,12 @@ typedef struct {
         depth, #type "." #member, sizeof(((type *)0)->member) \
     }
 
-/* A member of the planner's arena (planner.h: an anonymous union, so the
- * arena's size is that of its largest member, here the chain). */
-#define ARENA(depth, type, member, note)                                    \
-    {                                                                       \
-        depth, #type "." #member " (" note ")", sizeof(((type *)0)->member) \
-    }
+/* The planner's arena (planner.h): an anonymous union of three states
+ * whose lifetimes never overlap, as large as its largest member. */
+#define MAX3(a, b, c) ((a) > (b) ? ((a) > (c) ? (a) : (c)) : ((b) > (c) ? (b) : (c)))
+#define ARENA_BYTES                                                                        \
+    MAX3(sizeof(((uwmp_planner_t *)0)->chain), sizeof(((uwmp_planner_t *)0)->guide_queue), \
+         sizeof(((uwmp_planner_t *)0)->candidates))
 
 static const footprint_row_t rows[] = {
     {0, "uwmp_planner_t", sizeof(uwmp_planner_t)},
@@ -40,14 +40,15 @@ static const footprint_row_t rows[] = {
     MEMBER(2, uwmp_path_t, ranked),
     MEMBER(2, uwmp_path_t, cube),
     MEMBER(2, uwmp_path_t, ga),
-    ARENA(1, uwmp_planner_t, chain, "arena: one storage for chain, guide_queue, candidates"),
-    MEMBER(2, uwmp_chain_t, node),
-    MEMBER(2, uwmp_chain_t, sample),
-    MEMBER(2, uwmp_chain_t, site),
-    MEMBER(2, uwmp_chain_t, goal_rad),
-    MEMBER(2, uwmp_chain_t, frame),
-    ARENA(1, uwmp_planner_t, guide_queue, "in the arena"),
-    ARENA(1, uwmp_planner_t, candidates, "in the arena"),
+    {1, "arena (one storage for the three below)", ARENA_BYTES},
+    MEMBER(2, uwmp_planner_t, chain),
+    MEMBER(3, uwmp_chain_t, node),
+    MEMBER(3, uwmp_chain_t, sample),
+    MEMBER(3, uwmp_chain_t, site),
+    MEMBER(3, uwmp_chain_t, goal_rad),
+    MEMBER(3, uwmp_chain_t, frame),
+    MEMBER(2, uwmp_planner_t, guide_queue),
+    MEMBER(2, uwmp_planner_t, candidates),
     MEMBER(1, uwmp_planner_t, posture),
     MEMBER(1, uwmp_planner_t, scene),
     MEMBER(1, uwmp_planner_t, traj),
