@@ -8,7 +8,7 @@
 #include "bench.h"
 
 typedef struct {
-    int depth; /* indentation: 0 the whole, 1 a member, 2 a member's member */
+    int depth; /* indentation: 0 the whole, 1 a member, 2 a member's member, ... */
     const char *name;
     size_t bytes;
 } footprint_row_t;
@@ -17,6 +17,13 @@ typedef struct {
     {                                                         \
         depth, #type "." #member, sizeof(((type *)0)->member) \
     }
+
+/* The planner's arena (planner.h): an anonymous union of three states
+ * whose lifetimes never overlap, as large as its largest member. */
+#define MAX3(a, b, c) ((a) > (b) ? ((a) > (c) ? (a) : (c)) : ((b) > (c) ? (b) : (c)))
+#define ARENA_BYTES                                                                        \
+    MAX3(sizeof(((uwmp_planner_t *)0)->chain), sizeof(((uwmp_planner_t *)0)->guide_queue), \
+         sizeof(((uwmp_planner_t *)0)->candidates))
 
 static const footprint_row_t rows[] = {
     {0, "uwmp_planner_t", sizeof(uwmp_planner_t)},
@@ -32,22 +39,24 @@ static const footprint_row_t rows[] = {
     MEMBER(2, uwmp_path_t, ranked),
     MEMBER(2, uwmp_path_t, cube),
     MEMBER(2, uwmp_path_t, ga),
-    MEMBER(1, uwmp_planner_t, chain),
-    MEMBER(2, uwmp_chain_t, node),
-    MEMBER(2, uwmp_chain_t, sample_first),
-    MEMBER(2, uwmp_chain_t, sample_count),
-    MEMBER(2, uwmp_chain_t, site),
-    MEMBER(2, uwmp_chain_t, goal_rad),
-    MEMBER(2, uwmp_chain_t, frame),
+    {1, "arena (one storage for the three below)", ARENA_BYTES},
+    MEMBER(2, uwmp_planner_t, chain),
+    MEMBER(3, uwmp_chain_t, node),
+    MEMBER(3, uwmp_chain_t, sample),
+    MEMBER(3, uwmp_chain_t, site),
+    MEMBER(3, uwmp_chain_t, goal_rad),
+    MEMBER(3, uwmp_chain_t, frame),
+    MEMBER(2, uwmp_planner_t, guide_queue),
+    MEMBER(2, uwmp_planner_t, candidates),
     MEMBER(1, uwmp_planner_t, posture),
-    MEMBER(2, uwmp_posture_ctx_t, candidate),
     MEMBER(1, uwmp_planner_t, scene),
     MEMBER(1, uwmp_planner_t, traj),
     MEMBER(1, uwmp_planner_t, postures),
     {0, "uwmp_guide_t", sizeof(uwmp_guide_t)},
     MEMBER(1, uwmp_guide_t, excess_mm), /* and, during the build, the keys (a union) */
-    MEMBER(1, uwmp_guide_t, next),
-    MEMBER(1, uwmp_guide_t, prev),
+    {0, "uwmp_guide_queue_t (the guide's build scratch)", sizeof(uwmp_guide_queue_t)},
+    MEMBER(1, uwmp_guide_queue_t, next),
+    MEMBER(1, uwmp_guide_queue_t, prev),
     {0, "uwmp_problem_t (the CLI programs' problem file)", sizeof(uwmp_problem_t)},
 };
 
