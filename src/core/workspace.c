@@ -474,7 +474,8 @@ static inline uint32_t axis_d2q(int32_t v, int32_t lo, int32_t hi)
 /* Lower row[] over x in [x0, x1] (local) with the squared distance to
  * entry e from the cubes of row (y, z) (local), skipping values >= limit;
  * false when the whole row is at or beyond the limit, else span (offsets
- * from x0) is widened to hold the cells visited. */
+ * from x0) is widened to hold the cells visited. row may be NULL: the
+ * span only. */
 static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
                                int32_t x1, int32_t y, int32_t z, double limit, int32_t span[2])
 {
@@ -487,11 +488,14 @@ static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const 
      * window a cube wider than that (values above the limit are harmless). */
     const int32_t reach = (int32_t)((sqrt(limit - (double)base) + 1.0) * 0.5) + 1;
     const int32_t from = e->lo[0] - o[0] - reach, to = e->hi[0] - o[0] + reach;
-    const int32_t first = from > x0 ? from : x0, last = to < x1 ? to : x1;
+    const int32_t first = from > x0 ? from : x0;
+    int32_t last = to < x1 ? to : x1;
     /* Three runs along x: before the entry ((2n - 1)^2, n = lo - x), over
      * it (0), after it (n = x - hi); written out so the loops have no
      * branch. */
     const int32_t lo = e->lo[0] - o[0], hi = e->hi[0] - o[0];
+    if (!row)
+        last = first - 1; /* no cell to lower */
     for (int32_t x = first; x <= last && x < lo; x++) {
         const uint32_t g = (uint32_t)(2 * (lo - x) - 1), v = base + g * g;
         row[x - x0] = v < row[x - x0] ? v : row[x - x0];
@@ -502,6 +506,8 @@ static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const 
         const uint32_t g = (uint32_t)(2 * (x - hi) - 1), v = base + g * g;
         row[x - x0] = v < row[x - x0] ? v : row[x - x0];
     }
+    if (!row)
+        last = to < x1 ? to : x1;
     if (first > last)
         return false;
     span[0] = first - x0 < span[0] ? first - x0 : span[0];
@@ -509,33 +515,27 @@ static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const 
     return true;
 }
 
-static bool row_min_entry(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
-                          int32_t x1, int32_t y, int32_t z, double limit)
-{
-    int32_t span[2] = {INT32_MAX, -1};
-    return row_min_entry_span(row, ws, e, x0, x1, y, z, limit, span);
-}
-
 /* Add one domain's terms over region r (local indices), its distance from
- * its n entries in closed form; row is scratch of UWMP_MAX_FIELD_AXIS. */
+ * its n entries in closed form, over each row's cells within the reach
+ * only; row is scratch of UWMP_MAX_FIELD_AXIS. */
 static void add_domain_rows(uwmp_workspace_t *ws, const entry_t *entries, int32_t n, const region_t *r,
                             const penalty_consts_t *k, uint32_t *row)
 {
     const int32_t x0 = r->lo[0], x1 = r->hi[0];
+    for (int32_t x = x0; x <= x1; x++)
+        row[x - x0] = UWMP_WS_FAR;
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            uint16_t *pen = &ws->penalty[field_index_local(ws->field_dims, x0, y, z)];
-            bool near = false;
-            for (int32_t i = 0; i < n; i++) {
-                if (!near)
-                    for (int32_t x = x0; x <= x1; x++)
-                        row[x - x0] = UWMP_WS_FAR;
-                near = row_min_entry(row, ws, &entries[i], x0, x1, y, z, k->reach_q) || near;
-            }
-            if (!near)
+            int32_t span[2] = {INT32_MAX, -1}; /* cells some entry is within the reach of */
+            for (int32_t i = 0; i < n; i++)
+                row_min_entry_span(row, ws, &entries[i], x0, x1, y, z, k->reach_q, span);
+            if (span[1] < 0)
                 continue; /* no term in this row */
-            for (int32_t x = x0; x <= x1; x++)
-                add_penalty(&pen[x - x0], row[x - x0], k);
+            uint16_t *pen = &ws->penalty[field_index_local(ws->field_dims, x0, y, z)];
+            for (int32_t x = span[0]; x <= span[1]; x++) {
+                add_penalty(&pen[x], row[x], k);
+                row[x] = UWMP_WS_FAR; /* ready for the next row */
+            }
         }
 }
 
@@ -996,21 +996,45 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                           memcmp(u->near[k].lo, u->changed[c].lo, sizeof u->near[k].lo) == 0 &&
                           memcmp(u->near[k].hi, u->changed[c].hi, sizeof u->near[k].hi) == 0;
     }
+    const int32_t *o = ws->field_lo;
     for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
         for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
             uwmp_d2q_t *d2q = &ws->cell[field_index_local(ws->field_dims, x0, y, z)];
+            /* The other entries near r (not added boxes) within the cap
+             * of this row, with their y and z parts. */
+            int32_t active = 0; /* u->row_entry[0 .. active) */
+            for (int32_t k = 0; k < u->num_near; k++) {
+                const entry_t *e = &u->near[k];
+                const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
+                                      axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+                if (!is_added[k] && base < cap) {
+                    u->row_entry[active] = k;
+                    u->row_base[active++] = base;
+                }
+            }
             int32_t span[2] = {INT32_MAX, -1}; /* cells some changed box is within the cap of */
+            if (active == 0) {
+                /* No entry but the added boxes is within the cap of this
+                 * row in the new scene: new d2q is their least (cap where
+                 * none reaches), over every changed box's cells; the old
+                 * value and the removed boxes do not matter. */
+                for (int32_t c = 0; c < u->num_changed; c++)
+                    row_min_entry_span(u->added[c] ? added : NULL, ws, &u->changed[c], x0, x1, y, z,
+                                       (double)cap, span);
+                for (int32_t x = span[0]; x <= span[1]; x++) {
+                    const uint32_t stored = d2q[x];
+                    d2q[x] = (uwmp_d2q_t)(stored >= UWMP_WS_LABEL_BASE ? stored
+                                                                       : added[x]); /* labels stay */
+                    added[x] = cap; /* ready for the next row */
+                }
+                continue;
+            }
             for (int32_t c = 0; c < u->num_changed; c++)
                 row_min_entry_span(u->added[c] ? added : removed, ws, &u->changed[c], x0, x1, y, z,
                                    (double)cap, span);
-            if (span[1] < 0)
-                continue; /* nothing changed this near */
-            /* One pass: a cell a removed box was nearest to, and no added
-             * one as near, takes the least over the other entries near r
-             * (their y and z parts per row, found at its first such cell);
-             * any other cell min(old, added). */
-            int32_t active = -1; /* entries of this row within the cap: u->row_entry[0 .. active) */
-            const int32_t *o = ws->field_lo;
+            /* A cell a removed box was nearest to, and no added one as
+             * near, takes the least over the other entries; any other cell
+             * min(old, added). */
             for (int32_t x = span[0]; x <= span[1]; x++) {
                 if (uwmp_ws_cell_is_obstacle(d2q[x])) { /* in the new scene: its label stays */
                     removed[x] = added[x] = cap;
@@ -1018,18 +1042,6 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                 }
                 const uint32_t old = d2q[x];
                 if (removed[x] < cap && removed[x] == old && added[x] > old) {
-                    if (active < 0) {
-                        active = 0;
-                        for (int32_t k = 0; k < u->num_near; k++) {
-                            const entry_t *e = &u->near[k];
-                            const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
-                                                  axis_d2q(z + o[2], e->lo[2], e->hi[2]);
-                            if (!is_added[k] && base < cap) {
-                                u->row_entry[active] = k;
-                                u->row_base[active++] = base;
-                            }
-                        }
-                    }
                     uint32_t v = added[x];
                     for (int32_t i = 0; i < active; i++) {
                         const entry_t *e = &u->near[u->row_entry[i]];
