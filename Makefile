@@ -3,6 +3,7 @@
 #   make            build the libraries and programs under build/
 #   make test       install what is missing, build, run every test
 #   make demo       install what is missing, build, run the Table I loop over LCM, draw it (build/demo/)
+#   make replan-latency  the moving-obstacle replan over LCM, REPLAN_RUNS=15 times, median (issue 13)
 #   make venv       the Python tools' venv at build/venv (pinned tools/requirements.txt)
 #   make install    PREFIX=/usr/local DESTDIR= (programs, libraries, headers, uwmp.pc, man pages, docs,
 #                   LCM types, peers under libexec/uwmp/, uwmpd.service)
@@ -100,7 +101,7 @@ LIBIO := $(LIB)/libuwmp_io.a
 LDLIBS_CORE := $(call pkg_libs,ccd) -lm
 
 # ---- top-level targets ---------------------------------------------------------
-.PHONY: all test demo deps venv test-venv install clean check-libs run-tests check-nomalloc help
+.PHONY: replan-latency all test demo deps venv test-venv install clean check-libs run-tests check-nomalloc help
 all: $(LIBCORE) $(LIBIO) $(PROGRAM_BINS) $(TEST_BINS)
 
 help:
@@ -316,6 +317,13 @@ record:
 # namespace when the machine allows it), its replies diffed against the
 # recorded ones, times aside; exit 1 on any difference.
 REPLAY_ARGS ?=
+# The moving-obstacle replan over LCM, REPLAN_RUNS times (issue 13), in a
+# private network namespace: each scene-publish-to-reply time and the median.
+REPLAN_RUNS ?= 15
+replan-latency: deps
+	$(Q)$(MAKE) --no-print-directory $(BIN)/uwmpd venv lcm-python
+	$(Q)tools/netns.sh tools/replan-latency.sh $(REPLAN_RUNS)
+
 replay: $(BIN)/uwmpd
 	@test -n "$(LOG)" || { echo "usage: make replay LOG=build/logs/FILE.lcmlog [REPLAY_ARGS=...]" >&2; exit 2; }
 	$(Q)$(MAKE) --no-print-directory venv lcm-python
