@@ -61,8 +61,9 @@ uwmp_err_t uwmp_ik_closed_form_check(const uwmp_arm_t *arm, uwmp_fault_t *fault)
  *
  * In two parts, so that the solver can reuse the first for a mirrored
  * branch: the angle of (|y|, |x|) in [0, pi/2], then the quadrant. The
- * reduction picks its case with selects, not branches (the case is
- * random from call to call, so a branch mispredicts half the time). */
+ * reduction picks its case by table lookup, not branches or selects (the
+ * case is random from call to call, so a branch mispredicts half the time,
+ * and compilers turn selects of doubles back into branches). */
 static inline bool atan2_fast_path(double y, double x)
 {
     const double ax = fabs(x), ay = fabs(y);
@@ -78,22 +79,30 @@ static inline double atan2_first_quadrant(double ay, double ax)
                         q2 = 4.328810604912902668951e2, q3 = 4.853903996359136964868e2,
                         q4 = 1.945506571482613964425e2;
     static const double tan_3pi_8 = 2.41421356237309504880, more_bits = 6.123233995736765886130e-17;
-    const bool big = ay > tan_3pi_8 * ax; /* atan(t) = pi/2 - atan(1/t) */
-    const bool mid = ay > 0.66 * ax;      /* atan(t) = pi/4 + atan((t-1)/(t+1)) */
-    const double num = big ? -ax : mid ? ay - ax : ay;
-    const double den = big ? ay : mid ? ay + ax : ax;
-    const double base = big ? PI / 2 : mid ? PI / 4 : 0.0;
-    const double more = big ? more_bits : mid ? 0.5 * more_bits : 0.0;
+    /* The case as an index: 0 plain, 1 mid (atan(t) = pi/4 + atan((t-1)/(t+1))),
+     * 2 big (atan(t) = pi/2 - atan(1/t); big implies mid as ax > 0). The
+     * numerator and denominator as ay A + ax B with A, B in {-1, 0, 1}: the
+     * products are exact and so are the sums (x + 0 = x for x != -0, and
+     * ay, ax >= +0), so they equal ay, ay - ax, -ax and ax, ay + ax, ay. */
+    static const double num_y[3] = {1.0, 1.0, 0.0}, num_x[3] = {0.0, -1.0, -1.0};
+    static const double den_y[3] = {0.0, 1.0, 1.0}, den_x[3] = {1.0, 1.0, 0.0};
+    static const double base_of[3] = {0.0, PI / 4, PI / 2}, more_of[3] = {0.0, 0.5 * more_bits, more_bits};
+    const int k = (ay > tan_3pi_8 * ax) + (ay > 0.66 * ax);
+    const double num = ay * num_y[k] + ax * num_x[k];
+    const double den = ay * den_y[k] + ax * den_x[k];
     const double t = num / den, z = t * t;
     const double p = (((p0 * z + p1) * z + p2) * z + p3) * z + p4;
     const double q = ((((z + q0) * z + q1) * z + q2) * z + q3) * z + q4;
-    return base + (t * (z * p / q) + t + more);
+    return base_of[k] + (t * (z * p / q) + t + more_of[k]);
 }
 
-/* atan2(y, x) from a = the first-quadrant angle of (|y|, |x|). */
+/* atan2(y, x) from a = the first-quadrant angle of (|y|, |x|): a or pi - a
+ * as PI c + a d with (c, d) = (0, 1) or (1, -1), exact, no branch. */
 static inline double atan2_quadrant(double a, double y, double x)
 {
-    return copysign(x < 0.0 ? PI - a : a, y);
+    static const double pi_of[2] = {0.0, PI}, sign_of[2] = {1.0, -1.0};
+    const int k = x < 0.0;
+    return copysign(pi_of[k] + a * sign_of[k], y);
 }
 
 static inline double fast_atan2(double y, double x)
