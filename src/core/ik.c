@@ -736,6 +736,270 @@ static void emit_candidates(solver_t *sv, uint32_t only, bool one)
                 emit(sv, sv->cand[b], b);
 }
 
+/* ---- the usual case, straight through ----
+ *
+ * The PA-10's own case, away from every singularity, in one pass without
+ * data-dependent branches and without the candidate table: the same
+ * arithmetic as solve_roots, mirror_pair, put_candidates and emit_two_wide
+ * (every value bit for bit), the candidates written straight into the
+ * result. Any other case (a special case on the way, other limits) makes
+ * the fast paths give up, and the general code above solves the call from
+ * the start. Mispredicted branches on random poses (which pair is within
+ * the limits, how many turns fit) were a quarter of the call's time. */
+
+/* Joints 1, 2, 4, 6 narrow, joints 5 and 7 wide (fits(), emit_two_wide()). */
+static inline bool fast_limits(const uwmp_arm_t *arm)
+{
+    const double *lo = arm->lower_rad, *hi = arm->upper_rad;
+    int ok = 1;
+    static const int narrow[4] = {0, 1, 3, 5}, wide[2] = {4, 6};
+    for (int k = 0; k < 4; k++)
+        ok &= (lo[narrow[k]] > -PI) & (hi[narrow[k]] < PI);
+    for (int k = 0; k < 2; k++)
+        ok &= (lo[wide[k]] <= -PI) & (hi[wide[k]] >= PI);
+    return ok;
+}
+
+/* Joints 1, 2, 4 of a pair within their (narrow) limits: pair_in_limits(). */
+static inline int fast_pair_ok(const uwmp_arm_t *arm, double t1, double t2, double t4)
+{
+    const double *lo = arm->lower_rad, *hi = arm->upper_rad;
+    return (t1 >= lo[0]) & (t1 <= hi[0]) & (t2 >= lo[1]) & (t2 <= hi[1]) & (t4 >= lo[3]) & (t4 <= hi[3]);
+}
+
+/* The wrist flip of put_candidates(). */
+static inline void fast_flip(const double q[7], double qf[7])
+{
+    qf[0] = q[0], qf[1] = q[1], qf[2] = q[2], qf[3] = q[3];
+    qf[4] = wrap_pi(q[4] + PI);
+    qf[5] = -q[5];
+    qf[6] = wrap_pi(q[6] + PI);
+}
+
+/* emit_two_wide() for joints 5 and 7 with room for four, the pair's own
+ * limit test given (ok): four slots written whatever the count (those
+ * beyond it are not part of the result, and the next candidate's overwrite
+ * them). *both is set when a wide joint has a turn below and one above
+ * (emit(): the caller gives up). */
+static inline void fast_emit(const uwmp_arm_t *arm, const double q[7], int ok, uint32_t branch,
+                             uwmp_ik_result_t *out, int *both)
+{
+    const double *lo = arm->lower_rad, *hi = arm->upper_rad;
+    const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3], a0 = q[4], q5 = q[5], a1 = q[6];
+    const int below0 = a0 - TWO_PI >= lo[4], above0 = a0 + TWO_PI <= hi[4];
+    const int below1 = a1 - TWO_PI >= lo[6], above1 = a1 + TWO_PI <= hi[6];
+    *both |= (below0 & above0) | (below1 & above1);
+    ok &= (q5 >= lo[5]) & (q5 <= hi[5]);
+    const int n0_two = below0 | above0, n1_two = below1 | above1;
+    /* The variants ascending, a - k 2 pi: k = 1, 0 (a turn below fits) or
+     * 0, -1 (above) or 0; (double)0 * 2 pi is +0 and a - +0 = a, -0 included,
+     * a - -2 pi = a + 2 pi: what emit_two_wide computes. */
+    const double v0[2] = {a0 - (double)below0 * TWO_PI, a0 - (double)(below0 - 1) * TWO_PI};
+    const double v1[2] = {a1 - (double)below1 * TWO_PI, a1 - (double)(below1 - 1) * TWO_PI};
+    const int total = ok << (n0_two + n1_two);
+    uwmp_ik_solution_t *restrict s = &out->solution[out->count];
+    for (int i = 0; i < 4; i++) {
+        double *x = s[i].joints_rad;
+        s[i].branch = branch;
+        x[0] = q0, x[1] = q1, x[2] = q2, x[3] = q3, x[5] = q5;
+        x[4] = v0[i & n0_two];
+        x[6] = v1[(i >> n0_two) & 1];
+    }
+    out->count += total;
+    out->num_outside_limits += total == 0;
+}
+
+static inline void fast_elbow_point(const uwmp_arm_t *arm, double c1, double s1, double c2, double s2,
+                                    double p[3])
+{
+    const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm;
+    p[0] = d3 * (c1 * s2);
+    p[1] = d3 * (s1 * s2);
+    p[2] = d1 + d3 * c2;
+}
+
+/* What elbow_branch() finds for elbow e, when it is the usual case: two
+ * theta1 roots, W off the axis, not folded. */
+static inline bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                              int e, double *px, double *py, double *pz, double *h)
+{
+    const double d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm;
+    const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5);
+    const double s4 = e ? -pose->s4_abs : pose->s4_abs;
+    *px = d5 * th->c * s4, *py = d5 * th->s * s4, *pz = d3 + d5 * pose->c4;
+    if (pose->num_elbow != 2 || pose->r <= eps_len)
+        return false;
+    const double h2 = pose->r2 - *py * *py;
+    if (h2 <= UWMP_IK_SINGULAR_SIN2 * pose->r2 || *px * *px + *pz * *pz <= eps_len * eps_len)
+        return false;
+    *h = sqrt(h2);
+    return true;
+}
+
+/* All branches: solve_roots() for elbow 0, its mirrors for elbow 1. */
+static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                     uwmp_ik_result_t *out)
+{
+    double px, py, pz, h;
+    if (!fast_limits(arm) || !fast_elbow(arm, pose, th, 0, &px, &py, &pz, &h))
+        return false;
+    const double *w = pose->w_mm, *rp = pose->rp;
+    const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4, s4 = pose->s4_abs, t4 = pose->t4_rad;
+    double c1[2], s1[2], c2[2], s2[2];
+    for (int i = 0; i < 2; i++) {
+        const double sh = i ? -h : h;
+        c1[i] = (py * w[1] + sh * w[0]) / r2;
+        s1[i] = (-py * w[0] + sh * w[1]) / r2;
+    }
+    for (int i = 0; i < 2; i++) {
+        const double n1 = 1.0 / sqrt(c1[i] * c1[i] + s1[i] * s1[i]);
+        c1[i] *= n1, s1[i] *= n1;
+    }
+    for (int i = 0; i < 2; i++) {
+        const double ux = c1[i] * w[0] + s1[i] * w[1], uz = w[2];
+        c2[i] = ux * px + uz * pz;
+        s2[i] = ux * pz - uz * px;
+    }
+    for (int i = 0; i < 2; i++) {
+        const double nn = 1.0 / sqrt(c2[i] * c2[i] + s2[i] * s2[i]);
+        c2[i] *= nn, s2[i] *= nn;
+    }
+    int special = 0;
+    for (int i = 0; i < 2; i++)
+        special |= (c1[i] == 0.0) | (s1[i] == 0.0) | (c2[i] == 0.0) | (s2[i] == 0.0);
+    const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
+    double m[2][9], s6[2];
+    for (int i = 0; i < 2; i++) {
+        const double a[9] = {c1[i] * c2[i], -s1[i], c1[i] * s2[i], s1[i] * c2[i], c1[i],
+                             s1[i] * s2[i], -s2[i], 0.0,           c2[i]};
+        double r04[9];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++)
+                r04[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++)
+                m[i][3 * r + c] = r04[r] * rp[c] + r04[3 + r] * rp[3 + c] + r04[6 + r] * rp[6 + c];
+    }
+    for (int i = 0; i < 2; i++)
+        s6[i] = sqrt(m[i][2] * m[i][2] + m[i][5] * m[i][5]);
+    for (int i = 0; i < 2; i++)
+        special |= !(s6[i] >= UWMP_IK_SINGULAR_SIN) | (m[i][2] == 0.0) | (m[i][5] == 0.0) | (m[i][8] == 0.0);
+    double c5[2], s5[2], n00[2], n10[2];
+    for (int i = 0; i < 2; i++) {
+        c5[i] = m[i][2] / s6[i], s5[i] = m[i][5] / s6[i];
+        n00[i] = m[i][8] * (c5[i] * m[i][0] + s5[i] * m[i][3]) - s6[i] * m[i][6];
+        n10[i] = -s5[i] * m[i][0] + c5[i] * m[i][3];
+    }
+    for (int i = 0; i < 2; i++)
+        special |= (n00[i] == 0.0) | (n10[i] == 0.0);
+    if (special)
+        return false;
+    double a1[2], a2[2], a5[2], a6[2], a7[2];
+    for (int i = 0; i < 2; i++)
+        a1[i] = atan2_first_quadrant(fabs(s1[i]), fabs(c1[i]));
+    for (int i = 0; i < 2; i++)
+        a2[i] = atan2_first_quadrant(fabs(s2[i]), fabs(c2[i]));
+    for (int i = 0; i < 2; i++)
+        a5[i] = atan2_first_quadrant(fabs(m[i][5]), fabs(m[i][2]));
+    for (int i = 0; i < 2; i++)
+        a6[i] = atan2_first_quadrant(s6[i], fabs(m[i][8]));
+    for (int i = 0; i < 2; i++)
+        a7[i] = atan2_first_quadrant(fabs(n10[i]), fabs(n00[i]));
+
+    /* The candidates by tag: 0, 1 the roots; 2, 3 the mirrors of roots 1, 0
+     * (mirror_pair: t1 + pi, -t2, -t4, t5 from the flipped M02, M12); 4..7
+     * their wrist flips. */
+    double q[UWMP_IK_NUM_BRANCHES][7];
+    int ok[4];
+    for (int i = 0; i < 2; i++) {
+        double *p = q[i], *pm = q[3 - i];
+        p[0] = atan2_quadrant(a1[i], s1[i], c1[i]);
+        p[1] = atan2_quadrant(a2[i], s2[i], c2[i]);
+        p[2] = th->rad, p[3] = t4;
+        p[4] = atan2_quadrant(a5[i], m[i][5], m[i][2]);
+        p[5] = atan2_quadrant(a6[i], s6[i], m[i][8]);
+        p[6] = atan2_quadrant(a7[i], n10[i], n00[i]);
+        pm[0] = atan2_quadrant(a1[i], -s1[i], -c1[i]);
+        pm[1] = -p[1];
+        pm[2] = th->rad, pm[3] = -t4;
+        pm[4] = atan2_quadrant(a5[i], -m[i][5], -m[i][2]);
+        pm[5] = p[5], pm[6] = p[6];
+        ok[i] = fast_pair_ok(arm, p[0], p[1], p[3]);
+        ok[3 - i] = fast_pair_ok(arm, pm[0], pm[1], pm[3]);
+        fast_elbow_point(arm, c1[i], s1[i], c2[i], s2[i], out->elbow_mm[i]);
+        fast_elbow_point(arm, -c1[i], -s1[i], c2[i], -s2[i], out->elbow_mm[3 - i]);
+    }
+    for (int t = 0; t < 4; t++)
+        fast_flip(q[t], q[t | UWMP_IK_BRANCH_WRIST]);
+    int both = 0;
+    for (uint32_t t = 0; t < UWMP_IK_NUM_BRANCHES; t++)
+        fast_emit(arm, q[t], ok[t & 3u], t, out, &both);
+    if (both) { /* emit()'s case: start again */
+        out->count = 0;
+        out->num_outside_limits = 0;
+        return false;
+    }
+    return true;
+}
+
+/* One branch: solve_pair() for its pair, then its candidate. */
+static bool fast_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                        uint32_t branch, uwmp_ik_result_t *out)
+{
+    const int e = (branch & UWMP_IK_BRANCH_ELBOW) != 0, s = (branch & UWMP_IK_BRANCH_SHOULDER) != 0;
+    double px, py, pz, h;
+    if (!fast_limits(arm) || !fast_elbow(arm, pose, th, e, &px, &py, &pz, &h))
+        return false;
+    const double *w = pose->w_mm, *rp = pose->rp;
+    const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4;
+    const double s4 = e ? -pose->s4_abs : pose->s4_abs, t4 = e ? -pose->t4_rad : pose->t4_rad;
+    const double sh = s ? -h : h;
+    double c1 = (py * w[1] + sh * w[0]) / r2;
+    double s1 = (-py * w[0] + sh * w[1]) / r2;
+    const double n1 = 1.0 / sqrt(c1 * c1 + s1 * s1);
+    c1 *= n1, s1 *= n1;
+    const double ux = c1 * w[0] + s1 * w[1], uz = w[2];
+    double c2 = ux * px + uz * pz;
+    double s2 = ux * pz - uz * px;
+    const double nn = 1.0 / sqrt(c2 * c2 + s2 * s2);
+    c2 *= nn, s2 *= nn;
+    const double a[9] = {c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2};
+    const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
+    double r04[9], m[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            r04[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            m[3 * i + j] = r04[i] * rp[j] + r04[3 + i] * rp[3 + j] + r04[6 + i] * rp[6 + j];
+    const double s6 = sqrt(m[2] * m[2] + m[5] * m[5]);
+    if (s6 < UWMP_IK_SINGULAR_SIN)
+        return false;
+    const double c5 = m[2] / s6, s5 = m[5] / s6, c6 = m[8];
+    const double n00 = c6 * (c5 * m[0] + s5 * m[3]) - s6 * m[6];
+    const double n10 = -s5 * m[0] + c5 * m[3];
+    double q[7];
+    q[0] = fast_atan2(s1, c1);
+    q[1] = fast_atan2(s2, c2);
+    q[2] = th->rad, q[3] = t4;
+    q[4] = fast_atan2(m[5], m[2]);
+    q[5] = fast_atan2(s6, m[8]);
+    q[6] = fast_atan2(n10, n00);
+    const int ok = fast_pair_ok(arm, q[0], q[1], q[3]);
+    fast_elbow_point(arm, c1, s1, c2, s2, out->elbow_mm[branch & 3u]);
+    double qf[7];
+    if (branch & UWMP_IK_BRANCH_WRIST)
+        fast_flip(q, qf);
+    int both = 0;
+    fast_emit(arm, (branch & UWMP_IK_BRANCH_WRIST) ? qf : q, ok, branch, out, &both);
+    if (both) {
+        out->count = 0;
+        out->num_outside_limits = 0;
+        return false;
+    }
+    return true;
+}
+
 static uwmp_err_t begin_result(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
                                const uwmp_ik_theta3_t *theta3, const double hint_rad[],
                                uwmp_ik_result_t *out)
@@ -759,7 +1023,7 @@ uwmp_err_t uwmp_ik_solve_prepared(const uwmp_arm_t *arm, const uwmp_ik_pose_t *p
                                   uwmp_ik_result_t *out)
 {
     const uwmp_err_t err = begin_result(arm, pose, theta3, hint_rad, out);
-    if (err != UWMP_OK)
+    if (err != UWMP_OK || fast_all(arm, pose, theta3, out))
         return err;
     solver_t sv;
     solver_begin(&sv, arm, pose, theta3, hint_rad, out);
@@ -795,7 +1059,7 @@ uwmp_err_t uwmp_ik_solve_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pos
     if (err != UWMP_OK)
         return err;
     const int e = (branch & UWMP_IK_BRANCH_ELBOW) != 0, s = (branch & UWMP_IK_BRANCH_SHOULDER) != 0;
-    if (e >= pose->num_elbow)
+    if (e >= pose->num_elbow || fast_branch(arm, pose, theta3, branch, out))
         return UWMP_OK;
     solver_t sv;
     solver_begin(&sv, arm, pose, theta3, hint_rad, out);
