@@ -152,22 +152,47 @@ static inline bool in_limits(const uwmp_arm_t *arm, int j, double theta)
 
 /* T_tool_in_b * tool^-1, with the arithmetic of uwmp_pose_inverse and
  * uwmp_pose_mul (the same bits), inline. */
+static inline double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* Row i of a . column j of b, and row i of a . row j of b. */
+static inline double row_col(const double a[9], const double b[9], int i, int j)
+{
+    return a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+}
+
 static inline void flange_pose(const uwmp_pose_t *tool_in_b, const uwmp_pose_t *tool, uwmp_pose_t *f)
 {
-    double ir[9], it[3];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            ir[3 * i + j] = tool->r[3 * j + i];
-    for (int i = 0; i < 3; i++)
-        it[i] = -(ir[3 * i] * tool->t_mm[0] + ir[3 * i + 1] * tool->t_mm[1] +
-                  ir[3 * i + 2] * tool->t_mm[2]);
-    const double *a = tool_in_b->r;
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            f->r[3 * i + j] = a[3 * i] * ir[j] + a[3 * i + 1] * ir[3 + j] + a[3 * i + 2] * ir[6 + j];
-    for (int i = 0; i < 3; i++)
-        f->t_mm[i] = (a[3 * i] * it[0] + a[3 * i + 1] * it[1] + a[3 * i + 2] * it[2]) +
-                     tool_in_b->t_mm[i];
+    /* tool^-1 = (R^T, -R^T t); then T_tool_in_b tool^-1, written out
+     * (the compilers leave these loops rolled). */
+    const double *r = tool->r, *t = tool->t_mm, *a = tool_in_b->r;
+    const double it[3] = {-(r[0] * t[0] + r[3] * t[1] + r[6] * t[2]),
+                          -(r[1] * t[0] + r[4] * t[1] + r[7] * t[2]),
+                          -(r[2] * t[0] + r[5] * t[1] + r[8] * t[2])};
+    f->r[0] = dot3(a, r), f->r[1] = dot3(a, r + 3), f->r[2] = dot3(a, r + 6);
+    f->r[3] = dot3(a + 3, r), f->r[4] = dot3(a + 3, r + 3), f->r[5] = dot3(a + 3, r + 6);
+    f->r[6] = dot3(a + 6, r), f->r[7] = dot3(a + 6, r + 3), f->r[8] = dot3(a + 6, r + 6);
+    f->t_mm[0] = dot3(a, it) + tool_in_b->t_mm[0];
+    f->t_mm[1] = dot3(a + 3, it) + tool_in_b->t_mm[1];
+    f->t_mm[2] = dot3(a + 6, it) + tool_in_b->t_mm[2];
+}
+
+/* uwmp_ik_closed_form_check() == UWMP_OK, without its early returns. */
+static inline bool closed_form_ok(const uwmp_arm_t *arm)
+{
+    static const double alpha[6] = {-PI / 2, PI / 2, -PI / 2, PI / 2, -PI / 2, PI / 2};
+    const uwmp_dh_t *dh = arm->dh;
+    int ok = (arm->num_joints == 7) & (arm->redundant_joint == 2);
+    for (int i = 0; i < 7; i++)
+        ok &= !(fabs(dh[i].a_mm) > IK_STRUCT_TOL);
+    for (int i = 0; i < 6; i++)
+        ok &= !(fabs(dh[i].alpha_rad - alpha[i]) > IK_STRUCT_TOL);
+    ok &= !(fabs(dh[1].d_mm) > IK_STRUCT_TOL) & !(fabs(dh[3].d_mm) > IK_STRUCT_TOL) &
+          !(fabs(dh[5].d_mm) > IK_STRUCT_TOL);
+    ok &= (dh[2].d_mm > 0) & (dh[4].d_mm > 0);
+    return ok;
 }
 
 uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, uwmp_ik_pose_t *pose)
@@ -176,13 +201,13 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
         return UWMP_ERR_BAD_ARG;
     pose->num_elbow = 0;
     pose->flags = 0;
-    if (uwmp_ik_closed_form_check(arm, NULL) != UWMP_OK)
+    if (!closed_form_ok(arm))
         return UWMP_ERR_BAD_ARG;
-    double zero = 0.0; /* 0 for finite numbers, NaN once one is not */
-    for (int i = 0; i < 9; i++)
-        zero += tool_in_b->r[i] * 0.0;
-    for (int i = 0; i < 3; i++)
-        zero += tool_in_b->t_mm[i] * 0.0;
+    /* 0 for finite numbers, NaN once one is not. */
+    const double *r = tool_in_b->r, *t = tool_in_b->t_mm;
+    const double zero = ((r[0] * 0.0 + r[1] * 0.0) + (r[2] * 0.0 + r[3] * 0.0)) +
+                        ((r[4] * 0.0 + r[5] * 0.0) + (r[6] * 0.0 + r[7] * 0.0)) +
+                        ((r[8] * 0.0 + t[0] * 0.0) + (t[1] * 0.0 + t[2] * 0.0));
     if (zero != 0.0)
         return UWMP_ERR_NOT_FINITE;
 
@@ -196,21 +221,16 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
     const bool no_twist = alpha7 == 0.0 && !signbit(alpha7); /* cos, sin give exactly 1, 0 */
     const double ca7 = no_twist ? 1.0 : cos(alpha7), sa7 = no_twist ? 0.0 : sin(alpha7);
     double *rp = pose->rp;
-    for (int i = 0; i < 3; i++) {
-        const double c1 = f.r[3 * i + 1], c2 = f.r[3 * i + 2];
-        rp[3 * i] = f.r[3 * i];
-        rp[3 * i + 1] = ca7 * c1 - sa7 * c2;
-        rp[3 * i + 2] = sa7 * c1 + ca7 * c2;
-    }
+    rp[0] = f.r[0], rp[1] = ca7 * f.r[1] - sa7 * f.r[2], rp[2] = sa7 * f.r[1] + ca7 * f.r[2];
+    rp[3] = f.r[3], rp[4] = ca7 * f.r[4] - sa7 * f.r[5], rp[5] = sa7 * f.r[4] + ca7 * f.r[5];
+    rp[6] = f.r[6], rp[7] = ca7 * f.r[7] - sa7 * f.r[8], rp[8] = sa7 * f.r[7] + ca7 * f.r[8];
     /* Wrist centre: d7 back along z6 (= R' z). */
     double *w = pose->w_mm;
     w[0] = f.t_mm[0] - d7 * rp[2];
     w[1] = f.t_mm[1] - d7 * rp[5];
     w[2] = f.t_mm[2] - d7 * rp[8] - d1;
-    for (int i = 0; i < 3; i++) {
-        pose->flange_mm[i] = f.t_mm[i];
-        pose->tool_mm[i] = tool_in_b->t_mm[i];
-    }
+    pose->flange_mm[0] = f.t_mm[0], pose->flange_mm[1] = f.t_mm[1], pose->flange_mm[2] = f.t_mm[2];
+    pose->tool_mm[0] = t[0], pose->tool_mm[1] = t[1], pose->tool_mm[2] = t[2];
 
     /* theta4: law of cosines on |W - S|. */
     const double dist2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
@@ -747,6 +767,26 @@ static void emit_candidates(solver_t *sv, uint32_t only, bool one)
  * the start. Mispredicted branches on random poses (which pair is within
  * the limits, how many turns fit) were a quarter of the call's time. */
 
+/* c = a b and c = a^T b, 3 x 3, as solve_pair() computes them, written out. */
+static inline void mat_mul(const double a[9], const double b[9], double c[9])
+{
+    c[0] = row_col(a, b, 0, 0), c[1] = row_col(a, b, 0, 1), c[2] = row_col(a, b, 0, 2);
+    c[3] = row_col(a, b, 1, 0), c[4] = row_col(a, b, 1, 1), c[5] = row_col(a, b, 1, 2);
+    c[6] = row_col(a, b, 2, 0), c[7] = row_col(a, b, 2, 1), c[8] = row_col(a, b, 2, 2);
+}
+
+static inline double col_col(const double a[9], const double b[9], int i, int j)
+{
+    return a[i] * b[j] + a[3 + i] * b[3 + j] + a[6 + i] * b[6 + j];
+}
+
+static inline void mat_tmul(const double a[9], const double b[9], double c[9])
+{
+    c[0] = col_col(a, b, 0, 0), c[1] = col_col(a, b, 0, 1), c[2] = col_col(a, b, 0, 2);
+    c[3] = col_col(a, b, 1, 0), c[4] = col_col(a, b, 1, 1), c[5] = col_col(a, b, 1, 2);
+    c[6] = col_col(a, b, 2, 0), c[7] = col_col(a, b, 2, 1), c[8] = col_col(a, b, 2, 2);
+}
+
 /* Joints 1, 2, 4, 6 narrow, joints 5 and 7 wide (fits(), emit_two_wide()). */
 static inline bool fast_limits(const uwmp_arm_t *arm)
 {
@@ -873,12 +913,8 @@ static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uw
         const double a[9] = {c1[i] * c2[i], -s1[i], c1[i] * s2[i], s1[i] * c2[i], c1[i],
                              s1[i] * s2[i], -s2[i], 0.0,           c2[i]};
         double r04[9];
-        for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 3; c++)
-                r04[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
-        for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 3; c++)
-                m[i][3 * r + c] = r04[r] * rp[c] + r04[3 + r] * rp[3 + c] + r04[6 + r] * rp[6 + c];
+        mat_mul(a, b, r04);
+        mat_tmul(r04, rp, m[i]);
     }
     for (int i = 0; i < 2; i++)
         s6[i] = sqrt(m[i][2] * m[i][2] + m[i][5] * m[i][5]);
@@ -966,12 +1002,8 @@ static bool fast_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const
     const double a[9] = {c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2};
     const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
     double r04[9], m[9];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            r04[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            m[3 * i + j] = r04[i] * rp[j] + r04[3 + i] * rp[3 + j] + r04[6 + i] * rp[6 + j];
+    mat_mul(a, b, r04);
+    mat_tmul(r04, rp, m);
     const double s6 = sqrt(m[2] * m[2] + m[5] * m[5]);
     if (s6 < UWMP_IK_SINGULAR_SIN)
         return false;
