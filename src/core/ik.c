@@ -25,6 +25,14 @@
 #define IK_VARIANTS 3 /* theta - 2 pi, theta, theta + 2 pi: |limits| <= 2 pi */
 #define IK_SOLVED_JOINTS 6
 
+/* For the fast paths' helpers, which gcc would otherwise call (8 % of
+ * the all-branch call). */
+#if defined(__GNUC__)
+#define IK_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define IK_ALWAYS_INLINE inline
+#endif
+
 uwmp_err_t uwmp_ik_closed_form_check(const uwmp_arm_t *arm, uwmp_fault_t *fault)
 {
     if (!arm)
@@ -158,7 +166,7 @@ static inline double dot3(const double a[3], const double b[3])
 }
 
 /* Row i of a . column j of b, and row i of a . row j of b. */
-static inline double row_col(const double a[9], const double b[9], int i, int j)
+static IK_ALWAYS_INLINE double row_col(const double a[9], const double b[9], int i, int j)
 {
     return a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
 }
@@ -768,19 +776,19 @@ static void emit_candidates(solver_t *sv, uint32_t only, bool one)
  * the limits, how many turns fit) were a quarter of the call's time. */
 
 /* c = a b and c = a^T b, 3 x 3, as solve_pair() computes them, written out. */
-static inline void mat_mul(const double a[9], const double b[9], double c[9])
+static IK_ALWAYS_INLINE void mat_mul(const double a[9], const double b[9], double c[9])
 {
     c[0] = row_col(a, b, 0, 0), c[1] = row_col(a, b, 0, 1), c[2] = row_col(a, b, 0, 2);
     c[3] = row_col(a, b, 1, 0), c[4] = row_col(a, b, 1, 1), c[5] = row_col(a, b, 1, 2);
     c[6] = row_col(a, b, 2, 0), c[7] = row_col(a, b, 2, 1), c[8] = row_col(a, b, 2, 2);
 }
 
-static inline double col_col(const double a[9], const double b[9], int i, int j)
+static IK_ALWAYS_INLINE double col_col(const double a[9], const double b[9], int i, int j)
 {
     return a[i] * b[j] + a[3 + i] * b[3 + j] + a[6 + i] * b[6 + j];
 }
 
-static inline void mat_tmul(const double a[9], const double b[9], double c[9])
+static IK_ALWAYS_INLINE void mat_tmul(const double a[9], const double b[9], double c[9])
 {
     c[0] = col_col(a, b, 0, 0), c[1] = col_col(a, b, 0, 1), c[2] = col_col(a, b, 0, 2);
     c[3] = col_col(a, b, 1, 0), c[4] = col_col(a, b, 1, 1), c[5] = col_col(a, b, 1, 2);
@@ -801,14 +809,14 @@ static inline bool fast_limits(const uwmp_arm_t *arm)
 }
 
 /* Joints 1, 2, 4 of a pair within their (narrow) limits: pair_in_limits(). */
-static inline int fast_pair_ok(const uwmp_arm_t *arm, double t1, double t2, double t4)
+static IK_ALWAYS_INLINE int fast_pair_ok(const uwmp_arm_t *arm, double t1, double t2, double t4)
 {
     const double *lo = arm->lower_rad, *hi = arm->upper_rad;
     return (t1 >= lo[0]) & (t1 <= hi[0]) & (t2 >= lo[1]) & (t2 <= hi[1]) & (t4 >= lo[3]) & (t4 <= hi[3]);
 }
 
 /* The wrist flip of put_candidates(). */
-static inline void fast_flip(const double q[7], double qf[7])
+static IK_ALWAYS_INLINE void fast_flip(const double q[7], double qf[7])
 {
     qf[0] = q[0], qf[1] = q[1], qf[2] = q[2], qf[3] = q[3];
     qf[4] = wrap_pi(q[4] + PI);
@@ -816,16 +824,24 @@ static inline void fast_flip(const double q[7], double qf[7])
     qf[6] = wrap_pi(q[6] + PI);
 }
 
+static IK_ALWAYS_INLINE void put_slot(uwmp_ik_solution_t *restrict s, const double q[7], double x4, double x5,
+                            double x6, uint32_t branch)
+{
+    double *x = s->joints_rad;
+    x[0] = q[0], x[1] = q[1], x[2] = q[2], x[3] = q[3], x[4] = x4, x[5] = x5, x[6] = x6;
+    s->branch = branch;
+}
+
 /* emit_two_wide() for joints 5 and 7 with room for four, the pair's own
  * limit test given (ok): four slots written whatever the count (those
  * beyond it are not part of the result, and the next candidate's overwrite
  * them). *both is set when a wide joint has a turn below and one above
  * (emit(): the caller gives up). */
-static inline void fast_emit(const uwmp_arm_t *arm, const double q[7], int ok, uint32_t branch,
+static IK_ALWAYS_INLINE void fast_emit(const uwmp_arm_t *arm, const double q[7], int ok, uint32_t branch,
                              uwmp_ik_result_t *out, int *both)
 {
     const double *lo = arm->lower_rad, *hi = arm->upper_rad;
-    const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3], a0 = q[4], q5 = q[5], a1 = q[6];
+    const double a0 = q[4], q5 = q[5], a1 = q[6];
     const int below0 = a0 - TWO_PI >= lo[4], above0 = a0 + TWO_PI <= hi[4];
     const int below1 = a1 - TWO_PI >= lo[6], above1 = a1 + TWO_PI <= hi[6];
     *both |= (below0 & above0) | (below1 & above1);
@@ -834,22 +850,24 @@ static inline void fast_emit(const uwmp_arm_t *arm, const double q[7], int ok, u
     /* The variants ascending, a - k 2 pi: k = 1, 0 (a turn below fits) or
      * 0, -1 (above) or 0; (double)0 * 2 pi is +0 and a - +0 = a, -0 included,
      * a - -2 pi = a + 2 pi: what emit_two_wide computes. */
-    const double v0[2] = {a0 - (double)below0 * TWO_PI, a0 - (double)(below0 - 1) * TWO_PI};
-    const double v1[2] = {a1 - (double)below1 * TWO_PI, a1 - (double)(below1 - 1) * TWO_PI};
+    const double v00 = a0 - (double)below0 * TWO_PI, v01 = a0 - (double)(below0 - 1) * TWO_PI;
+    const double v10 = a1 - (double)below1 * TWO_PI, v11 = a1 - (double)(below1 - 1) * TWO_PI;
     const int total = ok << (n0_two + n1_two);
+    /* Slot i = d0 + n0 d1 (joint 5's variant changing fastest): slot 1 is
+     * (v01, v10) when joint 5 has two variants, else (v00, v11); slots 2
+     * and 3 count only when both have two. Written out, from registers. */
+    const double x4 = a0 - (double)(below0 - n0_two) * TWO_PI; /* d0 = n0_two: v01 or v00 */
+    const double x6 = a1 - (double)(below1 - 1 + n0_two) * TWO_PI; /* d1 = 1 - n0_two: v10 or v11 */
     uwmp_ik_solution_t *restrict s = &out->solution[out->count];
-    for (int i = 0; i < 4; i++) {
-        double *x = s[i].joints_rad;
-        s[i].branch = branch;
-        x[0] = q0, x[1] = q1, x[2] = q2, x[3] = q3, x[5] = q5;
-        x[4] = v0[i & n0_two];
-        x[6] = v1[(i >> n0_two) & 1];
-    }
+    put_slot(&s[0], q, v00, q5, v10, branch);
+    put_slot(&s[1], q, x4, q5, x6, branch);
+    put_slot(&s[2], q, v00, q5, v11, branch);
+    put_slot(&s[3], q, v01, q5, v11, branch);
     out->count += total;
     out->num_outside_limits += total == 0;
 }
 
-static inline void fast_elbow_point(const uwmp_arm_t *arm, double c1, double s1, double c2, double s2,
+static IK_ALWAYS_INLINE void fast_elbow_point(const uwmp_arm_t *arm, double c1, double s1, double c2, double s2,
                                     double p[3])
 {
     const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm;
@@ -860,7 +878,7 @@ static inline void fast_elbow_point(const uwmp_arm_t *arm, double c1, double s1,
 
 /* What elbow_branch() finds for elbow e, when it is the usual case: two
  * theta1 roots, W off the axis, not folded. */
-static inline bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
                               int e, double *px, double *py, double *pz, double *h)
 {
     const double d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm;
