@@ -1,5 +1,7 @@
 /* IK with theta3 fixed: round trips, exactness, limits, branch tags, the
  * singular poses, errors, and the DLS solver as a cross-check. */
+#include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "support/uwmp_test.h"
@@ -698,6 +700,143 @@ static void test_fast_atan2_matches_libm(void **state)
     assert_true(isnan(uwmp_ik_atan2(NAN, 1.0)));
 }
 
+/* ---- bit-identity guard ----
+ * A digest of every output of the closed form (the pose part, all
+ * branches, each branch alone, link points) over random tool poses, theta3
+ * values and hints, for the PA-10 and for a variant whose limits take the
+ * general code. The inputs use no libm (poses from unit quaternions, theta3
+ * as a unit vector), so the digest depends on this solver's arithmetic
+ * alone: any change of any bit of any output changes it. IK_DIGEST is what
+ * the solver before issue 13's second speed-up gave (860,000 calls compared
+ * against a frozen copy as well); a deliberate change of the results must
+ * say so and update it. */
+#define IK_DIGEST_CALLS 40000
+#define IK_DIGEST UINT64_C(0x6bb0e847e29518d4)
+
+static uint64_t fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ b[i]) * UINT64_C(0x100000001b3);
+    return h;
+}
+
+static uint64_t digest_result(uint64_t h, uwmp_err_t err, const uwmp_ik_result_t *r)
+{
+    const int head[3] = {(int)err, r->count, r->num_outside_limits};
+    h = fnv(h, head, sizeof head);
+    h = fnv(h, &r->flags, sizeof r->flags);
+    for (int s = 0; s < r->count; s++) {
+        h = fnv(h, r->solution[s].joints_rad, 7 * sizeof(double));
+        h = fnv(h, &r->solution[s].branch, sizeof r->solution[s].branch);
+        h = fnv(h, r->elbow_mm[r->solution[s].branch & 3u], sizeof r->elbow_mm[0]);
+    }
+    return h;
+}
+
+static uint64_t digest_pose(uint64_t h, uwmp_err_t err, const uwmp_ik_pose_t *p)
+{
+    const int head[2] = {(int)err, p->num_elbow};
+    h = fnv(h, head, sizeof head);
+    h = fnv(h, &p->flags, sizeof p->flags);
+    if (err != UWMP_OK)
+        return h;
+    h = fnv(h, p->rp, sizeof p->rp);
+    h = fnv(h, p->w_mm, sizeof p->w_mm);
+    h = fnv(h, p->flange_mm, sizeof p->flange_mm);
+    if (p->num_elbow > 0) {
+        const double v[5] = {p->c4, p->s4_abs, p->t4_rad, p->r2, p->r};
+        h = fnv(h, v, sizeof v);
+    }
+    return h;
+}
+
+static double uniform_in(uwmp_rng_t *rng, double lo, double hi)
+{
+    return lo + (hi - lo) * uwmp_rng_uniform(rng);
+}
+
+/* A unit vector of dimension n (n <= 4) by rejection, with sqrt only. */
+static void unit_vector(uwmp_rng_t *rng, int n, double v[4])
+{
+    for (int attempt = 0; attempt < 64; attempt++) {
+        double n2 = 0.0;
+        for (int i = 0; i < n; i++) {
+            v[i] = uniform_in(rng, -1.0, 1.0);
+            n2 += v[i] * v[i];
+        }
+        if (n2 > 1e-4 && n2 <= 1.0) {
+            const double len = sqrt(n2);
+            for (int i = 0; i < n; i++)
+                v[i] /= len;
+            return;
+        }
+    }
+    v[0] = 1.0;
+    for (int i = 1; i < n; i++)
+        v[i] = 0.0;
+}
+
+static uint64_t ik_digest(const uwmp_arm_t *pa10, long calls)
+{
+    uwmp_arm_t general = *pa10; /* joint 5 within +-170 deg: the general code */
+    general.lower_rad[4] = -170.0 * PI / 180.0, general.upper_rad[4] = 170.0 * PI / 180.0;
+    const double d1 = pa10->dh[0].d_mm, d3 = pa10->dh[2].d_mm, d5 = pa10->dh[4].d_mm;
+    const double d7 = pa10->dh[6].d_mm;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 13);
+    uint64_t h = UINT64_C(0xcbf29ce484222325);
+    for (long k = 0; k < calls; k++) {
+        const uwmp_arm_t *a = k % 4 == 3 ? &general : pa10;
+        double qu[4], dir[4], cs[4], hint[7];
+        unit_vector(&rng, 4, qu);
+        const double w = qu[0], x = qu[1], y = qu[2], z = qu[3];
+        uwmp_pose_t pose = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                             2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                             2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)},
+                            {0, 0, 0}};
+        /* The wrist centre mostly within reach, sometimes just beyond. */
+        unit_vector(&rng, 3, dir);
+        const double reach = uniform_in(&rng, fabs(d3 - d5) - 5.0, d3 + d5 + 5.0);
+        for (int i = 0; i < 3; i++)
+            pose.t_mm[i] = reach * dir[i] + (i == 2 ? d1 : 0.0) + d7 * pose.r[3 * i + 2];
+        unit_vector(&rng, 2, cs);
+        const uwmp_ik_theta3_t th = {uwmp_ik_atan2(cs[1], cs[0]), cs[0], cs[1]};
+        for (int i = 0; i < 7; i++)
+            hint[i] = uniform_in(&rng, -4.0, 4.0);
+        const double *hp = k % 3 == 0 ? NULL : hint;
+
+        uwmp_ik_pose_t pp;
+        memset(&pp, 0, sizeof pp);
+        const uwmp_err_t pe = uwmp_ik_prepare(a, &pose, &pp);
+        h = digest_pose(h, pe, &pp);
+        if (pe != UWMP_OK)
+            continue;
+        uwmp_ik_result_t res;
+        h = digest_result(h, uwmp_ik_solve_prepared(a, &pp, &th, hp, &res), &res);
+        if (res.count > 0) {
+            double pts[UWMP_ARM_POINTS][3];
+            uwmp_ik_link_points(a, &pp, &res, res.solution[k % res.count].branch, NULL, pts);
+            h = fnv(h, pts, sizeof pts);
+        }
+        for (uint32_t b = (uint32_t)(k % 2); b < UWMP_IK_NUM_BRANCHES; b += 2) {
+            uwmp_ik_result_t one;
+            h = digest_result(h, uwmp_ik_solve_branch(a, &pp, &th, b, hp, &one), &one);
+        }
+    }
+    return h;
+}
+
+static void test_outputs_bit_identical(void **state)
+{
+    (void)state;
+    const uint64_t h = ik_digest(&arm, IK_DIGEST_CALLS);
+    if (h != IK_DIGEST)
+        print_error("IK digest 0x%016llx, expected 0x%016llx\n", (unsigned long long)h,
+                    (unsigned long long)IK_DIGEST);
+    assert_true(h == IK_DIGEST);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -718,6 +857,7 @@ int main(void)
         cmocka_unit_test_setup(test_dls_cross_checks_closed_form, setup),
         cmocka_unit_test_setup(test_dls_on_an_arm_without_closed_form, setup),
         cmocka_unit_test_setup(test_fast_atan2_matches_libm, setup),
+        cmocka_unit_test_setup(test_outputs_bit_identical, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
