@@ -128,10 +128,13 @@ double uwmp_ik_atan2(double y, double x)
 /* a in (-2 pi, 2 pi] -> (-pi, pi]: a - 2 pi, a + 2 pi or a itself, bit for
  * bit, without a branch (the side is random from call to call; a - 0 is a,
  * -0 included). */
+static const double turn_of[3] = {-TWO_PI, 0.0, TWO_PI}; /* (double)k * TWO_PI, k = -1, 0, 1 */
+
 static inline double wrap_pi(double a)
 {
-    const double turns = (double)((a > PI) - (a <= -PI));
-    return a - turns * TWO_PI;
+    /* a - k 2 pi, the product from a table: an int-to-double conversion
+     * is slow where the compilers emit it (cvtsi2sd's false dependency). */
+    return a - turn_of[1 + (a > PI) - (a <= -PI)];
 }
 
 /* The values theta + 2 pi k (k = -1, 0, 1) within [lo, hi], ascending.
@@ -848,16 +851,16 @@ static IK_ALWAYS_INLINE void fast_emit(const uwmp_arm_t *arm, const double q[7],
     ok &= (q5 >= lo[5]) & (q5 <= hi[5]);
     const int n0_two = below0 | above0, n1_two = below1 | above1;
     /* The variants ascending, a - k 2 pi: k = 1, 0 (a turn below fits) or
-     * 0, -1 (above) or 0; (double)0 * 2 pi is +0 and a - +0 = a, -0 included,
+     * 0, -1 (above) or 0; turn_of[1] is +0 and a - +0 = a, -0 included,
      * a - -2 pi = a + 2 pi: what emit_two_wide computes. */
-    const double v00 = a0 - (double)below0 * TWO_PI, v01 = a0 - (double)(below0 - 1) * TWO_PI;
-    const double v10 = a1 - (double)below1 * TWO_PI, v11 = a1 - (double)(below1 - 1) * TWO_PI;
+    const double v00 = a0 - turn_of[1 + below0], v01 = a0 - turn_of[below0];
+    const double v10 = a1 - turn_of[1 + below1], v11 = a1 - turn_of[below1];
     const int total = ok << (n0_two + n1_two);
     /* Slot i = d0 + n0 d1 (joint 5's variant changing fastest): slot 1 is
      * (v01, v10) when joint 5 has two variants, else (v00, v11); slots 2
      * and 3 count only when both have two. Written out, from registers. */
-    const double x4 = a0 - (double)(below0 - n0_two) * TWO_PI; /* d0 = n0_two: v01 or v00 */
-    const double x6 = a1 - (double)(below1 - 1 + n0_two) * TWO_PI; /* d1 = 1 - n0_two: v10 or v11 */
+    const double x4 = a0 - turn_of[1 + below0 - n0_two]; /* d0 = n0_two: v01 or v00 */
+    const double x6 = a1 - turn_of[below1 + n0_two];     /* d1 = 1 - n0_two: v10 or v11 */
     uwmp_ik_solution_t *restrict s = &out->solution[out->count];
     put_slot(&s[0], q, v00, q5, v10, branch);
     put_slot(&s[1], q, x4, q5, x6, branch);
