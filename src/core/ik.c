@@ -897,7 +897,69 @@ static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pos
     return true;
 }
 
-/* All branches: solve_roots() for elbow 0, its mirrors for elbow 1. */
+/* Two lanes, one per theta1 root: the lockstep of solve_roots() as vector
+ * operations (GNU C vector extensions, which gcc and clang both have;
+ * SSE2 on x86-64). Each lane's IEEE operations are the scalar ones, so
+ * every value is bit for bit what solve_roots() computes; neither
+ * compiler vectorises the scalar form well. */
+typedef double v2d __attribute__((vector_size(16)));
+typedef long long v2i __attribute__((vector_size(16)));
+
+static IK_ALWAYS_INLINE v2d v2_bits(v2i m, double x)
+{
+    const v2d xv = {x, x};
+    return (v2d)(m & (v2i)xv);
+}
+
+static IK_ALWAYS_INLINE v2d v2_abs(v2d x)
+{
+    const v2d sign = {-0.0, -0.0};
+    return (v2d)((v2i)x & ~(v2i)sign);
+}
+
+static IK_ALWAYS_INLINE v2d v2_copysign(v2d x, v2d y)
+{
+    const v2d sign = {-0.0, -0.0};
+    return (v2d)(((v2i)x & ~(v2i)sign) | ((v2i)y & (v2i)sign));
+}
+
+static IK_ALWAYS_INLINE v2d v2_sqrt(v2d x)
+{
+    const v2d r = {sqrt(x[0]), sqrt(x[1])};
+    return r;
+}
+
+/* atan2_first_quadrant() in each lane: the case's constants by masks
+ * (a lane's 0.0 is +0, as the tables have it). */
+static IK_ALWAYS_INLINE v2d v2_atan2_first_quadrant(v2d ay, v2d ax)
+{
+    static const double p0 = -8.750608600031904122785e-1, p1 = -1.615753718733365076637e1,
+                        p2 = -7.500855792314704667340e1, p3 = -1.228866684490136173410e2,
+                        p4 = -6.485021904942025371773e1;
+    static const double q0 = 2.485846490142306297962e1, q1 = 1.650270098316988542046e2,
+                        q2 = 4.328810604912902668951e2, q3 = 4.853903996359136964868e2,
+                        q4 = 1.945506571482613964425e2;
+    static const double tan_3pi_8 = 2.41421356237309504880, more_bits = 6.123233995736765886130e-17;
+    const v2i big = ay > tan_3pi_8 * ax, mid = ay > 0.66 * ax, plain = ~mid, not_big = ~big;
+    const v2d num = ay * v2_bits(not_big, 1.0) + ax * v2_bits(mid, -1.0);
+    const v2d den = ay * v2_bits(mid, 1.0) + ax * v2_bits(not_big, 1.0);
+    const v2d base = v2_bits(big, PI / 2) + v2_bits(mid & not_big, PI / 4);
+    const v2d more = v2_bits(big, more_bits) + v2_bits(mid & not_big, 0.5 * more_bits);
+    (void)plain;
+    const v2d t = num / den, z = t * t;
+    const v2d p = (((p0 * z + p1) * z + p2) * z + p3) * z + p4;
+    const v2d q = ((((z + q0) * z + q1) * z + q2) * z + q3) * z + q4;
+    return base + (t * (z * p / q) + t + more);
+}
+
+static IK_ALWAYS_INLINE v2d v2_atan2_quadrant(v2d a, v2d y, v2d x)
+{
+    const v2i neg = x < 0.0;
+    return v2_copysign(v2_bits(neg, PI) + a * (v2_bits(neg, -1.0) + v2_bits(~neg, 1.0)), y);
+}
+
+/* All branches: solve_roots() for elbow 0 (its two roots as two lanes),
+ * its mirrors for elbow 1. */
 static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
                      uwmp_ik_result_t *out)
 {
@@ -906,62 +968,48 @@ static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uw
         return false;
     const double *w = pose->w_mm, *rp = pose->rp;
     const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4, s4 = pose->s4_abs, t4 = pose->t4_rad;
-    double c1[2], s1[2], c2[2], s2[2];
-    for (int i = 0; i < 2; i++) {
-        const double sh = i ? -h : h;
-        c1[i] = (py * w[1] + sh * w[0]) / r2;
-        s1[i] = (-py * w[0] + sh * w[1]) / r2;
-    }
-    for (int i = 0; i < 2; i++) {
-        const double n1 = 1.0 / sqrt(c1[i] * c1[i] + s1[i] * s1[i]);
-        c1[i] *= n1, s1[i] *= n1;
-    }
-    for (int i = 0; i < 2; i++) {
-        const double ux = c1[i] * w[0] + s1[i] * w[1], uz = w[2];
-        c2[i] = ux * px + uz * pz;
-        s2[i] = ux * pz - uz * px;
-    }
-    for (int i = 0; i < 2; i++) {
-        const double nn = 1.0 / sqrt(c2[i] * c2[i] + s2[i] * s2[i]);
-        c2[i] *= nn, s2[i] *= nn;
-    }
-    int special = 0;
-    for (int i = 0; i < 2; i++)
-        special |= (c1[i] == 0.0) | (s1[i] == 0.0) | (c2[i] == 0.0) | (s2[i] == 0.0);
+    const v2d sh = {h, -h};
+    v2d c1 = (py * w[1] + sh * w[0]) / r2;
+    v2d s1 = (-py * w[0] + sh * w[1]) / r2;
+    const v2d n1 = 1.0 / v2_sqrt(c1 * c1 + s1 * s1);
+    c1 *= n1, s1 *= n1;
+    const v2d ux = c1 * w[0] + s1 * w[1];
+    const double uz = w[2];
+    v2d c2 = ux * px + uz * pz;
+    v2d s2 = ux * pz - uz * px;
+    const v2d nn = 1.0 / v2_sqrt(c2 * c2 + s2 * s2);
+    c2 *= nn, s2 *= nn;
+    v2i special = (c1 == 0.0) | (s1 == 0.0) | (c2 == 0.0) | (s2 == 0.0);
+
+    /* R_04 = A B, M = R_04^T R' (mat_mul, mat_tmul), lane by lane. */
     const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
-    double m[2][9], s6[2];
-    for (int i = 0; i < 2; i++) {
-        const double a[9] = {c1[i] * c2[i], -s1[i], c1[i] * s2[i], s1[i] * c2[i], c1[i],
-                             s1[i] * s2[i], -s2[i], 0.0,           c2[i]};
-        double r04[9];
-        mat_mul(a, b, r04);
-        mat_tmul(r04, rp, m[i]);
-    }
-    for (int i = 0; i < 2; i++)
-        s6[i] = sqrt(m[i][2] * m[i][2] + m[i][5] * m[i][5]);
-    for (int i = 0; i < 2; i++)
-        special |= !(s6[i] >= UWMP_IK_SINGULAR_SIN) | (m[i][2] == 0.0) | (m[i][5] == 0.0) | (m[i][8] == 0.0);
-    double c5[2], s5[2], n00[2], n10[2];
-    for (int i = 0; i < 2; i++) {
-        c5[i] = m[i][2] / s6[i], s5[i] = m[i][5] / s6[i];
-        n00[i] = m[i][8] * (c5[i] * m[i][0] + s5[i] * m[i][3]) - s6[i] * m[i][6];
-        n10[i] = -s5[i] * m[i][0] + c5[i] * m[i][3];
-    }
-    for (int i = 0; i < 2; i++)
-        special |= (n00[i] == 0.0) | (n10[i] == 0.0);
-    if (special)
+    const v2d zero = {0.0, 0.0};
+    const v2d a[9] = {c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, zero, c2};
+    v2d r04[9], m[9];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            r04[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            m[3 * r + c] = r04[r] * rp[c] + r04[3 + r] * rp[3 + c] + r04[6 + r] * rp[6 + c];
+    const v2d s6 = v2_sqrt(m[2] * m[2] + m[5] * m[5]);
+    special |= ~(s6 >= UWMP_IK_SINGULAR_SIN) | (m[2] == 0.0) | (m[5] == 0.0) | (m[8] == 0.0);
+    const v2d c5 = m[2] / s6, s5 = m[5] / s6;
+    const v2d n00 = m[8] * (c5 * m[0] + s5 * m[3]) - s6 * m[6];
+    const v2d n10 = -s5 * m[0] + c5 * m[3];
+    special |= (n00 == 0.0) | (n10 == 0.0);
+    if (special[0] | special[1])
         return false;
-    double a1[2], a2[2], a5[2], a6[2], a7[2];
-    for (int i = 0; i < 2; i++)
-        a1[i] = atan2_first_quadrant(fabs(s1[i]), fabs(c1[i]));
-    for (int i = 0; i < 2; i++)
-        a2[i] = atan2_first_quadrant(fabs(s2[i]), fabs(c2[i]));
-    for (int i = 0; i < 2; i++)
-        a5[i] = atan2_first_quadrant(fabs(m[i][5]), fabs(m[i][2]));
-    for (int i = 0; i < 2; i++)
-        a6[i] = atan2_first_quadrant(s6[i], fabs(m[i][8]));
-    for (int i = 0; i < 2; i++)
-        a7[i] = atan2_first_quadrant(fabs(n10[i]), fabs(n00[i]));
+    const v2d a1 = v2_atan2_first_quadrant(v2_abs(s1), v2_abs(c1));
+    const v2d a2 = v2_atan2_first_quadrant(v2_abs(s2), v2_abs(c2));
+    const v2d a5 = v2_atan2_first_quadrant(v2_abs(m[5]), v2_abs(m[2]));
+    const v2d a6 = v2_atan2_first_quadrant(s6, v2_abs(m[8]));
+    const v2d a7 = v2_atan2_first_quadrant(v2_abs(n10), v2_abs(n00));
+    const v2d t1 = v2_atan2_quadrant(a1, s1, c1), t1m = v2_atan2_quadrant(a1, -s1, -c1);
+    const v2d t2 = v2_atan2_quadrant(a2, s2, c2);
+    const v2d t5 = v2_atan2_quadrant(a5, m[5], m[2]), t5m = v2_atan2_quadrant(a5, -m[5], -m[2]);
+    const v2d t6 = v2_atan2_quadrant(a6, s6, m[8]);
+    const v2d t7 = v2_atan2_quadrant(a7, n10, n00);
 
     /* The candidates by tag: 0, 1 the roots; 2, 3 the mirrors of roots 1, 0
      * (mirror_pair: t1 + pi, -t2, -t4, t5 from the flipped M02, M12); 4..7
@@ -970,17 +1018,10 @@ static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uw
     int ok[4];
     for (int i = 0; i < 2; i++) {
         double *p = q[i], *pm = q[3 - i];
-        p[0] = atan2_quadrant(a1[i], s1[i], c1[i]);
-        p[1] = atan2_quadrant(a2[i], s2[i], c2[i]);
-        p[2] = th->rad, p[3] = t4;
-        p[4] = atan2_quadrant(a5[i], m[i][5], m[i][2]);
-        p[5] = atan2_quadrant(a6[i], s6[i], m[i][8]);
-        p[6] = atan2_quadrant(a7[i], n10[i], n00[i]);
-        pm[0] = atan2_quadrant(a1[i], -s1[i], -c1[i]);
-        pm[1] = -p[1];
-        pm[2] = th->rad, pm[3] = -t4;
-        pm[4] = atan2_quadrant(a5[i], -m[i][5], -m[i][2]);
-        pm[5] = p[5], pm[6] = p[6];
+        p[0] = t1[i], p[1] = t2[i], p[2] = th->rad, p[3] = t4;
+        p[4] = t5[i], p[5] = t6[i], p[6] = t7[i];
+        pm[0] = t1m[i], pm[1] = -t2[i], pm[2] = th->rad, pm[3] = -t4;
+        pm[4] = t5m[i], pm[5] = t6[i], pm[6] = t7[i];
         ok[i] = fast_pair_ok(arm, p[0], p[1], p[3]);
         ok[3 - i] = fast_pair_ok(arm, pm[0], pm[1], pm[3]);
         fast_elbow_point(arm, c1[i], s1[i], c2[i], s2[i], out->elbow_mm[i]);
