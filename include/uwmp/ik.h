@@ -93,7 +93,8 @@ typedef struct {
 
 /* The part of the solution that depends on the tool pose alone (wrist
  * centre, theta4, flange): worked out once per pose by uwmp_ik_prepare and
- * reused for every theta3 sample. */
+ * reused for every theta3 sample. It belongs to the arm it was prepared
+ * with (its geometry, tool and joint limits). */
 typedef struct {
     double rp[9];        /* R_07 Rx(-alpha7): the flange rotation with the last twist undone */
     double w_mm[3];      /* wrist centre W minus shoulder S, in B */
@@ -104,6 +105,8 @@ typedef struct {
     double r2, r;        /* squared and plain distance of W from the axis of joint 1, mm^2, mm */
     int num_elbow;       /* elbow branches: 2, 1 (singular), 0 (out of reach) */
     uint32_t flags;      /* UWMP_IK_OUT_OF_REACH, UWMP_IK_SINGULAR_ELBOW */
+    bool usual;          /* two elbow branches, W off axis 1, the PA-10's pattern of
+                            limits: the solvers' fast paths may apply */
 } uwmp_ik_pose_t;
 
 /* A theta3 value with its cosine and sine (c = cos(rad), s = sin(rad)

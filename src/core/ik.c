@@ -206,12 +206,23 @@ static inline bool closed_form_ok(const uwmp_arm_t *arm)
     return ok;
 }
 
+/* Joints 1, 2, 4, 6 narrow, joints 5 and 7 wide (fits(), emit_two_wide()). */
+static inline bool fast_limits(const uwmp_arm_t *arm)
+{
+    const double *lo = arm->lower_rad, *hi = arm->upper_rad;
+    const int narrow = (lo[0] > -PI) & (hi[0] < PI) & (lo[1] > -PI) & (hi[1] < PI) & (lo[3] > -PI) &
+                       (hi[3] < PI) & (lo[5] > -PI) & (hi[5] < PI);
+    const int wide = (lo[4] <= -PI) & (hi[4] >= PI) & (lo[6] <= -PI) & (hi[6] >= PI);
+    return narrow & wide;
+}
+
 uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, uwmp_ik_pose_t *pose)
 {
     if (!arm || !tool_in_b || !pose)
         return UWMP_ERR_BAD_ARG;
     pose->num_elbow = 0;
     pose->flags = 0;
+    pose->usual = false;
     if (!closed_form_ok(arm))
         return UWMP_ERR_BAD_ARG;
     /* 0 for finite numbers, NaN once one is not. */
@@ -269,6 +280,7 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
     pose->t4_rad = fast_atan2(pose->s4_abs, c4);
     pose->r2 = w[0] * w[0] + w[1] * w[1];
     pose->r = sqrt(pose->r2);
+    pose->usual = pose->num_elbow == 2 && !(pose->r <= eps_len) && fast_limits(arm);
     return UWMP_OK;
 }
 
@@ -798,18 +810,6 @@ static IK_ALWAYS_INLINE void mat_tmul(const double a[9], const double b[9], doub
     c[6] = col_col(a, b, 2, 0), c[7] = col_col(a, b, 2, 1), c[8] = col_col(a, b, 2, 2);
 }
 
-/* Joints 1, 2, 4, 6 narrow, joints 5 and 7 wide (fits(), emit_two_wide()). */
-static inline bool fast_limits(const uwmp_arm_t *arm)
-{
-    const double *lo = arm->lower_rad, *hi = arm->upper_rad;
-    int ok = 1;
-    static const int narrow[4] = {0, 1, 3, 5}, wide[2] = {4, 6};
-    for (int k = 0; k < 4; k++)
-        ok &= (lo[narrow[k]] > -PI) & (hi[narrow[k]] < PI);
-    for (int k = 0; k < 2; k++)
-        ok &= (lo[wide[k]] <= -PI) & (hi[wide[k]] >= PI);
-    return ok;
-}
 
 /* Joints 1, 2, 4 of a pair within their (narrow) limits: pair_in_limits(). */
 static IK_ALWAYS_INLINE int fast_pair_ok(const uwmp_arm_t *arm, double t1, double t2, double t4)
@@ -879,6 +879,10 @@ static IK_ALWAYS_INLINE void fast_elbow_point(const uwmp_arm_t *arm, double c1, 
     p[2] = d1 + d3 * c2;
 }
 
+/* 1, -1: the branch bits' signs without a branch (the bits are random
+ * from call to call in the posture stage). */
+static const double sign_of[2] = {1.0, -1.0};
+
 /* What elbow_branch() finds for elbow e, when it is the usual case: two
  * theta1 roots, W off the axis, not folded. */
 static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
@@ -886,9 +890,9 @@ static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pos
 {
     const double d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm;
     const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5);
-    const double s4 = e ? -pose->s4_abs : pose->s4_abs;
+    const double s4 = pose->s4_abs * sign_of[e]; /* -x = x * -1 exactly */
     *px = d5 * th->c * s4, *py = d5 * th->s * s4, *pz = d3 + d5 * pose->c4;
-    if (pose->num_elbow != 2 || pose->r <= eps_len)
+    if (!pose->usual) /* num_elbow == 2, pose->r > eps_len, fast_limits() */
         return false;
     const double h2 = pose->r2 - *py * *py;
     if (h2 <= UWMP_IK_SINGULAR_SIN2 * pose->r2 || *px * *px + *pz * *pz <= eps_len * eps_len)
@@ -964,7 +968,7 @@ static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uw
                      uwmp_ik_result_t *out)
 {
     double px, py, pz, h;
-    if (!fast_limits(arm) || !fast_elbow(arm, pose, th, 0, &px, &py, &pz, &h))
+    if (!fast_elbow(arm, pose, th, 0, &px, &py, &pz, &h))
         return false;
     const double *w = pose->w_mm, *rp = pose->rp;
     const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4, s4 = pose->s4_abs, t4 = pose->t4_rad;
@@ -1046,12 +1050,12 @@ static bool fast_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const
 {
     const int e = (branch & UWMP_IK_BRANCH_ELBOW) != 0, s = (branch & UWMP_IK_BRANCH_SHOULDER) != 0;
     double px, py, pz, h;
-    if (!fast_limits(arm) || !fast_elbow(arm, pose, th, e, &px, &py, &pz, &h))
+    if (!fast_elbow(arm, pose, th, e, &px, &py, &pz, &h))
         return false;
     const double *w = pose->w_mm, *rp = pose->rp;
     const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4;
-    const double s4 = e ? -pose->s4_abs : pose->s4_abs, t4 = e ? -pose->t4_rad : pose->t4_rad;
-    const double sh = s ? -h : h;
+    const double s4 = pose->s4_abs * sign_of[e], t4 = pose->t4_rad * sign_of[e];
+    const double sh = h * sign_of[s];
     double c1 = (py * w[1] + sh * w[0]) / r2;
     double s1 = (-py * w[0] + sh * w[1]) / r2;
     const double n1 = 1.0 / sqrt(c1 * c1 + s1 * s1);
@@ -1072,20 +1076,24 @@ static bool fast_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const
     const double c5 = m[2] / s6, s5 = m[5] / s6, c6 = m[8];
     const double n00 = c6 * (c5 * m[0] + s5 * m[3]) - s6 * m[6];
     const double n10 = -s5 * m[0] + c5 * m[3];
+    if (c1 * c2 * m[2] * m[8] * n00 == 0.0)
+        return false; /* a zero: fast_atan2() would call libm (or an underflow: no matter) */
+    /* theta1 with theta2, theta5 with theta6 as lanes: fewer instructions,
+     * so that calls overlap more (theta7 is the end of the longest chain). */
+    const v2d y12 = {s1, s2}, x12 = {c1, c2}, y56 = {m[5], s6}, x56 = {m[2], m[8]};
+    const v2d t12 = v2_atan2_quadrant(v2_atan2_first_quadrant(v2_abs(y12), v2_abs(x12)), y12, x12);
+    const v2d t56 = v2_atan2_quadrant(v2_atan2_first_quadrant(v2_abs(y56), v2_abs(x56)), y56, x56);
     double q[7];
-    q[0] = fast_atan2(s1, c1);
-    q[1] = fast_atan2(s2, c2);
-    q[2] = th->rad, q[3] = t4;
-    q[4] = fast_atan2(m[5], m[2]);
-    q[5] = fast_atan2(s6, m[8]);
-    q[6] = fast_atan2(n10, n00);
+    q[0] = t12[0], q[1] = t12[1], q[2] = th->rad, q[3] = t4;
+    q[4] = t56[0], q[5] = t56[1];
+    q[6] = atan2_quadrant(atan2_first_quadrant(fabs(n10), fabs(n00)), n10, n00);
     const int ok = fast_pair_ok(arm, q[0], q[1], q[3]);
     fast_elbow_point(arm, c1, s1, c2, s2, out->elbow_mm[branch & 3u]);
     double qf[7];
-    if (branch & UWMP_IK_BRANCH_WRIST)
-        fast_flip(q, qf);
+    fast_flip(q, qf);
+    const double *cand[2] = {q, qf}; /* by the wrist bit, without a branch */
     int both = 0;
-    fast_emit(arm, (branch & UWMP_IK_BRANCH_WRIST) ? qf : q, ok, branch, out, &both);
+    fast_emit(arm, cand[(branch & UWMP_IK_BRANCH_WRIST) != 0], ok, branch, out, &both);
     if (both) {
         out->count = 0;
         out->num_outside_limits = 0;
