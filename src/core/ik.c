@@ -94,7 +94,8 @@ static inline double atan2_first_quadrant(double ay, double ax)
      * ay, ax >= +0), so they equal ay, ay - ax, -ax and ax, ay + ax, ay. */
     static const double num_y[3] = {1.0, 1.0, 0.0}, num_x[3] = {0.0, -1.0, -1.0};
     static const double den_y[3] = {0.0, 1.0, 1.0}, den_x[3] = {1.0, 1.0, 0.0};
-    static const double base_of[3] = {0.0, PI / 4, PI / 2}, more_of[3] = {0.0, 0.5 * more_bits, more_bits};
+    static const double base_of[3] = {0.0, PI / 4, PI / 2},
+                        more_of[3] = {0.0, 0.5 * more_bits, more_bits};
     const int k = (ay > tan_3pi_8 * ax) + (ay > 0.66 * ax);
     const double num = ay * num_y[k] + ax * num_x[k];
     const double den = ay * den_y[k] + ax * den_x[k];
@@ -787,8 +788,11 @@ static void emit_candidates(solver_t *sv, uint32_t only, bool one)
  * (every value bit for bit), the candidates written straight into the
  * result. Any other case (a special case on the way, other limits) makes
  * the fast paths give up, and the general code above solves the call from
- * the start. Mispredicted branches on random poses (which pair is within
- * the limits, how many turns fit) were a quarter of the call's time. */
+ * the start (uwmp_ik_prepare classifies the pose and the arm's limits once:
+ * uwmp_ik_pose_t.usual). Mispredicted branches on random poses (which pair
+ * is within the limits, how many turns fit) were a quarter of the call's
+ * time. With gcc or clang the two theta1 roots run as the two lanes of
+ * vector operations; other compilers take the general code. */
 
 /* c = a b and c = a^T b, 3 x 3, as solve_pair() computes them, written out. */
 static IK_ALWAYS_INLINE void mat_mul(const double a[9], const double b[9], double c[9])
@@ -810,7 +814,6 @@ static IK_ALWAYS_INLINE void mat_tmul(const double a[9], const double b[9], doub
     c[6] = col_col(a, b, 2, 0), c[7] = col_col(a, b, 2, 1), c[8] = col_col(a, b, 2, 2);
 }
 
-
 /* Joints 1, 2, 4 of a pair within their (narrow) limits: pair_in_limits(). */
 static IK_ALWAYS_INLINE int fast_pair_ok(const uwmp_arm_t *arm, double t1, double t2, double t4)
 {
@@ -827,8 +830,8 @@ static IK_ALWAYS_INLINE void fast_flip(const double q[7], double qf[7])
     qf[6] = wrap_pi(q[6] + PI);
 }
 
-static IK_ALWAYS_INLINE void put_slot(uwmp_ik_solution_t *restrict s, const double q[7], double x4, double x5,
-                            double x6, uint32_t branch)
+static IK_ALWAYS_INLINE void put_slot(uwmp_ik_solution_t *restrict s, const double q[7], double x4,
+                                      double x5, double x6, uint32_t branch)
 {
     double *x = s->joints_rad;
     x[0] = q[0], x[1] = q[1], x[2] = q[2], x[3] = q[3], x[4] = x4, x[5] = x5, x[6] = x6;
@@ -841,7 +844,7 @@ static IK_ALWAYS_INLINE void put_slot(uwmp_ik_solution_t *restrict s, const doub
  * them). *both is set when a wide joint has a turn below and one above
  * (emit(): the caller gives up). */
 static IK_ALWAYS_INLINE void fast_emit(const uwmp_arm_t *arm, const double q[7], int ok, uint32_t branch,
-                             uwmp_ik_result_t *out, int *both)
+                                       uwmp_ik_result_t *out, int *both)
 {
     const double *lo = arm->lower_rad, *hi = arm->upper_rad;
     const double a0 = q[4], q5 = q[5], a1 = q[6];
@@ -870,8 +873,8 @@ static IK_ALWAYS_INLINE void fast_emit(const uwmp_arm_t *arm, const double q[7],
     out->num_outside_limits += total == 0;
 }
 
-static IK_ALWAYS_INLINE void fast_elbow_point(const uwmp_arm_t *arm, double c1, double s1, double c2, double s2,
-                                    double p[3])
+static IK_ALWAYS_INLINE void fast_elbow_point(const uwmp_arm_t *arm, double c1, double s1, double c2,
+                                              double s2, double p[3])
 {
     const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm;
     p[0] = d3 * (c1 * s2);
@@ -885,8 +888,9 @@ static const double sign_of[2] = {1.0, -1.0};
 
 /* What elbow_branch() finds for elbow e, when it is the usual case: two
  * theta1 roots, W off the axis, not folded. */
-static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
-                              int e, double *px, double *py, double *pz, double *h)
+static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
+                                        const uwmp_ik_theta3_t *th, int e, double *px, double *py,
+                                        double *pz, double *h)
 {
     const double d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm;
     const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5);
@@ -901,6 +905,7 @@ static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pos
     return true;
 }
 
+#if defined(__GNUC__) /* gcc, clang: vector extensions */
 /* Two lanes, one per theta1 root: the lockstep of solve_roots() as vector
  * operations (GNU C vector extensions, which gcc and clang both have;
  * SSE2 on x86-64). Each lane's IEEE operations are the scalar ones, so
@@ -944,12 +949,11 @@ static IK_ALWAYS_INLINE v2d v2_atan2_first_quadrant(v2d ay, v2d ax)
                         q2 = 4.328810604912902668951e2, q3 = 4.853903996359136964868e2,
                         q4 = 1.945506571482613964425e2;
     static const double tan_3pi_8 = 2.41421356237309504880, more_bits = 6.123233995736765886130e-17;
-    const v2i big = ay > tan_3pi_8 * ax, mid = ay > 0.66 * ax, plain = ~mid, not_big = ~big;
+    const v2i big = ay > tan_3pi_8 * ax, mid = ay > 0.66 * ax, not_big = ~big;
     const v2d num = ay * v2_bits(not_big, 1.0) + ax * v2_bits(mid, -1.0);
     const v2d den = ay * v2_bits(mid, 1.0) + ax * v2_bits(not_big, 1.0);
     const v2d base = v2_bits(big, PI / 2) + v2_bits(mid & not_big, PI / 4);
     const v2d more = v2_bits(big, more_bits) + v2_bits(mid & not_big, 0.5 * more_bits);
-    (void)plain;
     const v2d t = num / den, z = t * t;
     const v2d p = (((p0 * z + p1) * z + p2) * z + p3) * z + p4;
     const v2d q = ((((z + q0) * z + q1) * z + q2) * z + q3) * z + q4;
@@ -971,7 +975,8 @@ static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uw
     if (!fast_elbow(arm, pose, th, 0, &px, &py, &pz, &h))
         return false;
     const double *w = pose->w_mm, *rp = pose->rp;
-    const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4, s4 = pose->s4_abs, t4 = pose->t4_rad;
+    const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4, s4 = pose->s4_abs,
+                 t4 = pose->t4_rad;
     const v2d sh = {h, -h};
     v2d c1 = (py * w[1] + sh * w[0]) / r2;
     v2d s1 = (-py * w[0] + sh * w[1]) / r2;
@@ -1101,6 +1106,22 @@ static bool fast_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const
     }
     return true;
 }
+
+#else /* no vector extensions: the general code for every call */
+static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                     uwmp_ik_result_t *out)
+{
+    (void)arm, (void)pose, (void)th, (void)out;
+    return false;
+}
+
+static bool fast_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                        uint32_t branch, uwmp_ik_result_t *out)
+{
+    (void)arm, (void)pose, (void)th, (void)branch, (void)out;
+    return false;
+}
+#endif
 
 static uwmp_err_t begin_result(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
                                const uwmp_ik_theta3_t *theta3, const double hint_rad[],
