@@ -70,7 +70,8 @@ static void usage(FILE *out)
           "solution, and the time per IK call (all branches, from the pose): median\n"
           "over R repetitions (default 5) of N calls each, plus single-call p99; then\n"
           "what the posture stage calls: all branches and one branch from the pose\n"
-          "part worked out once per waypoint.\n"
+          "part worked out once per waypoint (the four kinds' repetitions\n"
+          "interleaved).\n"
           "\n"
           "Peer: KDL's ChainIkSolverPos_LMA on the first M poses (default 2000), same\n"
           "arm, theta3 fixed, seeded at zero, run now; the ratio is KDL / uwmp on those\n"
@@ -106,24 +107,45 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* One timed pass of `count` calls over poses [0, count): ns per call. */
+static double time_pass(const uwmp_arm_t *arm, call_t call, long count, long *sink)
+{
+    const int64_t t0 = uwmp_now_ns();
+    for (long k = 0; k < count; k++) {
+        uwmp_ik_result_t res;
+        *sink += call_ik(arm, call, k, &res);
+    }
+    return (double)(uwmp_now_ns() - t0) / (double)count;
+}
+
 /* Time `count` IK calls over poses [0, count), reps times; median ns/call. */
 static double time_ik(const uwmp_arm_t *arm, call_t call, long count, int reps, long *sink)
 {
     double rep_ns[MAX_REPS] = {0};
-    for (long k = 0; k < count; k++) { /* warm-up pass, untimed */
-        uwmp_ik_result_t res;
-        *sink += call_ik(arm, call, k, &res);
-    }
-    for (int r = 0; r < reps; r++) {
-        const int64_t t0 = uwmp_now_ns();
-        for (long k = 0; k < count; k++) {
-            uwmp_ik_result_t res;
-            *sink += call_ik(arm, call, k, &res);
-        }
-        rep_ns[r] = (double)(uwmp_now_ns() - t0) / (double)count;
-    }
+    (void)time_pass(arm, call, count, sink); /* warm-up pass, untimed */
+    for (int r = 0; r < reps; r++)
+        rep_ns[r] = time_pass(arm, call, count, sink);
     qsort(rep_ns, (size_t)reps, sizeof rep_ns[0], cmp_double);
     return rep_ns[reps / 2];
+}
+
+/* The same for `num` kinds of call at once, their repetitions interleaved
+ * (kind 0, 1, ..., then again), so that a busy moment of a shared machine
+ * weighs on all of them alike and their ratios (one branch against the
+ * whole call) stay meaningful: median ns/call of each in median_ns[]. */
+static void time_ik_interleaved(const uwmp_arm_t *arm, const call_t calls[], int num, long count,
+                                int reps, long *sink, double median_ns[])
+{
+    static double rep_ns[4][MAX_REPS];
+    for (int c = 0; c < num; c++)
+        (void)time_pass(arm, calls[c], count, sink); /* warm-up passes, untimed */
+    for (int r = 0; r < reps; r++)
+        for (int c = 0; c < num; c++)
+            rep_ns[c][r] = time_pass(arm, calls[c], count, sink);
+    for (int c = 0; c < num; c++) {
+        qsort(rep_ns[c], (size_t)reps, sizeof rep_ns[c][0], cmp_double);
+        median_ns[c] = rep_ns[c][reps / 2];
+    }
 }
 
 /* Run the KDL peer on poses [0, m). Returns the number of poses it answered
@@ -292,10 +314,11 @@ int uwmp_bench_ik(int argc, char **argv)
 
     /* ---- time ---- */
     long sink = 0;
-    const double median_ns = time_ik(&arm, CALL_WHOLE, n, reps, &sink);
-    const double prepared_ns = time_ik(&arm, CALL_PREPARED, n, reps, &sink);
-    const double branch_ns = time_ik(&arm, CALL_BRANCH, n, reps, &sink);
-    const double branch_whole_ns = time_ik(&arm, CALL_BRANCH_WHOLE, n, reps, &sink);
+    static const call_t kinds[4] = {CALL_WHOLE, CALL_PREPARED, CALL_BRANCH, CALL_BRANCH_WHOLE};
+    double kind_ns[4];
+    time_ik_interleaved(&arm, kinds, 4, n, reps, &sink, kind_ns);
+    const double median_ns = kind_ns[0], prepared_ns = kind_ns[1], branch_ns = kind_ns[2],
+                 branch_whole_ns = kind_ns[3];
     for (long k = 0; k < n; k++) {
         uwmp_ik_result_t res;
         const int64_t t0 = uwmp_now_ns();
