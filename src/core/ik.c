@@ -25,6 +25,14 @@
 #define IK_VARIANTS 3 /* theta - 2 pi, theta, theta + 2 pi: |limits| <= 2 pi */
 #define IK_SOLVED_JOINTS 6
 
+/* For the fast paths' helpers, which gcc would otherwise call (8 % of
+ * the all-branch call). */
+#if defined(__GNUC__)
+#define IK_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define IK_ALWAYS_INLINE inline
+#endif
+
 uwmp_err_t uwmp_ik_closed_form_check(const uwmp_arm_t *arm, uwmp_fault_t *fault)
 {
     if (!arm)
@@ -61,8 +69,9 @@ uwmp_err_t uwmp_ik_closed_form_check(const uwmp_arm_t *arm, uwmp_fault_t *fault)
  *
  * In two parts, so that the solver can reuse the first for a mirrored
  * branch: the angle of (|y|, |x|) in [0, pi/2], then the quadrant. The
- * reduction picks its case with selects, not branches (the case is
- * random from call to call, so a branch mispredicts half the time). */
+ * reduction picks its case by table lookup, not branches or selects (the
+ * case is random from call to call, so a branch mispredicts half the time,
+ * and compilers turn selects of doubles back into branches). */
 static inline bool atan2_fast_path(double y, double x)
 {
     const double ax = fabs(x), ay = fabs(y);
@@ -78,22 +87,31 @@ static inline double atan2_first_quadrant(double ay, double ax)
                         q2 = 4.328810604912902668951e2, q3 = 4.853903996359136964868e2,
                         q4 = 1.945506571482613964425e2;
     static const double tan_3pi_8 = 2.41421356237309504880, more_bits = 6.123233995736765886130e-17;
-    const bool big = ay > tan_3pi_8 * ax; /* atan(t) = pi/2 - atan(1/t) */
-    const bool mid = ay > 0.66 * ax;      /* atan(t) = pi/4 + atan((t-1)/(t+1)) */
-    const double num = big ? -ax : mid ? ay - ax : ay;
-    const double den = big ? ay : mid ? ay + ax : ax;
-    const double base = big ? PI / 2 : mid ? PI / 4 : 0.0;
-    const double more = big ? more_bits : mid ? 0.5 * more_bits : 0.0;
+    /* The case as an index: 0 plain, 1 mid (atan(t) = pi/4 + atan((t-1)/(t+1))),
+     * 2 big (atan(t) = pi/2 - atan(1/t); big implies mid as ax > 0). The
+     * numerator and denominator as ay A + ax B with A, B in {-1, 0, 1}: the
+     * products are exact and so are the sums (x + 0 = x for x != -0, and
+     * ay, ax >= +0), so they equal ay, ay - ax, -ax and ax, ay + ax, ay. */
+    static const double num_y[3] = {1.0, 1.0, 0.0}, num_x[3] = {0.0, -1.0, -1.0};
+    static const double den_y[3] = {0.0, 1.0, 1.0}, den_x[3] = {1.0, 1.0, 0.0};
+    static const double base_of[3] = {0.0, PI / 4, PI / 2},
+                        more_of[3] = {0.0, 0.5 * more_bits, more_bits};
+    const int k = (ay > tan_3pi_8 * ax) + (ay > 0.66 * ax);
+    const double num = ay * num_y[k] + ax * num_x[k];
+    const double den = ay * den_y[k] + ax * den_x[k];
     const double t = num / den, z = t * t;
     const double p = (((p0 * z + p1) * z + p2) * z + p3) * z + p4;
     const double q = ((((z + q0) * z + q1) * z + q2) * z + q3) * z + q4;
-    return base + (t * (z * p / q) + t + more);
+    return base_of[k] + (t * (z * p / q) + t + more_of[k]);
 }
 
-/* atan2(y, x) from a = the first-quadrant angle of (|y|, |x|). */
+/* atan2(y, x) from a = the first-quadrant angle of (|y|, |x|): a or pi - a
+ * as PI c + a d with (c, d) = (0, 1) or (1, -1), exact, no branch. */
 static inline double atan2_quadrant(double a, double y, double x)
 {
-    return copysign(x < 0.0 ? PI - a : a, y);
+    static const double pi_of[2] = {0.0, PI}, sign_of[2] = {1.0, -1.0};
+    const int k = x < 0.0;
+    return copysign(pi_of[k] + a * sign_of[k], y);
 }
 
 static inline double fast_atan2(double y, double x)
@@ -111,10 +129,13 @@ double uwmp_ik_atan2(double y, double x)
 /* a in (-2 pi, 2 pi] -> (-pi, pi]: a - 2 pi, a + 2 pi or a itself, bit for
  * bit, without a branch (the side is random from call to call; a - 0 is a,
  * -0 included). */
+static const double turn_of[3] = {-TWO_PI, 0.0, TWO_PI}; /* (double)k * TWO_PI, k = -1, 0, 1 */
+
 static inline double wrap_pi(double a)
 {
-    const double turns = (double)((a > PI) - (a <= -PI));
-    return a - turns * TWO_PI;
+    /* a - k 2 pi, the product from a table: an int-to-double conversion
+     * is slow where the compilers emit it (cvtsi2sd's false dependency). */
+    return a - turn_of[1 + (a > PI) - (a <= -PI)];
 }
 
 /* The values theta + 2 pi k (k = -1, 0, 1) within [lo, hi], ascending.
@@ -143,22 +164,57 @@ static inline bool in_limits(const uwmp_arm_t *arm, int j, double theta)
 
 /* T_tool_in_b * tool^-1, with the arithmetic of uwmp_pose_inverse and
  * uwmp_pose_mul (the same bits), inline. */
+static inline double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* Row i of a . column j of b, and row i of a . row j of b. */
+static IK_ALWAYS_INLINE double row_col(const double a[9], const double b[9], int i, int j)
+{
+    return a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+}
+
 static inline void flange_pose(const uwmp_pose_t *tool_in_b, const uwmp_pose_t *tool, uwmp_pose_t *f)
 {
-    double ir[9], it[3];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            ir[3 * i + j] = tool->r[3 * j + i];
-    for (int i = 0; i < 3; i++)
-        it[i] = -(ir[3 * i] * tool->t_mm[0] + ir[3 * i + 1] * tool->t_mm[1] +
-                  ir[3 * i + 2] * tool->t_mm[2]);
-    const double *a = tool_in_b->r;
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            f->r[3 * i + j] = a[3 * i] * ir[j] + a[3 * i + 1] * ir[3 + j] + a[3 * i + 2] * ir[6 + j];
-    for (int i = 0; i < 3; i++)
-        f->t_mm[i] = (a[3 * i] * it[0] + a[3 * i + 1] * it[1] + a[3 * i + 2] * it[2]) +
-                     tool_in_b->t_mm[i];
+    /* tool^-1 = (R^T, -R^T t); then T_tool_in_b tool^-1, written out
+     * (the compilers leave these loops rolled). */
+    const double *r = tool->r, *t = tool->t_mm, *a = tool_in_b->r;
+    const double it[3] = {-(r[0] * t[0] + r[3] * t[1] + r[6] * t[2]),
+                          -(r[1] * t[0] + r[4] * t[1] + r[7] * t[2]),
+                          -(r[2] * t[0] + r[5] * t[1] + r[8] * t[2])};
+    f->r[0] = dot3(a, r), f->r[1] = dot3(a, r + 3), f->r[2] = dot3(a, r + 6);
+    f->r[3] = dot3(a + 3, r), f->r[4] = dot3(a + 3, r + 3), f->r[5] = dot3(a + 3, r + 6);
+    f->r[6] = dot3(a + 6, r), f->r[7] = dot3(a + 6, r + 3), f->r[8] = dot3(a + 6, r + 6);
+    f->t_mm[0] = dot3(a, it) + tool_in_b->t_mm[0];
+    f->t_mm[1] = dot3(a + 3, it) + tool_in_b->t_mm[1];
+    f->t_mm[2] = dot3(a + 6, it) + tool_in_b->t_mm[2];
+}
+
+/* uwmp_ik_closed_form_check() == UWMP_OK, without its early returns. */
+static inline bool closed_form_ok(const uwmp_arm_t *arm)
+{
+    static const double alpha[6] = {-PI / 2, PI / 2, -PI / 2, PI / 2, -PI / 2, PI / 2};
+    const uwmp_dh_t *dh = arm->dh;
+    int ok = (arm->num_joints == 7) & (arm->redundant_joint == 2);
+    for (int i = 0; i < 7; i++)
+        ok &= !(fabs(dh[i].a_mm) > IK_STRUCT_TOL);
+    for (int i = 0; i < 6; i++)
+        ok &= !(fabs(dh[i].alpha_rad - alpha[i]) > IK_STRUCT_TOL);
+    ok &= !(fabs(dh[1].d_mm) > IK_STRUCT_TOL) & !(fabs(dh[3].d_mm) > IK_STRUCT_TOL) &
+          !(fabs(dh[5].d_mm) > IK_STRUCT_TOL);
+    ok &= (dh[2].d_mm > 0) & (dh[4].d_mm > 0);
+    return ok;
+}
+
+/* Joints 1, 2, 4, 6 narrow, joints 5 and 7 wide (fits(), emit_two_wide()). */
+static inline bool fast_limits(const uwmp_arm_t *arm)
+{
+    const double *lo = arm->lower_rad, *hi = arm->upper_rad;
+    const int narrow = (lo[0] > -PI) & (hi[0] < PI) & (lo[1] > -PI) & (hi[1] < PI) & (lo[3] > -PI) &
+                       (hi[3] < PI) & (lo[5] > -PI) & (hi[5] < PI);
+    const int wide = (lo[4] <= -PI) & (hi[4] >= PI) & (lo[6] <= -PI) & (hi[6] >= PI);
+    return narrow & wide;
 }
 
 uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, uwmp_ik_pose_t *pose)
@@ -167,13 +223,14 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
         return UWMP_ERR_BAD_ARG;
     pose->num_elbow = 0;
     pose->flags = 0;
-    if (uwmp_ik_closed_form_check(arm, NULL) != UWMP_OK)
+    pose->usual = false;
+    if (!closed_form_ok(arm))
         return UWMP_ERR_BAD_ARG;
-    double zero = 0.0; /* 0 for finite numbers, NaN once one is not */
-    for (int i = 0; i < 9; i++)
-        zero += tool_in_b->r[i] * 0.0;
-    for (int i = 0; i < 3; i++)
-        zero += tool_in_b->t_mm[i] * 0.0;
+    /* 0 for finite numbers, NaN once one is not. */
+    const double *r = tool_in_b->r, *t = tool_in_b->t_mm;
+    const double zero = ((r[0] * 0.0 + r[1] * 0.0) + (r[2] * 0.0 + r[3] * 0.0)) +
+                        ((r[4] * 0.0 + r[5] * 0.0) + (r[6] * 0.0 + r[7] * 0.0)) +
+                        ((r[8] * 0.0 + t[0] * 0.0) + (t[1] * 0.0 + t[2] * 0.0));
     if (zero != 0.0)
         return UWMP_ERR_NOT_FINITE;
 
@@ -187,21 +244,16 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
     const bool no_twist = alpha7 == 0.0 && !signbit(alpha7); /* cos, sin give exactly 1, 0 */
     const double ca7 = no_twist ? 1.0 : cos(alpha7), sa7 = no_twist ? 0.0 : sin(alpha7);
     double *rp = pose->rp;
-    for (int i = 0; i < 3; i++) {
-        const double c1 = f.r[3 * i + 1], c2 = f.r[3 * i + 2];
-        rp[3 * i] = f.r[3 * i];
-        rp[3 * i + 1] = ca7 * c1 - sa7 * c2;
-        rp[3 * i + 2] = sa7 * c1 + ca7 * c2;
-    }
+    rp[0] = f.r[0], rp[1] = ca7 * f.r[1] - sa7 * f.r[2], rp[2] = sa7 * f.r[1] + ca7 * f.r[2];
+    rp[3] = f.r[3], rp[4] = ca7 * f.r[4] - sa7 * f.r[5], rp[5] = sa7 * f.r[4] + ca7 * f.r[5];
+    rp[6] = f.r[6], rp[7] = ca7 * f.r[7] - sa7 * f.r[8], rp[8] = sa7 * f.r[7] + ca7 * f.r[8];
     /* Wrist centre: d7 back along z6 (= R' z). */
     double *w = pose->w_mm;
     w[0] = f.t_mm[0] - d7 * rp[2];
     w[1] = f.t_mm[1] - d7 * rp[5];
     w[2] = f.t_mm[2] - d7 * rp[8] - d1;
-    for (int i = 0; i < 3; i++) {
-        pose->flange_mm[i] = f.t_mm[i];
-        pose->tool_mm[i] = tool_in_b->t_mm[i];
-    }
+    pose->flange_mm[0] = f.t_mm[0], pose->flange_mm[1] = f.t_mm[1], pose->flange_mm[2] = f.t_mm[2];
+    pose->tool_mm[0] = t[0], pose->tool_mm[1] = t[1], pose->tool_mm[2] = t[2];
 
     /* theta4: law of cosines on |W - S|. */
     const double dist2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
@@ -229,6 +281,7 @@ uwmp_err_t uwmp_ik_prepare(const uwmp_arm_t *arm, const uwmp_pose_t *tool_in_b, 
     pose->t4_rad = fast_atan2(pose->s4_abs, c4);
     pose->r2 = w[0] * w[0] + w[1] * w[1];
     pose->r = sqrt(pose->r2);
+    pose->usual = pose->num_elbow == 2 && !(pose->r <= eps_len) && fast_limits(arm);
     return UWMP_OK;
 }
 
@@ -727,6 +780,349 @@ static void emit_candidates(solver_t *sv, uint32_t only, bool one)
                 emit(sv, sv->cand[b], b);
 }
 
+/* ---- the usual case, straight through ----
+ *
+ * The PA-10's own case, away from every singularity, in one pass without
+ * data-dependent branches and without the candidate table: the same
+ * arithmetic as solve_roots, mirror_pair, put_candidates and emit_two_wide
+ * (every value bit for bit), the candidates written straight into the
+ * result. Any other case (a special case on the way, other limits) makes
+ * the fast paths give up, and the general code above solves the call from
+ * the start (uwmp_ik_prepare classifies the pose and the arm's limits once:
+ * uwmp_ik_pose_t.usual). Mispredicted branches on random poses (which pair
+ * is within the limits, how many turns fit) were a quarter of the call's
+ * time. With gcc or clang the two theta1 roots run as the two lanes of
+ * vector operations; other compilers take the general code. */
+
+/* c = a b and c = a^T b, 3 x 3, as solve_pair() computes them, written out. */
+static IK_ALWAYS_INLINE void mat_mul(const double a[9], const double b[9], double c[9])
+{
+    c[0] = row_col(a, b, 0, 0), c[1] = row_col(a, b, 0, 1), c[2] = row_col(a, b, 0, 2);
+    c[3] = row_col(a, b, 1, 0), c[4] = row_col(a, b, 1, 1), c[5] = row_col(a, b, 1, 2);
+    c[6] = row_col(a, b, 2, 0), c[7] = row_col(a, b, 2, 1), c[8] = row_col(a, b, 2, 2);
+}
+
+static IK_ALWAYS_INLINE double col_col(const double a[9], const double b[9], int i, int j)
+{
+    return a[i] * b[j] + a[3 + i] * b[3 + j] + a[6 + i] * b[6 + j];
+}
+
+static IK_ALWAYS_INLINE void mat_tmul(const double a[9], const double b[9], double c[9])
+{
+    c[0] = col_col(a, b, 0, 0), c[1] = col_col(a, b, 0, 1), c[2] = col_col(a, b, 0, 2);
+    c[3] = col_col(a, b, 1, 0), c[4] = col_col(a, b, 1, 1), c[5] = col_col(a, b, 1, 2);
+    c[6] = col_col(a, b, 2, 0), c[7] = col_col(a, b, 2, 1), c[8] = col_col(a, b, 2, 2);
+}
+
+/* Joints 1, 2, 4 of a pair within their (narrow) limits: pair_in_limits(). */
+static IK_ALWAYS_INLINE int fast_pair_ok(const uwmp_arm_t *arm, double t1, double t2, double t4)
+{
+    const double *lo = arm->lower_rad, *hi = arm->upper_rad;
+    return (t1 >= lo[0]) & (t1 <= hi[0]) & (t2 >= lo[1]) & (t2 <= hi[1]) & (t4 >= lo[3]) & (t4 <= hi[3]);
+}
+
+/* The wrist flip of put_candidates(). */
+static IK_ALWAYS_INLINE void fast_flip(const double q[7], double qf[7])
+{
+    qf[0] = q[0], qf[1] = q[1], qf[2] = q[2], qf[3] = q[3];
+    qf[4] = wrap_pi(q[4] + PI);
+    qf[5] = -q[5];
+    qf[6] = wrap_pi(q[6] + PI);
+}
+
+static IK_ALWAYS_INLINE void put_slot(uwmp_ik_solution_t *restrict s, const double q[7], double x4,
+                                      double x5, double x6, uint32_t branch)
+{
+    double *x = s->joints_rad;
+    x[0] = q[0], x[1] = q[1], x[2] = q[2], x[3] = q[3], x[4] = x4, x[5] = x5, x[6] = x6;
+    s->branch = branch;
+}
+
+/* emit_two_wide() for joints 5 and 7 with room for four, the pair's own
+ * limit test given (ok): four slots written whatever the count (those
+ * beyond it are not part of the result, and the next candidate's overwrite
+ * them). *both is set when a wide joint has a turn below and one above
+ * (emit(): the caller gives up). */
+static IK_ALWAYS_INLINE void fast_emit(const uwmp_arm_t *arm, const double q[7], int ok, uint32_t branch,
+                                       uwmp_ik_result_t *out, int *both)
+{
+    const double *lo = arm->lower_rad, *hi = arm->upper_rad;
+    const double a0 = q[4], q5 = q[5], a1 = q[6];
+    const int below0 = a0 - TWO_PI >= lo[4], above0 = a0 + TWO_PI <= hi[4];
+    const int below1 = a1 - TWO_PI >= lo[6], above1 = a1 + TWO_PI <= hi[6];
+    *both |= (below0 & above0) | (below1 & above1);
+    ok &= (q5 >= lo[5]) & (q5 <= hi[5]);
+    const int n0_two = below0 | above0, n1_two = below1 | above1;
+    /* The variants ascending, a - k 2 pi: k = 1, 0 (a turn below fits) or
+     * 0, -1 (above) or 0; turn_of[1] is +0 and a - +0 = a, -0 included,
+     * a - -2 pi = a + 2 pi: what emit_two_wide computes. */
+    const double v00 = a0 - turn_of[1 + below0], v01 = a0 - turn_of[below0];
+    const double v10 = a1 - turn_of[1 + below1], v11 = a1 - turn_of[below1];
+    const int total = ok << (n0_two + n1_two);
+    /* Slot i = d0 + n0 d1 (joint 5's variant changing fastest): slot 1 is
+     * (v01, v10) when joint 5 has two variants, else (v00, v11); slots 2
+     * and 3 count only when both have two. Written out, from registers. */
+    const double x4 = a0 - turn_of[1 + below0 - n0_two]; /* d0 = n0_two: v01 or v00 */
+    const double x6 = a1 - turn_of[below1 + n0_two];     /* d1 = 1 - n0_two: v10 or v11 */
+    uwmp_ik_solution_t *restrict s = &out->solution[out->count];
+    put_slot(&s[0], q, v00, q5, v10, branch);
+    put_slot(&s[1], q, x4, q5, x6, branch);
+    put_slot(&s[2], q, v00, q5, v11, branch);
+    put_slot(&s[3], q, v01, q5, v11, branch);
+    out->count += total;
+    out->num_outside_limits += total == 0;
+}
+
+static IK_ALWAYS_INLINE void fast_elbow_point(const uwmp_arm_t *arm, double c1, double s1, double c2,
+                                              double s2, double p[3])
+{
+    const double d1 = arm->dh[0].d_mm, d3 = arm->dh[2].d_mm;
+    p[0] = d3 * (c1 * s2);
+    p[1] = d3 * (s1 * s2);
+    p[2] = d1 + d3 * c2;
+}
+
+/* 1, -1: the branch bits' signs without a branch (the bits are random
+ * from call to call in the posture stage). */
+static const double sign_of[2] = {1.0, -1.0};
+
+/* What elbow_branch() finds for elbow e, when it is the usual case: two
+ * theta1 roots, W off the axis, not folded. */
+static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
+                                        const uwmp_ik_theta3_t *th, int e, double *px, double *py,
+                                        double *pz, double *h)
+{
+    const double d3 = arm->dh[2].d_mm, d5 = arm->dh[4].d_mm;
+    const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5);
+    const double s4 = pose->s4_abs * sign_of[e]; /* -x = x * -1 exactly */
+    *px = d5 * th->c * s4, *py = d5 * th->s * s4, *pz = d3 + d5 * pose->c4;
+    if (!pose->usual) /* num_elbow == 2, pose->r > eps_len, fast_limits() */
+        return false;
+    const double h2 = pose->r2 - *py * *py;
+    if (h2 <= UWMP_IK_SINGULAR_SIN2 * pose->r2 || *px * *px + *pz * *pz <= eps_len * eps_len)
+        return false;
+    *h = sqrt(h2);
+    return true;
+}
+
+#if defined(__GNUC__) /* gcc, clang: vector extensions */
+/* Two lanes, one per theta1 root: the lockstep of solve_roots() as vector
+ * operations (GNU C vector extensions, which gcc and clang both have;
+ * SSE2 on x86-64). Each lane's IEEE operations are the scalar ones, so
+ * every value is bit for bit what solve_roots() computes; neither
+ * compiler vectorises the scalar form well. */
+typedef double v2d __attribute__((vector_size(16)));
+typedef long long v2i __attribute__((vector_size(16)));
+
+static IK_ALWAYS_INLINE v2d v2_bits(v2i m, double x)
+{
+    const v2d xv = {x, x};
+    return (v2d)(m & (v2i)xv);
+}
+
+static IK_ALWAYS_INLINE v2d v2_abs(v2d x)
+{
+    const v2d sign = {-0.0, -0.0};
+    return (v2d)((v2i)x & ~(v2i)sign);
+}
+
+static IK_ALWAYS_INLINE v2d v2_copysign(v2d x, v2d y)
+{
+    const v2d sign = {-0.0, -0.0};
+    return (v2d)(((v2i)x & ~(v2i)sign) | ((v2i)y & (v2i)sign));
+}
+
+static IK_ALWAYS_INLINE v2d v2_sqrt(v2d x)
+{
+    const v2d r = {sqrt(x[0]), sqrt(x[1])};
+    return r;
+}
+
+/* atan2_first_quadrant() in each lane: the case's constants by masks
+ * (a lane's 0.0 is +0, as the tables have it). */
+static IK_ALWAYS_INLINE v2d v2_atan2_first_quadrant(v2d ay, v2d ax)
+{
+    static const double p0 = -8.750608600031904122785e-1, p1 = -1.615753718733365076637e1,
+                        p2 = -7.500855792314704667340e1, p3 = -1.228866684490136173410e2,
+                        p4 = -6.485021904942025371773e1;
+    static const double q0 = 2.485846490142306297962e1, q1 = 1.650270098316988542046e2,
+                        q2 = 4.328810604912902668951e2, q3 = 4.853903996359136964868e2,
+                        q4 = 1.945506571482613964425e2;
+    static const double tan_3pi_8 = 2.41421356237309504880, more_bits = 6.123233995736765886130e-17;
+    const v2i big = ay > tan_3pi_8 * ax, mid = ay > 0.66 * ax, not_big = ~big;
+    const v2d num = ay * v2_bits(not_big, 1.0) + ax * v2_bits(mid, -1.0);
+    const v2d den = ay * v2_bits(mid, 1.0) + ax * v2_bits(not_big, 1.0);
+    const v2d base = v2_bits(big, PI / 2) + v2_bits(mid & not_big, PI / 4);
+    const v2d more = v2_bits(big, more_bits) + v2_bits(mid & not_big, 0.5 * more_bits);
+    const v2d t = num / den, z = t * t;
+    const v2d p = (((p0 * z + p1) * z + p2) * z + p3) * z + p4;
+    const v2d q = ((((z + q0) * z + q1) * z + q2) * z + q3) * z + q4;
+    return base + (t * (z * p / q) + t + more);
+}
+
+static IK_ALWAYS_INLINE v2d v2_atan2_quadrant(v2d a, v2d y, v2d x)
+{
+    const v2i neg = x < 0.0;
+    return v2_copysign(v2_bits(neg, PI) + a * (v2_bits(neg, -1.0) + v2_bits(~neg, 1.0)), y);
+}
+
+/* All branches: solve_roots() for elbow 0 (its two roots as two lanes),
+ * its mirrors for elbow 1. */
+static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                     uwmp_ik_result_t *out)
+{
+    double px, py, pz, h;
+    if (!fast_elbow(arm, pose, th, 0, &px, &py, &pz, &h))
+        return false;
+    const double *w = pose->w_mm, *rp = pose->rp;
+    const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4, s4 = pose->s4_abs,
+                 t4 = pose->t4_rad;
+    const v2d sh = {h, -h};
+    v2d c1 = (py * w[1] + sh * w[0]) / r2;
+    v2d s1 = (-py * w[0] + sh * w[1]) / r2;
+    const v2d n1 = 1.0 / v2_sqrt(c1 * c1 + s1 * s1);
+    c1 *= n1, s1 *= n1;
+    const v2d ux = c1 * w[0] + s1 * w[1];
+    const double uz = w[2];
+    v2d c2 = ux * px + uz * pz;
+    v2d s2 = ux * pz - uz * px;
+    const v2d nn = 1.0 / v2_sqrt(c2 * c2 + s2 * s2);
+    c2 *= nn, s2 *= nn;
+    v2i special = (c1 == 0.0) | (s1 == 0.0) | (c2 == 0.0) | (s2 == 0.0);
+
+    /* R_04 = A B, M = R_04^T R' (mat_mul, mat_tmul), lane by lane. */
+    const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
+    const v2d zero = {0.0, 0.0};
+    const v2d a[9] = {c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, zero, c2};
+    v2d r04[9], m[9];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            r04[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            m[3 * r + c] = r04[r] * rp[c] + r04[3 + r] * rp[3 + c] + r04[6 + r] * rp[6 + c];
+    const v2d s6 = v2_sqrt(m[2] * m[2] + m[5] * m[5]);
+    special |= ~(s6 >= UWMP_IK_SINGULAR_SIN) | (m[2] == 0.0) | (m[5] == 0.0) | (m[8] == 0.0);
+    const v2d c5 = m[2] / s6, s5 = m[5] / s6;
+    const v2d n00 = m[8] * (c5 * m[0] + s5 * m[3]) - s6 * m[6];
+    const v2d n10 = -s5 * m[0] + c5 * m[3];
+    special |= (n00 == 0.0) | (n10 == 0.0);
+    if (special[0] | special[1])
+        return false;
+    const v2d a1 = v2_atan2_first_quadrant(v2_abs(s1), v2_abs(c1));
+    const v2d a2 = v2_atan2_first_quadrant(v2_abs(s2), v2_abs(c2));
+    const v2d a5 = v2_atan2_first_quadrant(v2_abs(m[5]), v2_abs(m[2]));
+    const v2d a6 = v2_atan2_first_quadrant(s6, v2_abs(m[8]));
+    const v2d a7 = v2_atan2_first_quadrant(v2_abs(n10), v2_abs(n00));
+    const v2d t1 = v2_atan2_quadrant(a1, s1, c1), t1m = v2_atan2_quadrant(a1, -s1, -c1);
+    const v2d t2 = v2_atan2_quadrant(a2, s2, c2);
+    const v2d t5 = v2_atan2_quadrant(a5, m[5], m[2]), t5m = v2_atan2_quadrant(a5, -m[5], -m[2]);
+    const v2d t6 = v2_atan2_quadrant(a6, s6, m[8]);
+    const v2d t7 = v2_atan2_quadrant(a7, n10, n00);
+
+    /* The candidates by tag: 0, 1 the roots; 2, 3 the mirrors of roots 1, 0
+     * (mirror_pair: t1 + pi, -t2, -t4, t5 from the flipped M02, M12); 4..7
+     * their wrist flips. */
+    double q[UWMP_IK_NUM_BRANCHES][7];
+    int ok[4];
+    for (int i = 0; i < 2; i++) {
+        double *p = q[i], *pm = q[3 - i];
+        p[0] = t1[i], p[1] = t2[i], p[2] = th->rad, p[3] = t4;
+        p[4] = t5[i], p[5] = t6[i], p[6] = t7[i];
+        pm[0] = t1m[i], pm[1] = -t2[i], pm[2] = th->rad, pm[3] = -t4;
+        pm[4] = t5m[i], pm[5] = t6[i], pm[6] = t7[i];
+        ok[i] = fast_pair_ok(arm, p[0], p[1], p[3]);
+        ok[3 - i] = fast_pair_ok(arm, pm[0], pm[1], pm[3]);
+        fast_elbow_point(arm, c1[i], s1[i], c2[i], s2[i], out->elbow_mm[i]);
+        fast_elbow_point(arm, -c1[i], -s1[i], c2[i], -s2[i], out->elbow_mm[3 - i]);
+    }
+    for (int t = 0; t < 4; t++)
+        fast_flip(q[t], q[t | UWMP_IK_BRANCH_WRIST]);
+    int both = 0;
+    for (uint32_t t = 0; t < UWMP_IK_NUM_BRANCHES; t++)
+        fast_emit(arm, q[t], ok[t & 3u], t, out, &both);
+    if (both) { /* emit()'s case: start again */
+        out->count = 0;
+        out->num_outside_limits = 0;
+        return false;
+    }
+    return true;
+}
+
+/* One branch: solve_pair() for its pair, then its candidate. */
+static bool fast_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                        uint32_t branch, uwmp_ik_result_t *out)
+{
+    const int e = (branch & UWMP_IK_BRANCH_ELBOW) != 0, s = (branch & UWMP_IK_BRANCH_SHOULDER) != 0;
+    double px, py, pz, h;
+    if (!fast_elbow(arm, pose, th, e, &px, &py, &pz, &h))
+        return false;
+    const double *w = pose->w_mm, *rp = pose->rp;
+    const double r2 = pose->r2, c3 = th->c, s3 = th->s, c4 = pose->c4;
+    const double s4 = pose->s4_abs * sign_of[e], t4 = pose->t4_rad * sign_of[e];
+    const double sh = h * sign_of[s];
+    double c1 = (py * w[1] + sh * w[0]) / r2;
+    double s1 = (-py * w[0] + sh * w[1]) / r2;
+    const double n1 = 1.0 / sqrt(c1 * c1 + s1 * s1);
+    c1 *= n1, s1 *= n1;
+    const double ux = c1 * w[0] + s1 * w[1], uz = w[2];
+    double c2 = ux * px + uz * pz;
+    double s2 = ux * pz - uz * px;
+    const double nn = 1.0 / sqrt(c2 * c2 + s2 * s2);
+    c2 *= nn, s2 *= nn;
+    const double a[9] = {c1 * c2, -s1, c1 * s2, s1 * c2, c1, s1 * s2, -s2, 0.0, c2};
+    const double b[9] = {c3 * c4, -s3, c3 * s4, s3 * c4, c3, s3 * s4, -s4, 0.0, c4};
+    double r04[9], m[9];
+    mat_mul(a, b, r04);
+    mat_tmul(r04, rp, m);
+    const double s6 = sqrt(m[2] * m[2] + m[5] * m[5]);
+    if (s6 < UWMP_IK_SINGULAR_SIN)
+        return false;
+    const double c5 = m[2] / s6, s5 = m[5] / s6, c6 = m[8];
+    const double n00 = c6 * (c5 * m[0] + s5 * m[3]) - s6 * m[6];
+    const double n10 = -s5 * m[0] + c5 * m[3];
+    if (c1 * c2 * m[2] * m[8] * n00 == 0.0)
+        return false; /* a zero: fast_atan2() would call libm (or an underflow: no matter) */
+    /* theta1 with theta2, theta5 with theta6 as lanes: fewer instructions,
+     * so that calls overlap more (theta7 is the end of the longest chain). */
+    const v2d y12 = {s1, s2}, x12 = {c1, c2}, y56 = {m[5], s6}, x56 = {m[2], m[8]};
+    const v2d t12 = v2_atan2_quadrant(v2_atan2_first_quadrant(v2_abs(y12), v2_abs(x12)), y12, x12);
+    const v2d t56 = v2_atan2_quadrant(v2_atan2_first_quadrant(v2_abs(y56), v2_abs(x56)), y56, x56);
+    double q[7];
+    q[0] = t12[0], q[1] = t12[1], q[2] = th->rad, q[3] = t4;
+    q[4] = t56[0], q[5] = t56[1];
+    q[6] = atan2_quadrant(atan2_first_quadrant(fabs(n10), fabs(n00)), n10, n00);
+    const int ok = fast_pair_ok(arm, q[0], q[1], q[3]);
+    fast_elbow_point(arm, c1, s1, c2, s2, out->elbow_mm[branch & 3u]);
+    double qf[7];
+    fast_flip(q, qf);
+    const double *cand[2] = {q, qf}; /* by the wrist bit, without a branch */
+    int both = 0;
+    fast_emit(arm, cand[(branch & UWMP_IK_BRANCH_WRIST) != 0], ok, branch, out, &both);
+    if (both) {
+        out->count = 0;
+        out->num_outside_limits = 0;
+        return false;
+    }
+    return true;
+}
+
+#else /* no vector extensions: the general code for every call */
+static bool fast_all(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                     uwmp_ik_result_t *out)
+{
+    (void)arm, (void)pose, (void)th, (void)out;
+    return false;
+}
+
+static bool fast_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose, const uwmp_ik_theta3_t *th,
+                        uint32_t branch, uwmp_ik_result_t *out)
+{
+    (void)arm, (void)pose, (void)th, (void)branch, (void)out;
+    return false;
+}
+#endif
+
 static uwmp_err_t begin_result(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pose,
                                const uwmp_ik_theta3_t *theta3, const double hint_rad[],
                                uwmp_ik_result_t *out)
@@ -750,7 +1146,7 @@ uwmp_err_t uwmp_ik_solve_prepared(const uwmp_arm_t *arm, const uwmp_ik_pose_t *p
                                   uwmp_ik_result_t *out)
 {
     const uwmp_err_t err = begin_result(arm, pose, theta3, hint_rad, out);
-    if (err != UWMP_OK)
+    if (err != UWMP_OK || fast_all(arm, pose, theta3, out))
         return err;
     solver_t sv;
     solver_begin(&sv, arm, pose, theta3, hint_rad, out);
@@ -786,7 +1182,7 @@ uwmp_err_t uwmp_ik_solve_branch(const uwmp_arm_t *arm, const uwmp_ik_pose_t *pos
     if (err != UWMP_OK)
         return err;
     const int e = (branch & UWMP_IK_BRANCH_ELBOW) != 0, s = (branch & UWMP_IK_BRANCH_SHOULDER) != 0;
-    if (e >= pose->num_elbow)
+    if (e >= pose->num_elbow || fast_branch(arm, pose, theta3, branch, out))
         return UWMP_OK;
     solver_t sv;
     solver_begin(&sv, arm, pose, theta3, hint_rad, out);
