@@ -258,5 +258,9 @@ void uwmp_request_default(uwmp_request_t *request);
 uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *settings, uwmp_fault_t *fault);
 uwmp_err_t uwmp_request_validate(const uwmp_request_t *request, const uwmp_scene_t *scene,
                                  uwmp_fault_t *fault);
+/* The same within the box [lo_mm, hi_mm] (the scene's bounds_mm; +-INFINITY
+ * for the checks that do not depend on a scene). */
+uwmp_err_t uwmp_request_validate_in(const uwmp_request_t *request, const double lo_mm[3],
+                                    const double hi_mm[3], uwmp_fault_t *fault);
 
 #endif /* UWMP_REQUEST_H */

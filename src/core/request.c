@@ -189,13 +189,13 @@ uwmp_err_t uwmp_settings_validate(const uwmp_settings_t *s, uwmp_fault_t *fault)
 }
 
 static uwmp_err_t check_inside(uwmp_fault_t *fault, const char *field, const double p[3],
-                               const uwmp_scene_t *scene)
+                               const double lo_mm[3], const double hi_mm[3])
 {
     uwmp_err_t e = uwmp_check_finite(fault, field, -1, p, 3);
     if (e)
         return e;
     for (int a = 0; a < 3; a++)
-        if (p[a] < scene->bounds_min_mm[a] || p[a] > scene->bounds_max_mm[a])
+        if (p[a] < lo_mm[a] || p[a] > hi_mm[a])
             return uwmp_fault(fault, UWMP_ERR_OUTSIDE, field, -1,
                               "(%.17g, %.17g, %.17g) mm is outside bounds_mm on %c", p[0], p[1], p[2],
                               "xyz"[a]);
@@ -216,9 +216,17 @@ uwmp_err_t uwmp_request_validate(const uwmp_request_t *r, const uwmp_scene_t *sc
 {
     if (!r || !scene)
         return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "request", -1, "no request or scene given");
+    return uwmp_request_validate_in(r, scene->bounds_min_mm, scene->bounds_max_mm, fault);
+}
+
+uwmp_err_t uwmp_request_validate_in(const uwmp_request_t *r, const double lo_mm[3],
+                                    const double hi_mm[3], uwmp_fault_t *fault)
+{
+    if (!r || !lo_mm || !hi_mm)
+        return uwmp_fault(fault, UWMP_ERR_BAD_ARG, "request", -1, "no request or bounds given");
     uwmp_err_t e;
-    if ((e = check_inside(fault, "start", r->start_mm, scene)) ||
-        (e = check_inside(fault, "goal", r->goal_mm, scene)) ||
+    if ((e = check_inside(fault, "start", r->start_mm, lo_mm, hi_mm)) ||
+        (e = check_inside(fault, "goal", r->goal_mm, lo_mm, hi_mm)) ||
         (e = check_angles(fault, "start_rpy", r->start_rpy, 3)) ||
         (e = check_angles(fault, "goal_rpy", r->goal_rpy, 3)))
         return e;

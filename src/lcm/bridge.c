@@ -258,20 +258,6 @@ void uwmp_bridge_scene_to_msg(const uwmp_scene_t *s, int32_t scene_id, int64_t u
 
 /* ---- request ------------------------------------------------------------------ */
 
-/* A scene without bounds, for the checks of uwmp_request_validate that do
- * not depend on the scene. Static (1.6 MB of untouched BSS), written once. */
-static uwmp_scene_t unbounded;
-static pthread_once_t unbounded_once = PTHREAD_ONCE_INIT;
-
-static void unbounded_init(void)
-{
-    uwmp_scene_default(&unbounded);
-    for (int a = 0; a < 3; a++) {
-        unbounded.bounds_min_mm[a] = -INFINITY;
-        unbounded.bounds_max_mm[a] = INFINITY;
-    }
-}
-
 static bool any_nonzero(const double v[3])
 {
     return v[0] != 0.0 || v[1] != 0.0 || v[2] != 0.0; /* NaN counts as given, and fails validation */
@@ -336,8 +322,9 @@ uwmp_err_t uwmp_bridge_request_from_msg_with(const uwmp_lcm_plan_request_t *m,
     /* protocol.md: a zero setting means "use the default" (request.h's table, the wire column). */
     uwmp_settings_t *s = &r->settings;
     UWMP_SETTINGS(SETTING_FROM_WIRE)
-    pthread_once(&unbounded_once, unbounded_init);
-    const uwmp_err_t e = uwmp_request_validate(r, &unbounded, fault);
+    static const double unbounded_lo[3] = {-INFINITY, -INFINITY, -INFINITY}; /* the checks that need */
+    static const double unbounded_hi[3] = {INFINITY, INFINITY, INFINITY};    /* no scene */
+    const uwmp_err_t e = uwmp_request_validate_in(r, unbounded_lo, unbounded_hi, fault);
     if (e)
         to_wire_names(fault, NULL);
     return e;
