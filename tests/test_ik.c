@@ -837,9 +837,44 @@ static void test_outputs_bit_identical(void **state)
     assert_true(h == IK_DIGEST);
 }
 
+/* A pose prepared for one arm and solved with an arm of other limits
+ * gives what the second arm's own preparation gives: the fast path checks
+ * the limits it is solved with, not only those it was prepared with (a
+ * PA-10 pose solved with a narrow joint 5 once kept solutions outside
+ * joint 5's limits). */
+static void test_prepared_pose_with_other_limits(void **state)
+{
+    (void)state;
+    uwmp_arm_t narrow = arm;
+    narrow.lower_rad[4] = -1.0, narrow.upper_rad[4] = 1.0;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 77);
+    for (int p = 0; p < 2000; p++) {
+        double q[7];
+        random_q(&rng, &arm, q);
+        uwmp_pose_t pose;
+        uwmp_arm_fk_tool(&arm, q, &pose);
+        uwmp_ik_pose_t pa10_pp, narrow_pp;
+        assert_int_equal(uwmp_ik_prepare(&arm, &pose, &pa10_pp), UWMP_OK);
+        assert_int_equal(uwmp_ik_prepare(&narrow, &pose, &narrow_pp), UWMP_OK);
+        uwmp_ik_theta3_t t3;
+        uwmp_ik_theta3(q[2], &t3);
+        uwmp_ik_result_t mixed, own;
+        assert_int_equal(uwmp_ik_solve_prepared(&narrow, &pa10_pp, &t3, NULL, &mixed), UWMP_OK);
+        assert_int_equal(uwmp_ik_solve_prepared(&narrow, &narrow_pp, &t3, NULL, &own), UWMP_OK);
+        assert_int_equal(mixed.count, own.count);
+        for (int s = 0; s < own.count; s++) {
+            assert_memory_equal(mixed.solution[s].joints_rad, own.solution[s].joints_rad,
+                                sizeof own.solution[s].joints_rad);
+            assert_true(own.solution[s].joints_rad[4] >= -1.0 && own.solution[s].joints_rad[4] <= 1.0);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_prepared_pose_with_other_limits, setup),
         cmocka_unit_test_setup(test_round_trip_random, setup),
         cmocka_unit_test_setup(test_all_eight_branches, setup),
         cmocka_unit_test_setup(test_branches_continuous_along_a_path, setup),

@@ -208,6 +208,52 @@ static void test_arena_takes_turns(void **state)
     assert_memory_equal(before, planner.traj.waypoint, (size_t)n * sizeof before[0]);
 }
 
+/* A plan does not depend on what the arena held before it: every byte of
+ * the shared storage set to a pattern, then a chain plan that stops at
+ * once (no start posture: a box around the arm's base, guide on) and one
+ * that succeeds
+ * give what they give from a zeroed arena, fallbacks and search counters
+ * included (the chain's root_fallbacks was once read before it was set). */
+static void test_plan_ignores_arena_contents(void **state)
+{
+    (void)state;
+    static char json_zero[2][1 << 16],
+        json_poison[2][1 << 16]; /* status, counters, joint 1 of each waypoint */
+    for (int poison = 0; poison < 2; poison++)
+        for (int which = 0; which < 2; which++) {
+            load("tools/scenes/table1.problem");
+            problem.request.deadline_us = 10000000;
+            problem.request.settings.guide = UWMP_GUIDE_ON;
+            problem.request.settings.posture_search = UWMP_SEARCH_CHAIN;
+            if (which == 0) { /* a box around the arm's base: the tip's cubes are free, no posture is */
+                uwmp_box_t *b = &problem.scene.boxes[problem.scene.num_boxes++];
+                for (int a = 0; a < 3; a++) {
+                    b->min_mm[a] = -150.0;
+                    b->max_mm[a] = 150.0;
+                }
+                uwmp_fault_t f;
+                assert_int_equal(uwmp_planner_set_scene(&planner, &problem.scene, &f), UWMP_OK);
+            }
+            memset(&planner.chain, poison ? 0xa5 : 0, sizeof planner.chain);
+            const uwmp_status_t st = uwmp_planner_plan(&planner, &problem.request, NULL);
+            assert_int_equal(st, which == 0 ? UWMP_STATUS_START_BLOCKED : UWMP_STATUS_OK);
+            if (which == 0)
+                assert_int_equal(planner.traj.fallbacks, 0);
+            char *out = poison ? json_poison[which] : json_zero[which];
+            snprintf(out, sizeof json_zero[0], "%d %lld %lld %lld %lld %d", (int)st,
+                     (long long)planner.traj.fallbacks, (long long)planner.traj.backtracks,
+                     (long long)planner.traj.nodes_entered, (long long)planner.traj.nodes_scored,
+                     planner.traj.num_waypoints);
+            for (int32_t i = 0; i < planner.traj.num_waypoints; i++) {
+                const size_t len = strlen(out);
+                snprintf(out + len, sizeof json_zero[0] - len, " %.17g",
+                         planner.traj.waypoint[i].joints_rad[0]);
+            }
+        }
+    for (int which = 0; which < 2; which++)
+        assert_string_equal(json_zero[which], json_poison[which]);
+}
+
 /* Obstacles far from everything the arm sweeps change nothing: Table I,
  * and Table I with its boxes moved, planned alone and again with 8, 9 and
  * 200 small boxes more than 300 mm from every point the arm passes (a
@@ -424,6 +470,7 @@ int main(void)
         cmocka_unit_test(test_table1_end_to_end),
         cmocka_unit_test(test_strategies),
         cmocka_unit_test(test_arena_takes_turns),
+        cmocka_unit_test(test_plan_ignores_arena_contents),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_far_obstacles_change_nothing),
         cmocka_unit_test(test_chain_first_is_the_greedy_choice),

@@ -17,7 +17,7 @@
 #define PEN_TOL(n) ((double)(n)*0.5 * ws.penalty_unit_mm + 1e-9)
 
 static uwmp_workspace_t ws;
-static uwmp_scene_t scene;
+static uwmp_scene_t scene, edited; /* edited: a scene changed from scene (updates) */
 
 static void small_scene(double c, double lo, double hi)
 {
@@ -305,9 +305,16 @@ static void test_capacity_faults_name_the_field(void **state)
      * distance holds: refused, naming cube_mm and the build option (the
      * smallest cube that fits is 200 / (sqrt(61438) / 2) = 1.61 mm at 16
      * bits). */
-    small_scene(1, -100, 100);
+    small_scene(1, -100, 100); /* no obstacles, no field: any cube size */
+    assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
+    edited = scene;
     add_cube(0, 0, 0);
-    if (UWMP_D2Q_BITS == 16) {
+    if (UWMP_D2Q_BITS == 16) { /* the update to a scene with an obstacle says so too */
+        bool incremental = true;
+        assert_int_equal(uwmp_ws_update(&ws, &edited, &scene, NULL, &incremental, &f),
+                         UWMP_ERR_CAPACITY);
+        assert_false(incremental);
+        assert_string_equal(f.field, "cube_mm");
         assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_ERR_CAPACITY);
         assert_string_equal(f.field, "cube_mm");
         assert_non_null(strstr(f.message, "UWMP_D2Q_BITS=32"));
@@ -332,7 +339,6 @@ static void test_capacity_faults_name_the_field(void **state)
 /* ---- incremental updates (uwmp_ws_update) ---- */
 
 static uwmp_workspace_t full_ws; /* the reference: a full build of the edited scene */
-static uwmp_scene_t edited;
 static uwmp_planner_t planner;
 static uwmp_trajectory_t traj_incremental;
 

@@ -1,6 +1,7 @@
 /* The arm-aware search over (point, cube, theta3 sample, IK solution):
  * complete, greedy-first (see chain.h). */
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "uwmp/chain.h"
@@ -452,6 +453,12 @@ static uwmp_chain_result_t verify_motions(uwmp_chain_t *c, bool *all_clear)
 void uwmp_chain_begin(uwmp_chain_t *c, uwmp_posture_ctx_t *ctx, uwmp_path_t *path,
                       const uwmp_request_t *request)
 {
+    /* Every scalar of the search from zero: the chain shares its storage
+     * with the guide's build queue and the posture candidates (planner.h),
+     * so nothing may be left from whatever used it last. The big tables
+     * (goal postures, frames, sites, samples, nodes) are written before
+     * they are read. */
+    memset(c, 0, offsetof(uwmp_chain_t, goal_rad));
     c->ctx = ctx;
     c->path = path;
     c->request = request;

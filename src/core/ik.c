@@ -896,7 +896,8 @@ static IK_ALWAYS_INLINE bool fast_elbow(const uwmp_arm_t *arm, const uwmp_ik_pos
     const double eps_len = UWMP_IK_SINGULAR_REL * (d3 + d5);
     const double s4 = pose->s4_abs * sign_of[e]; /* -x = x * -1 exactly */
     *px = d5 * th->c * s4, *py = d5 * th->s * s4, *pz = d3 + d5 * pose->c4;
-    if (!pose->usual) /* num_elbow == 2, pose->r > eps_len, fast_limits() */
+    if (!pose->usual ||
+        !fast_limits(arm)) /* num_elbow == 2, pose->r > eps_len; and this arm's limits too */
         return false;
     const double h2 = pose->r2 - *py * *py;
     if (h2 <= UWMP_IK_SINGULAR_SIN2 * pose->r2 || *px * *px + *pz * *pz <= eps_len * eps_len)

@@ -623,6 +623,22 @@ static uwmp_err_t check_options(const uwmp_ws_options_t *o, uwmp_fault_t *fault)
     return uwmp_check_range(fault, "influence_mm", -1, o->influence_mm, 0.0, o->range_mm);
 }
 
+/* The distances a field would store fit uwmp_d2q_t (checked only when
+ * there is a field, i.e. obstacles in the grid). */
+static uwmp_err_t check_distance_bits(const uwmp_workspace_t *ws, uwmp_fault_t *fault)
+{
+    const penalty_consts_t k = penalty_consts(ws);
+    if (ws->d2q_cap > UWMP_WS_D2Q_STORE_MAX || !(ceil(k.reach_q) <= (double)UWMP_WS_D2Q_STORE_MAX))
+        return uwmp_fault(
+            fault, UWMP_ERR_CAPACITY, "cube_mm", -1,
+            "cube_mm %g puts the %g mm distance range %.0f cubes away; %d-bit distances "
+            "hold at most %.0f (cube_mm >= %.4g; or build with -DUWMP_D2Q_BITS=32)",
+            ws->cube_mm, ws->options.range_mm, ws->options.range_mm / ws->cube_mm, UWMP_D2Q_BITS,
+            0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX),
+            ceil(1000.0 * ws->options.range_mm / (0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX))) / 1000.0);
+    return UWMP_OK;
+}
+
 /* The frame part of a build: options, grid, cap; the fields empty. */
 static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
                               const uwmp_ws_options_t *options, uwmp_fault_t *fault)
@@ -638,15 +654,6 @@ static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     ws->cube_mm = scene->cube_mm;
     uwmp_scene_grid_range(scene, ws->grid_lo, ws->grid_hi);
     ws->d2q_cap = uwmp_ws_d2q_threshold(ws, ws->options.range_mm);
-    const penalty_consts_t k = penalty_consts(ws);
-    if (ws->d2q_cap > UWMP_WS_D2Q_STORE_MAX || !(ceil(k.reach_q) <= (double)UWMP_WS_D2Q_STORE_MAX))
-        return uwmp_fault(
-            fault, UWMP_ERR_CAPACITY, "cube_mm", -1,
-            "cube_mm %g puts the %g mm distance range %.0f cubes away; %d-bit distances "
-            "hold at most %.0f (cube_mm >= %.4g; or build with -DUWMP_D2Q_BITS=32)",
-            ws->cube_mm, ws->options.range_mm, ws->options.range_mm / ws->cube_mm, UWMP_D2Q_BITS,
-            0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX),
-            ceil(1000.0 * ws->options.range_mm / (0.5 * sqrt((double)UWMP_WS_D2Q_STORE_MAX))) / 1000.0);
     fill_penalty_terms(ws);
     return UWMP_OK;
 }
@@ -691,7 +698,8 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     if (!obstacle_bbox(ws, scene, lo, hi, &ws->num_boxes_outside))
         return UWMP_OK;
     const char *field = scene->num_boxes > 0 ? "box_mm" : "cube";
-    if ((e = place_field(ws, lo, hi, field, fault)) || (e = build_domains(ws, scene, true, fault)))
+    if ((e = check_distance_bits(ws, fault)) || (e = place_field(ws, lo, hi, field, fault)) ||
+        (e = build_domains(ws, scene, true, fault)))
         return fail_empty(ws, e);
     penalty_field(ws, scene); /* first: its transforms use d2q as scratch */
     distance_field(ws);
@@ -1082,6 +1090,8 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     update_t work; /* about 10 KiB */
     update_t *u = &work;
     u->num_changed = u->num_distance = u->num_penalty = 0;
+    if (check_distance_bits(ws, NULL) != UWMP_OK)
+        return false; /* the full build says why */
     if (!diff_boxes(u, ws, old_scene, scene))
         return false;
     int32_t lo[3], hi[3], field_lo[3], dims[3], outside;
