@@ -471,31 +471,47 @@ static inline uint32_t axis_d2q(int32_t v, int32_t lo, int32_t hi)
     return n == 0 ? 0u : (uint32_t)(2 * n - 1) * (uint32_t)(2 * n - 1);
 }
 
+/* Entry e's part of row (y, z) (local) below limit: its y and z part of
+ * d2q (*base) and the cells [*first, *last] (local, within [x0, x1]) that
+ * may be below the limit; false when the whole row is at or beyond it. */
+static bool entry_row_window(const uwmp_workspace_t *ws, const entry_t *e, int32_t x0, int32_t x1,
+                             int32_t y, int32_t z, double limit, uint32_t *base, int32_t *first,
+                             int32_t *last)
+{
+    const int32_t *o = ws->field_lo;
+    *base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) + axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+    if ((double)*base >= limit)
+        return false;
+    /* Beyond n cubes along x, (2n - 1)^2 alone reaches the limit: a window
+     * a cube wider than that (values above the limit are harmless). */
+    const int32_t reach = (int32_t)((sqrt(limit - (double)*base) + 1.0) * 0.5) + 1;
+    const int32_t from = e->lo[0] - o[0] - reach, to = e->hi[0] - o[0] + reach;
+    *first = from > x0 ? from : x0;
+    *last = to < x1 ? to : x1;
+    return *first <= *last;
+}
+
+static void widen_span(int32_t span[2], int32_t x0, int32_t first, int32_t last)
+{
+    span[0] = first - x0 < span[0] ? first - x0 : span[0];
+    span[1] = last - x0 > span[1] ? last - x0 : span[1];
+}
+
 /* Lower row[] over x in [x0, x1] (local) with the squared distance to
  * entry e from the cubes of row (y, z) (local), skipping values >= limit;
  * false when the whole row is at or beyond the limit, else span (offsets
- * from x0) is widened to hold the cells visited. row may be NULL: the
- * span only. */
+ * from x0) is widened to hold the cells visited. */
 static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const entry_t *e, int32_t x0,
                                int32_t x1, int32_t y, int32_t z, double limit, int32_t span[2])
 {
-    const int32_t *o = ws->field_lo;
-    const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
-                          axis_d2q(z + o[2], e->lo[2], e->hi[2]);
-    if ((double)base >= limit)
+    uint32_t base;
+    int32_t first, last;
+    if (!entry_row_window(ws, e, x0, x1, y, z, limit, &base, &first, &last))
         return false;
-    /* Beyond n cubes along x, (2n - 1)^2 alone reaches the limit: visit a
-     * window a cube wider than that (values above the limit are harmless). */
-    const int32_t reach = (int32_t)((sqrt(limit - (double)base) + 1.0) * 0.5) + 1;
-    const int32_t from = e->lo[0] - o[0] - reach, to = e->hi[0] - o[0] + reach;
-    const int32_t first = from > x0 ? from : x0;
-    int32_t last = to < x1 ? to : x1;
     /* Three runs along x: before the entry ((2n - 1)^2, n = lo - x), over
      * it (0), after it (n = x - hi); written out so the loops have no
      * branch. */
-    const int32_t lo = e->lo[0] - o[0], hi = e->hi[0] - o[0];
-    if (!row)
-        last = first - 1; /* no cell to lower */
+    const int32_t lo = e->lo[0] - ws->field_lo[0], hi = e->hi[0] - ws->field_lo[0];
     for (int32_t x = first; x <= last && x < lo; x++) {
         const uint32_t g = (uint32_t)(2 * (lo - x) - 1), v = base + g * g;
         row[x - x0] = v < row[x - x0] ? v : row[x - x0];
@@ -506,12 +522,7 @@ static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const 
         const uint32_t g = (uint32_t)(2 * (x - hi) - 1), v = base + g * g;
         row[x - x0] = v < row[x - x0] ? v : row[x - x0];
     }
-    if (!row)
-        last = to < x1 ? to : x1;
-    if (first > last)
-        return false;
-    span[0] = first - x0 < span[0] ? first - x0 : span[0];
-    span[1] = last - x0 > span[1] ? last - x0 : span[1];
+    widen_span(span, x0, first, last);
     return true;
 }
 
@@ -1026,9 +1037,15 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                  * row in the new scene: new d2q is their least (cap where
                  * none reaches), over every changed box's cells; the old
                  * value and the removed boxes do not matter. */
-                for (int32_t c = 0; c < u->num_changed; c++)
-                    row_min_entry_span(u->added[c] ? added : NULL, ws, &u->changed[c], x0, x1, y, z,
-                                       (double)cap, span);
+                for (int32_t c = 0; c < u->num_changed; c++) {
+                    uint32_t base;
+                    int32_t first, last;
+                    if (u->added[c])
+                        row_min_entry_span(added, ws, &u->changed[c], x0, x1, y, z, (double)cap, span);
+                    else if (entry_row_window(ws, &u->changed[c], x0, x1, y, z, (double)cap, &base,
+                                              &first, &last))
+                        widen_span(span, x0, first, last); /* where the removed box was: cells to redo */
+                }
                 for (int32_t x = span[0]; x <= span[1]; x++) {
                     const uint32_t stored = d2q[x];
                     d2q[x] = (uwmp_d2q_t)(stored >= UWMP_WS_LABEL_BASE ? stored
