@@ -78,15 +78,20 @@ static inline bool atan2_fast_path(double y, double x)
     return ax > 0.0 && ax < INFINITY && ay < INFINITY;
 }
 
+/* The constants of atan's rational approximation (Cephes' atan.c) and of
+ * its reduction, one set for the scalar atan2 and its two-lane twin
+ * below (the same constants and operations: the same bits). */
+static const double atan_p0 = -8.750608600031904122785e-1, atan_p1 = -1.615753718733365076637e1,
+                    atan_p2 = -7.500855792314704667340e1, atan_p3 = -1.228866684490136173410e2,
+                    atan_p4 = -6.485021904942025371773e1;
+static const double atan_q0 = 2.485846490142306297962e1, atan_q1 = 1.650270098316988542046e2,
+                    atan_q2 = 4.328810604912902668951e2, atan_q3 = 4.853903996359136964868e2,
+                    atan_q4 = 1.945506571482613964425e2;
+#define ATAN_TAN_3PI_8 2.41421356237309504880
+#define ATAN_MORE_BITS 6.123233995736765886130e-17 /* pi/2's bits beyond a double's */
+
 static inline double atan2_first_quadrant(double ay, double ax)
 {
-    static const double p0 = -8.750608600031904122785e-1, p1 = -1.615753718733365076637e1,
-                        p2 = -7.500855792314704667340e1, p3 = -1.228866684490136173410e2,
-                        p4 = -6.485021904942025371773e1;
-    static const double q0 = 2.485846490142306297962e1, q1 = 1.650270098316988542046e2,
-                        q2 = 4.328810604912902668951e2, q3 = 4.853903996359136964868e2,
-                        q4 = 1.945506571482613964425e2;
-    static const double tan_3pi_8 = 2.41421356237309504880, more_bits = 6.123233995736765886130e-17;
     /* The case as an index: 0 plain, 1 mid (atan(t) = pi/4 + atan((t-1)/(t+1))),
      * 2 big (atan(t) = pi/2 - atan(1/t); big implies mid as ax > 0). The
      * numerator and denominator as ay A + ax B with A, B in {-1, 0, 1}: the
@@ -95,13 +100,13 @@ static inline double atan2_first_quadrant(double ay, double ax)
     static const double num_y[3] = {1.0, 1.0, 0.0}, num_x[3] = {0.0, -1.0, -1.0};
     static const double den_y[3] = {0.0, 1.0, 1.0}, den_x[3] = {1.0, 1.0, 0.0};
     static const double base_of[3] = {0.0, PI / 4, PI / 2},
-                        more_of[3] = {0.0, 0.5 * more_bits, more_bits};
-    const int k = (ay > tan_3pi_8 * ax) + (ay > 0.66 * ax);
+                        more_of[3] = {0.0, 0.5 * ATAN_MORE_BITS, ATAN_MORE_BITS};
+    const int k = (ay > ATAN_TAN_3PI_8 * ax) + (ay > 0.66 * ax);
     const double num = ay * num_y[k] + ax * num_x[k];
     const double den = ay * den_y[k] + ax * den_x[k];
     const double t = num / den, z = t * t;
-    const double p = (((p0 * z + p1) * z + p2) * z + p3) * z + p4;
-    const double q = ((((z + q0) * z + q1) * z + q2) * z + q3) * z + q4;
+    const double p = (((atan_p0 * z + atan_p1) * z + atan_p2) * z + atan_p3) * z + atan_p4;
+    const double q = ((((z + atan_q0) * z + atan_q1) * z + atan_q2) * z + atan_q3) * z + atan_q4;
     return base_of[k] + (t * (z * p / q) + t + more_of[k]);
 }
 
@@ -943,21 +948,14 @@ static IK_ALWAYS_INLINE v2d v2_sqrt(v2d x)
  * (a lane's 0.0 is +0, as the tables have it). */
 static IK_ALWAYS_INLINE v2d v2_atan2_first_quadrant(v2d ay, v2d ax)
 {
-    static const double p0 = -8.750608600031904122785e-1, p1 = -1.615753718733365076637e1,
-                        p2 = -7.500855792314704667340e1, p3 = -1.228866684490136173410e2,
-                        p4 = -6.485021904942025371773e1;
-    static const double q0 = 2.485846490142306297962e1, q1 = 1.650270098316988542046e2,
-                        q2 = 4.328810604912902668951e2, q3 = 4.853903996359136964868e2,
-                        q4 = 1.945506571482613964425e2;
-    static const double tan_3pi_8 = 2.41421356237309504880, more_bits = 6.123233995736765886130e-17;
-    const v2i big = ay > tan_3pi_8 * ax, mid = ay > 0.66 * ax, not_big = ~big;
+    const v2i big = ay > ATAN_TAN_3PI_8 * ax, mid = ay > 0.66 * ax, not_big = ~big;
     const v2d num = ay * v2_bits(not_big, 1.0) + ax * v2_bits(mid, -1.0);
     const v2d den = ay * v2_bits(mid, 1.0) + ax * v2_bits(not_big, 1.0);
     const v2d base = v2_bits(big, PI / 2) + v2_bits(mid & not_big, PI / 4);
-    const v2d more = v2_bits(big, more_bits) + v2_bits(mid & not_big, 0.5 * more_bits);
+    const v2d more = v2_bits(big, ATAN_MORE_BITS) + v2_bits(mid & not_big, 0.5 * ATAN_MORE_BITS);
     const v2d t = num / den, z = t * t;
-    const v2d p = (((p0 * z + p1) * z + p2) * z + p3) * z + p4;
-    const v2d q = ((((z + q0) * z + q1) * z + q2) * z + q3) * z + q4;
+    const v2d p = (((atan_p0 * z + atan_p1) * z + atan_p2) * z + atan_p3) * z + atan_p4;
+    const v2d q = ((((z + atan_q0) * z + atan_q1) * z + atan_q2) * z + atan_q3) * z + atan_q4;
     return base + (t * (z * p / q) + t + more);
 }
 
