@@ -341,14 +341,20 @@ static void test_wrench_broadside(void **state)
     assert_double_equal(m2[2], m[2], FORCE_TOL);
 }
 
+/* The PA-10 at one general posture (no joint at 0 or a limit), and its link points. */
+static void pa10_at_test_posture(uwmp_arm_t *arm, uwmp_fk_t *fk)
+{
+    static const double q[UWMP_MAX_JOINTS] = {0.3, 0.7, -0.4, 1.1, 0.2, -0.5, 0.1};
+    uwmp_arm_default_pa10(arm);
+    uwmp_arm_fk(arm, q, NULL, fk);
+}
+
 static void test_wrench_still_arm_still_water(void **state)
 {
     (void)state;
     uwmp_arm_t arm;
-    uwmp_arm_default_pa10(&arm);
-    const double q[UWMP_MAX_JOINTS] = {0.3, 0.7, -0.4, 1.1, 0.2, -0.5, 0.1};
     uwmp_fk_t fk;
-    uwmp_arm_fk(&arm, q, NULL, &fk);
+    pa10_at_test_posture(&arm, &fk);
     const double v[UWMP_ARM_POINTS][3] = {{0}};
     double f[3], m[3];
     uwmp_drag_arm_wrench(&arm, POINTS(fk), v, zero3, RHO, origin, f, m);
@@ -364,10 +370,8 @@ static void test_wrench_doubling_current(void **state)
 {
     (void)state;
     uwmp_arm_t arm;
-    uwmp_arm_default_pa10(&arm);
-    const double q[UWMP_MAX_JOINTS] = {0.3, 0.7, -0.4, 1.1, 0.2, -0.5, 0.1};
     uwmp_fk_t fk;
-    uwmp_arm_fk(&arm, q, NULL, &fk);
+    pa10_at_test_posture(&arm, &fk);
     double v[UWMP_ARM_POINTS][3] = {{0}};
     for (int k = 1; k < UWMP_ARM_POINTS; k++) /* a slow swing about joint 1 */
         v[k][1] = 0.01 * fk.point_mm[k][0] * 1e-3;

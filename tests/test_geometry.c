@@ -24,6 +24,7 @@
 
 #include "support/check_plan.h"
 #include "support/uwmp_test.h"
+#include "support/scene_build.h"
 #include "uwmp/collide.h"
 #include "uwmp/path.h"
 #include "uwmp/planner.h"
@@ -66,13 +67,7 @@ static void add_cube(uwmp_scene_t *s, int32_t i, int32_t j, int32_t k)
 
 static void add_box(uwmp_scene_t *s, double x0, double y0, double z0, double x1, double y1, double z1)
 {
-    uwmp_box_t *b = &s->boxes[s->num_boxes++];
-    b->min_mm[0] = x0;
-    b->min_mm[1] = y0;
-    b->min_mm[2] = z0;
-    b->max_mm[0] = x1;
-    b->max_mm[1] = y1;
-    b->max_mm[2] = z1;
+    test_add_box(s, x0, y0, z0, x1, y1, z1);
 }
 
 static void build(const uwmp_scene_t *s)

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "support/uwmp_test.h"
+#include "support/scene_build.h"
 
 #include "uwmp/guide.h"
 #include "uwmp/problem_io.h"
@@ -36,13 +37,7 @@ static void box_scene(void)
 
 static void add_box(double x0, double y0, double z0, double x1, double y1, double z1)
 {
-    uwmp_box_t *b = &scene.boxes[scene.num_boxes++];
-    b->min_mm[0] = x0;
-    b->min_mm[1] = y0;
-    b->min_mm[2] = z0;
-    b->max_mm[0] = x1;
-    b->max_mm[1] = y1;
-    b->max_mm[2] = z1;
+    test_add_box(&scene, x0, y0, z0, x1, y1, z1);
 }
 
 /* A 20 mm wall across the X-Z plane at y 300..320 mm, with a square

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "support/uwmp_test.h"
+#include "support/scene_build.h"
 
 #include "support/check_plan.h"
 #include "uwmp/planner.h"
@@ -39,13 +40,7 @@ static void add_cube(int32_t i, int32_t j, int32_t k)
 
 static void add_box(double x0, double y0, double z0, double x1, double y1, double z1)
 {
-    uwmp_box_t *b = &scene.boxes[scene.num_boxes++];
-    b->min_mm[0] = x0;
-    b->min_mm[1] = y0;
-    b->min_mm[2] = z0;
-    b->max_mm[0] = x1;
-    b->max_mm[1] = y1;
-    b->max_mm[2] = z1;
+    test_add_box(&scene, x0, y0, z0, x1, y1, z1);
 }
 
 static void build(void)

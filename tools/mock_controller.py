@@ -29,20 +29,14 @@ import time
 
 import uwmp_timing  # tools/uwmp_timing.py: the timed motion rebuilt from the waypoints
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "build", "lcmgen", "python"))
+import uwmp_lcm  # tools/uwmp_lcm.py: the lcm package and the generated types
 
-try:
-    import lcm
-except ImportError:
-    sys.exit("mock_controller: the Python lcm package is missing: run `make venv` and use build/venv/bin/python")
-try:
-    from uwmp import joint_state_t, plan_request_t, planner_status_t, scene_t, box_t, trajectory_t
-except ImportError:
-    sys.exit("mock_controller: the generated uwmp types are missing: run `make lcm-python`")
+ROOT, DEFAULT_URL = uwmp_lcm.ROOT, uwmp_lcm.DEFAULT_URL
+lcm, _types = uwmp_lcm.load("mock_controller")
+joint_state_t, plan_request_t, planner_status_t = _types.joint_state_t, _types.plan_request_t, _types.planner_status_t
+scene_t, box_t, trajectory_t = _types.scene_t, _types.box_t, _types.trajectory_t
 
 STATUS_NAMES = {v: k for k, v in vars(trajectory_t).items() if k.isupper() and isinstance(v, int) and k != "MAX_WAYPOINTS"}
-DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 
 
 def load_problem(path, uwmp_plan):

@@ -35,19 +35,11 @@ import subprocess
 import sys
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "build", "lcmgen", "python"))
+import uwmp_lcm  # tools/uwmp_lcm.py: the lcm package and the generated types
 
-try:
-    import lcm
-except ImportError:
-    sys.exit("replay: the Python lcm package is missing: run `make venv` and use build/venv/bin/python")
-try:
-    from uwmp import trajectory_t
-except ImportError:
-    sys.exit("replay: the generated uwmp types are missing: run `make lcm-python`")
-
-DEFAULT_URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
+ROOT, DEFAULT_URL = uwmp_lcm.ROOT, uwmp_lcm.DEFAULT_URL
+lcm, _types = uwmp_lcm.load("replay")
+trajectory_t = _types.trajectory_t
 CONTROLLER = ("SCENE", "PLAN_REQUEST", "JOINT_STATE")
 TIMING = {trajectory_t.DEADLINE, trajectory_t.OVERLOADED}
 STATUS_NAMES = {v: k for k, v in vars(trajectory_t).items() if k.isupper() and isinstance(v, int)

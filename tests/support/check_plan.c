@@ -3,6 +3,7 @@
  * and the planner's public entry points to make references; never its
  * collision code. */
 #include "support/check_plan.h"
+#include "support/scene_build.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -806,16 +807,6 @@ static uwmp_box_t hugging_box(chk_rng_t *r, double margin)
     return b;
 }
 
-static void set_box(uwmp_box_t *b, double x0, double y0, double z0, double x1, double y1, double z1)
-{
-    b->min_mm[0] = x0;
-    b->min_mm[1] = y0;
-    b->min_mm[2] = z0;
-    b->max_mm[0] = x1;
-    b->max_mm[1] = y1;
-    b->max_mm[2] = z1;
-}
-
 bool chk_generate(uwmp_planner_t *pl, const uwmp_clock_t *clock, uint64_t seed, int32_t index,
                   chk_family_t f, double margin_mm, bool hug, int64_t deadline_us, uwmp_scene_t *scene,
                   uwmp_request_t *req, uwmp_trajectory_t *reference, chk_gen_info_t *info)
@@ -919,10 +910,10 @@ bool chk_generate(uwmp_planner_t *pl, const uwmp_clock_t *clock, uint64_t seed, 
                          x1 = fmax(wx1 + chk_uniform(&rng, 100, 400), 800);
             const double z0 = -200, z1 = fmax(wz1 + chk_uniform(&rng, 100, 300), 900);
             uwmp_box_t wall[4];
-            set_box(&wall[0], x0, y0, z0, wx0, y1, z1);
-            set_box(&wall[1], wx1, y0, z0, x1, y1, z1);
-            set_box(&wall[2], wx0, y0, z0, wx1, y1, wz0);
-            set_box(&wall[3], wx0, y0, wz1, wx1, y1, z1);
+            test_set_box(&wall[0], x0, y0, z0, wx0, y1, z1);
+            test_set_box(&wall[1], wx1, y0, z0, x1, y1, z1);
+            test_set_box(&wall[2], wx0, y0, z0, wx1, y1, wz0);
+            test_set_box(&wall[3], wx0, y0, wz1, wx1, y1, z1);
             want = 4;
             for (int k = 0; k < 4; k++) {
                 bool ok = true;
