@@ -10,6 +10,7 @@
 #include "support/check_plan.h"
 #include "uwmp/planner.h"
 #include "uwmp/rng.h"
+#include "uwmp/penalty.h"
 #include "uwmp/workspace.h"
 
 #define MM_TOL 1e-9 /* distances computed two ways agree to this, mm */
@@ -337,6 +338,26 @@ static uwmp_workspace_t full_ws; /* the reference: a full build of the edited sc
 static uwmp_planner_t planner;
 static uwmp_trajectory_t traj_incremental;
 
+/* f2 of eq. (1) (penalty.h) in every plane of the field box, along every
+ * axis, compared to the bit. */
+static void assert_same_penalty(const uwmp_workspace_t *a, const uwmp_workspace_t *b)
+{
+    static uwmp_penalty_cache_t ca, cb;
+    uwmp_penalty_cache_reset(&ca, a);
+    uwmp_penalty_cache_reset(&cb, b);
+    for (int axis = 0; axis < 3; axis++)
+        for (int32_t k = 0; k < a->field_dims[axis]; k++) {
+            const uwmp_penalty_slice_t *sa = uwmp_penalty_slice(&ca, axis, a->field_lo[axis] + k);
+            const uwmp_penalty_slice_t *sb = uwmp_penalty_slice(&cb, axis, b->field_lo[axis] + k);
+            assert_int_equal(sa->nu, sb->nu);
+            assert_int_equal(sa->nv, sb->nv);
+            for (int64_t i = 0; i < (int64_t)sa->nu * sa->nv; i++)
+                if (sa->units[i] != sb->units[i])
+                    fail_msg("f2 axis %d plane %d cell %lld: %u/%u units", axis, (int)sa->plane,
+                             (long long)i, (unsigned)sa->units[i], (unsigned)sb->units[i]);
+        }
+}
+
 /* Every field a full build sets, compared to the bit. */
 static void assert_same_workspace(const uwmp_workspace_t *a, const uwmp_workspace_t *b)
 {
@@ -357,13 +378,13 @@ static void assert_same_workspace(const uwmp_workspace_t *a, const uwmp_workspac
         return;
     assert_memory_equal(a->obstacle_lo, b->obstacle_lo, sizeof a->obstacle_lo);
     assert_memory_equal(a->obstacle_hi, b->obstacle_hi, sizeof a->obstacle_hi);
-    for (int64_t i = 0; i < a->field_cells; i++) { /* every cell, with its index on failure */
-        if (a->cell[i] != b->cell[i] ||
-            memcmp(&a->penalty[i], &b->penalty[i], sizeof a->penalty[i]) != 0)
-            fail_msg("field cell %lld: cell (d2q or label) %u/%u penalty %u/%u units", (long long)i,
-                     (unsigned)a->cell[i], (unsigned)b->cell[i], (unsigned)a->penalty[i],
-                     (unsigned)b->penalty[i]);
-    }
+    for (int64_t i = 0; i < a->field_cells; i++) /* every cell, with its index on failure */
+        if (a->cell[i] != b->cell[i])
+            fail_msg("field cell %lld: cell (d2q or label) %u/%u", (long long)i, (unsigned)a->cell[i],
+                     (unsigned)b->cell[i]);
+    assert_memory_equal(a->domain_entries, b->domain_entries,
+                        (size_t)a->num_domains * sizeof a->domain_entries[0]);
+    assert_same_penalty(a, b);
 }
 
 static void random_box(uwmp_rng_t *rng, uwmp_box_t *b, double lo_mm, double span_mm, double size_mm)

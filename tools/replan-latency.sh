@@ -5,6 +5,7 @@
 # replan from the current joints; prints each scene-publish-to-reply time
 # and the median. Run it inside a private network namespace:
 #   tools/netns.sh tools/replan-latency.sh [N=15] [PROBLEM] [SHIFT="0 0 -30"]
+# UWMPD=path/to/uwmpd measures another build (default build/bin/uwmpd).
 set -u
 cd "$(dirname "$0")/.."
 N=${1:-15}
@@ -13,7 +14,7 @@ read -r -a SHIFT <<< "${3:-0 0 -30}"
 PY=build/venv/bin/python
 PREFIX="UWMPRPL$$_"
 log=$(mktemp)
-build/bin/uwmpd --channel-prefix "$PREFIX" 2> "$log" &
+"${UWMPD:-build/bin/uwmpd}" --channel-prefix "$PREFIX" 2> "$log" &
 daemon=$!
 trap 'kill -TERM $daemon 2>/dev/null; wait $daemon 2>/dev/null; rm -f "$log"' EXIT
 times=()

@@ -50,6 +50,7 @@
 #include "uwmp/clock.h"
 #include "uwmp/config.h"
 #include "uwmp/guide.h"
+#include "uwmp/penalty.h"
 #include "uwmp/request.h"
 #include "uwmp/rng.h"
 #include "uwmp/workspace.h"
@@ -75,6 +76,9 @@ typedef struct {
     double cube_mm;
     int32_t prev_local_u, prev_local_v;
     const uwmp_guide_t *guide; /* set after init for a geodesic f1; NULL: straight line */
+    /* Set after init: f2 of this plane from penalty.h's cache (the same
+     * bits); NULL: computed cube by cube (uwmp_penalty_units, slower). */
+    const uwmp_penalty_slice_t *penalty;
 } uwmp_plane_t;
 
 typedef struct {

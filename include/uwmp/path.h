@@ -61,6 +61,7 @@ typedef struct {
      * into the planner's arena); set before a guide is built. Not touched
      * by uwmp_path_begin. NULL: a guide cannot be built (BAD_REQUEST). */
     uwmp_guide_queue_t *guide_queue;
+    uwmp_penalty_cache_t penalty; /* f2 plane by plane (reset by uwmp_path_begin) */
 
     /* Counters. */
     int32_t backtracks;       /* re-choices in an earlier plane */

@@ -22,16 +22,17 @@
  * a cell's value then depends only on the obstacles within range_mm, which
  * is what lets uwmp_ws_update touch only the region an edit reaches.
  *
- * Memory. One uwmp_workspace_t is about 4 bytes x UWMP_MAX_FIELD_CELLS:
- * cell 2 (a free cell's d2q, or an obstacle cell's domain: its distance
- * is 0, so one 16-bit value holds either; the build uses it as its
- * scratch) and penalty 2 (fixed point, see uwmp_ws_penalty_mm); the
- * caller owns it (a static instance in a
- * program). Nothing allocates. A stored d2q never exceeds d2q_cap, which
- * must be below UWMP_WS_LABEL_BASE: range_mm below 124 cubes at 16 bits
- * (cube_mm >= 1.62 mm at the default 200 mm range). A scene with smaller
- * cubes is refused with a capacity fault naming cube_mm, unless uwmp is
- * built with -DUWMP_D2Q_BITS=32 (4 bytes a cell, any cube size). */
+ * Memory. One uwmp_workspace_t is about 2 bytes x UWMP_MAX_FIELD_CELLS:
+ * cell (a free cell's d2q, or an obstacle cell's domain: its distance is
+ * 0, so one 16-bit value holds either; the build uses it as its scratch).
+ * The f2 penalty of eq. (1) is not stored: penalty.h computes it plane by
+ * plane from the domains and their scene entries kept here. The caller
+ * owns the workspace (a static instance in a program). Nothing allocates.
+ * A stored d2q never exceeds d2q_cap, which must be below
+ * UWMP_WS_LABEL_BASE: range_mm below 124 cubes at 16 bits (cube_mm >=
+ * 1.62 mm at the default 200 mm range). A scene with smaller cubes is
+ * refused with a capacity fault naming cube_mm, unless uwmp is built with
+ * -DUWMP_D2Q_BITS=32 (4 bytes a cell, any cube size). */
 #ifndef UWMP_WORKSPACE_H
 #define UWMP_WORKSPACE_H
 
@@ -51,20 +52,19 @@
  * keeps the layout and uwmp_ws_update can work in place. */
 #define UWMP_WS_FIELD_BLOCK 16
 /* uwmp_ws_update falls back to a full build beyond these: boxes changed,
- * entries (boxes and cubes) near one changed region, changed regions. */
+ * entries (boxes and cubes) near one changed region. */
 #define UWMP_WS_UPDATE_MAX_CHANGES 16
 #define UWMP_WS_UPDATE_MAX_NEAR 256
-#define UWMP_WS_UPDATE_MAX_REGIONS 64
 /* A domain made of at most this many scene entries gets its penalty
  * distances in closed form (one box of cubes is one formula), a larger one
  * from a distance transform of its cubes. */
 #define UWMP_WS_CLOSED_FORM_ENTRIES 4
-/* The penalty is stored in fixed point: UWMP_WS_PENALTY_UNITS units make
+/* The penalty is in fixed point: UWMP_WS_PENALTY_UNITS units make
  * R (one domain's term at contact), each domain's term is rounded to a
  * unit (R / 4096: 0.024 mm at R = 100 mm, far below a cube), and the sum
  * saturates at 65535 units (16 R: sixteen domains at contact, which only
  * a lattice of tiny domains reaches). Integer sums do not depend on the
- * order of the domains, so an update agrees with a full build to the bit. */
+ * order of the domains, so every way of computing it agrees to the bit. */
 #define UWMP_WS_PENALTY_UNITS 4096
 #define UWMP_WS_PENALTY_MAX 0xffffu
 /* The penalty's per-domain term is tabled for squared distances below
@@ -103,6 +103,15 @@ typedef uint32_t uwmp_d2q_t;
 #define UWMP_WS_LABEL_BASE (UWMP_WS_STORED_MAX - (uint32_t)UWMP_MAX_DOMAINS)
 #define UWMP_WS_D2Q_STORE_MAX (UWMP_WS_LABEL_BASE - 1u) /* the largest d2q_cap a field holds */
 _Static_assert(UWMP_WS_LABEL_BASE > 40000u, "a 16-bit cell keeps room for d2q next to the labels");
+
+/* The part of a squared distance along one axis, quarter units, from a
+ * cube centre at index v to a range of cubes [lo, hi] n cubes away (0
+ * inside): (2n - 1)^2. */
+static inline uint32_t uwmp_ws_axis_d2q(int32_t v, int32_t lo, int32_t hi)
+{
+    const int32_t n = v < lo ? lo - v : (v > hi ? v - hi : 0);
+    return n == 0 ? 0u : (uint32_t)(2 * n - 1) * (uint32_t)(2 * n - 1);
+}
 
 /* The d2q of a stored cell (0 for an obstacle), and whether it is one. */
 static inline uint32_t uwmp_ws_cell_d2q(uwmp_d2q_t v)
@@ -154,15 +163,17 @@ typedef struct {
      * free, the squared distance to any obstacle, quarter units, at most
      * d2q_cap; obstacle, UWMP_WS_LABEL_BASE + its domain (see above). */
     uwmp_d2q_t cell[UWMP_MAX_FIELD_CELLS];
-    uint16_t penalty[UWMP_MAX_FIELD_CELLS]; /* f2 of eq. (1), units of penalty_unit_mm */
 
+    /* What f2 of eq. (1) is computed from (penalty.h): per domain its
+     * scene entries (when it has at most UWMP_WS_CLOSED_FORM_ENTRIES; the
+     * count stops at one more), and one domain's term by d2q. */
+    int32_t domain_entries[UWMP_MAX_DOMAINS];
+    uwmp_ws_entry_t domain_entry[UWMP_MAX_DOMAINS][UWMP_WS_CLOSED_FORM_ENTRIES];
     double penalty_unit_mm;                       /* influence_mm / UWMP_WS_PENALTY_UNITS */
-    uint16_t penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q, units (workspace.c) */
+    uint16_t penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q, units (penalty.c) */
     int32_t penalty_terms;
 
     /* Scratch of the build, not meaningful between calls. */
-    int32_t domain_entries[UWMP_MAX_DOMAINS]; /* scene entries per domain, counted to CLOSED_FORM + 1 */
-    uwmp_ws_entry_t domain_entry[UWMP_MAX_DOMAINS][UWMP_WS_CLOSED_FORM_ENTRIES];
     uint32_t line_in[16][UWMP_MAX_FIELD_AXIS];
     int32_t env_pos[UWMP_MAX_FIELD_AXIS + 2];
     uint32_t env_val[UWMP_MAX_FIELD_AXIS + 2];
@@ -174,8 +185,8 @@ typedef struct {
 void uwmp_ws_options_default(uwmp_ws_options_t *options);
 
 /* Build the workspace of a scene: validate it (uwmp_scene_validate), mark
- * the obstacle cubes, find the domains and their outer cubes, compute the
- * distance and penalty fields. options may be NULL for the defaults.
+ * the obstacle cubes, find the domains and their outer cubes and entries,
+ * compute the distance field. options may be NULL for the defaults.
  * Fails (UWMP_ERR_CAPACITY, naming the field) when the obstacles exceed a
  * UWMP_MAX_* capacity; the workspace is then empty but usable. */
 uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
@@ -185,9 +196,9 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
  * may be NULL for the defaults) up to date with scene. When the two differ
  * only by a few boxes (moved, added, removed: at most
  * UWMP_WS_UPDATE_MAX_CHANGES; the explicit cubes and the frame unchanged),
- * the fields are moved in place when the field box changes, and only the
- * region within range_mm of the changed cubes is recomputed (distances),
- * and within influence_mm of the domains they belong to (penalty); the
+ * the field is moved in place when the field box changes, and only the
+ * region within range_mm of the changed cubes is recomputed; the domains
+ * and their entries are found again (f2 follows from them, penalty.h). The
  * result is bit for bit what uwmp_ws_build(ws, scene) gives, which it
  * falls back to otherwise. *incremental (may be NULL) says which was done.
  * Errors as uwmp_ws_build. */
@@ -241,12 +252,9 @@ double uwmp_ws_clearance_mm(const uwmp_workspace_t *ws, const int32_t cube[3]);
  * R = influence_mm, dist_d the distance to domain d. It is R at contact
  * and falls smoothly to 0 at R, so minimising F keeps the tip away. mm;
  * each term rounded to R / UWMP_WS_PENALTY_UNITS, the sum saturated at
- * UWMP_WS_PENALTY_MAX units (see above). */
-static inline double uwmp_ws_penalty_mm(const uwmp_workspace_t *ws, const int32_t cube[3])
-{
-    const int64_t i = uwmp_ws_field_index(ws, cube);
-    return i < 0 ? 0.0 : (double)ws->penalty[i] * ws->penalty_unit_mm;
-}
+ * UWMP_WS_PENALTY_MAX units (see above). Computed on the spot
+ * (penalty.c); the GA takes whole planes of it from penalty.h's cache. */
+double uwmp_ws_penalty_mm(const uwmp_workspace_t *ws, const int32_t cube[3]);
 
 /* A lower bound of the distance from any point p to the nearest obstacle
  * cube, mm, capped at range_mm: the distance at the centre of p's cube

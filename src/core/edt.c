@@ -144,3 +144,20 @@ void uwmp_edt3(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3], const 
 {
     uwmp_edt3_sources(d, dims, lo, hi, lo, hi, buf);
 }
+
+void uwmp_edt2(uwmp_d2q_t *d, int32_t nx, int32_t ny, const uwmp_edt_buf_t *buf)
+{
+    if (nx <= 0 || ny <= 0)
+        return;
+    uint32_t *line = buf->line[0];
+    for (int32_t y = 0; y < ny; y++) {
+        uwmp_d2q_t *row = d + (int64_t)y * nx;
+        for (int32_t x = 0; x < nx; x++)
+            line[x] = row[x];
+        if (uwmp_edt_line(line, nx, buf))
+            for (int32_t x = 0; x < nx; x++)
+                row[x] = (uwmp_d2q_t)line[x]; /* lowered values only: below cap */
+    }
+    const int32_t dims[3] = {nx, ny, 1}, lo[3] = {0, 0, 0}, hi[3] = {nx - 1, ny - 1, 0};
+    transform_rows_yz(d, dims, lo, hi, 1, 0, 0, buf);
+}

@@ -53,6 +53,13 @@ void uwmp_edt3(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3], const 
 void uwmp_edt3_sources(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3], const int32_t hi[3],
                        const int32_t src_lo[3], const int32_t src_hi[3], const uwmp_edt_buf_t *buf);
 
+/* Transform, in place, an nx*ny array d (row-major, x fastest) of any
+ * values at most buf->cap: on return min(cap, min over q of d(q) + the
+ * squared distance from p to q's cube, quarter units). Both passes take
+ * general heights, so d may hold the squared distances along a third axis
+ * (penalty.c: a plane of a 3-D transform). */
+void uwmp_edt2(uwmp_d2q_t *d, int32_t nx, int32_t ny, const uwmp_edt_buf_t *buf);
+
 /* One 1-D pass over n contiguous values (exposed for tests); true when
  * some value was lowered. */
 bool uwmp_edt_line(uint32_t *f, int32_t n, const uwmp_edt_buf_t *buf);

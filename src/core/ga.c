@@ -70,7 +70,9 @@ double uwmp_plane_cost(const uwmp_plane_t *pl, int32_t u, int32_t v)
     if (i >= 0) {
         if (uwmp_ws_cell_d2q(ws->cell[i]) < pl->d2q_min)
             return INFINITY; /* on or too near an obstacle */
-        f2 = (double)ws->penalty[i] * ws->penalty_unit_mm;
+        const uint32_t units = pl->penalty ? uwmp_penalty_slice_units(pl->penalty, cube)
+                                           : uwmp_penalty_units(ws, cube);
+        f2 = (double)units * ws->penalty_unit_mm;
     }
     const double c = pl->cube_mm;
     const double gu = pl->goal_u0 + u * c, gv = pl->goal_v0 + v * c;

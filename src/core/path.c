@@ -158,6 +158,7 @@ uwmp_status_t uwmp_path_begin(uwmp_path_t *p, const uwmp_workspace_t *ws, const 
     p->request = r;
     p->clock = clock;
     p->depth = 0;
+    uwmp_penalty_cache_reset(&p->penalty, ws);
     p->backtracks = p->fallbacks = p->blocked_segments = p->planes_cut = p->planes_rescued = 0;
     p->generations_total = p->evaluations_total = 0;
     p->rank_ns = 0;
@@ -225,6 +226,7 @@ static void rank_plane(uwmp_path_t *p, int32_t i)
     uwmp_plane_init(&pl, p->ws, p->axis, plane, p->cube[i - 1], p->request->goal_mm, s->alpha,
                     p->clearance_mm);
     pl.guide = p->use_guide ? &p->guide : NULL;
+    pl.penalty = uwmp_penalty_slice(&p->penalty, p->axis, plane);
     uwmp_plane_result_t *res = &p->ranked[i];
     if (s->path_mode == UWMP_PATH_EXACT) {
         uwmp_plane_exact_until(&pl, p->clock, p->deadline_ns, res);
@@ -409,6 +411,7 @@ int32_t uwmp_path_rank_after(uwmp_path_t *p, int32_t i, const int32_t prev[3], i
     const int32_t plane = p->first_plane + i * p->step;
     uwmp_plane_init(&pl, p->ws, p->axis, plane, prev, p->request->goal_mm, s->alpha, p->clearance_mm);
     pl.guide = p->use_guide ? &p->guide : NULL;
+    pl.penalty = uwmp_penalty_slice(&p->penalty, p->axis, plane);
     uwmp_plane_result_t *res = &p->scratch;
     if (s->path_mode == UWMP_PATH_EXACT) {
         uwmp_plane_exact_until(&pl, p->clock, p->deadline_ns, res);

@@ -3,6 +3,7 @@
 
 #include "edt.h"
 #include "fault.h"
+#include "uwmp/penalty.h"
 #include "uwmp/workspace.h"
 
 #define MARKED ((uwmp_d2q_t)UWMP_WS_STORED_MAX) /* an obstacle cube not yet given a domain */
@@ -364,7 +365,7 @@ static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int
 /* The global field: one transform over the obstacles' box grown by the
  * range (every cube beyond is at least range_mm away), sources the
  * obstacle cubes, saturated at d2q_cap; then every obstacle cube gets its
- * label back (the cells were scratch of the penalty's transforms). */
+ * label back (the cells were the domain search's scratch). */
 static void distance_field(uwmp_workspace_t *ws)
 {
     const uint32_t cap = ws->d2q_cap;
@@ -386,90 +387,11 @@ static void distance_field(uwmp_workspace_t *ws)
     }
 }
 
-/* The constants of one domain's term of f2 (eq. 1). */
-typedef struct {
-    double R, half_c, reach_q; /* influence mm, half a cube mm, d2q at distance R */
-    int32_t grow;              /* cubes beyond a domain's box that R reaches */
-    const uint16_t *term;      /* term[q] for q < terms (ws->penalty_term), units */
-    int32_t terms;
-} penalty_consts_t;
-
-static penalty_consts_t penalty_consts(const uwmp_workspace_t *ws)
-{
-    const double R = ws->options.influence_mm, half_c = 0.5 * ws->cube_mm;
-    return (penalty_consts_t){R,
-                              half_c,
-                              (R / half_c) * (R / half_c),
-                              (int32_t)ceil(R / ws->cube_mm) + 1,
-                              ws->penalty_term,
-                              ws->penalty_terms};
-}
-
-/* One domain's term R (1 - dist / R)^2 at squared distance q (quarter
- * units), in units of R / UWMP_WS_PENALTY_UNITS rounded to the nearest,
- * or nothing (false) from dist >= R on. */
-static inline bool penalty_term(uint32_t q, const penalty_consts_t *k, uint32_t *units)
-{
-    if ((double)q >= k->reach_q)
-        return false;
-    const double dist = sqrt((double)q) * k->half_c;
-    if (!(dist < k->R))
-        return false;
-    const double t = 1.0 - dist / k->R;
-    *units = (uint32_t)floor((double)UWMP_WS_PENALTY_UNITS * t * t + 0.5);
-    return true;
-}
-
-/* Add one domain's term for its squared distance q to the penalty sum at
- * one cell, saturated: the one formula of both the full build and the
- * update. Small q from the table (where "nothing" is 0). */
-static inline void add_penalty(uint16_t *sum, uint32_t q, const penalty_consts_t *k)
-{
-    uint32_t term = 0;
-    if (q < (uint32_t)k->terms)
-        term = k->term[q];
-    else if (!penalty_term(q, k, &term))
-        return;
-    const uint32_t v = (uint32_t)*sum + term;
-    *sum = (uint16_t)(v < UWMP_WS_PENALTY_MAX ? v : UWMP_WS_PENALTY_MAX);
-}
-
-/* The saturation of a domain's own transform: ceil(reach_q), at least 1
- * (begin_build checks that it fits a stored d2q). */
-static uint32_t penalty_cap(const penalty_consts_t *k)
-{
-    const double q = ceil(k->reach_q);
-    return q < 1.0 ? 1u : (uint32_t)q;
-}
-
-/* The table of penalty_term for q below the reach (as far as it holds). */
-static void fill_penalty_terms(uwmp_workspace_t *ws)
-{
-    ws->penalty_terms = 0;
-    const penalty_consts_t k = penalty_consts(ws);
-    const double n = ceil(k.reach_q);
-    const int32_t terms = n < UWMP_WS_PENALTY_TERMS ? (int32_t)n : UWMP_WS_PENALTY_TERMS;
-    ws->penalty_unit_mm = k.R / UWMP_WS_PENALTY_UNITS;
-    for (int32_t q = 0; q < terms; q++) {
-        uint32_t units = 0;
-        ws->penalty_term[q] = (uint16_t)(penalty_term((uint32_t)q, &k, &units) ? units : 0u);
-    }
-    ws->penalty_terms = terms;
-}
-
 typedef uwmp_ws_entry_t entry_t;
 
 typedef struct {
     int32_t lo[3], hi[3]; /* local field indices, inclusive */
 } region_t;
-
-/* Per-axis part of the squared distance from a cube centre to a range of
- * cubes n cubes away (0 inside), quarter units: (2n - 1)^2. */
-static inline uint32_t axis_d2q(int32_t v, int32_t lo, int32_t hi)
-{
-    const int32_t n = v < lo ? lo - v : (v > hi ? v - hi : 0);
-    return n == 0 ? 0u : (uint32_t)(2 * n - 1) * (uint32_t)(2 * n - 1);
-}
 
 /* Entry e's part of row (y, z) (local) below limit: its y and z part of
  * d2q (*base) and the cells [*first, *last] (local, within [x0, x1]) that
@@ -479,7 +401,8 @@ static bool entry_row_window(const uwmp_workspace_t *ws, const entry_t *e, int32
                              int32_t *last)
 {
     const int32_t *o = ws->field_lo;
-    *base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) + axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+    *base = uwmp_ws_axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
+            uwmp_ws_axis_d2q(z + o[2], e->lo[2], e->hi[2]);
     if ((double)*base >= limit)
         return false;
     /* Beyond n cubes along x, (2n - 1)^2 alone reaches the limit: a window
@@ -526,60 +449,6 @@ static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const 
     return true;
 }
 
-/* Add one domain's terms over region r (local indices), its distance from
- * its n entries in closed form, over each row's cells within the reach
- * only; row is scratch of UWMP_MAX_FIELD_AXIS. */
-static void add_domain_rows(uwmp_workspace_t *ws, const entry_t *entries, int32_t n, const region_t *r,
-                            const penalty_consts_t *k, uint32_t *row)
-{
-    const int32_t x0 = r->lo[0], x1 = r->hi[0];
-    for (int32_t x = x0; x <= x1; x++)
-        row[x - x0] = UWMP_WS_FAR;
-    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
-        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            int32_t span[2] = {INT32_MAX, -1}; /* cells some entry is within the reach of */
-            for (int32_t i = 0; i < n; i++)
-                row_min_entry_span(row, ws, &entries[i], x0, x1, y, z, k->reach_q, span);
-            if (span[1] < 0)
-                continue; /* no term in this row */
-            uint16_t *pen = &ws->penalty[field_index_local(ws->field_dims, x0, y, z)];
-            for (int32_t x = span[0]; x <= span[1]; x++) {
-                add_penalty(&pen[x], row[x], k);
-                row[x] = UWMP_WS_FAR; /* ready for the next row */
-            }
-        }
-}
-
-/* One domain's terms from its own distance transform over region r (its
- * box grown by the influence radius), run in ws->cell as scratch. */
-static void add_domain_transform(uwmp_workspace_t *ws, int32_t d, const region_t *r,
-                                 const penalty_consts_t *k)
-{
-    const int32_t *dims = ws->field_dims;
-    uwmp_edt_buf_t buf = edt_buffers(ws);
-    const uwmp_domain_t *dom = &ws->domains[d];
-    uwmp_d2q_t *scratch = ws->cell; /* labels there are lost: distance_field restores them */
-    int32_t src_lo[3], src_hi[3];
-    local_box(ws, dom->lo, dom->hi, 0, src_lo, src_hi);
-    buf.cap = penalty_cap(k); /* add_penalty ignores everything from reach_q on */
-    const uwmp_d2q_t far = (uwmp_d2q_t)buf.cap;
-    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
-        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            const int64_t row = field_index_local(dims, 0, y, z);
-            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
-                scratch[row + x] = far;
-        }
-    for (int32_t c = 0; c < dom->num_cubes; c++) /* the sources: all within r */
-        scratch[ws->cubes[dom->first_cube + c]] = 0;
-    uwmp_edt3_sources(scratch, dims, r->lo, r->hi, src_lo, src_hi, &buf);
-    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
-        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            const int64_t row = field_index_local(dims, 0, y, z);
-            for (int32_t x = r->lo[0]; x <= r->hi[0]; x++)
-                add_penalty(&ws->penalty[row + x], scratch[row + x], k);
-        }
-}
-
 /* Each domain's scene entries, for the domains that have at most
  * UWMP_WS_CLOSED_FORM_ENTRIES (the others: a count above it). */
 static void index_domain_entries(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
@@ -604,28 +473,6 @@ static void index_domain_entries(uwmp_workspace_t *ws, const uwmp_scene_t *scene
     }
 }
 
-/* f2 of eq. (1): for each domain in index order, its own distance over its
- * bounding box grown by the influence radius, folded into the penalty sum.
- * The distance is exact either way: in closed form from the domain's few
- * scene entries, or from a transform of its cubes (run in ws->cell, which
- * distance_field fills afterwards). */
-static void penalty_field(uwmp_workspace_t *ws, const uwmp_scene_t *scene)
-{
-    const penalty_consts_t k = penalty_consts(ws);
-    memset(ws->penalty, 0, (size_t)ws->field_cells * sizeof ws->penalty[0]);
-    if (!(k.R > 0.0))
-        return;
-    index_domain_entries(ws, scene);
-    for (int32_t d = 0; d < ws->num_domains; d++) {
-        region_t r = {{0}, {0}}; /* filled by local_box */
-        local_box(ws, ws->domains[d].lo, ws->domains[d].hi, k.grow, r.lo, r.hi);
-        if (ws->domain_entries[d] <= UWMP_WS_CLOSED_FORM_ENTRIES)
-            add_domain_rows(ws, ws->domain_entry[d], ws->domain_entries[d], &r, &k, ws->line_in[0]);
-        else
-            add_domain_transform(ws, d, &r, &k);
-    }
-}
-
 static uwmp_err_t check_options(const uwmp_ws_options_t *o, uwmp_fault_t *fault)
 {
     uwmp_err_t e;
@@ -638,8 +485,9 @@ static uwmp_err_t check_options(const uwmp_ws_options_t *o, uwmp_fault_t *fault)
  * there is a field, i.e. obstacles in the grid). */
 static uwmp_err_t check_distance_bits(const uwmp_workspace_t *ws, uwmp_fault_t *fault)
 {
-    const penalty_consts_t k = penalty_consts(ws);
-    if (ws->d2q_cap > UWMP_WS_D2Q_STORE_MAX || !(ceil(k.reach_q) <= (double)UWMP_WS_D2Q_STORE_MAX))
+    const double half_c = 0.5 * ws->cube_mm; /* the penalty's transforms saturate at its reach */
+    const double reach_q = (ws->options.influence_mm / half_c) * (ws->options.influence_mm / half_c);
+    if (ws->d2q_cap > UWMP_WS_D2Q_STORE_MAX || !(ceil(reach_q) <= (double)UWMP_WS_D2Q_STORE_MAX))
         return uwmp_fault(
             fault, UWMP_ERR_CAPACITY, "cube_mm", -1,
             "cube_mm %g puts the %g mm distance range %.0f cubes away; %d-bit distances "
@@ -665,7 +513,7 @@ static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     ws->cube_mm = scene->cube_mm;
     uwmp_scene_grid_range(scene, ws->grid_lo, ws->grid_hi);
     ws->d2q_cap = uwmp_ws_d2q_threshold(ws, ws->options.range_mm);
-    fill_penalty_terms(ws);
+    uwmp_penalty_fill_terms(ws);
     return UWMP_OK;
 }
 
@@ -712,7 +560,7 @@ uwmp_err_t uwmp_ws_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     if ((e = check_distance_bits(ws, fault)) || (e = place_field(ws, lo, hi, field, fault)) ||
         (e = build_domains(ws, scene, true, fault)))
         return fail_empty(ws, e);
-    penalty_field(ws, scene); /* first: its transforms use d2q as scratch */
+    index_domain_entries(ws, scene);
     distance_field(ws);
     return UWMP_OK;
 }
@@ -725,10 +573,6 @@ typedef struct {
     int32_t num_changed;
     region_t distance[UWMP_WS_UPDATE_MAX_CHANGES]; /* where d2q may change */
     int32_t num_distance;
-    region_t penalty[UWMP_WS_UPDATE_MAX_REGIONS]; /* where the penalty may change */
-    int32_t num_penalty;
-    entry_t domain_box[UWMP_WS_UPDATE_MAX_REGIONS]; /* bounding boxes of changed domains, grid indices */
-    int32_t num_domain_boxes;
     entry_t near[UWMP_WS_UPDATE_MAX_NEAR]; /* entries near the region being redone */
     int32_t num_near;
     int32_t row_entry[UWMP_WS_UPDATE_MAX_NEAR]; /* of them, those within the cap of one row */
@@ -829,39 +673,6 @@ static bool same_frame(const uwmp_workspace_t *ws, const uwmp_scene_t *old_scene
                0;
 }
 
-/* Record the bounding box of every domain that has a cube in a changed
- * range (as the labels now say); false when too many. */
-static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws)
-{
-    uint8_t seen[(UWMP_MAX_DOMAINS + 7) / 8];
-    memset(seen, 0, sizeof seen);
-    for (int32_t c = 0; c < u->num_changed; c++) {
-        int32_t lo[3], hi[3];
-        if (!local_box(ws, u->changed[c].lo, u->changed[c].hi, 0, lo, hi))
-            continue;
-        for (int32_t z = lo[2]; z <= hi[2]; z++)
-            for (int32_t y = lo[1]; y <= hi[1]; y++) {
-                const int64_t row = field_index_local(ws->field_dims, 0, y, z);
-                for (int32_t x = lo[0]; x <= hi[0]; x++) {
-                    const uwmp_d2q_t v = ws->cell[row + x];
-                    if (!uwmp_ws_cell_is_obstacle(v))
-                        continue;
-                    const int32_t d = (int32_t)(v - UWMP_WS_LABEL_BASE);
-                    if ((seen[d / 8] >> (d % 8)) & 1)
-                        continue;
-                    seen[d / 8] |= (uint8_t)(1u << (d % 8));
-                    if (u->num_domain_boxes >= UWMP_WS_UPDATE_MAX_REGIONS)
-                        return false;
-                    entry_t *b = &u->domain_box[u->num_domain_boxes++];
-                    memcpy(b->lo, ws->domains[d].lo, sizeof b->lo);
-                    memcpy(b->hi, ws->domains[d].hi, sizeof b->hi);
-                    b->domain = d;
-                }
-            }
-    }
-    return true;
-}
-
 /* ---- moving the fields to another field box, in place ---- */
 
 /* One step of a relayout: along axis a, the index range [lo, lo + n)
@@ -870,7 +681,7 @@ static bool note_changed_domains(update_t *u, const uwmp_workspace_t *ws)
  * one piece; the new cells take fill. Blocks go up in memory when the
  * axis grows and down when it shrinks, so visiting them from the far end
  * never overwrites what is still to be read. */
-/* Move one field (cells of `cell` bytes: d2q or the penalty) along axis a
+/* Move a field (cells of `cell` bytes) along axis a
  * from [lo, lo + n) to [lo2, lo2 + n2), new cells filled with *fill. */
 static void relayout_axis(void *field, size_t cell, const int32_t dims[3], int a, int32_t lo, int32_t n,
                           int32_t lo2, int32_t n2, const void *fill)
@@ -897,9 +708,9 @@ static void relayout_axis(void *field, size_t cell, const int32_t dims[3], int a
     }
 }
 
-/* Move d2q and the penalty from the current field box to [lo, lo + dims)
- * (grid indices), one face at a time; cells new to the field are at least
- * range_mm from the old obstacles: d2q_cap, penalty 0. False, before
+/* Move d2q from the current field box to [lo, lo + dims) (grid indices),
+ * one face at a time; cells new to the field are at least range_mm from
+ * the old obstacles: d2q_cap. False, before
  * anything changed, when an intermediate box exceeds the capacity. */
 static bool relayout_fields(uwmp_workspace_t *ws, const int32_t lo[3], const int32_t dims[3])
 {
@@ -921,12 +732,9 @@ static bool relayout_fields(uwmp_workspace_t *ws, const int32_t lo[3], const int
                 if (n2 < 1 || (int64_t)next[0] * next[1] * next[2] > UWMP_MAX_FIELD_CELLS)
                     return false; /* only in pass 0 */
                 if (pass == 1) {
-                    const uint16_t zero = 0;
                     const uwmp_d2q_t cap = (uwmp_d2q_t)ws->d2q_cap;
                     relayout_axis(ws->cell, sizeof ws->cell[0], cur_dims, a, cur_lo[a], cur_dims[a], lo2,
                                   n2, &cap);
-                    relayout_axis(ws->penalty, sizeof ws->penalty[0], cur_dims, a, cur_lo[a],
-                                  cur_dims[a], lo2, n2, &zero);
                 }
                 cur_lo[a] = lo2;
                 cur_dims[a] = n2;
@@ -1024,8 +832,8 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
             int32_t active = 0; /* u->row_entry[0 .. active) */
             for (int32_t k = 0; k < u->num_near; k++) {
                 const entry_t *e = &u->near[k];
-                const uint32_t base = axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
-                                      axis_d2q(z + o[2], e->lo[2], e->hi[2]);
+                const uint32_t base = uwmp_ws_axis_d2q(y + o[1], e->lo[1], e->hi[1]) +
+                                      uwmp_ws_axis_d2q(z + o[2], e->lo[2], e->hi[2]);
                 if (!is_added[k] && base < cap) {
                     u->row_entry[active] = k;
                     u->row_base[active++] = base;
@@ -1070,7 +878,8 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
                     uint32_t v = added[x];
                     for (int32_t i = 0; i < active; i++) {
                         const entry_t *e = &u->near[u->row_entry[i]];
-                        const uint32_t w = u->row_base[i] + axis_d2q(x0 + x + o[0], e->lo[0], e->hi[0]);
+                        const uint32_t w = u->row_base[i] +
+                                           uwmp_ws_axis_d2q(x0 + x + o[0], e->lo[0], e->hi[0]);
                         v = w < v ? w : v;
                     }
                     d2q[x] = (uwmp_d2q_t)v; /* recomputed (at most cap: added[x] is) */
@@ -1082,23 +891,6 @@ static void redo_distance(update_t *u, uwmp_workspace_t *ws, const region_t *r)
         }
 }
 
-/* The penalty over region r from scratch: per domain in index order (the
- * order of the full build's sum), its distance from its own entries. */
-static void redo_penalty(update_t *u, uwmp_workspace_t *ws, const region_t *r)
-{
-    const penalty_consts_t k = penalty_consts(ws);
-    for (int32_t z = r->lo[2]; z <= r->hi[2]; z++)
-        for (int32_t y = r->lo[1]; y <= r->hi[1]; y++) {
-            uint16_t *pen = &ws->penalty[field_index_local(ws->field_dims, r->lo[0], y, z)];
-            memset(pen, 0, (size_t)(r->hi[0] - r->lo[0] + 1) * sizeof pen[0]);
-        }
-    for (int32_t first = 0, last; first < u->num_near && k.R > 0.0; first = last) {
-        for (last = first; last < u->num_near && u->near[last].domain == u->near[first].domain; last++)
-            ;
-        add_domain_rows(ws, &u->near[first], last - first, r, &k, u->row);
-    }
-}
-
 /* The update proper; false to fall back to a full build (anything it
  * changed is then rebuilt). */
 static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
@@ -1106,7 +898,7 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
 {
     update_t work; /* about 10 KiB */
     update_t *u = &work;
-    u->num_changed = u->num_distance = u->num_penalty = 0;
+    u->num_changed = u->num_distance = 0;
     if (check_distance_bits(ws, NULL) != UWMP_OK)
         return false; /* the full build says why */
     if (!diff_boxes(u, ws, old_scene, scene))
@@ -1115,10 +907,7 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     int64_t cells;
     if (!obstacle_bbox(ws, scene, lo, hi, &outside) || !choose_field(ws, lo, hi, field_lo, dims, &cells))
         return false;
-    const int32_t grow = range_grow(ws), penalty_grow = penalty_consts(ws).grow;
-    u->num_domain_boxes = 0;
-    if (!note_changed_domains(u, ws)) /* the old domains, in the old layout */
-        return false;
+    const int32_t grow = range_grow(ws);
     /* The old obstacle cubes become free cells at distance 0 (what their
      * d2q was), so that the cells hold distances only; build_domains then
      * labels the new ones. */
@@ -1131,15 +920,9 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
     ws->num_boxes_outside = outside;
     memcpy(ws->obstacle_lo, lo, sizeof lo);
     memcpy(ws->obstacle_hi, hi, sizeof hi);
-    if (build_domains(ws, scene, false, NULL) != UWMP_OK ||
-        !note_changed_domains(u, ws)) /* and the new ones */
+    if (build_domains(ws, scene, false, NULL) != UWMP_OK)
         return false;
-    for (int32_t i = 0; i < u->num_domain_boxes; i++) {
-        region_t r = {{0}, {0}};
-        if (local_box(ws, u->domain_box[i].lo, u->domain_box[i].hi, penalty_grow, r.lo, r.hi) &&
-            !add_region(u->penalty, &u->num_penalty, UWMP_WS_UPDATE_MAX_REGIONS, &r))
-            return false;
-    }
+    index_domain_entries(ws, scene); /* f2's closed forms (penalty.h) */
     for (int32_t c = 0; c < u->num_changed; c++) {
         region_t r = {{0}, {0}};
         if (local_box(ws, u->changed[c].lo, u->changed[c].hi, grow, r.lo, r.hi))
@@ -1149,11 +932,6 @@ static bool update_in_place(uwmp_workspace_t *ws, const uwmp_scene_t *old_scene,
         if (!gather_near(u, ws, scene, &u->distance[i], grow))
             return false;
         redo_distance(u, ws, &u->distance[i]);
-    }
-    for (int32_t i = 0; i < u->num_penalty; i++) {
-        if (!gather_near(u, ws, scene, &u->penalty[i], penalty_grow))
-            return false;
-        redo_penalty(u, ws, &u->penalty[i]);
     }
     return true;
 }
