@@ -73,9 +73,10 @@ typedef struct {
     long line;
     long line_of[K_COUNT]; /* where each singular key was given */
     long line_of_setting[UWMP_SETTINGS_COUNT];
-    bool settings_only; /* a settings file: setting keys and ga_mode only */
-    int ga_mode;        /* -1 none, 0 paper, 1 tuned */
-    uwmp_problem_t *p;
+    bool settings_only;        /* a settings file: setting keys and ga_mode only */
+    int ga_mode;               /* -1 none, 0 paper, 1 tuned */
+    uwmp_problem_t *p;         /* a problem file's target; NULL for a settings file */
+    uwmp_settings_t *settings; /* where the setting keys go: p->request.settings, or a settings file's */
     uwmp_parse_error_t *err;
 } parser_t;
 
@@ -170,8 +171,6 @@ static void set3(double dst[3], const double v[])
 static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
 {
     const key_spec_t *spec = &keys[k];
-    uwmp_scene_t *s = &ps->p->scene;
-    uwmp_request_t *r = &ps->p->request;
     double v[MAX_TOKENS] = {0};
     long long n[MAX_TOKENS] = {0};
     if (ntok != spec->count)
@@ -204,6 +203,12 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
         if (rc)
             return rc;
     }
+    if (k == K_GA_MODE) { /* the one key beyond the settings that a settings file holds */
+        ps->ga_mode = word;
+        return 0;
+    }
+    uwmp_scene_t *s = &ps->p->scene;
+    uwmp_request_t *r = &ps->p->request;
     switch (k) {
     case K_CUBE_MM: s->cube_mm = v[0]; break;
     case K_BOUNDS:
@@ -252,7 +257,7 @@ static int apply(parser_t *ps, key_id_t k, char **tok, int ntok)
                         UWMP_MAX_DEADLINE_US / 1000);
         r->deadline_us = llround(v[0] * 1000.0);
         break;
-    case K_GA_MODE: ps->ga_mode = word; break;
+    case K_GA_MODE:
     case K_COUNT: break;
     }
     return 0;
@@ -265,7 +270,7 @@ static int apply_setting(parser_t *ps, const uwmp_setting_t *row, char **tok, in
     if (ntok != count)
         return fail(ps, ps->line, row->key, "expected %d number%s (%s), got %d", count,
                     count == 1 ? "" : "s", row->meaning, ntok);
-    uwmp_settings_t *st = &ps->p->request.settings;
+    uwmp_settings_t *st = ps->settings;
     for (int i = 0; i < count; i++) {
         double v = 0.0;
         long long n = 0;
@@ -466,14 +471,15 @@ static int fail_at_field(parser_t *ps, const uwmp_fault_t *f)
 {
     long line = 0;
     const char *key = f->field;
-    if (strcmp(f->field, "box_mm") == 0 && f->index >= 0)
-        line = ps->p->line_of_box[f->index];
-    else if (strcmp(f->field, "cube") == 0 && f->index >= 0)
-        line = ps->p->line_of_cube[f->index];
-    else if (strcmp(f->field, "start") == 0 || strcmp(f->field, "goal") == 0) {
+    const uwmp_problem_t *p = ps->p; /* NULL: a settings file, whose faults name settings only */
+    if (p && strcmp(f->field, "box_mm") == 0 && f->index >= 0)
+        line = p->line_of_box[f->index];
+    else if (p && strcmp(f->field, "cube") == 0 && f->index >= 0)
+        line = p->line_of_cube[f->index];
+    else if (p && (strcmp(f->field, "start") == 0 || strcmp(f->field, "goal") == 0)) {
         const bool start = f->field[0] == 's';
-        const key_id_t k = start ? (ps->p->start_as_cube ? K_START_CUBE : K_START_MM)
-                                 : (ps->p->goal_as_cube ? K_GOAL_CUBE : K_GOAL_MM);
+        const key_id_t k = start ? (p->start_as_cube ? K_START_CUBE : K_START_MM)
+                                 : (p->goal_as_cube ? K_GOAL_CUBE : K_GOAL_MM);
         key = keys[k].name;
         line = ps->line_of[k];
     } else if (uwmp_setting_find(f->field)) {
@@ -491,7 +497,7 @@ static void apply_ga_preset(parser_t *ps)
 {
     if (ps->ga_mode < 0)
         return;
-    uwmp_settings_t *st = &ps->p->request.settings, preset = *st;
+    uwmp_settings_t *st = ps->settings, preset = *st;
     if (ps->ga_mode == 0)
         uwmp_ga_options_paper(&preset.ga);
     else
@@ -530,7 +536,11 @@ static int finish(parser_t *ps)
 
 int uwmp_problem_read(FILE *in, const char *name, uwmp_problem_t *problem, uwmp_parse_error_t *err)
 {
-    parser_t ps = {.name = name, .p = problem, .err = err, .ga_mode = -1};
+    parser_t ps = {.name = name,
+                   .p = problem,
+                   .settings = &problem->request.settings,
+                   .err = err,
+                   .ga_mode = -1};
     memset(problem, 0, sizeof *problem);
     memset(err, 0, sizeof *err);
     uwmp_scene_default(&problem->scene);
@@ -665,17 +675,20 @@ int uwmp_problem_write(FILE *out, const uwmp_problem_t *p)
 
 int uwmp_settings_read(FILE *in, const char *name, uwmp_settings_t *settings, uwmp_parse_error_t *err)
 {
-    static uwmp_problem_t holder; /* the parser's target; only its settings are used (not reentrant) */
-    parser_t ps = {.name = name, .p = &holder, .err = err, .ga_mode = -1, .settings_only = true};
+    /* The parser's target is the settings alone (no problem, no scene); *settings is left
+     * unchanged on error. */
+    uwmp_settings_t parsed;
+    memset(&parsed, 0, sizeof parsed);
+    uwmp_settings_default(&parsed);
+    parser_t ps = {.name = name, .settings = &parsed, .err = err, .ga_mode = -1, .settings_only = true};
     memset(err, 0, sizeof *err);
-    uwmp_request_default(&holder.request);
     if (read_lines(&ps, in))
         return -1;
     apply_ga_preset(&ps);
     uwmp_fault_t fault;
-    if (uwmp_settings_validate(&holder.request.settings, &fault) != UWMP_OK)
+    if (uwmp_settings_validate(&parsed, &fault) != UWMP_OK)
         return fail_at_field(&ps, &fault);
-    *settings = holder.request.settings;
+    *settings = parsed;
     return 0;
 }
 
