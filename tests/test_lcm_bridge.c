@@ -5,6 +5,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "support/scene_build.h"
 #include "support/uwmp_test.h"
 #include "bridge.h"
 #include "uwmp/rng.h"
@@ -24,6 +25,7 @@ static uwmp_lcm_box_t boxes[UWMP_MAX_SCENE_BOXES];
 static int32_t *rows[UWMP_MAX_SCENE_CUBES];
 
 /* ---- the fake planner ---------------------------------------------------- */
+static uwmp_scene_t planner_scene; /* what a planner keeps: the bridge's active scene */
 static int scenes_set, plans;
 static uwmp_err_t scene_result = UWMP_OK;
 static uwmp_request_t planned;
@@ -32,13 +34,14 @@ static bool planned_with_joints;
 static uwmp_err_t fake_set_scene(void *ctx, const uwmp_scene_t *s, uwmp_fault_t *fault)
 {
     (void)ctx;
-    (void)s;
     scenes_set++;
     if (scene_result != UWMP_OK) {
         fault->err = scene_result;
         snprintf(fault->field, sizeof fault->field, "workspace");
         fault->index = -1;
         snprintf(fault->message, sizeof fault->message, "too many obstacle cubes");
+    } else {
+        test_copy_scene(&planner_scene, s);
     }
     return scene_result;
 }
@@ -164,7 +167,7 @@ static int setup(void **state)
     (void)state;
     lcm = lcm_create("memq://");
     assert_non_null(lcm);
-    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL};
+    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL, &planner_scene};
     assert_int_equal(uwmp_bridge_init(&bridge, lcm, "T_", 25000, &p), 0);
     traj_sub = uwmp_lcm_trajectory_t_subscribe(lcm, bridge.channel[UWMP_CH_TRAJECTORY], on_traj, NULL);
     status_sub = uwmp_lcm_planner_status_t_subscribe(lcm, bridge.channel[UWMP_CH_STATUS], on_status,

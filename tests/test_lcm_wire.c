@@ -24,6 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "support/scene_build.h"
 #include "support/uwmp_test.h"
 #include "bridge.h"
 
@@ -78,22 +79,12 @@ static bool scene_same(const uwmp_scene_t *a, const uwmp_scene_t *b)
            !memcmp(a->cubes, b->cubes, (size_t)a->num_cubes * sizeof a->cubes[0]);
 }
 
-static void copy_scene(uwmp_scene_t *dst, const uwmp_scene_t *src)
-{
-    /* Only the used part: a whole uwmp_scene_t is 1.6 MB. */
-    memcpy(dst, src, offsetof(uwmp_scene_t, boxes));
-    dst->num_boxes = src->num_boxes;
-    memcpy(dst->boxes, src->boxes, (size_t)src->num_boxes * sizeof src->boxes[0]);
-    dst->num_cubes = src->num_cubes;
-    memcpy(dst->cubes, src->cubes, (size_t)src->num_cubes * sizeof src->cubes[0]);
-}
-
 static uwmp_err_t fake_set_scene(void *ctx, const uwmp_scene_t *s, uwmp_fault_t *fault)
 {
     (void)ctx;
     (void)fault;
     scenes_set++;
-    copy_scene(&planner_scene, s);
+    test_copy_scene(&planner_scene, s);
     return UWMP_OK;
 }
 
@@ -457,7 +448,7 @@ static int setup(void **state)
     (void)state;
     lcm = lcm_create("memq://");
     assert_non_null(lcm);
-    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL};
+    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL, &planner_scene};
     assert_int_equal(uwmp_bridge_init(&bridge, lcm, "W_", 25000, &p), 0);
     bridge.max_deadline_us = UWMP_MAX_DEADLINE_US; /* these tests ask with 10 s deadlines */
     bridge.log = open_memstream(&log_buf, &log_size);

@@ -716,19 +716,28 @@ static void on_scene(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         }
         return;
     }
-    e = uwmp_bridge_scene_decode(rbuf->data, rbuf->data_size, b->incoming, &id, &fault);
     pthread_mutex_lock(&b->lock);
+    b->scene_decoding = true; /* *incoming is being written (bridge.h: the scene buffers) */
+    uwmp_scene_t *into = b->incoming;
+    pthread_mutex_unlock(&b->lock);
+    e = uwmp_bridge_scene_decode(rbuf->data, rbuf->data_size, into, &id, &fault);
+    pthread_mutex_lock(&b->lock);
+    b->scene_decoding = false;
     if (b->pending_event != UWMP_SCENE_NONE)
         b->stats.scenes_superseded++; /* newest wins; counted, never silently lost */
     b->pending_id = id;
     if (e) {
         b->stats.bad_messages++;
         b->pending_event = UWMP_SCENE_REJECTED;
+        b->scene_held = false; /* *incoming holds a bad scene's leftovers */
         uwmp_bridge_fault_format(&fault, b->pending_why, sizeof b->pending_why);
+    } else if (b->scene_taking) {
+        b->scene_held = true; /* the planner side reads *pending: it swaps this one in itself */
+        b->pending_event = UWMP_SCENE_GOOD;
     } else {
-        uwmp_scene_t *t = b->pending;
-        b->pending = b->incoming;
-        b->incoming = t;
+        b->incoming = b->pending;
+        b->pending = into;
+        b->scene_held = false;
         b->pending_event = UWMP_SCENE_GOOD;
     }
     b->scene_seq++;
@@ -829,30 +838,41 @@ int uwmp_bridge_handle(uwmp_bridge_t *b, int timeout_ms)
 
 /* ---- the planner side ----------------------------------------------------------------- */
 
-/* Take the pending scene (the newest received): build it, or record why not. */
+/* Take the pending scene (the newest received): the planner copies and
+ * builds it, or the reason it was rejected is recorded. */
 static void take_scene(uwmp_bridge_t *b)
 {
     pthread_mutex_lock(&b->lock);
+    /* The newest good scene is in *incoming (held) and a newer one is being
+     * decoded over it: wait for that one (it supersedes this). */
+    while (b->pending_event == UWMP_SCENE_GOOD && b->scene_held && b->scene_decoding)
+        pthread_cond_wait(&b->work, &b->lock);
     const uwmp_bridge_scene_event_t ev = b->pending_event;
     const int32_t id = b->pending_id;
     char why[UWMP_BRIDGE_MESSAGE_BYTES];
     snprintf(why, sizeof why, "%s", b->pending_why);
     if (ev == UWMP_SCENE_GOOD) {
-        uwmp_scene_t *t = b->active;
-        b->active = b->pending;
-        b->pending = t;
+        if (b->scene_held) { /* decoded while the last one was being taken */
+            uwmp_scene_t *t = b->pending;
+            b->pending = b->incoming;
+            b->incoming = t;
+            b->scene_held = false;
+        }
+        b->scene_taking = true; /* *pending is read below, outside the lock */
     }
+    const uwmp_scene_t *scene = b->pending;
     b->pending_event = UWMP_SCENE_NONE;
     pthread_mutex_unlock(&b->lock);
     if (ev == UWMP_SCENE_NONE)
         return;
     uwmp_fault_t fault;
     bool ok = ev == UWMP_SCENE_GOOD;
-    if (ok && b->planner.set_scene && b->planner.set_scene(b->planner.ctx, b->active, &fault)) {
+    if (ok && b->planner.set_scene(b->planner.ctx, scene, &fault)) {
         ok = false;
         uwmp_bridge_fault_format(&fault, why, sizeof why);
     }
     pthread_mutex_lock(&b->lock);
+    b->scene_taking = false;
     if (ok) {
         b->stats.have_scene = true;
         b->stats.scene_id = id;
@@ -1021,6 +1041,8 @@ static int subscribe(uwmp_bridge_t *b, uwmp_channel_t ch, lcm_msg_handler_t hand
 int uwmp_bridge_init(uwmp_bridge_t *b, lcm_t *lcm, const char *prefix, int64_t default_deadline_us,
                      const uwmp_bridge_planner_t *planner)
 {
+    if (!planner || !planner->set_scene || !planner->scene)
+        return -1; /* the active scene is the planner's copy (bridge.h) */
     b->lcm = lcm;
     for (int c = 0; c < UWMP_CH_COUNT_; c++)
         if (uwmp_bridge_channel_name(b->channel[c], sizeof b->channel[c], prefix, (uwmp_channel_t)c))
@@ -1047,7 +1069,8 @@ int uwmp_bridge_init(uwmp_bridge_t *b, lcm_t *lcm, const char *prefix, int64_t d
     b->job_head = b->job_count = 0;
     b->incoming = &b->scene_buf[0];
     b->pending = &b->scene_buf[1];
-    b->active = &b->scene_buf[2];
+    b->active = planner->scene;
+    b->scene_decoding = b->scene_taking = b->scene_held = false;
     b->pending_event = UWMP_SCENE_NONE;
     b->scene_seq = 0;
     b->scene_rejected = false;

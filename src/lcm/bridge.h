@@ -157,9 +157,12 @@ void uwmp_bridge_fault_format(const uwmp_fault_t *fault, char *buf, size_t size)
 
 /* ---- the endpoint ----------------------------------------------------- */
 
-/* What the program supplies: the planner. */
+/* What the program supplies: the planner. set_scene and scene are required
+ * (uwmp_bridge_init fails without them); plan NULL answers INTERNAL. */
 typedef struct {
-    /* A validated scene: build the workspace, or say why not (fault). */
+    /* A validated scene: build the workspace and keep a copy of the scene
+     * in *scene (below), or say why not (fault). The bridge's buffer it is
+     * given is the bridge's again once set_scene returns. */
     uwmp_err_t (*set_scene)(void *ctx, const uwmp_scene_t *scene, uwmp_fault_t *fault);
     /* Plan a validated request whose scene is current. request is the
      * bridge's copy and may be changed (e.g. start joints filled from
@@ -168,6 +171,12 @@ typedef struct {
      * Returns the trajectory, which stays valid until the next call. */
     const uwmp_trajectory_t *(*plan)(void *ctx, uwmp_request_t *request, const double *joints);
     void *ctx;
+    /* The planner's copy of its current scene (uwmpd: &planner.scene),
+     * which set_scene replaces: the bridge's active scene, which the bridge
+     * keeps no copy of. Read by the bridge on its planner side only (the
+     * thread that calls set_scene and plan), and only after a set_scene that
+     * succeeded: a request's start and goal against the bounds, the log. */
+    const uwmp_scene_t *scene;
 } uwmp_bridge_planner_t;
 
 /* The bridge's clocks, injected so that tests can step the wall clock:
@@ -245,11 +254,24 @@ typedef struct {
     uwmp_bridge_job_t jobs[UWMP_BRIDGE_QUEUE_CAPACITY];
     int32_t job_head, job_count;
 
-    /* Scenes, newest wins: the receive side decodes into *incoming, then
-     * swaps it with *pending; the planner swaps *pending with *active.
-     * Three buffers, so that neither side waits for the other's copy. */
-    uwmp_scene_t scene_buf[3];
-    uwmp_scene_t *incoming, *pending, *active;
+    /* Scenes, newest wins. Two buffers here (1.6 MB each), the third copy
+     * being the planner's (planner.scene, *active):
+     *   *incoming  the receive side's: it decodes into it outside the lock,
+     *              between setting and clearing scene_decoding (under it);
+     *   *pending   the newest good scene not yet taken (pending_event GOOD),
+     *              or, while scene_taking, the one the planner side is
+     *              reading in set_scene (outside the lock).
+     * After a good decode the receive side swaps *incoming and *pending
+     * (under the lock), unless the planner side is reading *pending: then the
+     * new scene stays in *incoming (scene_held) and the planner side swaps
+     * it in when it takes it. It waits for the receive side only when the
+     * scene it is to take is being overwritten by a newer one (scene_held
+     * and scene_decoding), for the rest of that one decode. Neither side
+     * ever waits for the other's copy or build otherwise. */
+    uwmp_scene_t scene_buf[2];
+    uwmp_scene_t *incoming, *pending;
+    const uwmp_scene_t *active; /* = planner.scene: the current scene once stats.have_scene */
+    bool scene_decoding, scene_taking, scene_held;
     uwmp_bridge_scene_event_t pending_event;
     uint64_t scene_seq; /* scene events received so far */
     int32_t pending_id;
@@ -267,7 +289,8 @@ typedef struct {
 /* Subscribe to SCENE, PLAN_REQUEST and JOINT_STATE under prefix, with LCM's
  * queue of each sized UWMP_BRIDGE_LCM_QUEUE. max_deadline_us 0: the
  * default (UWMP_BRIDGE_DEFAULT_MAX_DEADLINE_US). Returns 0, or -1 (bad
- * prefix, default deadline above the maximum, subscription failed). */
+ * prefix, default deadline above the maximum, no set_scene or scene in
+ * planner, subscription failed). */
 int uwmp_bridge_init(uwmp_bridge_t *b, lcm_t *lcm, const char *prefix, int64_t default_deadline_us,
                      const uwmp_bridge_planner_t *planner);
 void uwmp_bridge_fini(uwmp_bridge_t *b);

@@ -2,6 +2,9 @@
 #ifndef UWMP_TEST_SCENE_BUILD_H
 #define UWMP_TEST_SCENE_BUILD_H
 
+#include <stddef.h>
+#include <string.h>
+
 #include "uwmp/scene.h"
 
 /* The box [x0, x1] x [y0, y1] x [z0, z1] mm. */
@@ -21,6 +24,17 @@ static inline void test_add_box(uwmp_scene_t *s, double x0, double y0, double z0
                                 double z1)
 {
     test_set_box(&s->boxes[s->num_boxes++], x0, y0, z0, x1, y1, z1);
+}
+
+/* src into dst, only the used part (a whole uwmp_scene_t is 1.6 MB): what a
+ * planner's set_scene keeps (uwmp_planner_set_scene; the bridge's fakes). */
+static inline void test_copy_scene(uwmp_scene_t *dst, const uwmp_scene_t *src)
+{
+    memcpy(dst, src, offsetof(uwmp_scene_t, boxes));
+    dst->num_boxes = src->num_boxes;
+    memcpy(dst->boxes, src->boxes, (size_t)src->num_boxes * sizeof src->boxes[0]);
+    dst->num_cubes = src->num_cubes;
+    memcpy(dst->cubes, src->cubes, (size_t)src->num_cubes * sizeof src->cubes[0]);
 }
 
 #endif
