@@ -26,6 +26,7 @@ static int32_t *rows[UWMP_MAX_SCENE_CUBES];
 
 /* ---- the fake planner ---------------------------------------------------- */
 static uwmp_scene_t planner_scene; /* what a planner keeps: the bridge's active scene */
+static void (*during_set_scene)(const uwmp_scene_t *s); /* called inside set_scene, when set */
 static int scenes_set, plans;
 static uwmp_err_t scene_result = UWMP_OK;
 static uwmp_request_t planned;
@@ -35,6 +36,8 @@ static uwmp_err_t fake_set_scene(void *ctx, const uwmp_scene_t *s, uwmp_fault_t 
 {
     (void)ctx;
     scenes_set++;
+    if (during_set_scene)
+        during_set_scene(s);
     if (scene_result != UWMP_OK) {
         fault->err = scene_result;
         snprintf(fault->field, sizeof fault->field, "workspace");
@@ -177,6 +180,7 @@ static int setup(void **state)
                                                               4 * UWMP_BRIDGE_QUEUE_CAPACITY);
     memset(&replies, 0, sizeof replies);
     scenes_set = plans = statuses = 0;
+    during_set_scene = NULL;
     scene_result = UWMP_OK;
     memset(&canned, 0, sizeof canned);
     canned.status = UWMP_STATUS_OK;
@@ -854,6 +858,105 @@ static void test_newest_scene_wins(void **state)
     assert_int_equal(last_status.scenes_superseded, 3);
 }
 
+/* Scenes that come while the planner side copies the last one (uwmpd's
+ * receive and planner threads; bridge.h: the scene buffers): the buffer the
+ * planner reads is not written, the newest scene waits in the other one
+ * (held) and is the one taken next, and a held scene that a newer one is
+ * being decoded over is not taken until that decode ends. */
+static uwmp_scene_t scene_a, scene_b, scene_c;
+static bool copy_undisturbed;
+static int32_t during_first_id, during_count;
+
+static uwmp_bridge_stats_t bridge_stats(void);
+
+static void publish_during_copy(const uwmp_scene_t *s)
+{
+    during_set_scene = NULL;
+    for (int32_t i = 0; i < during_count; i++) {
+        const int n = encode_scene(i == during_count - 1 ? &scene_c : &scene_b, during_first_id + i);
+        lcm_publish(lcm, bridge.channel[UWMP_CH_SCENE], buf, (unsigned)n);
+    }
+    receive_only(); /* the receive side decodes them now, while the planner side reads s */
+    pthread_mutex_lock(&bridge.lock);
+    const bool held = bridge.scene_held && bridge.pending_event == UWMP_SCENE_GOOD;
+    pthread_mutex_unlock(&bridge.lock);
+    copy_undisturbed = held && test_scene_equal(s, &scene_a);
+}
+
+static void take_during_copy(int32_t id, int32_t later, int count)
+{
+    const int n = encode_scene(&scene_a, id);
+    lcm_publish(lcm, bridge.channel[UWMP_CH_SCENE], buf, (unsigned)n);
+    receive_only();
+    during_first_id = later;
+    during_count = count;
+    copy_undisturbed = false;
+    during_set_scene = publish_during_copy;
+    assert_int_equal(uwmp_bridge_serve(&bridge, 0), 1); /* takes A; B (and C) come meanwhile */
+    assert_true(copy_undisturbed);
+    assert_true(test_scene_equal(&planner_scene, &scene_a));
+    assert_int_equal(bridge_stats().scene_id, id);
+}
+
+static uwmp_bridge_stats_t bridge_stats(void)
+{
+    uwmp_bridge_stats_t st;
+    uwmp_bridge_stats(&bridge, &st);
+    return st;
+}
+
+static void *serve_once(void *arg)
+{
+    (void)arg;
+    uwmp_bridge_serve(&bridge, 0);
+    return NULL;
+}
+
+static void test_scene_during_copy(void **state)
+{
+    (void)state;
+    table_scene(&scene_a);
+    test_copy_scene(&scene_b, &scene_a);
+    scene_b.boxes[0].min_mm[0] += 5.0;
+    scene_b.boxes[0].max_mm[0] += 5.0;
+    test_copy_scene(&scene_c, &scene_a);
+    scene_c.num_boxes = 1;
+    scene_c.num_cubes = 2;
+    const uwmp_bridge_stats_t st0 = bridge_stats();
+
+    take_during_copy(20, 21, 2); /* B 21 and C 22 while A 20 is copied */
+    assert_int_equal(uwmp_bridge_serve(&bridge, 0), 1);
+    assert_true(test_scene_equal(&planner_scene, &scene_c));
+    uwmp_bridge_stats_t st = bridge_stats();
+    assert_int_equal(st.scene_id, 22);
+    assert_int_equal(st.scenes, st0.scenes + 2);
+    assert_int_equal(st.scenes_superseded, st0.scenes_superseded + 1); /* B */
+    assert_int_equal(scenes_set, 2);
+    publish_scene(&scene_b, 23); /* the buffers after a held one was swapped in */
+    assert_true(test_scene_equal(&planner_scene, &scene_b));
+    assert_int_equal(bridge_stats().scene_id, 23);
+
+    take_during_copy(24, 25, 1); /* C 25 held */
+    pthread_mutex_lock(&bridge.lock);
+    bridge.scene_decoding = true; /* as if a newer scene were being decoded over C */
+    pthread_mutex_unlock(&bridge.lock);
+    pthread_t th;
+    assert_int_equal(pthread_create(&th, NULL, serve_once, NULL), 0);
+    const struct timespec pause = {0, 20000000};
+    nanosleep(&pause, NULL);
+    pthread_mutex_lock(&bridge.lock);
+    const bool waited = bridge.pending_event == UWMP_SCENE_GOOD && bridge.scene_held;
+    bridge.scene_decoding = false;
+    pthread_cond_broadcast(&bridge.work);
+    pthread_mutex_unlock(&bridge.lock);
+    assert_int_equal(pthread_join(th, NULL), 0);
+    assert_true(waited);
+    assert_true(test_scene_equal(&planner_scene, &scene_c));
+    assert_int_equal(bridge_stats().scene_id, 25);
+    publish_request(&req, 1, 25);
+    assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
+}
+
 /* The injected wall clock: it steps by an hour either way between LCM's
  * receipt and the bridge's; deadlines, queue waits and the joint state's
  * age run on the monotonic clock, so nothing changes: OK, planned from
@@ -1009,6 +1112,7 @@ int main(void)
         T(test_wall_clock_and_reply_utime),
         T(test_full_queue_is_overloaded),
         T(test_newest_scene_wins),
+        T(test_scene_during_copy),
         T(test_wall_clock_step_changes_no_status),
         T(test_failed_publish_shows_fault),
         T(test_error_rate_is_a_window),

@@ -37,4 +37,13 @@ static inline void test_copy_scene(uwmp_scene_t *dst, const uwmp_scene_t *src)
     memcpy(dst->cubes, src->cubes, (size_t)src->num_cubes * sizeof src->cubes[0]);
 }
 
+/* The used parts of a and b, bit for bit. */
+static inline int test_scene_equal(const uwmp_scene_t *a, const uwmp_scene_t *b)
+{
+    return !memcmp(a, b, offsetof(uwmp_scene_t, boxes)) && a->num_boxes == b->num_boxes &&
+           a->num_cubes == b->num_cubes &&
+           !memcmp(a->boxes, b->boxes, (size_t)a->num_boxes * sizeof a->boxes[0]) &&
+           !memcmp(a->cubes, b->cubes, (size_t)a->num_cubes * sizeof a->cubes[0]);
+}
+
 #endif
