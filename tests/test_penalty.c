@@ -153,6 +153,31 @@ static void test_cache_evicts_and_recomputes(void **state)
     assert_memory_equal(s->units, first, bytes);
 }
 
+/* A field box of the largest kind: its z planes fill the pool alone (one
+ * slot), so every other plane evicts the last, and values come back. */
+static void test_one_slot_pool(void **state)
+{
+    (void)state;
+    begin_scene(10.0);
+    for (int a = 0; a < 3; a++) {
+        scene.bounds_min_mm[a] = -2500.0;
+        scene.bounds_max_mm[a] = 2500.0;
+    }
+    test_add_box(&scene, -1700.0, -1700.0, 0.0, -1680.0, -1680.0, 20.0);
+    test_add_box(&scene, 1680.0, 1680.0, 0.0, 1700.0, 1700.0, 20.0);
+    test_add_box(&scene, -1700.0, 1680.0, 0.0, -1680.0, 1700.0, 20.0);
+    build(NULL);
+    assert_int_equal(cache.num_slots, 1);
+    const int32_t a[3] = {-171, -171, 1}, b[3] = {-171, 170, 1};
+    const uint32_t ua = uwmp_penalty_units(&ws, a), ub = uwmp_penalty_units(&ws, b);
+    assert_true(ua > 0 && ub > 0);
+    assert_int_equal(uwmp_penalty_slice_units(uwmp_penalty_slice(&cache, 2, 1), a), ua);
+    assert_int_equal(uwmp_penalty_slice_units(uwmp_penalty_slice(&cache, 2, 2), b),
+                     uwmp_penalty_units(&ws, (int32_t[3]){-171, 170, 2}));
+    assert_int_equal(uwmp_penalty_slice_units(uwmp_penalty_slice(&cache, 2, 1), b), ub);
+    assert_int_equal(cache.built, 3);
+}
+
 /* No influence radius: f2 is 0 everywhere; no obstacles: no field at all. */
 static void test_zero_cases(void **state)
 {
@@ -203,9 +228,8 @@ static void test_lone_box_terms(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_slices_equal_cubes),
-        cmocka_unit_test(test_cache_evicts_and_recomputes),
-        cmocka_unit_test(test_zero_cases),
+        cmocka_unit_test(test_slices_equal_cubes), cmocka_unit_test(test_cache_evicts_and_recomputes),
+        cmocka_unit_test(test_one_slot_pool),      cmocka_unit_test(test_zero_cases),
         cmocka_unit_test(test_lone_box_terms),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -24,10 +24,11 @@
  *     closed form, then the two in-plane passes (edt.h). The transform is
  *     separable, so this is exactly the 3-D transform's value there.
  *
- * Memory. One uwmp_penalty_cache_t is about 1.6 MiB (a pool of 2^19
- * slice cells, at least two slices of the largest cross-section, 512 x 512
- * cubes, and up to UWMP_PENALTY_MAX_SLICES smaller ones; the transform's
- * scratch). The caller owns it (the path keeps one). Nothing allocates. */
+ * Memory. One uwmp_penalty_cache_t is about 1 MiB: a pool of 2^18 slice
+ * cells (one slice of the largest cross-section, 512 x 512 cubes, or up to
+ * UWMP_PENALTY_MAX_SLICES smaller ones: a plan's planes are mostly asked
+ * for once each, so more slots would buy little), and the transform's
+ * scratch. The caller owns it (the path keeps one). Nothing allocates. */
 #ifndef UWMP_PENALTY_H
 #define UWMP_PENALTY_H
 
@@ -38,7 +39,7 @@
 
 #define UWMP_PENALTY_MAX_SLICES 8
 #define UWMP_PENALTY_SLICE_CELLS ((long)UWMP_MAX_FIELD_AXIS * UWMP_MAX_FIELD_AXIS)
-#define UWMP_PENALTY_POOL_CELLS (2L * UWMP_PENALTY_SLICE_CELLS)
+#define UWMP_PENALTY_POOL_CELLS UWMP_PENALTY_SLICE_CELLS
 
 /* f2 over one plane of the field box, in units of ws->penalty_unit_mm. */
 typedef struct {
@@ -54,7 +55,7 @@ typedef struct {
 typedef struct {
     const uwmp_workspace_t *ws;
     int32_t slot_cells; /* pool cells per slice: the largest cross-section of the field box */
-    int32_t num_slots;  /* slices the pool holds, 2 .. UWMP_PENALTY_MAX_SLICES */
+    int32_t num_slots;  /* slices the pool holds, 1 .. UWMP_PENALTY_MAX_SLICES */
     int32_t num_used;
     uwmp_penalty_slice_t slice[UWMP_PENALTY_MAX_SLICES];
     uint64_t last_use[UWMP_PENALTY_MAX_SLICES];
