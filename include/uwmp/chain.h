@@ -37,8 +37,17 @@
  * Memory: fixed. A (point, cube) pair is a site; a site takes one entry
  * per theta3 sample when first expanded, and a sample takes node records
  * (one per IK solution) when first solved: IK is solved per sample, only
- * for samples within reach of the node being expanded. Time: every loop has a static bound; the budget is read at
- * every node and in every motion check. */
+ * for samples within reach of the node being expanded. A node record does
+ * not keep its joints: a node is solution j of (its site's tool pose, its
+ * theta3 sample), and the IK is deterministic, so the same call gives the
+ * same bits again. The joints of the nodes on the stack are in their
+ * frames; those of the others in a small direct-mapped cache (one IK call
+ * fills a whole sample), re-derived on a miss: the cache changes the
+ * speed, never a result. Before a node's joints are needed, a coarse
+ * record of them (each joint's bin of its range) rules out, exactly, most
+ * of the nodes beyond max_joint_step_rad of the node being expanded.
+ * Time: every loop has a static bound; the budget is read at every node and
+ * in every motion check. */
 #ifndef UWMP_CHAIN_H
 #define UWMP_CHAIN_H
 
@@ -56,6 +65,9 @@
 #endif
 #ifndef UWMP_CHAIN_MAX_SAMPLE_REFS
 #define UWMP_CHAIN_MAX_SAMPLE_REFS (1L << 20) /* (site, theta3 sample) entries of one plan */
+#endif
+#ifndef UWMP_CHAIN_JOINT_CACHE
+#define UWMP_CHAIN_JOINT_CACHE 4096 /* joint vectors cached (a power of two; 1 works, slowly) */
 #endif
 #ifndef UWMP_CHAIN_FIRST_BUDGET
 #define UWMP_CHAIN_FIRST_BUDGET 16 /* next-best cubes a start posture may take in the first round */
@@ -81,6 +93,8 @@ _Static_assert(UWMP_CHAIN_MAX_SAMPLE_REFS >= (long)UWMP_MAX_THETA3_SAMPLES * 64,
                                                                                  "theta3_samples");
 _Static_assert(UWMP_CHAIN_MAX_NODES <= INT32_MAX, "node indices are int32");
 _Static_assert((UWMP_CHAIN_HASH & (UWMP_CHAIN_HASH - 1)) == 0, "the site table is a power of two");
+_Static_assert(UWMP_CHAIN_JOINT_CACHE >= 1 && (UWMP_CHAIN_JOINT_CACHE & (UWMP_CHAIN_JOINT_CACHE - 1)) == 0,
+               "the joints cache is a power of two");
 
 typedef enum {
     UWMP_CHAIN_REACHED = 0,   /* a chain to the goal is on the stack, motions checked */
@@ -89,23 +103,32 @@ typedef enum {
     UWMP_CHAIN_FULL = 3       /* the node pool or site table ran out: not proven, said so */
 } uwmp_chain_result_t;
 
-/* A node record: 80 bytes (the pool is most of the chain's memory; the
- * node at the point before is the stack frame's, so none is kept here). */
+/* A node record: 16 bytes (the pool is most of the chain's memory). Its
+ * joints are solution j of sample `sample` of its site, j its index among
+ * the sample's nodes (the sample table below), or the given start_joints
+ * (the start's one node when fixed): re-derived, not kept (chain.c,
+ * node_joints). The node at the point before is the stack frame's, so none
+ * is kept here either, nor g1' (recomputed from the frame's joints). */
+#define UWMP_CHAIN_BIN_BITS 5 /* a joint's bin: 1/32 of its range */
+#define UWMP_CHAIN_BINS (1 << UWMP_CHAIN_BIN_BITS)
 typedef struct {
-    double joints_rad[UWMP_MAX_JOINTS];
-    double node_cost; /* k3 g3' + k_limit g4', then + k2 g2' once scored */
-    double g1_term;   /* k1 g1' from node g1_from (INFINITY: over the step limit) */
-    int32_t g1_from;
-    uint16_t site;
-    uint8_t branch;            /* IK branch tag */
-    unsigned state : 2;        /* NODE_BOUNDED, NODE_VALID, NODE_INVALID (chain.c) */
-    unsigned closed : 1;       /* on the stack, or left dead this round */
-    signed int goal_reach : 2; /* -1 not known yet; 1 a valid goal posture is in reach; 0 none is */
+    double node_cost;           /* k3 g3' + k_limit g4', then + k2 g2' once scored (dimensionless) */
+    unsigned site : 13;         /* its site's index in site[] */
+    unsigned sample : 10;       /* its theta3 sample k (0 for the given start joints) */
+    unsigned branch : 3;        /* IK branch tag */
+    unsigned state : 2;         /* NODE_BOUNDED, NODE_VALID, NODE_INVALID (chain.c) */
+    unsigned closed : 1;        /* on the stack, or left dead this round */
+    signed int goal_reach : 2;  /* -1 not known yet; 1 a valid goal posture is in reach; 0 none is */
+    uint32_t bins;              /* UWMP_CHAIN_BIN_BITS per joint but the redundant one (lowest bits
+                                   first, in joint order): floor(32 (q - lower) / (upper - lower)),
+                                   clamped to 0..31 */
 } uwmp_chain_node_t;
 
-_Static_assert(UWMP_CHAIN_MAX_SITES <= UINT16_MAX + 1, "a node's site is a uint16");
-_Static_assert(UWMP_IK_NUM_BRANCHES <= UINT8_MAX + 1, "a node's IK branch tag is a uint8");
-_Static_assert(sizeof(uwmp_chain_node_t) <= 80, "a node record is 80 bytes");
+_Static_assert(UWMP_CHAIN_MAX_SITES <= 1 << 13, "a node's site fits its 13 bits");
+_Static_assert(UWMP_MAX_THETA3_SAMPLES <= 1 << 10, "a node's theta3 sample fits its 10 bits");
+_Static_assert(UWMP_IK_NUM_BRANCHES <= 1 << 3, "a node's IK branch tag fits its 3 bits");
+_Static_assert((UWMP_MAX_JOINTS - 1) * UWMP_CHAIN_BIN_BITS <= 32, "a node's joint bins fit a uint32");
+_Static_assert(sizeof(uwmp_chain_node_t) <= 16, "a node record is 16 bytes");
 
 /* A sample's entry in the sample table: its first node (low 24 bits) and
  * how many (high 8), or UWMP_CHAIN_UNSOLVED before its IK is solved. */
@@ -129,7 +152,8 @@ typedef struct {
 } uwmp_chain_site_t;
 
 typedef struct {
-    int32_t node;    /* the node at this level */
+    double joints_rad[UWMP_MAX_JOINTS]; /* the node's joints (the record does not keep them) */
+    int32_t node;                       /* the node at this level */
     int32_t alt;     /* successors come from next[alt] of its site */
     double last_key; /* of that site, (last_key, last_node) and below have been tried */
     int32_t last_node;
@@ -174,7 +198,15 @@ typedef struct {
     double goal_lo[UWMP_MAX_JOINTS], goal_hi[UWMP_MAX_JOINTS]; /* the box of the goal postures */
     double goal_rad[UWMP_CHAIN_MAX_GOAL][UWMP_MAX_JOINTS];
     uwmp_chain_stats_t stats;
+    /* The exact pruning by bins (next_in_site): bin_lb2[b][31 + d] is a
+     * lower bound of w_j (q_j - p_j)^2 for the b-th binned joint j when
+     * the bins of q and p differ by d (-31..31; 0 for |d| < 2). */
+    double bin_lb2[UWMP_MAX_JOINTS - 1][2 * UWMP_CHAIN_BINS - 1];
     uwmp_chain_frame_t frame[UWMP_MAX_PLANES];
+    /* The joints cache: slot id & (UWMP_CHAIN_JOINT_CACHE - 1) holds the
+     * joints of node cache_node[slot] (-1: none). */
+    int32_t cache_node[UWMP_CHAIN_JOINT_CACHE];
+    double cache_rad[UWMP_CHAIN_JOINT_CACHE][UWMP_MAX_JOINTS];
     int32_t hash[UWMP_CHAIN_HASH]; /* site ids by (point, cube); -1 empty */
     uwmp_chain_site_t site[UWMP_CHAIN_MAX_SITES];
     uint32_t sample[UWMP_CHAIN_MAX_SAMPLE_REFS]; /* per (site, sample): first node and count, above */
@@ -192,6 +224,13 @@ uwmp_chain_result_t uwmp_chain_search(uwmp_chain_t *c);
 
 /* The chain on the stack, points 0..n-1: its node indices. Returns n. */
 int32_t uwmp_chain_best(const uwmp_chain_t *c, int32_t nodes[]);
+
+/* The joints of point i (0..n-1) of the chain on the stack. */
+const double *uwmp_chain_best_joints(const uwmp_chain_t *c, int32_t i);
+
+/* The joints of node id (0 <= id < pool_used), rad: from the cache, or
+ * re-derived (the IK call that solved it) and cached. */
+void uwmp_chain_node_joints(uwmp_chain_t *c, int32_t id, double joints_rad[]);
 
 /* The tool pose (W) of point i at cube (start and goal exact at the ends,
  * cube centres between, the tool turning by slerp): shared with the

@@ -46,6 +46,7 @@ static const footprint_row_t rows[] = {
     MEMBER(3, uwmp_chain_t, site),
     MEMBER(3, uwmp_chain_t, goal_rad),
     MEMBER(3, uwmp_chain_t, frame),
+    MEMBER(3, uwmp_chain_t, cache_rad), /* the joints cache (and cache_node, 4 B a slot) */
     MEMBER(2, uwmp_planner_t, guide_queue),
     MEMBER(2, uwmp_planner_t, candidates),
     MEMBER(1, uwmp_planner_t, posture),

@@ -134,19 +134,142 @@ static bool rank_next(uwmp_chain_t *c, int32_t id)
 
 /* ---- nodes ---- */
 
-static void init_node(uwmp_chain_t *c, int32_t site, uwmp_chain_node_t *n, const double q[],
+/* The bins of q (chain.h: uwmp_chain_node_t.bins). */
+static uint32_t joint_bins(const uwmp_chain_t *c, const double q[])
+{
+    const uwmp_arm_t *arm = c->ctx->arm;
+    uint32_t bins = 0;
+    int b = 0;
+    for (int j = 0; j < arm->num_joints && j < UWMP_MAX_JOINTS; j++) {
+        if (j == arm->redundant_joint)
+            continue;
+        const double at = (q[j] - arm->lower_rad[j]) / (arm->upper_rad[j] - arm->lower_rad[j]) *
+                          UWMP_CHAIN_BINS;
+        const uint32_t bin = at >= 0.0 ? (at < UWMP_CHAIN_BINS ? (uint32_t)at : UWMP_CHAIN_BINS - 1) : 0;
+        bins |= bin << (b++ * UWMP_CHAIN_BIN_BITS);
+    }
+    return bins;
+}
+
+/* The lower bounds of bin_lb2 (chain.h). Two joint values in bins d >= 2
+ * apart are more than (d - 1) widths apart (a value near a bin's edge may
+ * land in the bin next to it by rounding: 1e-15 of the range, well inside
+ * the 1e-9 taken off). */
+static void bin_bounds(uwmp_chain_t *c)
+{
+    const uwmp_arm_t *arm = c->ctx->arm;
+    memset(c->bin_lb2, 0, sizeof c->bin_lb2);
+    int b = 0;
+    for (int j = 0; j < arm->num_joints && j < UWMP_MAX_JOINTS; j++) {
+        if (j == arm->redundant_joint)
+            continue;
+        const double width = (arm->upper_rad[j] - arm->lower_rad[j]) / UWMP_CHAIN_BINS;
+        for (int i = 0; i < 2 * UWMP_CHAIN_BINS - 1; i++) {
+            const int d = i > UWMP_CHAIN_BINS - 1 ? i - (UWMP_CHAIN_BINS - 1) : UWMP_CHAIN_BINS - 1 - i;
+            const double gap = d >= 2 ? (d - 1) * width * (1.0 - 1e-9) : 0.0;
+            c->bin_lb2[b][i] = c->ctx->weight[j] * gap * gap;
+        }
+        b++;
+    }
+}
+
+/* The rows of bin_lb2 for a node with bins `bins`: row[b][q] bounds the
+ * b-th binned joint's part of g1^2 from it to a node whose bin there is q. */
+typedef struct {
+    const double *row[UWMP_MAX_JOINTS - 1];
+} bin_rows_t;
+
+static void bin_rows(const uwmp_chain_t *c, uint32_t bins, bin_rows_t *rows)
+{
+    for (int b = 0; b < UWMP_MAX_JOINTS - 1; b++)
+        rows->row[b] = &c->bin_lb2[b][UWMP_CHAIN_BINS - 1 -
+                                      (int)(bins >> (b * UWMP_CHAIN_BIN_BITS) & (UWMP_CHAIN_BINS - 1))];
+}
+
+/* Whether a node with bins `bins` is certainly more than max_joint_step_rad
+ * (g1) from the posture of `rows`: theta3_term is the redundant joint's
+ * exact w (theta3 - from's)^2 (a node's theta3 is its sample's). limit2 is
+ * taken 1e-9 above the limit^2, so that the g1 computed in doubles is over
+ * it too: only nodes the search would skip for g1 are skipped. */
+static bool certainly_over_step(const bin_rows_t *rows, uint32_t bins, double theta3_term,
+                                double limit2)
+{
+    _Static_assert(UWMP_MAX_JOINTS - 1 == 6, "six binned joints, below");
+#define BIN_AT(b) rows->row[b][bins >> ((b) * UWMP_CHAIN_BIN_BITS) & (UWMP_CHAIN_BINS - 1)]
+    const double lb2 = (theta3_term + BIN_AT(0)) + (BIN_AT(1) + BIN_AT(2)) + (BIN_AT(3) + BIN_AT(4)) +
+                       BIN_AT(5);
+#undef BIN_AT
+    return lb2 > limit2;
+}
+
+static void cache_put(uwmp_chain_t *c, int32_t id, const double q[])
+{
+    const int32_t slot = id & (UWMP_CHAIN_JOINT_CACHE - 1);
+    c->cache_node[slot] = id;
+    memcpy(c->cache_rad[slot], q, sizeof c->cache_rad[slot]);
+}
+
+/* The first node of a solved sample entry and how many. */
+static int32_t entry_nodes(uint32_t entry, int32_t *first)
+{
+    *first = (int32_t)(entry & ((1u << UWMP_CHAIN_SAMPLE_NODE_BITS) - 1u));
+    return (int32_t)(entry >> UWMP_CHAIN_SAMPLE_NODE_BITS);
+}
+
+/* The IK solutions of sample k of site s, as sample_nodes takes them:
+ * how many (at most UWMP_CHAIN_SOLUTIONS). */
+static int32_t solve_site_sample(uwmp_chain_t *c, const uwmp_chain_site_t *s, int32_t k,
+                                 uwmp_ik_result_t *ik)
+{
+    const int32_t n = uwmp_posture_solve_sample(c->ctx, &s->tool_in_b, k, ik);
+    return n > UWMP_CHAIN_SOLUTIONS ? UWMP_CHAIN_SOLUTIONS : n;
+}
+
+/* The joints of node id: cached, or re-derived by the call that solved
+ * them (uwmp_posture_solve_sample is deterministic: the same bits), with
+ * the rest of its sample. Not counted as IK calls: the search's figures
+ * stay what they are without the cache. */
+static const double *node_joints(uwmp_chain_t *c, int32_t id)
+{
+    const int32_t slot = id & (UWMP_CHAIN_JOINT_CACHE - 1);
+    if (c->cache_node[slot] == id)
+        return c->cache_rad[slot];
+    const uwmp_chain_node_t *n = &c->node[id];
+    const uwmp_chain_site_t *s = &c->site[n->site];
+    if (s->point == 0 && c->fixed_start) { /* the given start_joints */
+        cache_put(c, id, c->start_rad);
+        return c->cache_rad[slot];
+    }
+    int32_t first;
+    const int32_t count = entry_nodes(c->sample[s->table + (int32_t)n->sample], &first);
+    uwmp_ik_result_t ik;
+    const int32_t solved = solve_site_sample(c, s, (int32_t)n->sample, &ik);
+    for (int32_t j = 0; j < count && j < solved; j++)
+        cache_put(c, first + j, ik.solution[j].joints_rad);
+    if (c->cache_node[slot] != id && id - first < solved) /* a cache smaller than the sample */
+        cache_put(c, id, ik.solution[id - first].joints_rad);
+    return c->cache_rad[slot];
+}
+
+void uwmp_chain_node_joints(uwmp_chain_t *c, int32_t id, double joints_rad[])
+{
+    memcpy(joints_rad, node_joints(c, id), sizeof c->cache_rad[0]);
+}
+
+static void init_node(uwmp_chain_t *c, int32_t site, int32_t k, int32_t id, const double q[],
                       uint32_t branch)
 {
-    memcpy(n->joints_rad, q, sizeof n->joints_rad);
-    n->site = (uint16_t)site;
-    n->branch = (uint8_t)branch;
+    uwmp_chain_node_t *n = &c->node[id];
+    n->site = (unsigned)site;
+    n->sample = (unsigned)k;
+    n->branch = branch & (UWMP_IK_NUM_BRANCHES - 1);
     n->state = NODE_BOUNDED;
     n->closed = 0;
     n->goal_reach = -1;
-    n->g1_from = -1;
-    n->g1_term = 0.0;
+    n->bins = joint_bins(c, q);
     /* A lower bound until scored (g2', g3' >= 0): the joint-limit term alone, no FK. */
     n->node_cost = c->request->settings.k_limit * uwmp_posture_limit_term(c->ctx->arm, q);
+    cache_put(c, id, q); /* the search is about to read them */
 }
 
 /* The nodes of sample k of a site (solved on first use): how many, and
@@ -155,10 +278,8 @@ static int32_t sample_nodes(uwmp_chain_t *c, int32_t site, int32_t k, int32_t *f
 {
     const uwmp_chain_site_t *s = &c->site[site];
     const int32_t e = s->table + k;
-    if (c->sample[e] != UWMP_CHAIN_UNSOLVED) {
-        *first = (int32_t)(c->sample[e] & ((1u << UWMP_CHAIN_SAMPLE_NODE_BITS) - 1u));
-        return (int32_t)(c->sample[e] >> UWMP_CHAIN_SAMPLE_NODE_BITS);
-    }
+    if (c->sample[e] != UWMP_CHAIN_UNSOLVED)
+        return entry_nodes(c->sample[e], first);
     uwmp_ik_result_t ik;
     int32_t n = 0;
     const double *q[UWMP_CHAIN_SOLUTIONS];
@@ -187,20 +308,23 @@ static int32_t sample_nodes(uwmp_chain_t *c, int32_t site, int32_t k, int32_t *f
     c->sample[e] = (uint32_t)c->pool_used | (uint32_t)n << UWMP_CHAIN_SAMPLE_NODE_BITS;
     c->pool_used += n;
     for (int32_t j = 0; j < n; j++)
-        init_node(c, site, &c->node[*first + j], q[j], branch[j]);
+        init_node(c, site, k, *first + j, q[j], branch[j]);
     return n;
 }
 
 /* Score a bounded node: its links against the margin, and g2' and g3'. */
-static void score_node(uwmp_chain_t *c, uwmp_chain_node_t *n)
+static void score_node(uwmp_chain_t *c, int32_t id)
 {
+    uwmp_chain_node_t *n = &c->node[id];
     uwmp_posture_stats_t ps = {0};
     double terms;
     c->stats.scored++;
     const uwmp_chain_site_t *s = &c->site[n->site];
     const bool given = s->point == 0 && c->fixed_start; /* the start_joints, not an IK solution */
-    const bool ok = uwmp_posture_node_score(c->ctx, given ? NULL : &s->tool_in_b, n->joints_rad,
-                                            n->branch, s->tip_velocity_mps, &terms, &ps);
+    double q[UWMP_MAX_JOINTS];
+    uwmp_chain_node_joints(c, id, q);
+    const bool ok = uwmp_posture_node_score(c->ctx, given ? NULL : &s->tool_in_b, q, n->branch,
+                                            s->tip_velocity_mps, &terms, &ps);
     c->stats.collision_checks += ps.collision_checks;
     if (ok) {
         n->state = NODE_VALID;
@@ -247,11 +371,14 @@ static void find_goal_postures(uwmp_chain_t *c)
 /* Node n cannot reach any valid goal posture in the steps left: none
  * within (n - 1 - i) max_joint_step_rad of it in g1 (relative 1e-9 for
  * rounding). Decided once per node, the box of the goal postures first. */
-static bool cannot_reach_goal(uwmp_chain_t *c, uwmp_chain_node_t *n)
+static bool cannot_reach_goal(uwmp_chain_t *c, int32_t id)
 {
+    uwmp_chain_node_t *n = &c->node[id];
     if (!c->goal_known)
         return false;
     if (n->goal_reach < 0) {
+        double q_rad[UWMP_MAX_JOINTS];
+        uwmp_chain_node_joints(c, id, q_rad);
         const int32_t i = c->site[n->site].point;
         const double allowance = (c->num_points - 1 - i) * c->request->settings.max_joint_step_rad *
                                      (1.0 + 1e-9) +
@@ -259,7 +386,7 @@ static bool cannot_reach_goal(uwmp_chain_t *c, uwmp_chain_node_t *n)
         const double *w = c->ctx->weight;
         double near2 = 0.0, far2 = 0.0;
         for (int j = 0; j < c->ctx->arm->num_joints; j++) {
-            const double q = n->joints_rad[j], lo = c->goal_lo[j], hi = c->goal_hi[j];
+            const double q = q_rad[j], lo = c->goal_lo[j], hi = c->goal_hi[j];
             const double gap = q < lo ? lo - q : (q > hi ? q - hi : 0.0);
             const double span = fmax(fabs(q - lo), fabs(q - hi));
             near2 += w[j] * gap * gap;
@@ -267,7 +394,7 @@ static bool cannot_reach_goal(uwmp_chain_t *c, uwmp_chain_node_t *n)
         }
         bool reach = c->num_goal > 0 && sqrt(far2) <= allowance;
         for (int32_t g = 0; g < c->num_goal && !reach && sqrt(near2) <= allowance; g++)
-            reach = uwmp_posture_g1(c->ctx, n->joints_rad, c->goal_rad[g]) <= allowance;
+            reach = uwmp_posture_g1(c->ctx, q_rad, c->goal_rad[g]) <= allowance;
         n->goal_reach = reach;
         c->stats.pruned += !reach;
     }
@@ -295,17 +422,21 @@ static void sample_window(const uwmp_chain_t *c, double t, int32_t *k0, int32_t 
 }
 
 /* The next node of a site after (*last_key, *last_node), for a chain that
- * ends in node from_id (-1: the site is the start, key = the node's own
- * cost). Scores lazily. Returns the node, -1 when none is left, NEXT_LATE
- * or NEXT_FULL. */
-static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, double *last_key,
-                            int32_t *last_node, double *key_out)
+ * ends in the node of frame `from` (NULL: the site is the start, key = the
+ * node's own cost). Scores lazily. Returns the node, -1 when none is left,
+ * NEXT_LATE or NEXT_FULL. */
+static int32_t next_in_site(uwmp_chain_t *c, int32_t site, const uwmp_chain_frame_t *from,
+                            double *last_key, int32_t *last_node, double *key_out)
 {
     const uwmp_settings_t *s = &c->request->settings;
-    const uwmp_chain_node_t *from = from_id >= 0 ? &c->node[from_id] : NULL;
     const double threshold = s->evaluation_max > 0.0 ? s->evaluation_max : INFINITY;
+    const int r = c->ctx->arm->redundant_joint;
+    const double *from_q = from ? from->joints_rad : NULL;
+    bin_rows_t rows;
+    bin_rows(c, from ? c->node[from->node].bins : 0, &rows);
+    const double limit2 = s->max_joint_step_rad * s->max_joint_step_rad * (1.0 + 1e-9);
     int32_t k0, k1;
-    sample_window(c, from ? from->joints_rad[c->ctx->arm->redundant_joint] : NAN, &k0, &k1);
+    sample_window(c, from ? from_q[r] : NAN, &k0, &k1);
     /* Each pass either returns or scores one node: at most every node + 1. */
     for (int32_t pass = 0; pass <= c->samples * UWMP_CHAIN_SOLUTIONS; pass++) {
         if (out_of_time(c))
@@ -319,31 +450,31 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
             const int32_t n = sample_nodes(c, site, k, &first);
             if (n < 0)
                 return NEXT_FULL;
+            double theta3_term = 0.0; /* the sample's exact part of g1^2 */
+            if (from) {
+                const double d = uwmp_posture_theta3(c->ctx, k) - from_q[r];
+                theta3_term = c->ctx->weight[r] * d * d;
+            }
             for (int32_t j = 0; j < n; j++) {
                 const int32_t id = first + j;
-                uwmp_chain_node_t *nd = &c->node[id];
+                const uwmp_chain_node_t *nd = &c->node[id];
                 if (nd->state == NODE_INVALID || nd->closed)
                     continue;
                 double key = nd->node_cost;
                 if (from) {
-                    /* One frame per point expands at a time: its g1' terms
-                     * are kept in the nodes it scans (g1_from says whose). */
-                    if (nd->g1_from != from_id) {
-                        const double g1 = uwmp_posture_g1(c->ctx, from->joints_rad, nd->joints_rad);
-                        nd->g1_from = from_id;
-                        nd->g1_term = g1 > s->max_joint_step_rad ? INFINITY
-                                                                 : s->k[0] * g1 / s->max_joint_step_rad;
-                    }
-                    if (nd->g1_term == INFINITY)
+                    if (certainly_over_step(&rows, nd->bins, theta3_term, limit2))
+                        continue; /* g1 > max_joint_step_rad, known without the joints */
+                    const double g1 = uwmp_posture_g1(c->ctx, from_q, node_joints(c, id));
+                    if (g1 > s->max_joint_step_rad)
                         continue;
-                    key += nd->g1_term;
+                    key += s->k[0] * g1 / s->max_joint_step_rad;
                     if (key >= threshold)
                         continue; /* the paper's E threshold (§4 end) */
                 }
                 if (!after(key, id, *last_key, *last_node) ||
                     !(key < best_key || (key == best_key && id < best)))
                     continue;
-                if (cannot_reach_goal(c, nd))
+                if (cannot_reach_goal(c, id))
                     continue;
                 best = id;
                 best_key = key;
@@ -352,7 +483,7 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, int32_t from_id, doub
         if (best < 0)
             return -1;
         if (c->node[best].state == NODE_BOUNDED) {
-            score_node(c, &c->node[best]); /* its key grows by k2 g2' (or it drops out) */
+            score_node(c, best); /* its key grows by k2 g2' (or it drops out) */
             continue;
         }
         *last_key = best_key;
@@ -389,7 +520,7 @@ static int32_t next_successor(uwmp_chain_t *c, uwmp_chain_frame_t *f)
                 c->stats.capped++;
             return -1;
         }
-        const int32_t r = next_in_site(c, site, f->node, &f->last_key, &f->last_node, &key);
+        const int32_t r = next_in_site(c, site, f, &f->last_key, &f->last_node, &key);
         if (r >= 0 && f->alt > 0) {
             c->root_fallbacks++; /* a next-best cube taken for want of a posture (Fig. 10) */
             c->stats.fallbacks_total++;
@@ -407,6 +538,7 @@ static void push(uwmp_chain_t *c, int32_t level, int32_t id)
     c->node[id].closed = 1;
     c->top = level;
     uwmp_chain_frame_t *f = &c->frame[level];
+    uwmp_chain_node_joints(c, id, f->joints_rad);
     f->node = id;
     f->alt = 0;
     f->last_key = -INFINITY;
@@ -429,10 +561,8 @@ static uwmp_chain_result_t verify_motions(uwmp_chain_t *c, bool *all_clear)
             continue;
         if (out_of_time(c))
             return UWMP_CHAIN_LATE;
-        const uwmp_chain_node_t *parent = &c->node[c->frame[l - 1].node];
         uwmp_posture_stats_t ps = {0};
-        const bool clear = uwmp_motion_clear(c->ctx, parent->joints_rad, c->node[f->node].joints_rad,
-                                             &ps);
+        const bool clear = uwmp_motion_clear(c->ctx, c->frame[l - 1].joints_rad, f->joints_rad, &ps);
         c->stats.collision_checks += ps.collision_checks;
         if (clear) {
             f->motion_ok = true;
@@ -457,7 +587,7 @@ void uwmp_chain_begin(uwmp_chain_t *c, uwmp_posture_ctx_t *ctx, uwmp_path_t *pat
      * with the guide's build queue and the posture candidates (planner.h),
      * so nothing may be left from whatever used it last. The big tables
      * (goal postures, frames, sites, samples, nodes) are written before
-     * they are read. */
+     * they are read (the joints cache is emptied here). */
     memset(c, 0, offsetof(uwmp_chain_t, goal_rad));
     c->ctx = ctx;
     c->path = path;
@@ -478,6 +608,9 @@ void uwmp_chain_begin(uwmp_chain_t *c, uwmp_posture_ctx_t *ctx, uwmp_path_t *pat
     memset(&c->stats, 0, sizeof c->stats);
     for (int32_t h = 0; h < UWMP_CHAIN_HASH; h++)
         c->hash[h] = -1;
+    for (int32_t e = 0; e < UWMP_CHAIN_JOINT_CACHE; e++)
+        c->cache_node[e] = -1;
+    bin_bounds(c);
     uwmp_pose_t goal;
     uwmp_chain_point_pose(path, request, path->num_points - 1, path->goal_cube, &goal);
     uwmp_pose_mul(&ctx->w_in_base, &goal, &c->goal_in_b);
@@ -503,7 +636,7 @@ static uwmp_chain_result_t search_round(uwmp_chain_t *c)
             if (!reserve(c, &c->site[0]))
                 return UWMP_CHAIN_FULL;
             double key;
-            const int32_t r = next_in_site(c, 0, -1, &c->root_last_key, &c->root_last_node, &key);
+            const int32_t r = next_in_site(c, 0, NULL, &c->root_last_key, &c->root_last_node, &key);
             if (r == NEXT_LATE)
                 return UWMP_CHAIN_LATE;
             if (r == NEXT_FULL)
@@ -595,4 +728,9 @@ int32_t uwmp_chain_best(const uwmp_chain_t *c, int32_t nodes[])
     for (int32_t i = 0; i <= c->top; i++)
         nodes[i] = c->frame[i].node;
     return c->top + 1;
+}
+
+const double *uwmp_chain_best_joints(const uwmp_chain_t *c, int32_t i)
+{
+    return c->frame[i].joints_rad;
 }

@@ -20,10 +20,9 @@ static void take_chain(uwmp_planner_t *pl)
         (void)uwmp_budget_spent(
             &pl->budget); /* read the clock as the work goes (write_trajectory stops) */
         const double dt = uwmp_plan_tip_motion(pl, i, v);
-        const uwmp_chain_node_t *d = &pl->chain.node[nodes[i]];
-        uwmp_posture_describe(&pl->posture, d->joints_rad, i > 0 ? &pl->postures[i - 1] : NULL, v, dt,
-                              &pl->postures[i], &stats);
-        pl->postures[i].branch = d->branch;
+        uwmp_posture_describe(&pl->posture, uwmp_chain_best_joints(&pl->chain, i),
+                              i > 0 ? &pl->postures[i - 1] : NULL, v, dt, &pl->postures[i], &stats);
+        pl->postures[i].branch = pl->chain.node[nodes[i]].branch;
     }
 }
 
