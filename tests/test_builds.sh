@@ -7,7 +7,10 @@
 # all of them. ISO C keeps floating-point contraction off (-std=c11), so
 # FMA under -march=native must not change a result. gcc-d2q32 is the
 # build with 32-bit distance cells (-DUWMP_D2Q_BITS=32, for cubes below
-# 1.614 mm): the same plans too.
+# 1.614 mm): the same plans too. gcc-jcache1 is the build with a one-slot
+# joints cache in the chain search (-DUWMP_CHAIN_JOINT_CACHE=1: nearly every
+# node's joints re-derived by the IK, chain.h): the cache changes the speed,
+# never the plan.
 #   tests/test_builds.sh [NAME...]     (make test-builds; run by .ci/run)
 set -u
 cd "$(dirname "$0")/.."
@@ -25,9 +28,10 @@ declare -A how=(
   [clang-O2]="CC=clang CXX=clang++"
   [clang-native]="CC=clang CXX=clang++ OPT=-O2 -march=native"
   [gcc-d2q32]="CPPFLAGS=-DUWMP_D2Q_BITS=32"
+  [gcc-jcache1]="CPPFLAGS=-DUWMP_CHAIN_JOINT_CACHE=1"
 )
 names=("$@")
-((${#names[@]})) || names=(gcc-O0 gcc-O2 gcc-native clang-O2 clang-native gcc-d2q32)
+((${#names[@]})) || names=(gcc-O0 gcc-O2 gcc-native clang-O2 clang-native gcc-d2q32 gcc-jcache1)
 command -v clang > /dev/null || UWMP_EXTRA_PKGS=clang tools/install-deps.sh
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 problem=tools/scenes/table1.problem

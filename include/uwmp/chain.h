@@ -93,7 +93,8 @@ _Static_assert(UWMP_CHAIN_MAX_SAMPLE_REFS >= (long)UWMP_MAX_THETA3_SAMPLES * 64,
                                                                                  "theta3_samples");
 _Static_assert(UWMP_CHAIN_MAX_NODES <= INT32_MAX, "node indices are int32");
 _Static_assert((UWMP_CHAIN_HASH & (UWMP_CHAIN_HASH - 1)) == 0, "the site table is a power of two");
-_Static_assert(UWMP_CHAIN_JOINT_CACHE >= 1 && (UWMP_CHAIN_JOINT_CACHE & (UWMP_CHAIN_JOINT_CACHE - 1)) == 0,
+_Static_assert(UWMP_CHAIN_JOINT_CACHE >= 1 &&
+                   (UWMP_CHAIN_JOINT_CACHE & (UWMP_CHAIN_JOINT_CACHE - 1)) == 0,
                "the joints cache is a power of two");
 
 typedef enum {
@@ -112,14 +113,14 @@ typedef enum {
 #define UWMP_CHAIN_BIN_BITS 5 /* a joint's bin: 1/32 of its range */
 #define UWMP_CHAIN_BINS (1 << UWMP_CHAIN_BIN_BITS)
 typedef struct {
-    double node_cost;           /* k3 g3' + k_limit g4', then + k2 g2' once scored (dimensionless) */
-    unsigned site : 13;         /* its site's index in site[] */
-    unsigned sample : 10;       /* its theta3 sample k (0 for the given start joints) */
-    unsigned branch : 3;        /* IK branch tag */
-    unsigned state : 2;         /* NODE_BOUNDED, NODE_VALID, NODE_INVALID (chain.c) */
-    unsigned closed : 1;        /* on the stack, or left dead this round */
-    signed int goal_reach : 2;  /* -1 not known yet; 1 a valid goal posture is in reach; 0 none is */
-    uint32_t bins;              /* UWMP_CHAIN_BIN_BITS per joint but the redundant one (lowest bits
+    double node_cost;          /* k3 g3' + k_limit g4', then + k2 g2' once scored (dimensionless) */
+    unsigned site : 13;        /* its site's index in site[] */
+    unsigned sample : 10;      /* its theta3 sample k (0 for the given start joints) */
+    unsigned branch : 3;       /* IK branch tag */
+    unsigned state : 2;        /* NODE_BOUNDED, NODE_VALID, NODE_INVALID (chain.c) */
+    unsigned closed : 1;       /* on the stack, or left dead this round */
+    signed int goal_reach : 2; /* -1 not known yet; 1 a valid goal posture is in reach; 0 none is */
+    uint32_t bins;             /* UWMP_CHAIN_BIN_BITS per joint but the redundant one (lowest bits
                                    first, in joint order): floor(32 (q - lower) / (upper - lower)),
                                    clamped to 0..31 */
 } uwmp_chain_node_t;
@@ -154,7 +155,7 @@ typedef struct {
 typedef struct {
     double joints_rad[UWMP_MAX_JOINTS]; /* the node's joints (the record does not keep them) */
     int32_t node;                       /* the node at this level */
-    int32_t alt;     /* successors come from next[alt] of its site */
+    int32_t alt;                        /* successors come from next[alt] of its site */
     double last_key; /* of that site, (last_key, last_node) and below have been tried */
     int32_t last_node;
     bool motion_ok; /* the motion from the node below has been checked clear */

@@ -191,11 +191,10 @@ static void bin_rows(const uwmp_chain_t *c, uint32_t bins, bin_rows_t *rows)
  * exact w (theta3 - from's)^2 (a node's theta3 is its sample's). limit2 is
  * taken 1e-9 above the limit^2, so that the g1 computed in doubles is over
  * it too: only nodes the search would skip for g1 are skipped. */
-static bool certainly_over_step(const bin_rows_t *rows, uint32_t bins, double theta3_term,
-                                double limit2)
+static bool certainly_over_step(const bin_rows_t *rows, uint32_t bins, double theta3_term, double limit2)
 {
     _Static_assert(UWMP_MAX_JOINTS - 1 == 6, "six binned joints, below");
-#define BIN_AT(b) rows->row[b][bins >> ((b) * UWMP_CHAIN_BIN_BITS) & (UWMP_CHAIN_BINS - 1)]
+#define BIN_AT(b) rows->row[b][bins >> ((b)*UWMP_CHAIN_BIN_BITS) & (UWMP_CHAIN_BINS - 1)]
     const double lb2 = (theta3_term + BIN_AT(0)) + (BIN_AT(1) + BIN_AT(2)) + (BIN_AT(3) + BIN_AT(4)) +
                        BIN_AT(5);
 #undef BIN_AT
