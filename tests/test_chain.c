@@ -43,8 +43,8 @@ static uint32_t bins_of(const uwmp_arm_t *arm, const double q[])
     for (int j = 0; j < arm->num_joints; j++) {
         if (j == arm->redundant_joint)
             continue;
-        double bin = floor(UWMP_CHAIN_BINS * (q[j] - arm->lower_rad[j]) /
-                           (arm->upper_rad[j] - arm->lower_rad[j]));
+        double bin = floor((q[j] - arm->lower_rad[j]) *
+                           (UWMP_CHAIN_BINS / (arm->upper_rad[j] - arm->lower_rad[j])));
         bin = bin < 0 ? 0 : (bin > UWMP_CHAIN_BINS - 1 ? UWMP_CHAIN_BINS - 1 : bin);
         bins |= (uint32_t)bin << (b++ * UWMP_CHAIN_BIN_BITS);
     }

@@ -121,7 +121,7 @@ typedef struct {
     unsigned closed : 1;       /* on the stack, or left dead this round */
     signed int goal_reach : 2; /* -1 not known yet; 1 a valid goal posture is in reach; 0 none is */
     uint32_t bins;             /* UWMP_CHAIN_BIN_BITS per joint but the redundant one (lowest bits
-                                   first, in joint order): floor(32 (q - lower) / (upper - lower)),
+                                   first, in joint order): floor((q - lower) 32 / (upper - lower)),
                                    clamped to 0..31 */
 } uwmp_chain_node_t;
 
@@ -203,6 +203,10 @@ typedef struct {
      * lower bound of w_j (q_j - p_j)^2 for the b-th binned joint j when
      * the bins of q and p differ by d (-31..31; 0 for |d| < 2). */
     double bin_lb2[UWMP_MAX_JOINTS - 1][2 * UWMP_CHAIN_BINS - 1];
+    /* The b-th binned joint, its lower limit and 32 / its range (1/rad):
+     * its bin is floor((q - bin_lower_rad) bin_scale), clamped to 0..31. */
+    int32_t bin_joint[UWMP_MAX_JOINTS - 1];
+    double bin_lower_rad[UWMP_MAX_JOINTS - 1], bin_scale[UWMP_MAX_JOINTS - 1];
     uwmp_chain_frame_t frame[UWMP_MAX_PLANES];
     /* The joints cache: slot id & (UWMP_CHAIN_JOINT_CACHE - 1) holds the
      * joints of node cache_node[slot] (-1: none). */

@@ -137,16 +137,11 @@ static bool rank_next(uwmp_chain_t *c, int32_t id)
 /* The bins of q (chain.h: uwmp_chain_node_t.bins). */
 static uint32_t joint_bins(const uwmp_chain_t *c, const double q[])
 {
-    const uwmp_arm_t *arm = c->ctx->arm;
     uint32_t bins = 0;
-    int b = 0;
-    for (int j = 0; j < arm->num_joints && j < UWMP_MAX_JOINTS; j++) {
-        if (j == arm->redundant_joint)
-            continue;
-        const double at = (q[j] - arm->lower_rad[j]) / (arm->upper_rad[j] - arm->lower_rad[j]) *
-                          UWMP_CHAIN_BINS;
+    for (int b = 0; b < UWMP_MAX_JOINTS - 1; b++) {
+        const double at = (q[c->bin_joint[b]] - c->bin_lower_rad[b]) * c->bin_scale[b];
         const uint32_t bin = at >= 0.0 ? (at < UWMP_CHAIN_BINS ? (uint32_t)at : UWMP_CHAIN_BINS - 1) : 0;
-        bins |= bin << (b++ * UWMP_CHAIN_BIN_BITS);
+        bins |= bin << (b * UWMP_CHAIN_BIN_BITS);
     }
     return bins;
 }
@@ -159,10 +154,18 @@ static void bin_bounds(uwmp_chain_t *c)
 {
     const uwmp_arm_t *arm = c->ctx->arm;
     memset(c->bin_lb2, 0, sizeof c->bin_lb2);
+    for (int b = 0; b < UWMP_MAX_JOINTS - 1; b++) { /* an arm of fewer joints: the rest in bin 0 */
+        c->bin_joint[b] = 0;
+        c->bin_lower_rad[b] = 0.0;
+        c->bin_scale[b] = 0.0;
+    }
     int b = 0;
     for (int j = 0; j < arm->num_joints && j < UWMP_MAX_JOINTS; j++) {
         if (j == arm->redundant_joint)
             continue;
+        c->bin_joint[b] = j;
+        c->bin_lower_rad[b] = arm->lower_rad[j];
+        c->bin_scale[b] = UWMP_CHAIN_BINS / (arm->upper_rad[j] - arm->lower_rad[j]);
         const double width = (arm->upper_rad[j] - arm->lower_rad[j]) / UWMP_CHAIN_BINS;
         for (int i = 0; i < 2 * UWMP_CHAIN_BINS - 1; i++) {
             const int d = i > UWMP_CHAIN_BINS - 1 ? i - (UWMP_CHAIN_BINS - 1) : UWMP_CHAIN_BINS - 1 - i;
