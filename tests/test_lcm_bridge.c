@@ -170,7 +170,9 @@ static int setup(void **state)
     (void)state;
     lcm = lcm_create("memq://");
     assert_non_null(lcm);
-    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL, &planner_scene};
+    static uint8_t reply_buf[UWMP_BRIDGE_TX_BYTES]; /* a planner's idle storage */
+    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL,
+                                     &planner_scene, reply_buf, sizeof reply_buf};
     assert_int_equal(uwmp_bridge_init(&bridge, lcm, "T_", 25000, &p), 0);
     traj_sub = uwmp_lcm_trajectory_t_subscribe(lcm, bridge.channel[UWMP_CH_TRAJECTORY], on_traj, NULL);
     status_sub = uwmp_lcm_planner_status_t_subscribe(lcm, bridge.channel[UWMP_CH_STATUS], on_status,
@@ -1089,11 +1091,30 @@ static void test_deadline_over_the_maximum(void **state)
     assert_int_equal(replies.status, UWMP_LCM_TRAJECTORY_T_OK);
 }
 
+/* The bridge keeps no reply storage of its own: init refuses a planner
+ * without the scene copy or a large enough reply buffer, before it
+ * touches anything. */
+static void test_init_needs_planner_storage(void **state)
+{
+    (void)state;
+    static uwmp_bridge_t other;
+    static uint8_t buf[UWMP_BRIDGE_TX_BYTES];
+    uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL, &planner_scene, buf, sizeof buf - 1};
+    assert_int_equal(uwmp_bridge_init(&other, lcm, "U_", 25000, &p), -1); /* one byte short */
+    p.reply_bytes = sizeof buf;
+    p.reply_buf = NULL;
+    assert_int_equal(uwmp_bridge_init(&other, lcm, "U_", 25000, &p), -1);
+    p.reply_buf = buf;
+    p.scene = NULL;
+    assert_int_equal(uwmp_bridge_init(&other, lcm, "U_", 25000, &p), -1);
+}
+
 int main(void)
 {
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
     const struct CMUnitTest tests[] = {
         T(test_channels),
+        T(test_init_needs_planner_storage),
         T(test_scene_layout),
         T(test_scene_round_trip),
         T(test_request_round_trip),

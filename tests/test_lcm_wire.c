@@ -448,7 +448,9 @@ static int setup(void **state)
     (void)state;
     lcm = lcm_create("memq://");
     assert_non_null(lcm);
-    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL, &planner_scene};
+    static uint8_t reply_buf[UWMP_BRIDGE_TX_BYTES]; /* a planner's idle storage */
+    const uwmp_bridge_planner_t p = {fake_set_scene, fake_plan, NULL,
+                                     &planner_scene, reply_buf, sizeof reply_buf};
     assert_int_equal(uwmp_bridge_init(&bridge, lcm, "W_", 25000, &p), 0);
     bridge.max_deadline_us = UWMP_MAX_DEADLINE_US; /* these tests ask with 10 s deadlines */
     bridge.log = open_memstream(&log_buf, &log_size);

@@ -90,6 +90,12 @@ typedef struct {
     double peak_base_moment_nm, mean_base_moment_nm; /* |M| about the arm's base */
 } uwmp_trajectory_t;
 
+/* The arena's size (below): its largest member. */
+#define UWMP_PLANNER_MAX3(a, b, c) ((a) > (b) ? ((a) > (c) ? (a) : (c)) : ((b) > (c) ? (b) : (c)))
+#define UWMP_PLANNER_ARENA_BYTES                                        \
+    UWMP_PLANNER_MAX3(sizeof(uwmp_chain_t), sizeof(uwmp_guide_queue_t), \
+                      sizeof(uwmp_posture_candidate_t) * UWMP_POSTURE_MAX_CANDIDATES)
+
 typedef struct {
     uwmp_arm_t arm;
     uwmp_scene_t scene; /* the current scene (a copy) */
@@ -103,8 +109,8 @@ typedef struct {
     /* The arena: three states whose lifetimes never overlap share one
      * storage (21 MiB less than three):
      *   chain        the chain search's state, from uwmp_chain_begin to the
-     *                end of the plan (plan_chain.c reads it back, and so
-     *                may the caller until the next plan);
+     *                end of the plan (plan_chain.c reads it back into
+     *                postures[] and traj);
      *   guide_queue  the guide's build scratch, inside uwmp_guide_build
      *                only (path.guide_queue points here): the guide is
      *                built in uwmp_path_begin (guide on), between two chain
@@ -116,17 +122,29 @@ typedef struct {
      * plan_chain.c proves the chain's part at run time: no guide build and
      * no rank call happens between uwmp_chain_begin and the end of the plan
      * (the guide's and the posture context's counters, outside the arena,
-     * are unchanged), or the plan answers INTERNAL. */
+     * are unchanged), or the plan answers INTERNAL. Between plans the
+     * arena is idle: uwmp_planner_idle_arena lends it out as bytes. */
     union {
         uwmp_chain_t chain;
         uwmp_guide_queue_t guide_queue;
         uwmp_posture_candidate_t candidates[UWMP_POSTURE_MAX_CANDIDATES];
+        unsigned char arena[UWMP_PLANNER_ARENA_BYTES]; /* all of it, as bytes */
     };
     uwmp_posture_t starts[UWMP_START_ALTERNATIVES]; /* greedy */
     uwmp_posture_t start_pool[UWMP_START_POOL];
     int32_t num_starts;
     uwmp_trajectory_t traj;
 } uwmp_planner_t;
+
+/* The arena (see uwmp_planner_t) as *bytes of scratch for the caller:
+ * from the return of uwmp_planner_plan (its result is in traj by then)
+ * to the next call of uwmp_planner_plan, the planner reads nothing from
+ * it. uwmpd encodes its LCM replies there. */
+static inline unsigned char *uwmp_planner_idle_arena(uwmp_planner_t *pl, size_t *bytes)
+{
+    *bytes = sizeof pl->arena;
+    return pl->arena;
+}
 
 /* Set the arm (NULL: the PA-10 7C default); no scene yet. */
 uwmp_err_t uwmp_planner_init(uwmp_planner_t *pl, const uwmp_arm_t *arm, uwmp_fault_t *fault);

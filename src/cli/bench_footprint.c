@@ -18,13 +18,6 @@ typedef struct {
         depth, #type "." #member, sizeof(((type *)0)->member) \
     }
 
-/* The planner's arena (planner.h): an anonymous union of three states
- * whose lifetimes never overlap, as large as its largest member. */
-#define MAX3(a, b, c) ((a) > (b) ? ((a) > (c) ? (a) : (c)) : ((b) > (c) ? (b) : (c)))
-#define ARENA_BYTES                                                                        \
-    MAX3(sizeof(((uwmp_planner_t *)0)->chain), sizeof(((uwmp_planner_t *)0)->guide_queue), \
-         sizeof(((uwmp_planner_t *)0)->candidates))
-
 static const footprint_row_t rows[] = {
     {0, "uwmp_planner_t", sizeof(uwmp_planner_t)},
     MEMBER(1, uwmp_planner_t, ws),
@@ -39,7 +32,7 @@ static const footprint_row_t rows[] = {
     MEMBER(2, uwmp_path_t, cube),
     MEMBER(2, uwmp_path_t, ga),
     MEMBER(2, uwmp_path_t, penalty),
-    {1, "arena (one storage for the three below)", ARENA_BYTES},
+    {1, "arena (one storage for the three below)", UWMP_PLANNER_ARENA_BYTES},
     MEMBER(2, uwmp_planner_t, chain),
     MEMBER(3, uwmp_chain_t, node),
     MEMBER(3, uwmp_chain_t, sample),

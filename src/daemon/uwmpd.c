@@ -469,7 +469,10 @@ int main(int argc, char **argv)
         fprintf(stderr, "uwmpd: --lcm-url: cannot open '%s'\n", o.url);
         return 3;
     }
-    const uwmp_bridge_planner_t callbacks = {set_scene, plan, NULL, &planner.scene};
+    size_t reply_bytes = 0;
+    unsigned char *reply_buf = uwmp_planner_idle_arena(&planner, &reply_bytes); /* idle between plans */
+    const uwmp_bridge_planner_t callbacks = {set_scene,      plan,      NULL,
+                                             &planner.scene, reply_buf, reply_bytes};
     uwmp_fault_t fault;
     if (uwmp_bridge_init(&bridge, lcm, o.prefix, (int64_t)(o.deadline_ms * 1000.0 + 0.5), &callbacks)) {
         fprintf(stderr, "uwmpd: cannot subscribe on '%s'\n", o.url);

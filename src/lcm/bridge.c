@@ -1,4 +1,5 @@
 /* The LCM bridge (bridge.h): wire <-> core, the protocol's rules, replies. */
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <string.h>
@@ -656,16 +657,17 @@ static void send_reply(uwmp_bridge_t *b, const reply_info_t *ri, const uint8_t *
                 ri->message[0] ? ": " : "", ri->message, sent ? "" : " (publish FAILED)");
 }
 
-/* The reply to a planned request (planner side: b->tx). */
+/* The reply to a planned request (planner side: the planner's reply buffer). */
 static void reply_planned(uwmp_bridge_t *b, const uwmp_bridge_job_t *job, const uwmp_trajectory_t *t)
 {
     uwmp_lcm_trajectory_t m; /* for the figures the log and the status take */
     uwmp_bridge_trajectory_to_msg(t, &job->ids, 0, NULL, &m);
-    const int n = uwmp_bridge_trajectory_encode(t, &job->ids, wall_us(b), b->tx, (int)sizeof b->tx);
+    const int n = uwmp_bridge_trajectory_encode(t, &job->ids, wall_us(b), b->planner.reply_buf,
+                                                (int)b->planner.reply_bytes);
     const reply_info_t ri = {&job->ids,       t->status,    m.plan_us,
                              m.num_waypoints, job->recv_ns, job->request.deadline_us,
                              t->message};
-    send_reply(b, &ri, b->tx, n);
+    send_reply(b, &ri, b->planner.reply_buf, n);
 }
 
 /* A reply without waypoints, made without planning; usable from either
@@ -1041,8 +1043,9 @@ static int subscribe(uwmp_bridge_t *b, uwmp_channel_t ch, lcm_msg_handler_t hand
 int uwmp_bridge_init(uwmp_bridge_t *b, lcm_t *lcm, const char *prefix, int64_t default_deadline_us,
                      const uwmp_bridge_planner_t *planner)
 {
-    if (!planner || !planner->set_scene || !planner->scene)
-        return -1; /* the active scene is the planner's copy (bridge.h) */
+    if (!planner || !planner->set_scene || !planner->scene || !planner->reply_buf ||
+        planner->reply_bytes < UWMP_BRIDGE_TX_BYTES || planner->reply_bytes > INT_MAX)
+        return -1; /* the active scene and the reply's storage are the planner's (bridge.h) */
     b->lcm = lcm;
     for (int c = 0; c < UWMP_CH_COUNT_; c++)
         if (uwmp_bridge_channel_name(b->channel[c], sizeof b->channel[c], prefix, (uwmp_channel_t)c))

@@ -157,8 +157,9 @@ void uwmp_bridge_fault_format(const uwmp_fault_t *fault, char *buf, size_t size)
 
 /* ---- the endpoint ----------------------------------------------------- */
 
-/* What the program supplies: the planner. set_scene and scene are required
- * (uwmp_bridge_init fails without them); plan NULL answers INTERNAL. */
+/* What the program supplies: the planner. set_scene, scene and a reply
+ * buffer of at least UWMP_BRIDGE_TX_BYTES are required (uwmp_bridge_init
+ * fails without them); plan NULL answers INTERNAL. */
 typedef struct {
     /* A validated scene: build the workspace and keep a copy of the scene
      * in *scene (below), or say why not (fault). The bridge's buffer it is
@@ -177,6 +178,12 @@ typedef struct {
      * thread that calls set_scene and plan), and only after a set_scene that
      * succeeded: a request's start and goal against the bounds, the log. */
     const uwmp_scene_t *scene;
+    /* Where a trajectory reply is encoded, on the planner side, after plan
+     * returned and before the next call of plan or set_scene: storage the
+     * planner does not read in between (uwmpd: the planner's arena,
+     * uwmp_planner_idle_arena; 1 MB the bridge need not hold itself). */
+    uint8_t *reply_buf;
+    size_t reply_bytes; /* >= UWMP_BRIDGE_TX_BYTES */
 } uwmp_bridge_planner_t;
 
 /* The bridge's clocks, injected so that tests can step the wall clock:
@@ -283,7 +290,6 @@ typedef struct {
 
     /* The planner side's storage (one thread): nothing is allocated per message. */
     uwmp_bridge_job_t current;
-    uint8_t tx[UWMP_BRIDGE_TX_BYTES];
 } uwmp_bridge_t;
 
 /* Subscribe to SCENE, PLAN_REQUEST and JOINT_STATE under prefix, with LCM's
