@@ -266,6 +266,23 @@ static void test_point_clearance_bound(void **state)
 }
 
 /* d2q >= threshold(mm) exactly when clearance_mm >= mm. */
+/* The tabled d2q-to-mm conversion is the formula's value to the bit,
+ * inside the table and beyond it, at several cube sizes. */
+static void test_d2q_mm_table(void **state)
+{
+    (void)state;
+    const double sizes[] = {10.0, 7.5, 2.0, 0.7};
+    for (int k = 0; k < 4; k++) {
+        small_scene(sizes[k], -100, 100);
+        build();
+        for (uint32_t q = 0; q < 3u * UWMP_WS_DIST_TABLE; q += q < UWMP_WS_DIST_TABLE + 8 ? 1u : 97u) {
+            const double want = sqrt((double)q) * 0.5 * ws.cube_mm, got = uwmp_ws_d2q_mm(&ws, q);
+            if (memcmp(&want, &got, sizeof want) != 0)
+                fail_msg("cube %g mm, d2q %u: %.17g, want %.17g", ws.cube_mm, q, got, want);
+        }
+    }
+}
+
 static void test_threshold_agrees_with_clearance(void **state)
 {
     (void)state;
@@ -597,6 +614,7 @@ int main(void)
         cmocka_unit_test(test_outer_cubes),
         cmocka_unit_test(test_fields_match_brute_force),
         cmocka_unit_test(test_point_clearance_bound),
+        cmocka_unit_test(test_d2q_mm_table),
         cmocka_unit_test(test_threshold_agrees_with_clearance),
         cmocka_unit_test(test_capacity_faults_name_the_field),
         cmocka_unit_test(test_update_equals_full_build),

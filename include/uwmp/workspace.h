@@ -36,6 +36,7 @@
 #ifndef UWMP_WORKSPACE_H
 #define UWMP_WORKSPACE_H
 
+#include <math.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -70,6 +71,10 @@
 /* The penalty's per-domain term is tabled for squared distances below
  * this (quarter units: at 10 mm cubes and R = 100 mm, 400 are needed). */
 #define UWMP_WS_PENALTY_TERMS 4096
+
+/* Distances in mm of the squared distances below this are tabled (the
+ * link checks take one per field lookup). */
+#define UWMP_WS_DIST_TABLE 4096
 
 /* A scene entry (a box, or an explicit cube) as a range of grid cubes,
  * inclusive, and the domain it lies in (its cubes are connected). */
@@ -170,6 +175,7 @@ typedef struct {
     int32_t domain_entries[UWMP_MAX_DOMAINS];
     uwmp_ws_entry_t domain_entry[UWMP_MAX_DOMAINS][UWMP_WS_CLOSED_FORM_ENTRIES];
     double penalty_unit_mm;                       /* influence_mm / UWMP_WS_PENALTY_UNITS */
+    double dist_mm[UWMP_WS_DIST_TABLE];           /* sqrt(q) * 0.5 * cube_mm: uwmp_ws_d2q_mm's table */
     uint16_t penalty_term[UWMP_WS_PENALTY_TERMS]; /* one domain's f2 term by d2q, units (penalty.c) */
     int32_t penalty_terms;
 
@@ -232,6 +238,13 @@ static inline uint32_t uwmp_ws_d2q(const uwmp_workspace_t *ws, const int32_t cub
 {
     const int64_t i = uwmp_ws_field_index(ws, cube);
     return i < 0 ? UWMP_WS_FAR : uwmp_ws_cell_d2q(ws->cell[i]);
+}
+
+/* A squared distance d2q (< UWMP_WS_FAR) in mm, sqrt(d2q) * 0.5 * cube_mm
+ * to the bit, from a table for small values. */
+static inline double uwmp_ws_d2q_mm(const uwmp_workspace_t *ws, uint32_t d2q)
+{
+    return d2q < UWMP_WS_DIST_TABLE ? ws->dist_mm[d2q] : sqrt((double)d2q) * 0.5 * ws->cube_mm;
 }
 
 /* The smallest d2q value at which a cube centre is at least mm from every

@@ -101,7 +101,7 @@ static void point_bounds(const uwmp_workspace_t *ws, double inv_c, const double 
         box2 += out * out;
     }
     const uint32_t d2q = uwmp_ws_d2q(ws, q);
-    const double dc = d2q >= UWMP_WS_FAR ? INFINITY : sqrt((double)d2q) * 0.5 * c;
+    const double dc = d2q >= UWMP_WS_FAR ? INFINITY : uwmp_ws_d2q_mm(ws, d2q);
     const double o = sqrt(o2);
     double lo_in, hi_in;
     if (dc >= ws->options.range_mm) { /* capped: at least range_mm from the centre */

@@ -514,6 +514,8 @@ static uwmp_err_t begin_build(uwmp_workspace_t *ws, const uwmp_scene_t *scene,
     uwmp_scene_grid_range(scene, ws->grid_lo, ws->grid_hi);
     ws->d2q_cap = uwmp_ws_d2q_threshold(ws, ws->options.range_mm);
     uwmp_penalty_fill_terms(ws);
+    for (uint32_t q = 0; q < UWMP_WS_DIST_TABLE; q++)
+        ws->dist_mm[q] = sqrt((double)q) * 0.5 * ws->cube_mm;
     return UWMP_OK;
 }
 
@@ -991,7 +993,7 @@ static double d2q_to_mm(const uwmp_workspace_t *ws, uint32_t d2q)
 {
     if (d2q >= UWMP_WS_FAR)
         return ws->options.range_mm;
-    const double d = sqrt((double)d2q) * 0.5 * ws->cube_mm;
+    const double d = uwmp_ws_d2q_mm(ws, d2q);
     return d < ws->options.range_mm ? d : ws->options.range_mm;
 }
 
