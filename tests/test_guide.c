@@ -610,6 +610,333 @@ static void test_interpolation_between_cell_centres(void **state)
     }
 }
 
+/* ---- the keys against an independent Dijkstra (binary heap, integer steps) ---- */
+
+#define REF_CELLS (1L << 17)
+static uint32_t ref_key[REF_CELLS];
+static int32_t heap[REF_CELLS], heap_pos[REF_CELLS];
+static int32_t heap_size;
+static bool ref_free[REF_CELLS];
+
+static void heap_swap(int32_t a, int32_t b)
+{
+    const int32_t t = heap[a];
+    heap[a] = heap[b];
+    heap[b] = t;
+    heap_pos[heap[a]] = a;
+    heap_pos[heap[b]] = b;
+}
+
+static void heap_up(int32_t at)
+{
+    while (at > 0 && ref_key[heap[(at - 1) / 2]] > ref_key[heap[at]]) {
+        heap_swap(at, (at - 1) / 2);
+        at = (at - 1) / 2;
+    }
+}
+
+static int32_t heap_pop(void)
+{
+    const int32_t top = heap[0];
+    heap_pos[top] = -2; /* settled */
+    heap_size--;
+    if (heap_size > 0) {
+        heap[0] = heap[heap_size];
+        heap_pos[heap[0]] = 0;
+        int32_t at = 0;
+        for (;;) {
+            const int32_t l = 2 * at + 1, r = l + 1;
+            int32_t m = at;
+            if (l < heap_size && ref_key[heap[l]] < ref_key[heap[m]])
+                m = l;
+            if (r < heap_size && ref_key[heap[r]] < ref_key[heap[m]])
+                m = r;
+            if (m == at)
+                break;
+            heap_swap(at, m);
+            at = m;
+        }
+    }
+    return top;
+}
+
+/* The obstacle-free lattice key, |offsets| sorted a >= b >= c. */
+static uint32_t ref_lattice_key(const int32_t d0[3])
+{
+    int32_t d[3] = {abs(d0[0]), abs(d0[1]), abs(d0[2])};
+    for (int a = 0; a < 2; a++)
+        for (int b = a + 1; b < 3; b++)
+            if (d[b] > d[a]) {
+                const int32_t t = d[a];
+                d[a] = d[b];
+                d[b] = t;
+            }
+    return (uint32_t)d[2] * UWMP_GUIDE_STEP3 + (uint32_t)(d[1] - d[2]) * UWMP_GUIDE_STEP2 +
+           (uint32_t)(d[0] - d[1]) * UWMP_GUIDE_UNITS;
+}
+
+/* Every cell's excess, bit for bit, and the counts: free cells by reading
+ * every fine cube (brute_free), keys by textbook Dijkstra over a binary
+ * heap with the guide's integer steps (1024, 1449, 1774), excess = key -
+ * lattice key in mm, as guide.h defines it. The guide must agree exactly
+ * whatever order it settles cells in (shortest distances are unique). */
+static void check_against_heap_dijkstra(const int32_t goal[3], double clearance)
+{
+    const int32_t nx = guide.dims[0], ny = guide.dims[1], nz = guide.dims[2], n = guide.cells;
+    assert_true(n > 0 && n <= REF_CELLS);
+    int32_t c[3], free_count = 0;
+    for (int32_t i = 0; i < n; i++) {
+        c[0] = i % nx, c[1] = i / nx % ny, c[2] = i / nx / ny;
+        ref_free[i] = brute_free(c, clearance);
+        free_count += ref_free[i];
+        ref_key[i] = UINT32_MAX;
+        heap_pos[i] = -1; /* not queued */
+    }
+    assert_int_equal(guide.num_free, free_count);
+    int32_t gc[3];
+    for (int a = 0; a < 3; a++)
+        gc[a] = (goal[a] - guide.lo[a]) / guide.factor;
+    const int32_t src = (gc[2] * ny + gc[1]) * nx + gc[0];
+    heap_size = 0;
+    if (ref_free[src]) {
+        ref_key[src] = 0;
+        heap[0] = src;
+        heap_pos[src] = 0;
+        heap_size = 1;
+    }
+    while (heap_size > 0) {
+        const int32_t best = heap_pop();
+        const int32_t x = best % nx, y = best / nx % ny, z = best / nx / ny;
+        for (int dz = -1; dz <= 1; dz++)
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++) {
+                    const int32_t qx = x + dx, qy = y + dy, qz = z + dz;
+                    if ((!dx && !dy && !dz) || qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny ||
+                        qz >= nz)
+                        continue;
+                    const int32_t q = (qz * ny + qy) * nx + qx;
+                    const int kind = (dx != 0) + (dy != 0) + (dz != 0);
+                    const uint32_t w = kind == 1   ? UWMP_GUIDE_UNITS
+                                       : kind == 2 ? UWMP_GUIDE_STEP2
+                                                   : UWMP_GUIDE_STEP3;
+                    if (!ref_free[q] || heap_pos[q] == -2 || ref_key[best] + w >= ref_key[q])
+                        continue;
+                    ref_key[q] = ref_key[best] + w;
+                    if (heap_pos[q] == -1) {
+                        heap[heap_size] = q;
+                        heap_pos[q] = heap_size++;
+                    }
+                    heap_up(heap_pos[q]);
+                }
+    }
+    const double unit_mm = guide.cell_mm / UWMP_GUIDE_UNITS;
+    int32_t reached = 0;
+    for (int32_t i = 0; i < n; i++) {
+        c[0] = i % nx, c[1] = i / nx % ny, c[2] = i / nx / ny;
+        float want = INFINITY;
+        if (ref_key[i] != UINT32_MAX) {
+            reached++;
+            const int32_t d[3] = {c[0] - gc[0], c[1] - gc[1], c[2] - gc[2]};
+            const uint32_t free_key = ref_lattice_key(d);
+            assert_true(ref_key[i] >= free_key); /* obstacles never shorten a path */
+            want = (float)((double)(ref_key[i] - free_key) * unit_mm);
+        }
+        if (memcmp(&want, &guide.excess_mm[i], sizeof want) != 0)
+            fail_msg("cell (%d, %d, %d) of %d x %d x %d: excess %.9g mm, reference %.9g mm (key %u)",
+                     (int)c[0], (int)c[1], (int)c[2], (int)nx, (int)ny, (int)nz,
+                     (double)guide.excess_mm[i], (double)want, (unsigned)ref_key[i]);
+    }
+    assert_int_equal(guide.num_reached, reached);
+}
+
+/* A random box of edge 1..max_edge cubes inside n[] cubes (10 mm cubes). */
+static void add_random_box(uwmp_rng_t *rng, const int32_t n[3], int32_t max_edge)
+{
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        const int32_t e = 1 + (int32_t)uwmp_rng_below(rng, (uint64_t)max_edge);
+        const int32_t at = (int32_t)uwmp_rng_below(rng, (uint64_t)(n[a] - (e < n[a] ? e : n[a] - 1)));
+        lo[a] = 10.0 * at;
+        hi[a] = 10.0 * (at + e);
+    }
+    add_box(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+}
+
+/* Random clutter (small boxes) and walls across a random axis with one
+ * random window each, on grids of 12..60 cubes an axis. */
+static void clutter_scene(uwmp_rng_t *rng, int k, int32_t n[3])
+{
+    uwmp_scene_default(&scene);
+    scene.cube_mm = 10.0;
+    scene.num_boxes = 0;
+    scene.num_cubes = 0;
+    for (int a = 0; a < 3; a++) {
+        n[a] = 12 + (int32_t)uwmp_rng_below(rng, 49);
+        scene.bounds_min_mm[a] = 0;
+        scene.bounds_max_mm[a] = 10.0 * n[a];
+    }
+    const int32_t clutter = (int32_t)uwmp_rng_below(rng, 200);
+    for (int32_t b = 0; b < clutter; b++)
+        add_random_box(rng, n, 1 + k % 6);
+    const int32_t walls = k % 3 == 0 ? 0 : 1 + (int32_t)uwmp_rng_below(rng, 6);
+    for (int32_t wl = 0; wl < walls; wl++) {
+        /* a wall of 1..2 cubes across axis a, one window of 1..6 cubes square */
+        const int a = (int)uwmp_rng_below(rng, 3), u = (a + 1) % 3, v = (a + 2) % 3;
+        const int32_t at = (int32_t)uwmp_rng_below(rng, (uint64_t)(n[a] - 2));
+        const int32_t thick = 1 + (int32_t)uwmp_rng_below(rng, 2);
+        const int32_t win = 1 + (int32_t)uwmp_rng_below(rng, 6);
+        const int32_t wu = (int32_t)uwmp_rng_below(rng, (uint64_t)(n[u] - win));
+        const int32_t wv = (int32_t)uwmp_rng_below(rng, (uint64_t)(n[v] - win));
+        /* four pieces around the window, (u, v) cube ranges */
+        const int32_t piece[4][4] = {{0, wu, 0, n[v]},
+                                     {wu + win, n[u], 0, n[v]},
+                                     {wu, wu + win, 0, wv},
+                                     {wu, wu + win, wv + win, n[v]}};
+        for (int p = 0; p < 4; p++) {
+            if (piece[p][0] >= piece[p][1] || piece[p][2] >= piece[p][3])
+                continue;
+            double lo[3], hi[3];
+            lo[a] = 10.0 * at;
+            hi[a] = 10.0 * (at + thick);
+            lo[u] = 10.0 * piece[p][0];
+            hi[u] = 10.0 * piece[p][1];
+            lo[v] = 10.0 * piece[p][2];
+            hi[v] = 10.0 * piece[p][3];
+            add_box(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+        }
+    }
+}
+
+/* A coarse maze: m[a] = 5..12 coarse cells an axis of factor cubes each,
+ * each cell filled whole with probability p (one box a run along x), so
+ * the free cells form winding corridors at clearance 0. */
+static void maze_scene(uwmp_rng_t *rng, int32_t factor, double p, int32_t n[3])
+{
+    uwmp_scene_default(&scene);
+    scene.cube_mm = 10.0;
+    scene.num_boxes = 0;
+    scene.num_cubes = 0;
+    int32_t m[3];
+    for (int a = 0; a < 3; a++) {
+        m[a] = 5 + (int32_t)uwmp_rng_below(rng, 8);
+        n[a] = m[a] * factor;
+        scene.bounds_min_mm[a] = 0;
+        scene.bounds_max_mm[a] = 10.0 * n[a];
+    }
+    const double f = 10.0 * factor;
+    for (int32_t z = 0; z < m[2]; z++)
+        for (int32_t y = 0; y < m[1]; y++)
+            for (int32_t x = 0; x < m[0];) {
+                if (uwmp_rng_uniform(rng) >= p) {
+                    x++;
+                    continue;
+                }
+                int32_t x1 = x + 1;
+                while (x1 < m[0] && uwmp_rng_uniform(rng) < p)
+                    x1++;
+                if (scene.num_boxes < UWMP_MAX_SCENE_BOXES)
+                    add_box(f * x, f * y, f * z, f * x1, f * (y + 1), f * (z + 1));
+                x = x1 + 1; /* the cell after a run is free */
+            }
+}
+
+/* Random scenes, every cell's excess against the reference bit for bit:
+ * clutter and walls (random factor 2..6, margin 0..2, sweep axis,
+ * clearance 0, 10 or 20 mm, start and goal anywhere, also in an obstacle:
+ * a blocked goal cell reaches nothing), and coarse mazes (clearance 0,
+ * the whole grid, start and goal anywhere), where paths wind and keys
+ * run over many buckets. */
+static void test_keys_match_heap_dijkstra(void **state)
+{
+    (void)state;
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 13);
+    long winding = 0, blocked_goals = 0, unreached = 0;
+    for (int k = 0; k < 80; k++) {
+        const bool maze = k >= 40;
+        uwmp_guide_options_t o;
+        uwmp_guide_options_default(&o);
+        o.factor = 2 + (int32_t)uwmp_rng_below(&rng, 5);
+        int32_t n[3];
+        double clearance = 0.0;
+        if (maze) {
+            maze_scene(&rng, o.factor, 0.5 + 0.3 * uwmp_rng_uniform(&rng), n);
+            o.margin_cells = UWMP_MAX_GRID_AXIS;
+        } else {
+            clutter_scene(&rng, k, n);
+            o.margin_cells = (int32_t)uwmp_rng_below(&rng, 3);
+            clearance = 10.0 * (double)uwmp_rng_below(&rng, 3);
+        }
+        build_ws();
+        int32_t s[3], t[3];
+        /* in a maze, a goal in a free cell (most of the time) */
+        for (int tries = 0; tries < (maze ? 20 : 1); tries++) {
+            for (int a = 0; a < 3; a++) {
+                s[a] = (int32_t)uwmp_rng_below(&rng, (uint64_t)n[a]);
+                t[a] = (int32_t)uwmp_rng_below(&rng, (uint64_t)n[a]);
+            }
+            if (!uwmp_ws_is_obstacle(&ws, t))
+                break;
+        }
+        const int axis = (int)uwmp_rng_below(&rng, 3);
+        uwmp_fault_t f;
+        if (uwmp_guide_build(&guide, &queue, &ws, axis, s, t, clearance, &o, &f) != UWMP_OK)
+            fail_msg("scene %d: guide: %s: %s", k, f.field, f.message);
+        check_against_heap_dijkstra(t, clearance);
+        blocked_goals += guide.num_reached == 0;
+        unreached += guide.num_reached > 0 && guide.num_reached < guide.num_free;
+        /* a path that winds: some cell 3 edges or more beyond its lattice distance */
+        for (int32_t i = 0; i < guide.cells; i++)
+            if (guide.excess_mm[i] >= 3.0f * (float)guide.cell_mm && guide.excess_mm[i] <= 1e30f) {
+                winding++;
+                break;
+            }
+    }
+    /* the scenes cover each case */
+    assert_true(winding >= 20);
+    assert_true(blocked_goals >= 2);
+    assert_true(unreached >= 10);
+}
+
+/* Larger slabs against the same reference: Table I at factors 4 and 8
+ * (26,250 and 4,050 cells), and a wall with a window and a box at factor
+ * 2 from corner to corner (48,000 cells, keys over about a hundred
+ * buckets). */
+static void test_large_slabs_match_heap_dijkstra(void **state)
+{
+    (void)state;
+    uwmp_parse_error_t err;
+    assert_int_equal(uwmp_problem_load("tools/scenes/table1.problem", &problem, &err), 0);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_ws_build(&ws, &problem.scene, NULL, &f), UWMP_OK);
+    int32_t s[3], t[3];
+    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.start_mm, s));
+    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.goal_mm, t));
+    uwmp_guide_options_t o;
+    uwmp_guide_options_default(&o);
+    int checked = 0;
+    for (o.factor = 4; o.factor <= 8; o.factor += 4) {
+        if (uwmp_guide_build(&guide, &queue, &ws, 1, s, t, CLEARANCE, &o, &f) != UWMP_OK)
+            fail_msg("table1: guide: %s: %s", f.field, f.message);
+        if (guide.cells > REF_CELLS)
+            continue;
+        check_against_heap_dijkstra(t, CLEARANCE);
+        checked++;
+    }
+    assert_true(checked > 0);
+    box_scene();
+    add_wall(400, 400, 200);
+    add_box(100, 100, 100, 250, 200, 300);
+    build_ws();
+    const int32_t s2[3] = {79, 0, 79}, t2[3] = {0, 59, 0};
+    o.factor = 2;
+    o.margin_cells = 0;
+    if (uwmp_guide_build(&guide, &queue, &ws, 1, s2, t2, CLEARANCE, &o, &f) != UWMP_OK)
+        fail_msg("box scene: guide: %s: %s", f.field, f.message);
+    assert_true(guide.cells >= 40 * 30 * 40);
+    check_against_heap_dijkstra(t2, CLEARANCE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -627,6 +954,8 @@ int main(void)
         cmocka_unit_test(test_cells_and_distances_match_brute_force),
         cmocka_unit_test(test_cell_free_by_its_last_row_only),
         cmocka_unit_test(test_interpolation_between_cell_centres),
+        cmocka_unit_test(test_keys_match_heap_dijkstra),
+        cmocka_unit_test(test_large_slabs_match_heap_dijkstra),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -18,9 +18,35 @@
  * infeasible, so a cell reaching outside it is free without a look.
  *
  * Shortest paths from the goal's cell over 26-connected free cells:
- * Dijkstra with Dial's bucket queue (integer keys; O(cells + longest key /
- * ring) time, no heap). Steps are 1, sqrt 2, sqrt 3 coarse edges, in
- * 1/1024 of an edge, rounded up (+0, +0.06 %, +0.02 %).
+ * Dijkstra with integer keys and buckets of width W = UWMP_GUIDE_UNITS,
+ * the smallest step, kept as one list of cells (uwmp_guide_queue_t; no
+ * links, no heap, O(cells + longest key / W) time). Steps are 1, sqrt 2,
+ * sqrt 3 coarse edges, in 1/1024 of an edge, rounded up (+0, +0.06 %,
+ * +0.02 %). Why it is exact, with bucket b = the keys bW .. (b+1)W - 1,
+ * processed in increasing b:
+ *   - a cell whose distance d lies in bucket b has it as its key when
+ *     bucket b begins: its predecessor on a shortest path is at d - step
+ *     <= d - W < bW, so it was processed, with its final key, in an
+ *     earlier bucket. Processing bucket b relaxes neighbours to keys >=
+ *     bW + W, so it never changes a key of bucket b; its cells may be
+ *     processed in any order;
+ *   - a relaxation from bucket b gives a key < (b+1)W + STEP3 < (b+3)W
+ *     (STEP3 < 2W), so it lands in bucket b+1 or b+2;
+ *   - the list, order[], takes each cell once, the first time its key is
+ *     set (the goal first, alone, before bucket 0). Let T_j be the part
+ *     appended while bucket j was processed. A cell of T_j got a key in
+ *     bucket j+1 or j+2, and later keys only lower it, never below
+ *     (j+1)W (they come from buckets >= j); so its final bucket is j+1 or
+ *     j+2, and bucket b is exactly the cells of T_(b-2) and T_(b-1)
+ *     whose current key lies in bucket b. These two parts are adjacent in
+ *     order[]: one scan of them processes bucket b (cells of bucket b - 1
+ *     were processed before, those of bucket b + 1 wait for the next
+ *     scan);
+ *   - when both parts are empty, every later bucket is empty too.
+ * Each cell is scanned at most twice and processed once. The distances are
+ * unique, so the keys do not depend on the order of processing within a
+ * bucket (nor does anything else: num_reached and the excess come from
+ * the final keys).
  *
  * Excess, not distance. A 26-connected path is longer than the straight
  * line by up to 12.8 % (direction (1, 0.414, 0.318), where
@@ -58,10 +84,10 @@
  * moves monotonically along the sweep axis.
  *
  * Memory. 4 bytes x UWMP_MAX_GUIDE_CELLS (8 MiB at the default) in the
- * guide, and 8 bytes a cell (16 MiB) of build scratch, Dial's queue
- * (uwmp_guide_queue_t), meaningful only inside uwmp_guide_build: both
- * caller owned (the planner keeps the queue in the arena it shares with the
- * chain search's state, planner.h). Nothing allocates. */
+ * guide, and 4 bytes a cell (8 MiB) of build scratch, the list of reached
+ * cells (uwmp_guide_queue_t), meaningful only inside uwmp_guide_build:
+ * both caller owned (the planner keeps the queue in the arena it shares
+ * with the chain search's state, planner.h). Nothing allocates. */
 #ifndef UWMP_GUIDE_H
 #define UWMP_GUIDE_H
 
@@ -81,13 +107,11 @@
 #define UWMP_GUIDE_MAX_FACTOR 64
 #define UWMP_GUIDE_DEFAULT_MARGIN 1 /* coarse layers beyond start and goal */
 
-/* Key units per coarse edge; the three step lengths 1, sqrt 2, sqrt 3 in
- * those units, rounded up; and the bucket ring of Dial's queue: it must
- * span more than the largest key spread in the queue (one sqrt 3 step). */
+/* Key units per coarse edge, also the width of a bucket; the three step
+ * lengths 1, sqrt 2, sqrt 3 in those units, rounded up. */
 #define UWMP_GUIDE_UNITS 1024
 #define UWMP_GUIDE_STEP2 1449 /* ceil(1024 sqrt 2) */
 #define UWMP_GUIDE_STEP3 1774 /* ceil(1024 sqrt 3) */
-#define UWMP_GUIDE_BUCKETS 2048
 
 _Static_assert(UWMP_MAX_GUIDE_CELLS >= 1024 &&
                    (long long)UWMP_MAX_GUIDE_CELLS * UWMP_GUIDE_STEP3 < (long long)UINT32_MAX - 1,
@@ -97,9 +121,10 @@ _Static_assert(((UWMP_MAX_GRID_AXIS + UWMP_GUIDE_MAX_FACTOR - 1) / UWMP_GUIDE_MA
                        ((UWMP_MAX_GRID_AXIS + UWMP_GUIDE_MAX_FACTOR - 1) / UWMP_GUIDE_MAX_FACTOR + 2) <=
                    UWMP_MAX_GUIDE_CELLS,
                "the automatic factor must always find a slab that fits");
-_Static_assert(UWMP_GUIDE_STEP3 < UWMP_GUIDE_BUCKETS &&
-                   (UWMP_GUIDE_BUCKETS & (UWMP_GUIDE_BUCKETS - 1)) == 0,
-               "the bucket ring must span a sqrt 3 step and be a power of two");
+_Static_assert(UWMP_GUIDE_UNITS > 0 && UWMP_GUIDE_UNITS <= UWMP_GUIDE_STEP2 &&
+                   UWMP_GUIDE_STEP2 <= UWMP_GUIDE_STEP3 && UWMP_GUIDE_STEP3 < 2 * UWMP_GUIDE_UNITS,
+               "buckets of one straight step: it must be the smallest step, and every step must "
+               "land in one of the next two buckets");
 
 typedef struct {
     int32_t factor; /* fine cubes per coarse edge, 2..64; 0 = automatic: 4, raised until the slab fits */
@@ -124,7 +149,8 @@ typedef struct {
     int32_t num_reached;  /* of which reachable from the goal */
     int64_t fine_checked; /* fine cubes read to decide free cells */
 
-    /* Per coarse cell: during the build its key in Dial's queue; then,
+    /* Per coarse cell: during the build its key (the distance
+     * to the goal's cell, UWMP_GUIDE_UNITS an edge); then,
      * converted in place cell by cell, the geodesic minus straight-line
      * distance to the goal from its centre, mm, >= 0; INFINITY when not
      * free or unreachable. (One array for both: 8 MiB less.) */
@@ -136,12 +162,11 @@ typedef struct {
     uint32_t builds; /* calls of uwmp_guide_build so far (its queue's users check it) */
 } uwmp_guide_t;
 
-/* Scratch of one build, Dial's queue: doubly linked lists of cells in a
- * ring of buckets. Not meaningful between calls, so its storage may serve
- * other state between builds (planner.h). */
+/* Scratch of one build: the reached cells, each once, in the order their
+ * keys were first set (order[], above). Not meaningful between calls, so
+ * its storage may serve other state between builds (planner.h). */
 typedef struct {
-    int32_t next[UWMP_MAX_GUIDE_CELLS], prev[UWMP_MAX_GUIDE_CELLS];
-    int32_t head[UWMP_GUIDE_BUCKETS];
+    int32_t order[UWMP_MAX_GUIDE_CELLS];
 } uwmp_guide_queue_t;
 
 /* factor 0 (automatic), margin 1. */

@@ -55,8 +55,7 @@ static const footprint_row_t rows[] = {
     {0, "uwmp_guide_t", sizeof(uwmp_guide_t)},
     MEMBER(1, uwmp_guide_t, excess_mm), /* and, during the build, the keys (a union) */
     {0, "uwmp_guide_queue_t (the guide's build scratch)", sizeof(uwmp_guide_queue_t)},
-    MEMBER(1, uwmp_guide_queue_t, next),
-    MEMBER(1, uwmp_guide_queue_t, prev),
+    MEMBER(1, uwmp_guide_queue_t, order),
     {0, "uwmp_problem_t (the CLI programs' problem file)", sizeof(uwmp_problem_t)},
 };
 

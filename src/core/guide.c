@@ -8,7 +8,6 @@
 
 #define BLOCKED UINT32_MAX         /* key of a cell with no feasible cube */
 #define UNREACHED (UINT32_MAX - 1) /* key of a free cell not (yet) reached */
-#define RING_MASK (UWMP_GUIDE_BUCKETS - 1)
 
 void uwmp_guide_options_default(uwmp_guide_options_t *o)
 {
@@ -56,7 +55,7 @@ static int32_t abs32(int32_t v)
  * with no obstacles, in key units: with |offsets| sorted a >= b >= c,
  * c sqrt-3 steps, b - c sqrt-2 steps and a - b straight ones (a chamfer
  * distance; the weights meet its conditions: STEP2 <= 2 UNITS,
- * STEP3 <= UNITS + STEP2). This is exactly the key Dial's algorithm gives
+ * STEP3 <= UNITS + STEP2). This is exactly the key the bucket search gives
  * such a cell in free space. */
 static uint32_t lattice_key(int32_t dx, int32_t dy, int32_t dz)
 {
@@ -112,44 +111,24 @@ static bool cell_free(uwmp_guide_t *g, const uwmp_workspace_t *ws, const int32_t
     return false;
 }
 
-/* ---- Dial's bucket queue: doubly linked lists in a ring of buckets ---- */
+/* ---- Dijkstra in buckets of one straight step (guide.h) ---- */
 
-static void push(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t i, uint32_t key)
-{
-    const int32_t b = (int32_t)(key & RING_MASK);
-    g->key[i] = key;
-    q->prev[i] = -1;
-    q->next[i] = q->head[b];
-    if (q->head[b] >= 0)
-        q->prev[q->head[b]] = i;
-    q->head[b] = i;
-}
-
-static void unlink_cell(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t i)
-{
-    const int32_t b = (int32_t)(g->key[i] & RING_MASK);
-    if (q->prev[i] >= 0)
-        q->next[q->prev[i]] = q->next[i];
-    else
-        q->head[b] = q->next[i];
-    if (q->next[i] >= 0)
-        q->prev[q->next[i]] = q->prev[i];
-}
-
-/* Lower the key of free cell i if key is smaller. A settled cell never
- * qualifies (Dijkstra: its key is at most every key still to come); most
- * neighbours are settled, so that test comes first. */
-static inline void relax(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t i, uint32_t key)
+/* Lower the key of free cell i if key is smaller; a cell reached for the
+ * first time joins the list. A processed cell never qualifies (its key is
+ * final and below every key still to come); most neighbours are processed,
+ * so that test comes first. */
+static inline void relax(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t *count, int32_t i, uint32_t key)
 {
     const uint32_t old = g->key[i];
     if (key >= old || old == BLOCKED)
         return;
-    if (old != UNREACHED)
-        unlink_cell(g, q, i);
-    push(g, q, i, key);
+    if (old == UNREACHED)
+        q->order[(*count)++] = i;
+    g->key[i] = key;
 }
 
-static void run_dial(uwmp_guide_t *g, uwmp_guide_queue_t *q)
+/* From the goal's cell, already keyed 0 and first in the list (count 1). */
+static void run_buckets(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t count)
 {
     const int32_t nx = g->dims[0], ny = g->dims[1], nz = g->dims[2];
     /* The 26 neighbours: offsets, index steps, step keys. */
@@ -169,32 +148,32 @@ static void run_dial(uwmp_guide_t *g, uwmp_guide_queue_t *q)
                 w[n] = kind == 1 ? UWMP_GUIDE_UNITS : (kind == 2 ? UWMP_GUIDE_STEP2 : UWMP_GUIDE_STEP3);
                 n++;
             }
-    uint32_t cursor = 0;
-    /* Each pass settles one cell; the scan to the next non-empty bucket
-     * is at most one turn of the ring, since every queued key lies in
-     * [cursor, cursor + STEP3] (the static assertions of guide.h). */
-    for (int32_t pass = 0; pass < g->cells; pass++) {
-        int32_t i = -1;
-        for (int32_t s = 0; s < UWMP_GUIDE_BUCKETS; s++, cursor++)
-            if (q->head[cursor & RING_MASK] >= 0) {
-                i = q->head[cursor & RING_MASK];
-                break;
-            }
-        if (i < 0)
-            return; /* queue empty */
-        unlink_cell(g, q, i);
-        const uint32_t k = g->key[i];
-        const int32_t x = i % nx, y = (i / nx) % ny, z = i / nx / ny;
-        if (x > 0 && x < nx - 1 && y > 0 && y < ny - 1 && z > 0 && z < nz - 1) {
-            for (int m = 0; m < 26; m++)
-                relax(g, q, i + step[m], k + w[m]);
-        } else {
-            for (int m = 0; m < 26; m++) {
-                const int32_t qx = x + off[m][0], qy = y + off[m][1], qz = z + off[m][2];
-                if (qx >= 0 && qx < nx && qy >= 0 && qy < ny && qz >= 0 && qz < nz)
-                    relax(g, q, i + step[m], k + w[m]);
+    /* Bucket b scans order[first .. end): T_(b-2) from first, T_(b-1) from
+     * mid, appended to from end on (T_b). The goal's part, [0, 1), counts
+     * as T_(-1). Each pass's range holds at least one cell, and each cell
+     * lies in two ranges at most, so 2 cells passes suffice. */
+    int32_t first = 0, mid = 0;
+    for (int32_t b = 0; b <= 2 * g->cells && first < count; b++) {
+        const int32_t end = count;
+        for (int32_t s = first; s < end; s++) {
+            const int32_t i = q->order[s];
+            const uint32_t k = g->key[i];
+            if (k / UWMP_GUIDE_UNITS != (uint32_t)b)
+                continue; /* processed already (bucket b - 1), or next time (b + 1) */
+            const int32_t x = i % nx, y = (i / nx) % ny, z = i / nx / ny;
+            if (x > 0 && x < nx - 1 && y > 0 && y < ny - 1 && z > 0 && z < nz - 1) {
+                for (int m = 0; m < 26; m++)
+                    relax(g, q, &count, i + step[m], k + w[m]);
+            } else {
+                for (int m = 0; m < 26; m++) {
+                    const int32_t qx = x + off[m][0], qy = y + off[m][1], qz = z + off[m][2];
+                    if (qx >= 0 && qx < nx && qy >= 0 && qy < ny && qz >= 0 && qz < nz)
+                        relax(g, q, &count, i + step[m], k + w[m]);
+                }
             }
         }
+        first = mid;
+        mid = end;
     }
 }
 
@@ -294,15 +273,14 @@ uwmp_err_t uwmp_guide_build(uwmp_guide_t *g, uwmp_guide_queue_t *queue, const uw
             }
 
     /* The source: the goal's cell, key 0. */
-    for (int32_t b = 0; b < UWMP_GUIDE_BUCKETS; b++)
-        queue->head[b] = -1;
     int32_t gc[3];
     for (int a = 0; a < 3; a++)
         gc[a] = (goal_cube[a] - g->lo[a]) / factor;
     const int32_t goal_cell = cell_index(g, gc[0], gc[1], gc[2]);
     if (g->key[goal_cell] != BLOCKED) {
-        relax(g, queue, goal_cell, 0);
-        run_dial(g, queue);
+        g->key[goal_cell] = 0;
+        queue->order[0] = goal_cell;
+        run_buckets(g, queue, 1);
     }
 
     /* Keys to excess: minus the key the same cell has without obstacles
