@@ -101,7 +101,7 @@ typedef struct {
     uwmp_posture_ctx_t posture;
     uwmp_posture_t postures[UWMP_MAX_PLANES]; /* the chosen chain, once complete */
     /* The arena: three states whose lifetimes never overlap share one
-     * storage (21 MiB less than three):
+     * storage (13 MiB less than three):
      *   chain        the chain search's state, from uwmp_chain_begin to the
      *                end of the plan (plan_chain.c reads it back, and so
      *                may the caller until the next plan);
