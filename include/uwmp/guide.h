@@ -32,21 +32,22 @@
  *     processed in any order;
  *   - a relaxation from bucket b gives a key < (b+1)W + STEP3 < (b+3)W
  *     (STEP3 < 2W), so it lands in bucket b+1 or b+2;
- *   - the list, order[], takes each cell once, the first time its key is
- *     set (the goal first, alone, before bucket 0). Let T_j be the part
- *     appended while bucket j was processed. A cell of T_j got a key in
- *     bucket j+1 or j+2, and later keys only lower it, never below
- *     (j+1)W (they come from buckets >= j); so its final bucket is j+1 or
- *     j+2, and bucket b is exactly the cells of T_(b-2) and T_(b-1)
- *     whose current key lies in bucket b. These two parts are adjacent in
- *     order[]: one scan of them processes bucket b (cells of bucket b - 1
- *     were processed before, those of bucket b + 1 wait for the next
- *     scan);
- *   - when both parts are empty, every later bucket is empty too.
- * Each cell is scanned at most twice and processed once. The distances are
- * unique, so the keys do not depend on the order of processing within a
- * bucket (nor does anything else: num_reached and the excess come from
- * the final keys).
+ *   - so when bucket b begins, every cell reached but not yet processed
+ *     lies in bucket b or b+1: those reached from bucket b-1 got keys in
+ *     b or b+1, those left over from bucket b-1 were in b, and no later
+ *     key falls below bW. The list, order[], takes each cell once, the
+ *     first time its key is set (the goal first, alone, before bucket 0),
+ *     and keeps the processed cells in front of the waiting ones: bucket b
+ *     moves its own cells, found by key, to the front of the waiting part,
+ *     processes them (their neighbours join at the end, in bucket b+1 or
+ *     b+2), and leaves the rest, now in bucket b+1, to wait;
+ *   - when nothing waits, the search is over. A bucket with nothing to
+ *     process is never followed by another while cells wait (they are in
+ *     the next bucket), so there are at most 2 x cells buckets.
+ * Each cell is looked at in two buckets at most and processed once. The
+ * distances are unique, so the keys do not depend on the order of
+ * processing within a bucket (nor does anything else: num_reached and the
+ * excess come from the final keys).
  *
  * Excess, not distance. A 26-connected path is longer than the straight
  * line by up to 12.8 % (direction (1, 0.414, 0.318), where
@@ -162,9 +163,9 @@ typedef struct {
     uint32_t builds; /* calls of uwmp_guide_build so far (its queue's users check it) */
 } uwmp_guide_t;
 
-/* Scratch of one build: the reached cells, each once, in the order their
- * keys were first set (order[], above). Not meaningful between calls, so
- * its storage may serve other state between builds (planner.h). */
+/* Scratch of one build: the reached cells, each once, the processed ones
+ * first (order[], above). Not meaningful between calls, so its storage
+ * may serve other state between builds (planner.h). */
 typedef struct {
     int32_t order[UWMP_MAX_GUIDE_CELLS];
 } uwmp_guide_queue_t;

@@ -148,18 +148,28 @@ static void run_buckets(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t count)
                 w[n] = kind == 1 ? UWMP_GUIDE_UNITS : (kind == 2 ? UWMP_GUIDE_STEP2 : UWMP_GUIDE_STEP3);
                 n++;
             }
-    /* Bucket b scans order[first .. end): T_(b-2) from first, T_(b-1) from
-     * mid, appended to from end on (T_b). The goal's part, [0, 1), counts
-     * as T_(-1). Each pass's range holds at least one cell, and each cell
-     * lies in two ranges at most, so 2 cells passes suffice. */
-    int32_t first = 0, mid = 0;
-    for (int32_t b = 0; b <= 2 * g->cells && first < count; b++) {
+    /* order[0 .. lo) holds the processed cells, order[lo .. count) the
+     * reached ones still to process, all in bucket b or b + 1 when pass b
+     * begins (guide.h). Pass b moves those of bucket b to the front,
+     * order[lo .. mid) (a branch-free partition: swap, then advance when
+     * in bucket b), then processes them; the rest, and the cells they
+     * reach, wait for pass b + 1. A pass with nothing to process is never
+     * followed by another (what waits is in bucket b + 1), and each pass
+     * processes at least one cell or precedes one that does, so 2 cells
+     * passes suffice. */
+    int32_t lo = 0;
+    for (int32_t b = 0; b <= 2 * g->cells && lo < count; b++) {
         const int32_t end = count;
-        for (int32_t s = first; s < end; s++) {
+        int32_t mid = lo;
+        for (int32_t s = lo; s < end; s++) {
+            const int32_t i = q->order[s];
+            q->order[s] = q->order[mid];
+            q->order[mid] = i;
+            mid += g->key[i] / UWMP_GUIDE_UNITS == (uint32_t)b;
+        }
+        for (int32_t s = lo; s < mid; s++) {
             const int32_t i = q->order[s];
             const uint32_t k = g->key[i];
-            if (k / UWMP_GUIDE_UNITS != (uint32_t)b)
-                continue; /* processed already (bucket b - 1), or next time (b + 1) */
             const int32_t x = i % nx, y = (i / nx) % ny, z = i / nx / ny;
             if (x > 0 && x < nx - 1 && y > 0 && y < ny - 1 && z > 0 && z < nz - 1) {
                 for (int m = 0; m < 26; m++)
@@ -172,8 +182,7 @@ static void run_buckets(uwmp_guide_t *g, uwmp_guide_queue_t *q, int32_t count)
                 }
             }
         }
-        first = mid;
-        mid = end;
+        lo = mid;
     }
 }
 
