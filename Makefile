@@ -101,7 +101,7 @@ LIBIO := $(LIB)/libuwmp_io.a
 LDLIBS_CORE := $(call pkg_libs,ccd) -lm
 
 # ---- top-level targets ---------------------------------------------------------
-.PHONY: replan-latency all test demo deps venv test-venv install clean check-libs run-tests check-nomalloc help
+.PHONY: replan-latency all test demo deps venv test-venv install clean check-libs run-tests check-nomalloc check-footprint help
 all: $(LIBCORE) $(LIBIO) $(PROGRAM_BINS) $(TEST_BINS)
 
 help:
@@ -128,7 +128,7 @@ demo: deps
 # The C tests, then tools/plot_plan.py's test, which needs build/venv. When
 # the venv cannot be built the C tests still run, and the plot test fails
 # saying why (it does not skip).
-run-tests: $(TEST_BINS) check-nomalloc $(PROGRAM_BINS) test-venv
+run-tests: $(TEST_BINS) check-nomalloc check-footprint $(PROGRAM_BINS) test-venv
 	$(Q)UWMP_BUILD=$(BUILD) UWMP_SANITIZE=$(SANITIZE) tools/run-tests.sh $(TEST_BINS) tests/test_cli.sh tests/test_plot_plan.sh \
 	  tests/test_fuzz_regressions.sh tests/test_replay.sh tests/test_install.sh tests/test_readme.sh
 
@@ -146,6 +146,18 @@ check-nomalloc: $(LIBCORE)
 	$(Q)bad=$$(nm -u $(LIBCORE) | awk '{print $$NF}' | grep -xE '$(subst $(eval) ,|,$(strip $(ALLOCATORS)))' | sort -u); \
 	if [ -n "$$bad" ]; then echo "check-nomalloc: the core references $$bad" >&2; exit 1; fi; \
 	echo "check-nomalloc: the core library references no allocator"
+
+# uwmpd's static memory (data + bss, from `size`) is within issue 13's
+# 48 MiB at config.h's default capacities; a build given -DUWMP_... or a
+# sanitizer (its shadow and redzones) says so and does not check.
+UWMPD_STATIC_MAX_BYTES := 50331648
+check-footprint: $(BIN)/uwmpd
+	$(Q)n=$$(size $(BIN)/uwmpd | awk 'NR == 2 {print $$2 + $$3}'); \
+	if [ -n "$(findstring -DUWMP_,$(CPPFLAGS))$(SANITIZE)" ]; then \
+	  echo "check-footprint: uwmpd's data + bss $$n bytes (capacities or sanitizer changed: not checked)"; \
+	elif [ "$$n" -gt $(UWMPD_STATIC_MAX_BYTES) ]; then \
+	  echo "check-footprint: uwmpd's data + bss is $$n bytes, over $(UWMPD_STATIC_MAX_BYTES) (48 MiB, issue 13)" >&2; exit 1; \
+	else echo "check-footprint: uwmpd's data + bss $$n bytes, within 48 MiB ($(UWMPD_STATIC_MAX_BYTES))"; fi
 
 check-libs:
 	$(Q)if [ -n "$(MISSING)" ]; then \
