@@ -10,6 +10,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "support/load_problem.h"
 #include "support/uwmp_test.h"
 #include "uwmp/planner.h"
 #include "uwmp/problem_io.h"
@@ -19,12 +20,7 @@ static uwmp_planner_t planner;
 
 static void load(const char *path)
 {
-    uwmp_parse_error_t err;
-    if (uwmp_problem_load(path, &problem, &err) != 0)
-        fail_msg("%s:%ld: %s: %s", err.file, err.line, err.key, err.message);
-    uwmp_fault_t f;
-    assert_int_equal(uwmp_planner_init(&planner, NULL, &f), UWMP_OK);
-    assert_int_equal(uwmp_planner_set_scene(&planner, &problem.scene, &f), UWMP_OK);
+    test_load_problem(path, &problem, &planner);
     problem.request.deadline_us = 10000000;
     problem.request.settings.posture_search = UWMP_SEARCH_CHAIN;
 }

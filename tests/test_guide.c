@@ -354,6 +354,20 @@ static bool brute_free(const int32_t cell[3], double clearance)
 
 #define BRUTE_CELLS 1200
 static double geo[BRUTE_CELLS];
+/* Every coarse cell of the guide marked free or not by reading its fine
+ * cubes (brute_free); returns how many are free. */
+static int32_t mark_free_cells(bool *is_free_out, double clearance)
+{
+    const int32_t nx = guide.dims[0], ny = guide.dims[1];
+    int32_t count = 0;
+    for (int32_t i = 0; i < guide.cells; i++) {
+        const int32_t c[3] = {i % nx, i / nx % ny, i / nx / ny};
+        is_free_out[i] = brute_free(c, clearance);
+        count += is_free_out[i];
+    }
+    return count;
+}
+
 static bool is_free[BRUTE_CELLS], done[BRUTE_CELLS];
 
 /* The guide's promises over every coarse cell, against brute force: free
@@ -367,15 +381,12 @@ static void check_against_brute_force(const int32_t goal[3], double clearance)
 {
     const int32_t nx = guide.dims[0], ny = guide.dims[1], nz = guide.dims[2], n = guide.cells;
     assert_true(n > 0 && n <= BRUTE_CELLS);
-    int32_t c[3], free_count = 0;
+    int32_t c[3];
+    assert_int_equal(guide.num_free, mark_free_cells(is_free, clearance));
     for (int32_t i = 0; i < n; i++) {
-        c[0] = i % nx, c[1] = i / nx % ny, c[2] = i / nx / ny;
-        is_free[i] = brute_free(c, clearance);
-        free_count += is_free[i];
         geo[i] = INFINITY;
         done[i] = false;
     }
-    assert_int_equal(guide.num_free, free_count);
     int32_t gc[3];
     for (int a = 0; a < 3; a++)
         gc[a] = (goal[a] - guide.lo[a]) / guide.factor;
@@ -684,15 +695,12 @@ static void check_against_heap_dijkstra(const int32_t goal[3], double clearance)
 {
     const int32_t nx = guide.dims[0], ny = guide.dims[1], nz = guide.dims[2], n = guide.cells;
     assert_true(n > 0 && n <= REF_CELLS);
-    int32_t c[3], free_count = 0;
+    int32_t c[3];
+    assert_int_equal(guide.num_free, mark_free_cells(ref_free, clearance));
     for (int32_t i = 0; i < n; i++) {
-        c[0] = i % nx, c[1] = i / nx % ny, c[2] = i / nx / ny;
-        ref_free[i] = brute_free(c, clearance);
-        free_count += ref_free[i];
         ref_key[i] = UINT32_MAX;
         heap_pos[i] = -1; /* not queued */
     }
-    assert_int_equal(guide.num_free, free_count);
     int32_t gc[3];
     for (int a = 0; a < 3; a++)
         gc[a] = (goal[a] - guide.lo[a]) / guide.factor;

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "support/load_problem.h"
 #include "support/uwmp_test.h"
 #include "support/check_plan.h"
 #include "uwmp/planner.h"
@@ -16,12 +17,7 @@ static uwmp_trajectory_t first;
 
 static void load(const char *path)
 {
-    uwmp_parse_error_t err;
-    if (uwmp_problem_load(path, &problem, &err) != 0)
-        fail_msg("%s:%ld: %s: %s", err.file, err.line, err.key, err.message);
-    uwmp_fault_t f;
-    assert_int_equal(uwmp_planner_init(&planner, NULL, &f), UWMP_OK);
-    assert_int_equal(uwmp_planner_set_scene(&planner, &problem.scene, &f), UWMP_OK);
+    test_load_problem(path, &problem, &planner);
 }
 
 static void load_text(const char *text)

@@ -118,6 +118,26 @@ static inline uint32_t uwmp_ws_axis_d2q(int32_t v, int32_t lo, int32_t hi)
     return n == 0 ? 0u : (uint32_t)(2 * n - 1) * (uint32_t)(2 * n - 1);
 }
 
+/* Lower row[u - o] for u in [first, last] to base + the along-row part of
+ * the squared distance to the cube range [lo, hi] (indices on the row's
+ * own axis, in the same frame as u). Three runs: before the range
+ * ((2n - 1)^2, n = lo - u), over it (0), after it (n = u - hi), written
+ * out so that the loops have no branch. */
+static inline void uwmp_ws_row_min_range(uint32_t *row, int32_t o, int32_t first, int32_t last,
+                                         int32_t lo, int32_t hi, uint32_t base)
+{
+    for (int32_t u = first; u <= last && u < lo; u++) {
+        const uint32_t g = (uint32_t)(2 * (lo - u) - 1), q = base + g * g;
+        row[u - o] = q < row[u - o] ? q : row[u - o];
+    }
+    for (int32_t u = first > lo ? first : lo; u <= last && u <= hi; u++)
+        row[u - o] = base < row[u - o] ? base : row[u - o];
+    for (int32_t u = first > hi + 1 ? first : hi + 1; u <= last; u++) {
+        const uint32_t g = (uint32_t)(2 * (u - hi) - 1), q = base + g * g;
+        row[u - o] = q < row[u - o] ? q : row[u - o];
+    }
+}
+
 /* The d2q of a stored cell (0 for an obstacle), and whether it is one. */
 static inline uint32_t uwmp_ws_cell_d2q(uwmp_d2q_t v)
 {

@@ -165,20 +165,7 @@ static void row_min_entry(uint32_t *row, const uwmp_penalty_slice_t *s, const uw
     const int32_t reach = (int32_t)((sqrt(reach_q - (double)base) + 1.0) * 0.5) + 1;
     const int32_t first = e->lo[s->au] - reach > w->u0 ? e->lo[s->au] - reach : w->u0;
     const int32_t last = e->hi[s->au] + reach < w->u1 ? e->hi[s->au] + reach : w->u1;
-    /* Three runs along u: before the entry ((2n - 1)^2, n = lo - u), over
-     * it (0), after it (n = u - hi); written out so the loops have no
-     * branch. */
-    const int32_t lo = e->lo[s->au], hi = e->hi[s->au], o = w->u0;
-    for (int32_t u = first; u <= last && u < lo; u++) {
-        const uint32_t g = (uint32_t)(2 * (lo - u) - 1), q = base + g * g;
-        row[u - o] = q < row[u - o] ? q : row[u - o];
-    }
-    for (int32_t u = first > lo ? first : lo; u <= last && u <= hi; u++)
-        row[u - o] = base < row[u - o] ? base : row[u - o];
-    for (int32_t u = first > hi + 1 ? first : hi + 1; u <= last; u++) {
-        const uint32_t g = (uint32_t)(2 * (u - hi) - 1), q = base + g * g;
-        row[u - o] = q < row[u - o] ? q : row[u - o];
-    }
+    uwmp_ws_row_min_range(row, w->u0, first, last, e->lo[s->au], e->hi[s->au], base);
     span[0] = first < span[0] ? first : span[0];
     span[1] = last > span[1] ? last : span[1];
 }

@@ -431,20 +431,8 @@ static bool row_min_entry_span(uint32_t *row, const uwmp_workspace_t *ws, const 
     int32_t first, last;
     if (!entry_row_window(ws, e, x0, x1, y, z, limit, &base, &first, &last))
         return false;
-    /* Three runs along x: before the entry ((2n - 1)^2, n = lo - x), over
-     * it (0), after it (n = x - hi); written out so the loops have no
-     * branch. */
-    const int32_t lo = e->lo[0] - ws->field_lo[0], hi = e->hi[0] - ws->field_lo[0];
-    for (int32_t x = first; x <= last && x < lo; x++) {
-        const uint32_t g = (uint32_t)(2 * (lo - x) - 1), v = base + g * g;
-        row[x - x0] = v < row[x - x0] ? v : row[x - x0];
-    }
-    for (int32_t x = first > lo ? first : lo; x <= last && x <= hi; x++)
-        row[x - x0] = base < row[x - x0] ? base : row[x - x0];
-    for (int32_t x = first > hi + 1 ? first : hi + 1; x <= last; x++) {
-        const uint32_t g = (uint32_t)(2 * (x - hi) - 1), v = base + g * g;
-        row[x - x0] = v < row[x - x0] ? v : row[x - x0];
-    }
+    uwmp_ws_row_min_range(row, x0, first, last, e->lo[0] - ws->field_lo[0], e->hi[0] - ws->field_lo[0],
+                          base);
     widen_span(span, x0, first, last);
     return true;
 }
