@@ -285,18 +285,24 @@ static void test_bad_arguments(void **state)
     assert_true(isinf(uwmp_guide_distance_mm(&guide, off_grid)));
 }
 
+/* Table I's workspace in ws, and its start and goal cubes. */
+static void load_table1(int32_t s[3], int32_t t[3])
+{
+    uwmp_parse_error_t err;
+    assert_int_equal(uwmp_problem_load("tools/scenes/table1.problem", &problem, &err), 0);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_ws_build(&ws, &problem.scene, NULL, &f), UWMP_OK);
+    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.start_mm, s));
+    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.goal_mm, t));
+}
+
 /* Table I: only cells wholly inside the field box are read, and the
  * start is reached. */
 static void test_table1_reads_only_the_field_box(void **state)
 {
     (void)state;
-    uwmp_parse_error_t err;
-    assert_int_equal(uwmp_problem_load("tools/scenes/table1.problem", &problem, &err), 0);
-    uwmp_fault_t f;
-    assert_int_equal(uwmp_ws_build(&ws, &problem.scene, NULL, &f), UWMP_OK);
     int32_t s[3], t[3];
-    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.start_mm, s));
-    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.goal_mm, t));
+    load_table1(s, t);
     build_guide(s, t, NULL);
     assert_true(guide.fine_checked < ws.field_cells);
     assert_true(guide.fine_checked < (int64_t)guide.cells * 8); /* most cells: one read or none */
@@ -913,13 +919,9 @@ static void test_keys_match_heap_dijkstra(void **state)
 static void test_large_slabs_match_heap_dijkstra(void **state)
 {
     (void)state;
-    uwmp_parse_error_t err;
-    assert_int_equal(uwmp_problem_load("tools/scenes/table1.problem", &problem, &err), 0);
-    uwmp_fault_t f;
-    assert_int_equal(uwmp_ws_build(&ws, &problem.scene, NULL, &f), UWMP_OK);
     int32_t s[3], t[3];
-    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.start_mm, s));
-    assert_true(uwmp_ws_cube_of_point(&ws, problem.request.goal_mm, t));
+    load_table1(s, t);
+    uwmp_fault_t f;
     uwmp_guide_options_t o;
     uwmp_guide_options_default(&o);
     int checked = 0;

@@ -126,6 +126,40 @@ static void test_slices_equal_cubes(void **state)
     assert_true(nonzero > 100000);
 }
 
+/* A domain that needs a transform and has no other near it takes its
+ * terms from the distance field: the same bits as cube by cube; and one
+ * with another domain near it does not. */
+static void test_isolated_domain_from_field(void **state)
+{
+    (void)state;
+    begin_scene(10.0);
+    double x = -250.0, z = -150.0;
+    for (int k = 0; k < UWMP_WS_CLOSED_FORM_ENTRIES + 3; k++) { /* a staircase far from the rest */
+        test_add_box(&scene, x, -250.0, z, x + 30.0, -220.0, z + 30.0);
+        x += 25.0;
+        z += 15.0;
+    }
+    for (int i = 0; i < 6; i++) { /* a lump of explicit cubes, near a box: not isolated */
+        scene.cubes[scene.num_cubes][0] = 15 + i % 3;
+        scene.cubes[scene.num_cubes][1] = 15 + i / 3;
+        scene.cubes[scene.num_cubes][2] = 10;
+        scene.num_cubes++;
+    }
+    test_add_box(&scene, 190.0, 150.0, 100.0, 230.0, 190.0, 140.0);
+    build(NULL);
+    int32_t isolated = 0, transforms = 0;
+    for (int32_t d = 0; d < ws.num_domains; d++) {
+        transforms += ws.domain_entries[d] > UWMP_WS_CLOSED_FORM_ENTRIES;
+        isolated += cache.isolated[d];
+    }
+    assert_int_equal(transforms, 2);
+    assert_int_equal(isolated, 1);
+    int64_t nonzero = 0;
+    for (int axis = 0; axis < 3; axis++)
+        nonzero += check_axis(axis);
+    assert_true(nonzero > 1000);
+}
+
 /* A plane asked for again after the cache evicted it: the same values. */
 static void test_cache_evicts_and_recomputes(void **state)
 {
@@ -228,8 +262,11 @@ static void test_lone_box_terms(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_slices_equal_cubes), cmocka_unit_test(test_cache_evicts_and_recomputes),
-        cmocka_unit_test(test_one_slot_pool),      cmocka_unit_test(test_zero_cases),
+        cmocka_unit_test(test_slices_equal_cubes),
+        cmocka_unit_test(test_isolated_domain_from_field),
+        cmocka_unit_test(test_cache_evicts_and_recomputes),
+        cmocka_unit_test(test_one_slot_pool),
+        cmocka_unit_test(test_zero_cases),
         cmocka_unit_test(test_lone_box_terms),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

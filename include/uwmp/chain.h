@@ -128,6 +128,10 @@ typedef struct {
 _Static_assert(UWMP_CHAIN_MAX_SITES <= 1 << 13, "a node's site fits its 13 bits");
 _Static_assert(UWMP_MAX_THETA3_SAMPLES <= 1 << 10, "a node's theta3 sample fits its 10 bits");
 _Static_assert(UWMP_IK_NUM_BRANCHES <= 1 << 3, "a node's IK branch tag fits its 3 bits");
+_Static_assert((UWMP_IK_NUM_BRANCHES & (UWMP_IK_NUM_BRANCHES - 1)) == 0, "a branch tag is stored masked "
+                                                                         "by UWMP_IK_NUM_BRANCHES - 1 "
+                                                                         "(chain.c), so the count is a "
+                                                                         "power of two");
 _Static_assert((UWMP_MAX_JOINTS - 1) * UWMP_CHAIN_BIN_BITS <= 32, "a node's joint bins fit a uint32");
 _Static_assert(sizeof(uwmp_chain_node_t) <= 16, "a node record is 16 bytes");
 

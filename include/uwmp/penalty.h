@@ -19,6 +19,9 @@
  *   - closed form, for a domain of at most UWMP_WS_CLOSED_FORM_ENTRIES
  *     scene entries (its distance is the least over boxes of cubes), over
  *     each row's cells within R only;
+ *   - otherwise, when no other domain comes within twice the reach of it
+ *     ("isolated"), the distance field itself: wherever this domain's
+ *     term is not 0, the nearest obstacle is this domain's;
  *   - otherwise the distance transform of its cubes, restricted to the
  *     plane: along the sweep axis the nearest cube of each column in
  *     closed form, then the two in-plane passes (edt.h). The transform is
@@ -32,12 +35,15 @@
 #ifndef UWMP_PENALTY_H
 #define UWMP_PENALTY_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "uwmp/config.h"
 #include "uwmp/workspace.h"
 
 #define UWMP_PENALTY_MAX_SLICES 8
+/* Domain pairs the cache's reset compares at most to find isolated ones. */
+#define UWMP_PENALTY_MAX_ISOLATION_PAIRS (1L << 18)
 #define UWMP_PENALTY_SLICE_CELLS ((long)UWMP_MAX_FIELD_AXIS * UWMP_MAX_FIELD_AXIS)
 #define UWMP_PENALTY_POOL_CELLS UWMP_PENALTY_SLICE_CELLS
 
@@ -61,6 +67,7 @@ typedef struct {
     uint64_t last_use[UWMP_PENALTY_MAX_SLICES];
     uint64_t uses;
     int64_t built; /* slices computed since the reset (the rest were found in the cache) */
+    bool isolated[UWMP_MAX_DOMAINS]; /* a transform domain no other comes near: f2 from the field */
     uint16_t pool[UWMP_PENALTY_POOL_CELLS];
     uwmp_d2q_t scratch[UWMP_PENALTY_SLICE_CELLS]; /* one domain's squared distances over the plane */
     uint32_t row[UWMP_MAX_FIELD_AXIS];

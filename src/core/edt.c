@@ -145,12 +145,15 @@ void uwmp_edt3(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3], const 
     uwmp_edt3_sources(d, dims, lo, hi, lo, hi, buf);
 }
 
-void uwmp_edt2(uwmp_d2q_t *d, int32_t nx, int32_t ny, const uwmp_edt_buf_t *buf)
+void uwmp_edt2(uwmp_d2q_t *d, int32_t nx, int32_t ny, int32_t row_lo, int32_t row_hi,
+               const uwmp_edt_buf_t *buf)
 {
     if (nx <= 0 || ny <= 0)
         return;
     uint32_t *line = buf->line[0];
-    for (int32_t y = 0; y < ny; y++) {
+    row_lo = row_lo > 0 ? row_lo : 0;
+    row_hi = row_hi < ny - 1 ? row_hi : ny - 1;
+    for (int32_t y = row_lo; y <= row_hi; y++) {
         uwmp_d2q_t *row = d + (int64_t)y * nx;
         for (int32_t x = 0; x < nx; x++)
             line[x] = row[x];

@@ -57,8 +57,10 @@ void uwmp_edt3_sources(uwmp_d2q_t *d, const int32_t dims[3], const int32_t lo[3]
  * values at most buf->cap: on return min(cap, min over q of d(q) + the
  * squared distance from p to q's cube, quarter units). Both passes take
  * general heights, so d may hold the squared distances along a third axis
- * (penalty.c: a plane of a 3-D transform). */
-void uwmp_edt2(uwmp_d2q_t *d, int32_t nx, int32_t ny, const uwmp_edt_buf_t *buf);
+ * (penalty.c: a plane of a 3-D transform). Rows outside [row_lo, row_hi]
+ * must be all cap (no source): the first pass skips them. */
+void uwmp_edt2(uwmp_d2q_t *d, int32_t nx, int32_t ny, int32_t row_lo, int32_t row_hi,
+               const uwmp_edt_buf_t *buf);
 
 /* One 1-D pass over n contiguous values (exposed for tests); true when
  * some value was lowered. */

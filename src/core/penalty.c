@@ -216,12 +216,34 @@ static void add_domain_transform(uwmp_penalty_cache_t *c, uint16_t *units, const
         if (h < *cell)
             *cell = (uwmp_d2q_t)h; /* below the cap, so it fits */
     }
-    uwmp_edt2(f, nx, ny, &buf);
+    /* Sources lie only in the rows of the domain's box (the others stay
+     * at the cap after the first pass, which then skips them). */
+    uwmp_edt2(f, nx, ny, dom->lo[s->av] - w->v0, dom->hi[s->av] - w->v0, &buf);
     for (int32_t v = w->v0; v <= w->v1; v++) {
         uint16_t *out = &units[(int64_t)(v - s->lo_v) * s->nu + (w->u0 - s->lo_u)];
         const uwmp_d2q_t *in = &f[(int64_t)(v - w->v0) * nx];
         for (int32_t x = 0; x < nx; x++)
             add_term(&out[x], in[x], k);
+    }
+}
+
+/* One isolated domain's terms over window w straight from the distance
+ * field: no other domain lies within the reach of any cell of the window
+ * (c->isolated), so where the field is below the reach it is this
+ * domain's distance, and where it is not, neither is this domain's. */
+static void add_domain_field(uwmp_penalty_cache_t *c, uint16_t *units, const uwmp_penalty_slice_t *s,
+                             const window_t *w, const penalty_consts_t *k)
+{
+    const uwmp_workspace_t *ws = c->ws;
+    for (int32_t v = w->v0; v <= w->v1; v++) {
+        uint16_t *out = &units[(int64_t)(v - s->lo_v) * s->nu + (w->u0 - s->lo_u)];
+        int32_t cube[3];
+        cube[s->axis] = s->plane;
+        cube[s->av] = v;
+        for (int32_t u = w->u0; u <= w->u1; u++) {
+            cube[s->au] = u;
+            add_term(&out[u - w->u0], uwmp_ws_d2q(ws, cube), k);
+        }
     }
 }
 
@@ -239,6 +261,8 @@ static void compute_slice(uwmp_penalty_cache_t *c, const uwmp_penalty_slice_t *s
             continue;
         if (ws->domain_entries[d] <= UWMP_WS_CLOSED_FORM_ENTRIES)
             add_domain_rows(c, units, s, d, &w, &k);
+        else if (c->isolated[d])
+            add_domain_field(c, units, s, &w, &k);
         else
             add_domain_transform(c, units, s, d, &w, &k);
     }
@@ -246,8 +270,47 @@ static void compute_slice(uwmp_penalty_cache_t *c, const uwmp_penalty_slice_t *s
 
 /* ---- the cache ---- */
 
+/* Whether no other domain's box comes within 2 grow cubes of domain d's
+ * box along every axis: then every cube within the reach of d (grow cubes
+ * from its box) is beyond the reach of every other domain (more than grow
+ * cubes from it along some axis: (2 grow - 1)^2 > reach_q). */
+static bool domain_isolated(const uwmp_workspace_t *ws, int32_t d, int32_t grow)
+{
+    const uwmp_domain_t *a = &ws->domains[d];
+    for (int32_t e = 0; e < ws->num_domains; e++) {
+        if (e == d)
+            continue;
+        const uwmp_domain_t *b = &ws->domains[e];
+        bool apart = false;
+        for (int k = 0; k < 3 && !apart; k++)
+            apart = b->hi[k] < a->lo[k] - 2 * grow || b->lo[k] > a->hi[k] + 2 * grow;
+        if (!apart)
+            return false;
+    }
+    return true;
+}
+
+/* Mark the isolated domains among those that need a transform; with more
+ * pairs to test than UWMP_PENALTY_MAX_ISOLATION_PAIRS, none (a bound on
+ * the time, never on the result: either way the bits are the same). */
+static void find_isolated(uwmp_penalty_cache_t *c, const uwmp_workspace_t *ws)
+{
+    int64_t transforms = 0;
+    for (int32_t d = 0; d < ws->num_domains; d++) {
+        c->isolated[d] = false;
+        transforms += ws->domain_entries[d] > UWMP_WS_CLOSED_FORM_ENTRIES;
+    }
+    if (transforms * ws->num_domains > UWMP_PENALTY_MAX_ISOLATION_PAIRS)
+        return;
+    const int32_t grow = penalty_consts(ws).grow;
+    for (int32_t d = 0; d < ws->num_domains; d++)
+        if (ws->domain_entries[d] > UWMP_WS_CLOSED_FORM_ENTRIES)
+            c->isolated[d] = domain_isolated(ws, d, grow);
+}
+
 void uwmp_penalty_cache_reset(uwmp_penalty_cache_t *c, const uwmp_workspace_t *ws)
 {
+    find_isolated(c, ws);
     c->ws = ws;
     c->num_used = 0;
     c->uses = 0;
