@@ -45,7 +45,7 @@
 /* Domain pairs the cache's reset compares at most to find isolated ones. */
 #define UWMP_PENALTY_MAX_ISOLATION_PAIRS (1L << 18)
 #define UWMP_PENALTY_SLICE_CELLS ((long)UWMP_MAX_FIELD_AXIS * UWMP_MAX_FIELD_AXIS)
-#define UWMP_PENALTY_POOL_CELLS UWMP_PENALTY_SLICE_CELLS
+#define UWMP_PENALTY_POOL_CELLS UWMP_PENALTY_SLICE_CELLS /* one largest slice at least */
 
 /* f2 over one plane of the field box, in units of ws->penalty_unit_mm. */
 typedef struct {

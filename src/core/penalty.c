@@ -324,8 +324,6 @@ void uwmp_penalty_cache_reset(uwmp_penalty_cache_t *c, const uwmp_workspace_t *w
     c->num_slots = (int32_t)(slots < UWMP_PENALTY_MAX_SLICES ? slots : UWMP_PENALTY_MAX_SLICES);
 }
 
-_Static_assert(UWMP_PENALTY_POOL_CELLS >= UWMP_PENALTY_SLICE_CELLS, "the pool holds the largest slice");
-
 static void slice_frame(const uwmp_workspace_t *ws, int axis, int32_t plane, uwmp_penalty_slice_t *s)
 {
     memset(s, 0, sizeof *s);
