@@ -1,5 +1,5 @@
 /* uwmp-bench scene: how long a scene takes to load (validate, mark, find
- * the domains, build the distance and penalty fields), median over runs;
+ * the domains and their entries, build the distance field), median over runs;
  * with --move-box, how long an incremental update (uwmp_ws_update) takes
  * against a full load of the same edited scene. */
 #include <math.h>

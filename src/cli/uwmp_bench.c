@@ -6,7 +6,7 @@
 #include "uwmp/version.h"
 
 static const uwmp_bench_command_t commands[] = {
-    {"scene", "scene-load time: validation, domains, distance and penalty fields", uwmp_bench_scene},
+    {"scene", "scene-load time: validation, domains, distance field", uwmp_bench_scene},
     {"ik", "IK with theta3 fixed: round trip, exactness, time per call, ratio to KDL", uwmp_bench_ik},
     {"path", "GA tip path against the exhaustive per-plane minimum: time, gap, options",
      uwmp_bench_path},
