@@ -360,6 +360,34 @@ static bool brute_free(const int32_t cell[3], double clearance)
 
 #define BRUTE_CELLS 1200
 static double geo[BRUTE_CELLS];
+/* The guide cell holding a fine cube: its coordinates gc and index. */
+static int32_t guide_cell_of(const int32_t cube[3], int32_t gc[3])
+{
+    for (int a = 0; a < 3; a++)
+        gc[a] = (cube[a] - guide.lo[a]) / guide.factor;
+    return (gc[2] * guide.dims[1] + gc[1]) * guide.dims[0] + gc[0];
+}
+
+/* The 26-connected neighbours of guide cell i inside the lattice: their
+ * indices, and how many axes each step changes (1, 2 or 3); their count. */
+static int lattice_neighbours(int32_t i, int32_t q[26], int axes[26])
+{
+    const int32_t nx = guide.dims[0], ny = guide.dims[1], nz = guide.dims[2];
+    const int32_t x = i % nx, y = i / nx % ny, z = i / nx / ny;
+    int m = 0;
+    for (int dz = -1; dz <= 1; dz++)
+        for (int dy = -1; dy <= 1; dy++)
+            for (int dx = -1; dx <= 1; dx++) {
+                const int32_t qx = x + dx, qy = y + dy, qz = z + dz;
+                if ((!dx && !dy && !dz) || qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny ||
+                    qz >= nz)
+                    continue;
+                q[m] = (qz * ny + qy) * nx + qx;
+                axes[m++] = (dx != 0) + (dy != 0) + (dz != 0);
+            }
+    return m;
+}
+
 /* Every coarse cell of the guide marked free or not by reading its fine
  * cubes (brute_free); returns how many are free. */
 static int32_t mark_free_cells(bool *is_free_out, double clearance)
@@ -385,7 +413,7 @@ static bool is_free[BRUTE_CELLS], done[BRUTE_CELLS];
  * guide's integer steps (0.06 % a step). */
 static void check_against_brute_force(const int32_t goal[3], double clearance)
 {
-    const int32_t nx = guide.dims[0], ny = guide.dims[1], nz = guide.dims[2], n = guide.cells;
+    const int32_t nx = guide.dims[0], ny = guide.dims[1], n = guide.cells;
     assert_true(n > 0 && n <= BRUTE_CELLS);
     int32_t c[3];
     assert_int_equal(guide.num_free, mark_free_cells(is_free, clearance));
@@ -394,9 +422,7 @@ static void check_against_brute_force(const int32_t goal[3], double clearance)
         done[i] = false;
     }
     int32_t gc[3];
-    for (int a = 0; a < 3; a++)
-        gc[a] = (goal[a] - guide.lo[a]) / guide.factor;
-    const int32_t src = (gc[2] * ny + gc[1]) * nx + gc[0];
+    const int32_t src = guide_cell_of(goal, gc);
     if (is_free[src])
         geo[src] = 0.0;
     for (;;) {
@@ -407,19 +433,14 @@ static void check_against_brute_force(const int32_t goal[3], double clearance)
         if (best < 0)
             break;
         done[best] = true;
-        const int32_t x = best % nx, y = best / nx % ny, z = best / nx / ny;
-        for (int dz = -1; dz <= 1; dz++)
-            for (int dy = -1; dy <= 1; dy++)
-                for (int dx = -1; dx <= 1; dx++) {
-                    const int32_t qx = x + dx, qy = y + dy, qz = z + dz;
-                    if ((!dx && !dy && !dz) || qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny ||
-                        qz >= nz)
-                        continue;
-                    const int32_t q = (qz * ny + qy) * nx + qx;
-                    const double step = sqrt((double)(dx * dx + dy * dy + dz * dz));
-                    if (is_free[q] && geo[best] + step < geo[q])
-                        geo[q] = geo[best] + step;
-                }
+        int32_t q[26];
+        int axes[26];
+        const int m = lattice_neighbours(best, q, axes);
+        for (int k = 0; k < m; k++) {
+            const double step = sqrt((double)axes[k]);
+            if (is_free[q[k]] && geo[best] + step < geo[q[k]])
+                geo[q[k]] = geo[best] + step;
+        }
     }
     int32_t reached = 0;
     for (int32_t i = 0; i < n; i++) {
@@ -708,9 +729,7 @@ static void check_against_heap_dijkstra(const int32_t goal[3], double clearance)
         heap_pos[i] = -1; /* not queued */
     }
     int32_t gc[3];
-    for (int a = 0; a < 3; a++)
-        gc[a] = (goal[a] - guide.lo[a]) / guide.factor;
-    const int32_t src = (gc[2] * ny + gc[1]) * nx + gc[0];
+    const int32_t src = guide_cell_of(goal, gc);
     heap_size = 0;
     if (ref_free[src]) {
         ref_key[src] = 0;
@@ -720,28 +739,23 @@ static void check_against_heap_dijkstra(const int32_t goal[3], double clearance)
     }
     while (heap_size > 0) {
         const int32_t best = heap_pop();
-        const int32_t x = best % nx, y = best / nx % ny, z = best / nx / ny;
-        for (int dz = -1; dz <= 1; dz++)
-            for (int dy = -1; dy <= 1; dy++)
-                for (int dx = -1; dx <= 1; dx++) {
-                    const int32_t qx = x + dx, qy = y + dy, qz = z + dz;
-                    if ((!dx && !dy && !dz) || qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny ||
-                        qz >= nz)
-                        continue;
-                    const int32_t q = (qz * ny + qy) * nx + qx;
-                    const int kind = (dx != 0) + (dy != 0) + (dz != 0);
-                    const uint32_t w = kind == 1   ? UWMP_GUIDE_UNITS
-                                       : kind == 2 ? UWMP_GUIDE_STEP2
-                                                   : UWMP_GUIDE_STEP3;
-                    if (!ref_free[q] || heap_pos[q] == -2 || ref_key[best] + w >= ref_key[q])
-                        continue;
-                    ref_key[q] = ref_key[best] + w;
-                    if (heap_pos[q] == -1) {
-                        heap[heap_size] = q;
-                        heap_pos[q] = heap_size++;
-                    }
-                    heap_up(heap_pos[q]);
-                }
+        int32_t nb[26];
+        int axes[26];
+        const int m = lattice_neighbours(best, nb, axes);
+        for (int k = 0; k < m; k++) {
+            const int32_t q = nb[k];
+            const uint32_t w = axes[k] == 1   ? UWMP_GUIDE_UNITS
+                               : axes[k] == 2 ? UWMP_GUIDE_STEP2
+                                              : UWMP_GUIDE_STEP3;
+            if (!ref_free[q] || heap_pos[q] == -2 || ref_key[best] + w >= ref_key[q])
+                continue;
+            ref_key[q] = ref_key[best] + w;
+            if (heap_pos[q] == -1) {
+                heap[heap_size] = q;
+                heap_pos[q] = heap_size++;
+            }
+            heap_up(heap_pos[q]);
+        }
     }
     const double unit_mm = guide.cell_mm / UWMP_GUIDE_UNITS;
     int32_t reached = 0;

@@ -71,11 +71,7 @@ typedef struct {
     uint16_t pool[UWMP_PENALTY_POOL_CELLS];
     uwmp_d2q_t scratch[UWMP_PENALTY_SLICE_CELLS]; /* one domain's squared distances over the plane */
     uint32_t row[UWMP_MAX_FIELD_AXIS];
-    uint32_t line[16][UWMP_MAX_FIELD_AXIS];
-    int32_t env_pos[UWMP_MAX_FIELD_AXIS + 2];
-    uint32_t env_val[UWMP_MAX_FIELD_AXIS + 2];
-    int64_t env_from_num[UWMP_MAX_FIELD_AXIS + 2];
-    int64_t env_from_den[UWMP_MAX_FIELD_AXIS + 2];
+    uwmp_ws_edt_scratch_t edt;
 } uwmp_penalty_cache_t;
 
 /* Empty the cache and tie it to ws (call it whenever ws changes). */

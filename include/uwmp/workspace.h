@@ -76,6 +76,16 @@
  * link checks take one per field lookup). */
 #define UWMP_WS_DIST_TABLE 4096
 
+/* Scratch of the distance transform (src/core/edt.h): 16 gather lines
+ * and one line's lower envelope of parabolas. */
+typedef struct {
+    uint32_t line[16][UWMP_MAX_FIELD_AXIS];
+    int32_t pos[UWMP_MAX_FIELD_AXIS + 2];
+    uint32_t val[UWMP_MAX_FIELD_AXIS + 2];
+    int64_t from_num[UWMP_MAX_FIELD_AXIS + 2];
+    int64_t from_den[UWMP_MAX_FIELD_AXIS + 2];
+} uwmp_ws_edt_scratch_t;
+
 /* A scene entry (a box, or an explicit cube) as a range of grid cubes,
  * inclusive, and the domain it lies in (its cubes are connected). */
 typedef struct {
@@ -200,11 +210,7 @@ typedef struct {
     int32_t penalty_terms;
 
     /* Scratch of the build, not meaningful between calls. */
-    uint32_t line_in[16][UWMP_MAX_FIELD_AXIS];
-    int32_t env_pos[UWMP_MAX_FIELD_AXIS + 2];
-    uint32_t env_val[UWMP_MAX_FIELD_AXIS + 2];
-    int64_t env_from_num[UWMP_MAX_FIELD_AXIS + 2];
-    int64_t env_from_den[UWMP_MAX_FIELD_AXIS + 2];
+    uwmp_ws_edt_scratch_t edt;
 } uwmp_workspace_t;
 
 /* Defaults: range 200 mm, influence 100 mm. */

@@ -36,6 +36,12 @@ typedef struct {
                      (0 only for uwmp_edt_line: no saturation) */
 } uwmp_edt_buf_t;
 
+/* The buffers of a transform in scratch s, saturated at cap. */
+static inline uwmp_edt_buf_t uwmp_edt_buf(uwmp_ws_edt_scratch_t *s, uint32_t cap)
+{
+    return (uwmp_edt_buf_t){s->line, s->pos, s->val, s->from_num, s->from_den, cap};
+}
+
 /* Transform, in place, the sub-box [lo, hi] (inclusive, local indices) of
  * an nx*ny*nz array d, saturated at buf->cap: on entry exactly 0 at
  * sources and buf->cap elsewhere (the first pass relies on it), on return

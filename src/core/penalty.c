@@ -190,11 +190,6 @@ static void add_domain_rows(uwmp_penalty_cache_t *c, uint16_t *units, const uwmp
     }
 }
 
-static uwmp_edt_buf_t edt_buffers(uwmp_penalty_cache_t *c, uint32_t cap)
-{
-    return (uwmp_edt_buf_t){c->line, c->env_pos, c->env_val, c->env_from_num, c->env_from_den, cap};
-}
-
 /* One domain's terms over window w from the transform of its cubes: the
  * distance along the sweep axis to each column's nearest cube, then the
  * two in-plane passes (uwmp_edt2), saturated at the reach. */
@@ -203,7 +198,7 @@ static void add_domain_transform(uwmp_penalty_cache_t *c, uint16_t *units, const
 {
     const uwmp_workspace_t *ws = c->ws;
     const uwmp_domain_t *dom = &ws->domains[d];
-    const uwmp_edt_buf_t buf = edt_buffers(c, penalty_cap(k));
+    const uwmp_edt_buf_t buf = uwmp_edt_buf(&c->edt, penalty_cap(k));
     const int32_t nx = w->u1 - w->u0 + 1, ny = w->v1 - w->v0 + 1;
     uwmp_d2q_t *f = c->scratch;
     for (int64_t i = 0; i < (int64_t)nx * ny; i++)

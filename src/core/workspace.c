@@ -340,12 +340,6 @@ static void find_surfaces(uwmp_workspace_t *ws)
     }
 }
 
-static uwmp_edt_buf_t edt_buffers(uwmp_workspace_t *ws)
-{
-    return (uwmp_edt_buf_t){ws->line_in,      ws->env_pos,      ws->env_val,
-                            ws->env_from_num, ws->env_from_den, 0};
-}
-
 /* Box [lo, hi] (grid indices) as local field indices, clipped to the
  * field box after growing it by grow cubes; false when empty. */
 static bool local_box(const uwmp_workspace_t *ws, const int32_t lo[3], const int32_t hi[3], int32_t grow,
@@ -377,8 +371,7 @@ static void distance_field(uwmp_workspace_t *ws)
         ws->cell[i] = (uwmp_d2q_t)cap; /* the transform's input: cap, and 0 at the sources */
     for (int32_t k = 0; k < ws->num_cubes; k++)
         ws->cell[ws->cubes[k]] = 0;
-    uwmp_edt_buf_t buf = edt_buffers(ws);
-    buf.cap = cap;
+    const uwmp_edt_buf_t buf = uwmp_edt_buf(&ws->edt, cap);
     uwmp_edt3_sources(ws->cell, dims, lo, hi, src_lo, src_hi, &buf); /* saturated: at most cap */
     for (int32_t d = 0; d < ws->num_domains; d++) {
         const uwmp_domain_t *dom = &ws->domains[d];
