@@ -219,6 +219,99 @@ static void test_motion_collision(void **state)
     assert_true(uwmp_motion_clear(&ctx, q0, q2, &st));
 }
 
+/* Second differences of link point k along the motion q0 -> q1 at t
+ * (step 1e-3 of t): |d2p_k/dt2| within about 1e-4 mm. */
+static double point_accel_mm(const double q0[7], const double q1[7], double t, int k)
+{
+    const double h = 1e-3;
+    uwmp_fk_t f[3];
+    for (int s = 0; s < 3; s++) {
+        double q[7];
+        for (int j = 0; j < 7; j++)
+            q[j] = q0[j] + (t + (s - 1) * h) * (q1[j] - q0[j]);
+        uwmp_arm_fk(&arm, q, &ctx.base_in_w, &f[s]);
+    }
+    double d2 = 0.0;
+    for (int a = 0; a < 3; a++) {
+        const double acc = (f[0].point_mm[k][a] - 2.0 * f[1].point_mm[k][a] + f[2].point_mm[k][a]) /
+                           (h * h);
+        d2 += acc * acc;
+    }
+    return sqrt(d2);
+}
+
+/* The motion's rates bound every link point (posture.c, motion_rates):
+ * random motions, one joint alone (where the bound on the acceleration,
+ * dq^2 D, is reached: a circle about that axis) or all of them (up to
+ * +-1 rad each): |d2p/dt2| <= A_k everywhere, and the single-joint cases
+ * come within 1e-3 of it (so a dropped term fails). Then
+ * uwmp_motion_point_reach_mm, followed densely through random intervals:
+ * no point strays from the middle posture's farther than its bound, which
+ * is never looser than the Lipschitz one (h S_k). For a self-motion
+ * (joints 1 and 3 turned opposite about the same vertical axis: the wrist
+ * stays put) it is far tighter at the wrist. */
+static void test_motion_rates_bound_every_point(void **state)
+{
+    (void)state;
+    world(0, 0, 0, 0);
+    uwmp_rng_t rng;
+    uwmp_rng_seed(&rng, 77);
+    double tightest = 0.0; /* of |p''| / A_k over the single-joint motions */
+    for (int trial = 0; trial < 400; trial++) {
+        const bool single = trial % 2 == 0;
+        double q0[7], q1[7];
+        for (int j = 0; j < 7; j++) {
+            q0[j] = 4.0 * uwmp_rng_uniform(&rng) - 2.0;
+            const bool moves = !single || j == (trial / 2) % 6; /* joint 7 moves no link point */
+            q1[j] = q0[j] + (moves ? 2.0 * uwmp_rng_uniform(&rng) - 1.0 : 0.0);
+        }
+        uwmp_motion_rates_t rates;
+        uwmp_motion_rates(&ctx, q0, q1, &rates);
+        for (int s = 1; s < 10; s++)
+            for (int k = 1; k < UWMP_ARM_POINTS; k++) {
+                const double acc = point_accel_mm(q0, q1, s / 10.0, k);
+                assert_true(acc <= rates.accel_mm[k] * (1.0 + 1e-6) + 1e-3);
+                if (single && rates.accel_mm[k] > 10.0)
+                    tightest = fmax(tightest, acc / rates.accel_mm[k]);
+            }
+        const double half = 0.5 * pow(0.5, (double)uwmp_rng_below(&rng, 6));
+        const double mid = half + (1.0 - 2.0 * half) * uwmp_rng_uniform(&rng);
+        double qm[7];
+        for (int j = 0; j < 7; j++)
+            qm[j] = q0[j] + mid * (q1[j] - q0[j]);
+        uwmp_fk_t fm;
+        uwmp_arm_fk(&arm, qm, &ctx.base_in_w, &fm);
+        double bound[UWMP_ARM_POINTS];
+        for (int k = 0; k < UWMP_ARM_POINTS; k++) {
+            bound[k] = uwmp_motion_point_reach_mm(&ctx, &rates, &fm, k, half);
+            assert_true(bound[k] <= half * rates.speed_mm[k] + 1e-12);
+        }
+        for (int s = -100; s <= 100; s++) {
+            double q[7];
+            for (int j = 0; j < 7; j++)
+                q[j] = q0[j] + (mid + half * s / 100.0) * (q1[j] - q0[j]);
+            uwmp_fk_t f;
+            uwmp_arm_fk(&arm, q, &ctx.base_in_w, &f);
+            for (int k = 0; k < UWMP_ARM_POINTS; k++) {
+                double d2 = 0.0;
+                for (int a = 0; a < 3; a++)
+                    d2 += (f.point_mm[k][a] - fm.point_mm[k][a]) *
+                          (f.point_mm[k][a] - fm.point_mm[k][a]);
+                assert_true(sqrt(d2) <= bound[k] + 1e-9);
+            }
+        }
+    }
+    assert_true(tightest > 0.999);
+    const double up0[7] = {0.3, 0, 0, 0.4, 0, 0, 0};
+    const double up1[7] = {0.5, 0, -0.2, 0.4, 0, 0, 0};
+    const double upm[7] = {0.4, 0, -0.1, 0.4, 0, 0, 0};
+    uwmp_motion_rates_t rates;
+    uwmp_motion_rates(&ctx, up0, up1, &rates);
+    uwmp_fk_t fm;
+    uwmp_arm_fk(&arm, upm, &ctx.base_in_w, &fm);
+    assert_true(uwmp_motion_point_reach_mm(&ctx, &rates, &fm, 3, 0.5) < 0.25 * 0.5 * rates.speed_mm[3]);
+}
+
 /* The motion check covers every posture of the motion, not only the
  * middle one: obstacle cubes at the elbow of the posture a quarter and
  * three quarters of the way (none at the ends or the middle) block it,
@@ -336,6 +429,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_drag_terms_are_scaled),
         cmocka_unit_test(test_motion_check_covers_the_whole_motion),
+        cmocka_unit_test(test_motion_rates_bound_every_point),
         cmocka_unit_test(test_joint_weights),
         cmocka_unit_test(test_g1_by_hand),
         cmocka_unit_test(test_limit_term_by_hand),

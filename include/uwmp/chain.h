@@ -81,6 +81,7 @@
  * fewer would make the search incomplete). */
 #define UWMP_CHAIN_SOLUTIONS UWMP_IK_MAX_SOLUTIONS
 #define UWMP_CHAIN_MAX_GOAL (UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS)
+#define UWMP_CHAIN_MAX_OPTIONS (UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS) /* a site's nodes */
 #define UWMP_CHAIN_HASH (2 * UWMP_CHAIN_MAX_SITES)
 
 _Static_assert(UWMP_CHAIN_SOLUTIONS >= UWMP_IK_MAX_SOLUTIONS, "a sample keeps every IK solution "
@@ -212,6 +213,11 @@ typedef struct {
     int32_t bin_joint[UWMP_MAX_JOINTS - 1];
     double bin_lower_rad[UWMP_MAX_JOINTS - 1], bin_scale[UWMP_MAX_JOINTS - 1];
     uwmp_chain_frame_t frame[UWMP_MAX_PLANES];
+    /* The nodes of the site being chosen from (chain.c, next_in_site):
+     * each one's index and its g1 part of the key, k1 g1' (its own cost
+     * is read from its record, as scoring raises it). */
+    int32_t option_node[UWMP_CHAIN_MAX_OPTIONS];
+    double option_g1[UWMP_CHAIN_MAX_OPTIONS];
     /* The joints cache: slot id & (UWMP_CHAIN_JOINT_CACHE - 1) holds the
      * joints of node cache_node[slot] (-1: none). */
     int32_t cache_node[UWMP_CHAIN_JOINT_CACHE];

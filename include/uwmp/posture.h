@@ -46,11 +46,14 @@
  * none), E >= evaluation_max when that is set, and, beyond the paper, a
  * collision anywhere on the joint-space interpolation from the previous
  * posture (the motion the controller will execute). That check is
- * continuous, not sampled: no link point k moves farther than
- * sum_j |dq_j| D(j, k), D(j, k) a bound on its distance from joint j's axis,
- * and a link's segment no farther than the larger of its end points' moves,
- * so one posture in the middle of an interval with each capsule grown by
- * half its motion covers the whole interval's swept volume; intervals that
+ * continuous, not sampled: over an interval of half-width h about a
+ * posture, no link point k moves farther than h sum_j |dq_j| D(j, k),
+ * D(j, k) a bound on its distance from joint j's axis, nor farther than
+ * h |v_k| + h^2 A_k / 2, v_k its velocity in that posture and A_k a bound
+ * on its acceleration (posture.c, motion_rates), and a link's segment no
+ * farther than the larger of its end points' moves, so one posture in the
+ * middle of an interval with each capsule grown by that much covers the
+ * whole interval's swept volume; intervals that
  * do not clear are halved (only for the links that did not clear) until the
  * growth is below UWMP_MOTION_STEP_MM, and a grown capsule
  * nearer than link_clearance_min_mm then blocks the motion (conservative by
@@ -125,8 +128,10 @@ typedef struct {
     double weight[UWMP_MAX_JOINTS]; /* w_j of eq. (4) */
     double point_reach_mm[UWMP_MAX_JOINTS]
                          [UWMP_ARM_POINTS]; /* D(j, k): link point k from joint j's axis, bound */
-    double drag_area_sum_m2;                /* sum a_m: the scale of the paper's g3 */
-    double drag_ref_n;                      /* the scale of the Morison g3 */
+    double point_span_mm[UWMP_MAX_JOINTS]
+                        [UWMP_ARM_POINTS]; /* E(j, k): link point k from joint j's frame origin, bound */
+    double drag_area_sum_m2;               /* sum a_m: the scale of the paper's g3 */
+    double drag_ref_n;                     /* the scale of the Morison g3 */
     double
         drag_ref_nm; /* the scale of the moment g3: drag_ref_n's links at the stretched arm's lever arms */
     uwmp_budget_t *budget; /* the plan's time budget (NULL: never runs out) */
@@ -194,13 +199,31 @@ bool uwmp_posture_describe(uwmp_posture_ctx_t *ctx, const double q[], const uwmp
                            const double tip_velocity_mps[3], double segment_s, uwmp_posture_t *out,
                            uwmp_posture_stats_t *stats);
 
-/* True when the joint-space interpolation q0 -> q1 is free of contact
- * (continuous check, see above; the end postures are checked as well). */
 /* The exact smallest link clearance of posture q (below the distance
  * field's range, 200 mm by default; beyond it the range, meaning "at
  * least"): what a waypoint reports as clearance_mm. */
 double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const double q[]);
 
+/* The rates of the motion q0 + t (q1 - q0), t in [0, 1] (posture.c,
+ * motion_rates): dq, and for each link point k bounds S_k on its speed and
+ * A_k on its acceleration, mm per unit t (squared), in every posture of it. */
+typedef struct {
+    double dq_rad[UWMP_MAX_JOINTS];
+    double speed_mm[UWMP_ARM_POINTS];
+    double accel_mm[UWMP_ARM_POINTS];
+} uwmp_motion_rates_t;
+
+void uwmp_motion_rates(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
+                       uwmp_motion_rates_t *out);
+
+/* How far link point k can be from where it is in the posture of fk (in W,
+ * at t = m of the motion of `rates`) anywhere in [m - half, m + half]:
+ * min(half S_k, half |dp_k/dt (m)| + half^2 A_k / 2), mm. */
+double uwmp_motion_point_reach_mm(const uwmp_posture_ctx_t *ctx, const uwmp_motion_rates_t *rates,
+                                  const uwmp_fk_t *fk, int k, double half);
+
+/* True when the joint-space interpolation q0 -> q1 is free of contact
+ * (continuous check, see above; the end postures are checked as well). */
 bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
                        uwmp_posture_stats_t *stats);
 
@@ -220,6 +243,13 @@ int32_t uwmp_posture_solve_sample(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *to
 bool uwmp_posture_node_score(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const double q[],
                              uint32_t branch, const double tip_velocity_mps[3], double *terms,
                              uwmp_posture_stats_t *stats);
+
+/* Whether node posture q (as uwmp_posture_node_score takes it) keeps
+ * link_clearance_min_mm from every obstacle: the same decision as
+ * uwmp_posture_node_score's (the one clearance oracle decides it exactly),
+ * without g2's and g3's figures. */
+bool uwmp_posture_node_valid(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const double q[],
+                             uint32_t branch, uwmp_posture_stats_t *stats);
 
 /* Whether any theta3 sample reaches tool pose tool_in_w within the joint
  * limits (obstacles aside); stops at the first that does. */

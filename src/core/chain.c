@@ -352,10 +352,8 @@ static void find_goal_postures(uwmp_chain_t *c)
         for (int32_t j = 0; j < n && j < UWMP_CHAIN_SOLUTIONS && c->num_goal < UWMP_CHAIN_MAX_GOAL;
              j++) {
             uwmp_posture_stats_t ps = {0};
-            double terms;
-            static const double still[3] = {0, 0, 0};
-            if (uwmp_posture_node_score(c->ctx, &c->goal_in_b, ik.solution[j].joints_rad,
-                                        ik.solution[j].branch, still, &terms, &ps))
+            if (uwmp_posture_node_valid(c->ctx, &c->goal_in_b, ik.solution[j].joints_rad,
+                                        ik.solution[j].branch, &ps))
                 memcpy(c->goal_rad[c->num_goal++], ik.solution[j].joints_rad, sizeof c->goal_rad[0]);
             c->stats.collision_checks += ps.collision_checks;
         }
@@ -423,64 +421,91 @@ static void sample_window(const uwmp_chain_t *c, double t, int32_t *k0, int32_t 
     *k1 = b < c->samples - 1 ? (int32_t)b : c->samples - 1;
 }
 
+/* The nodes of a site that a chain ending in frame `from` (NULL: the
+ * site is the start) may take: not invalid, not closed, within
+ * max_joint_step_rad (the bins first, then g1 itself), with their g1 part
+ * of the key (0 at the start), in the order of the samples k0..k1 and of
+ * their solutions. How many, or NEXT_LATE / NEXT_FULL. */
+static int32_t gather_options(uwmp_chain_t *c, int32_t site, const uwmp_chain_frame_t *from)
+{
+    const uwmp_settings_t *s = &c->request->settings;
+    const int r = c->ctx->arm->redundant_joint;
+    const double *from_q = from ? from->joints_rad : NULL;
+    bin_rows_t rows;
+    bin_rows(c, from ? c->node[from->node].bins : 0, &rows);
+    const double limit2 = s->max_joint_step_rad * s->max_joint_step_rad * (1.0 + 1e-9);
+    int32_t k0, k1, count = 0;
+    sample_window(c, from ? from_q[r] : NAN, &k0, &k1);
+    for (int32_t k = k0; k <= k1; k++) {
+        if (((k - k0) & 7) == 7 && out_of_time(c))
+            return NEXT_LATE;
+        int32_t first;
+        const int32_t n = sample_nodes(c, site, k, &first);
+        if (n < 0)
+            return NEXT_FULL;
+        double theta3_term = 0.0; /* the sample's exact part of g1^2 */
+        if (from) {
+            const double d = uwmp_posture_theta3(c->ctx, k) - from_q[r];
+            theta3_term = c->ctx->weight[r] * d * d;
+        }
+        for (int32_t j = 0; j < n && count < UWMP_CHAIN_MAX_OPTIONS; j++) {
+            const int32_t id = first + j;
+            const uwmp_chain_node_t *nd = &c->node[id];
+            if (nd->state == NODE_INVALID || nd->closed)
+                continue;
+            double g1_term = 0.0;
+            if (from) {
+                if (certainly_over_step(&rows, nd->bins, theta3_term, limit2))
+                    continue; /* g1 > max_joint_step_rad, known without the joints */
+                const double g1 = uwmp_posture_g1(c->ctx, from_q, node_joints(c, id));
+                if (g1 > s->max_joint_step_rad)
+                    continue;
+                g1_term = s->k[0] * g1 / s->max_joint_step_rad;
+            }
+            c->option_node[count] = id;
+            c->option_g1[count++] = g1_term;
+        }
+    }
+    return count;
+}
+
 /* The next node of a site after (*last_key, *last_node), for a chain that
  * ends in the node of frame `from` (NULL: the site is the start, key = the
- * node's own cost). Scores lazily. Returns the node, -1 when none is left,
+ * node's own cost). Scores lazily: the least key is taken; a node only
+ * bounded so far is scored (its key grows by k2 g2', or it drops out) and
+ * the least is looked for again. Returns the node, -1 when none is left,
  * NEXT_LATE or NEXT_FULL. */
 static int32_t next_in_site(uwmp_chain_t *c, int32_t site, const uwmp_chain_frame_t *from,
                             double *last_key, int32_t *last_node, double *key_out)
 {
     const uwmp_settings_t *s = &c->request->settings;
     const double threshold = s->evaluation_max > 0.0 ? s->evaluation_max : INFINITY;
-    const int r = c->ctx->arm->redundant_joint;
-    const double *from_q = from ? from->joints_rad : NULL;
-    bin_rows_t rows;
-    bin_rows(c, from ? c->node[from->node].bins : 0, &rows);
-    const double limit2 = s->max_joint_step_rad * s->max_joint_step_rad * (1.0 + 1e-9);
-    int32_t k0, k1;
-    sample_window(c, from ? from_q[r] : NAN, &k0, &k1);
-    /* Each pass either returns or scores one node: at most every node + 1. */
-    for (int32_t pass = 0; pass <= c->samples * UWMP_CHAIN_SOLUTIONS; pass++) {
+    const int32_t count = gather_options(c, site, from);
+    if (count < 0)
+        return count;
+    /* Each pass either returns or scores one node: at most every option + 1. */
+    for (int32_t pass = 0; pass <= count; pass++) {
         if (out_of_time(c))
             return NEXT_LATE;
         int32_t best = -1;
         double best_key = INFINITY;
-        for (int32_t k = k0; k <= k1; k++) {
-            if (((k - k0) & 7) == 7 && out_of_time(c))
-                return NEXT_LATE;
-            int32_t first;
-            const int32_t n = sample_nodes(c, site, k, &first);
-            if (n < 0)
-                return NEXT_FULL;
-            double theta3_term = 0.0; /* the sample's exact part of g1^2 */
+        for (int32_t o = 0; o < count; o++) {
+            const int32_t id = c->option_node[o];
+            if (c->node[id].state == NODE_INVALID)
+                continue;
+            double key = c->node[id].node_cost;
             if (from) {
-                const double d = uwmp_posture_theta3(c->ctx, k) - from_q[r];
-                theta3_term = c->ctx->weight[r] * d * d;
+                key += c->option_g1[o];
+                if (key >= threshold)
+                    continue; /* the paper's E threshold (§4 end) */
             }
-            for (int32_t j = 0; j < n; j++) {
-                const int32_t id = first + j;
-                const uwmp_chain_node_t *nd = &c->node[id];
-                if (nd->state == NODE_INVALID || nd->closed)
-                    continue;
-                double key = nd->node_cost;
-                if (from) {
-                    if (certainly_over_step(&rows, nd->bins, theta3_term, limit2))
-                        continue; /* g1 > max_joint_step_rad, known without the joints */
-                    const double g1 = uwmp_posture_g1(c->ctx, from_q, node_joints(c, id));
-                    if (g1 > s->max_joint_step_rad)
-                        continue;
-                    key += s->k[0] * g1 / s->max_joint_step_rad;
-                    if (key >= threshold)
-                        continue; /* the paper's E threshold (§4 end) */
-                }
-                if (!after(key, id, *last_key, *last_node) ||
-                    !(key < best_key || (key == best_key && id < best)))
-                    continue;
-                if (cannot_reach_goal(c, id))
-                    continue;
-                best = id;
-                best_key = key;
-            }
+            if (!after(key, id, *last_key, *last_node) ||
+                !(key < best_key || (key == best_key && id < best)))
+                continue;
+            if (cannot_reach_goal(c, id))
+                continue;
+            best = id;
+            best_key = key;
         }
         if (best < 0)
             return -1;

@@ -69,6 +69,32 @@ static void point_reaches(const uwmp_arm_t *arm, double reach_mm[UWMP_MAX_JOINTS
         }
 }
 
+/* E(j, k): a bound on the distance of link point k from joint j's frame
+ * origin (a point on its axis), in every posture: the DH steps from frame
+ * j to frame f = point_frame[k] are each hypot(a_i, d_i) long (+ the
+ * tool's offset for the tool frame); 0 where joint j does not move the
+ * point (j >= f). */
+static void point_spans(const uwmp_arm_t *arm, double span_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS])
+{
+    const int n = arm->num_joints;
+    const double tool = sqrt(arm->tool.t_mm[0] * arm->tool.t_mm[0] +
+                             arm->tool.t_mm[1] * arm->tool.t_mm[1] +
+                             arm->tool.t_mm[2] * arm->tool.t_mm[2]);
+    for (int j = 0; j < UWMP_MAX_JOINTS; j++)
+        for (int k = 0; k < UWMP_ARM_POINTS; k++) {
+            const int f = arm->point_frame[k];
+            span_mm[j][k] = 0.0;
+            if (j >= n || j >= f)
+                continue;
+            double e = 0.0;
+            for (int i = j; i < f && i < n; i++)
+                e += hypot(arm->dh[i].a_mm, arm->dh[i].d_mm);
+            if (f == n + 1)
+                e += tool;
+            span_mm[j][k] = e;
+        }
+}
+
 void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwmp_workspace_t *ws,
                        const uwmp_scene_t *scene, const uwmp_settings_t *settings)
 {
@@ -81,6 +107,7 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     ctx->fluid_density = scene->fluid_density;
     uwmp_joint_weights(arm, ctx->weight);
     point_reaches(arm, ctx->point_reach_mm);
+    point_spans(arm, ctx->point_span_mm);
     ctx->drag_area_sum_m2 = 0.0;
     double broadside_n = 0.0, broadside_nm = 0.0, reach_mm = 0.0;
     const double v_ref = sqrt(scene->current_mps[0] * scene->current_mps[0] +
@@ -335,10 +362,81 @@ double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const doub
     return best;
 }
 
+/* How fast the link points of the motion q0 + t (q1 - q0), t in [0, 1],
+ * can move (joint rates dq = q1 - q0, constant): S_k >= |dp_k/dt| and
+ * A_k >= |d2p_k/dt2| in every posture of it. With z_j joint j's axis and
+ * o_j its frame's origin, dp/dt = sum_{j<f} dq_j z_j x (p - o_j), so
+ *   S_k = sum_j |dq_j| D(j, k)                       (|z_j x (p - o_j)| <= D)
+ * and, differentiating (z_j turns at most sum_{i<j} |dq_i|; p - o_j
+ * changes at most sum_{i<j} |dq_i| E(j, k) + sum_{i>=j} |dq_i| D(i, k)),
+ *   A_k = sum_j |dq_j| (2 E(j, k) sum_{i<j} |dq_i| + sum_{i>=j} |dq_i| D(i, k)). */
+static void motion_rates(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
+                         uwmp_motion_rates_t *out)
+{
+    const int n = ctx->arm->num_joints;
+    double rate[UWMP_MAX_JOINTS] = {0};
+    for (int j = 0; j < n; j++) {
+        out->dq_rad[j] = q1[j] - q0[j];
+        rate[j] = fabs(out->dq_rad[j]);
+    }
+    for (int k = 0; k < UWMP_ARM_POINTS; k++) {
+        double speed = 0.0, accel = 0.0, before = 0.0; /* before: sum_{i<j} |dq_i| */
+        for (int j = 0; j < n; j++) {
+            double after = 0.0; /* sum_{i>=j} |dq_i| D(i, k) */
+            for (int i = j; i < n; i++)
+                after += rate[i] * ctx->point_reach_mm[i][k];
+            speed += rate[j] * ctx->point_reach_mm[j][k];
+            accel += rate[j] * (2.0 * ctx->point_span_mm[j][k] * before + after);
+            before += rate[j];
+        }
+        out->speed_mm[k] = speed;
+        out->accel_mm[k] = accel;
+    }
+}
+
+/* The velocity of link point k in the posture of fk along the motion of
+ * `rates`: sum_j dq_j z_j x (p_k - o_j), mm per unit t. */
+static double point_speed_mm(const uwmp_arm_t *arm, const uwmp_fk_t *fk,
+                             const uwmp_motion_rates_t *rates, int k)
+{
+    const int f = arm->point_frame[k];
+    const double *p = fk->point_mm[k];
+    double v[3] = {0.0, 0.0, 0.0};
+    for (int j = 0; j < arm->num_joints && j < f; j++) {
+        const uwmp_pose_t *fr = &fk->frame[j]; /* joint j turns about z of frame j */
+        const double z[3] = {fr->r[2], fr->r[5], fr->r[8]};
+        const double r[3] = {p[0] - fr->t_mm[0], p[1] - fr->t_mm[1], p[2] - fr->t_mm[2]};
+        const double w = rates->dq_rad[j];
+        v[0] += w * (z[1] * r[2] - z[2] * r[1]);
+        v[1] += w * (z[2] * r[0] - z[0] * r[2]);
+        v[2] += w * (z[0] * r[1] - z[1] * r[0]);
+    }
+    return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+double uwmp_motion_point_reach_mm(const uwmp_posture_ctx_t *ctx, const uwmp_motion_rates_t *rates,
+                                  const uwmp_fk_t *fk, int k, double half)
+{
+    const double lipschitz = half * rates->speed_mm[k];
+    const double taylor = half * point_speed_mm(ctx->arm, fk, rates, k) +
+                          0.5 * half * half * rates->accel_mm[k];
+    return taylor < lipschitz ? taylor : lipschitz;
+}
+
+void uwmp_motion_rates(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
+                       uwmp_motion_rates_t *out)
+{
+    memset(out, 0, sizeof *out);
+    motion_rates(ctx, q0, q1, out);
+}
+
 /* Is every configuration of q0 + t (q1 - q0), t in [0, 1], clear by the
- * link margin? Over an interval [t0, t1] no link point k moves farther
- * from where it is at the middle than (t1 - t0) / 2 * S_k, with
- * S_k = sum_j |dq_j| D(j, k) (point_reaches); a link's segment then stays
+ * link margin? Over an interval [m - h, m + h] no link point k moves
+ * farther from where it is at the middle than
+ *   min(h S_k, h |dp_k/dt (m)| + h^2 A_k / 2)     (uwmp_motion_point_reach_mm:
+ * the Lipschitz bound, or Taylor's with the velocity of the middle
+ * posture, which is far smaller when the joints' motions partly cancel,
+ * as the redundant arm's self-motion does); a link's segment then stays
  * within the larger of its two end points' moves (Hausdorff distance of
  * segments), so the link's capsule at the middle grown by that much covers
  * every capsule of the interval. Links that clear an interval clear all of
@@ -350,12 +448,8 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
 {
     const int n = ctx->arm->num_joints;
     const double margin = ctx->settings->link_clearance_min_mm;
-    double point_move[UWMP_ARM_POINTS] = {0}, link_move[UWMP_ARM_LINKS];
-    for (int k = 0; k < UWMP_ARM_POINTS; k++)
-        for (int j = 0; j < n; j++)
-            point_move[k] += fabs(q1[j] - q0[j]) * ctx->point_reach_mm[j][k];
-    for (int m = 0; m < UWMP_ARM_LINKS; m++)
-        link_move[m] = fmax(point_move[m], point_move[m + 1]);
+    uwmp_motion_rates_t rates;
+    uwmp_motion_rates(ctx, q0, q1, &rates);
     struct {
         double t0, t1;
         unsigned mask;
@@ -376,13 +470,18 @@ bool uwmp_motion_clear(const uwmp_posture_ctx_t *ctx, const double q0[], const d
             q[j] = q0[j] + t * (q1[j] - q0[j]);
         uwmp_fk_t fk;
         uwmp_arm_fk(ctx->arm, q, &ctx->base_in_w, &fk);
+        double reach[UWMP_ARM_POINTS];
+        for (int k = 0; k < UWMP_ARM_POINTS; k++)
+            reach[k] = mask & (3u << k >> 1) /* links k - 1 and k */
+                           ? uwmp_motion_point_reach_mm(ctx, &rates, &fk, k, half)
+                           : 0.0;
         double worst_grow = 0.0;
         for (int m = 0; m < UWMP_ARM_LINKS; m++) {
             if (!(mask & (1u << m)))
                 continue;
             uwmp_capsule_t cap;
             uwmp_link_capsule(ctx->arm, &fk, m, &cap);
-            const double grow = half * link_move[m];
+            const double grow = fmax(reach[m], reach[m + 1]);
             cap.radius_mm += grow;
             stats->collision_checks++;
             uwmp_clearance_t c;
@@ -700,6 +799,19 @@ bool uwmp_posture_node_score(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in
     double g3, area, force;
     drag_terms(ctx, (const double(*)[3])fk.point_mm, NULL, tip_velocity_mps, 1.0, &g3, &area, &force);
     *terms = s->k[1] * uwmp_posture_g2(cl) / UWMP_LINK_INFLUENCE_MM + s->k[2] * g3 / g3_scale(ctx);
+    return true;
+}
+
+bool uwmp_posture_node_valid(uwmp_posture_ctx_t *ctx, const uwmp_pose_t *tool_in_b, const double q[],
+                             uint32_t branch, uwmp_posture_stats_t *stats)
+{
+    uwmp_fk_t fk;
+    node_points(ctx, tool_in_b, q, branch, fk.point_mm);
+    double cl[UWMP_ARM_LINKS];
+    if (!link_clearances(ctx, &fk, 0.0, 0.0, 0.0, cl, stats)) {
+        stats->contact++;
+        return false;
+    }
     return true;
 }
 
