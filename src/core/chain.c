@@ -487,9 +487,11 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, const uwmp_chain_fram
     for (int32_t pass = 0; pass <= count; pass++) {
         if (out_of_time(c))
             return NEXT_LATE;
-        int32_t best = -1;
+        int32_t best = -1, decided = 0;
         double best_key = INFINITY;
         for (int32_t o = 0; o < count; o++) {
+            if ((o & 1023) == 1023 && out_of_time(c))
+                return NEXT_LATE;
             const int32_t id = c->option_node[o];
             if (c->node[id].state == NODE_INVALID)
                 continue;
@@ -502,6 +504,9 @@ static int32_t next_in_site(uwmp_chain_t *c, int32_t site, const uwmp_chain_fram
             if (!after(key, id, *last_key, *last_node) ||
                 !(key < best_key || (key == best_key && id < best)))
                 continue;
+            /* deciding the goal's reach scans every goal posture: the clock is read as they go */
+            if (c->node[id].goal_reach < 0 && c->goal_known && (++decided & 3) == 0 && out_of_time(c))
+                return NEXT_LATE;
             if (cannot_reach_goal(c, id))
                 continue;
             best = id;
