@@ -81,31 +81,63 @@ void uwmp_link_capsule(const uwmp_arm_t *arm, const uwmp_fk_t *fk, int link, uwm
  * distance g): every obstacle lies in that convex box, so the distance is
  * at least sqrt(g^2 + lo(p')^2) and at most g + hi(p'). (The clamped cube
  * of uwmp_ws_point_clearance_mm would give only dc - |p - centre|.) */
-static void point_bounds(const uwmp_workspace_t *ws, double inv_c, const double p[3], double *lo,
-                         double *hi)
+/* The grid as point_bounds reads it, worked out once per query: its box
+ * in mm, its cube index range as doubles, the cube size and its inverse. */
+typedef struct {
+    const uwmp_workspace_t *ws;
+    double c, inv_c, half_c, range_mm;
+    double box_lo_mm[3], box_hi_mm[3]; /* grid_lo c, (grid_hi + 1) c */
+    double index_lo[3], index_hi[3];   /* grid_lo, grid_hi */
+} field_frame_t;
+
+static void field_frame(const uwmp_workspace_t *ws, field_frame_t *f)
 {
-    const double c = ws->cube_mm;
+    f->ws = ws;
+    f->c = ws->cube_mm;
+    f->inv_c = 1.0 / ws->cube_mm;
+    f->half_c = 0.5 * ws->cube_mm;
+    f->range_mm = ws->options.range_mm;
+    for (int k = 0; k < 3; k++) {
+        f->box_lo_mm[k] = ws->grid_lo[k] * f->c;
+        f->box_hi_mm[k] = (ws->grid_hi[k] + 1) * f->c;
+        f->index_lo[k] = ws->grid_lo[k];
+        f->index_hi[k] = ws->grid_hi[k];
+    }
+}
+
+/* floor(v) for |v| < 2^53 without a library call (the same value, but
+ * for the sign of a zero, which the sums below do not see). */
+static inline double floor_small(double v)
+{
+    const double t = (double)(int64_t)v;
+    return t > v ? t - 1.0 : t;
+}
+
+static void point_bounds(const field_frame_t *f, const double p[3], double *lo, double *hi)
+{
+    const double c = f->c;
     double g2 = 0.0, o2 = 0.0, box2 = 0.0;
     int32_t q[3];
     for (int k = 0; k < 3; k++) {
-        const double a = ws->grid_lo[k] * c, b = (ws->grid_hi[k] + 1) * c;
+        const double a = f->box_lo_mm[k], b = f->box_hi_mm[k];
         const double x = p[k] < a ? a : (p[k] > b ? b : p[k]);
         g2 += (p[k] - x) * (p[k] - x);
         /* any cube would give a valid bound; rounding at a face is harmless */
-        double i = floor(x * inv_c);
-        i = i < ws->grid_lo[k] ? ws->grid_lo[k] : (i > ws->grid_hi[k] ? ws->grid_hi[k] : i);
+        double i = floor_small(x * f->inv_c);
+        i = i < f->index_lo[k] ? f->index_lo[k] : (i > f->index_hi[k] ? f->index_hi[k] : i);
         q[k] = (int32_t)i;
-        const double lo_face = i * c, off = x - (lo_face + 0.5 * c);
+        const double lo_face = i * c, off = x - (lo_face + f->half_c);
         const double out = x < lo_face ? lo_face - x : (x > lo_face + c ? x - lo_face - c : 0.0);
         o2 += off * off;
         box2 += out * out;
     }
+    const uwmp_workspace_t *ws = f->ws;
     const uint32_t d2q = uwmp_ws_d2q(ws, q);
     const double dc = d2q >= UWMP_WS_FAR ? INFINITY : uwmp_ws_d2q_mm(ws, d2q);
     const double o = sqrt(o2);
     double lo_in, hi_in;
-    if (dc >= ws->options.range_mm) { /* capped: at least range_mm from the centre */
-        lo_in = ws->options.range_mm - o;
+    if (dc >= f->range_mm) { /* capped: at least range_mm from the centre */
+        lo_in = f->range_mm - o;
         hi_in = INFINITY;
     } else {
         lo_in = dc - o;
@@ -127,9 +159,8 @@ static double span_bound(double l0, double l1, double ds)
 }
 
 typedef struct {
-    const uwmp_workspace_t *ws;
+    field_frame_t field;
     double p0[3], d[3], length;
-    double inv_c; /* 1 / cube_mm */
 } trace_t;
 
 static void trace_sample(const trace_t *tr, double s, double *lo, double *hi)
@@ -138,7 +169,7 @@ static void trace_sample(const trace_t *tr, double s, double *lo, double *hi)
     const double t = tr->length > 0.0 ? s / tr->length : 0.0;
     for (int k = 0; k < 3; k++)
         p[k] = tr->p0[k] + t * tr->d[k];
-    point_bounds(tr->ws, tr->inv_c, p, lo, hi);
+    point_bounds(&tr->field, p, lo, hi);
 }
 
 static double finish_bound(uwmp_clearance_bound_t *out, double lb_seg, double ub_seg, double r)
@@ -152,7 +183,8 @@ double uwmp_capsule_clearance_bound(const uwmp_workspace_t *ws, const uwmp_capsu
                                     double stop_below_mm, double exact_below_mm,
                                     uwmp_clearance_bound_t *out)
 {
-    trace_t tr = {.ws = ws, .inv_c = 1.0 / ws->cube_mm};
+    trace_t tr;
+    field_frame(ws, &tr.field);
     memcpy(tr.p0, cap->p0_mm, sizeof tr.p0);
     uwmp_sub3(cap->p1_mm, cap->p0_mm, tr.d);
     tr.length = sqrt(uwmp_dot3(tr.d, tr.d));
@@ -670,13 +702,14 @@ double uwmp_link_clearance(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap
 
 double uwmp_capsule_upper_mm(const uwmp_workspace_t *ws, const uwmp_capsule_t *cap)
 {
-    const double inv_c = 1.0 / ws->cube_mm;
+    field_frame_t field;
+    field_frame(ws, &field);
     double upper = INFINITY;
     for (int k = 0; k <= 8; k++) {
         double p[3], lo, hi;
         for (int a = 0; a < 3; a++)
             p[a] = cap->p0_mm[a] + (k / 8.0) * (cap->p1_mm[a] - cap->p0_mm[a]);
-        point_bounds(ws, inv_c, p, &lo, &hi);
+        point_bounds(&field, p, &lo, &hi);
         upper = fmin(upper, hi - cap->radius_mm);
     }
     return upper;
