@@ -19,9 +19,14 @@ daemon=$!
 trap 'kill -TERM $daemon 2>/dev/null; wait $daemon 2>/dev/null; rm -f "$log"' EXIT
 times=()
 for ((i = 1; i <= N; i++)); do
-  line=$($PY tools/mock_controller.py --channel-prefix "$PREFIX" --rate-hz 0 --moving-obstacle \
-           --shift-mm "${SHIFT[@]}" "$PROBLEM" 2>&1 | grep -o 'joints: [0-9.]* ms' | grep -o '[0-9.]*')
-  [ -n "$line" ] || { echo "replan-latency: run $i gave no replan time" >&2; exit 1; }
+  out=$($PY tools/mock_controller.py --channel-prefix "$PREFIX" --rate-hz 0 --moving-obstacle \
+          --shift-mm "${SHIFT[@]}" "$PROBLEM" 2>&1)
+  line=$(printf '%s\n' "$out" | grep -o 'joints: [0-9.]* ms' | grep -o '[0-9.]*')
+  if [ -z "$line" ]; then
+    echo "replan-latency: run $i gave no replan time; the mock controller said:" >&2
+    printf '%s\n' "$out" | tail -5 | sed 's/^/  /' >&2
+    exit 1
+  fi
   times+=("$line")
   echo "run $i: $line ms"
 done
