@@ -312,6 +312,64 @@ static void test_motion_rates_bound_every_point(void **state)
     assert_true(uwmp_motion_point_reach_mm(&ctx, &rates, &fm, 3, 0.5) < 0.25 * 0.5 * rates.speed_mm[3]);
 }
 
+/* uwmp_posture_node_valid decides what uwmp_posture_node_score decides
+ * (the goal's postures take the former, the search's the latter): Table
+ * I's two boxes and a third near the arm, tool poses on a grid around
+ * them, every IK solution of every sample, at margins 0, 10 and 25 mm.
+ * Fails if the validity check asks the oracle something else (a margin
+ * off by the link radius, say). Both outcomes occur. */
+static void test_node_valid_agrees_with_node_score(void **state)
+{
+    (void)state;
+    uwmp_arm_default_pa10(&arm);
+    uwmp_scene_default(&scene);
+    const double lo[3] = {-1000, -1000, -200}, hi[3] = {1000, 1000, 1200};
+    memcpy(scene.bounds_min_mm, lo, sizeof lo);
+    memcpy(scene.bounds_max_mm, hi, sizeof hi);
+    const uwmp_box_t boxes[3] = {{{330, -480, 440}, {370, -450, 460}},
+                                 {{280, -650, 290}, {320, -620, 310}},
+                                 {{150, -400, 500}, {250, -300, 620}}};
+    scene.num_boxes = 3;
+    memcpy(scene.boxes, boxes, sizeof boxes);
+    uwmp_fault_t f;
+    assert_int_equal(uwmp_ws_build(&ws, &scene, NULL, &f), UWMP_OK);
+    uwmp_settings_default(&settings);
+    settings.theta3_samples = 12;
+    int valid = 0, invalid = 0;
+    const double margins[3] = {0.0, 10.0, 25.0};
+    for (int m = 0; m < 3; m++) {
+        settings.link_clearance_min_mm = margins[m];
+        uwmp_posture_init(&ctx, &arm, &ws, &scene, &settings);
+        ctx.candidate = candidates;
+        for (int x = 250; x <= 450; x += 50)
+            for (int y = -700; y <= -300; y += 100)
+                for (int z = 100; z <= 500; z += 100) {
+                    uwmp_pose_t w, b;
+                    tool_down_at(x, y, z, &w);
+                    uwmp_pose_mul(&ctx.w_in_base, &w, &b);
+                    for (int32_t k = 0; k < settings.theta3_samples; k++) {
+                        uwmp_ik_result_t ik;
+                        const int32_t n = uwmp_posture_solve_sample(&ctx, &b, k, &ik);
+                        for (int32_t j = 0; j < n; j++) {
+                            uwmp_posture_stats_t s1 = {0}, s2 = {0};
+                            double terms;
+                            const double still[3] = {0, 0, 0};
+                            const bool scored = uwmp_posture_node_score(
+                                &ctx, &b, ik.solution[j].joints_rad, ik.solution[j].branch, still,
+                                &terms, &s1);
+                            const bool ok = uwmp_posture_node_valid(&ctx, &b, ik.solution[j].joints_rad,
+                                                                    ik.solution[j].branch, &s2);
+                            assert_int_equal(ok, scored);
+                            valid += ok;
+                            invalid += !ok;
+                        }
+                    }
+                }
+    }
+    assert_true(valid > 100);
+    assert_true(invalid > 100);
+}
+
 /* The motion check covers every posture of the motion, not only the
  * middle one: obstacle cubes at the elbow of the posture a quarter and
  * three quarters of the way (none at the ends or the middle) block it,
@@ -430,6 +488,7 @@ int main(void)
         cmocka_unit_test(test_drag_terms_are_scaled),
         cmocka_unit_test(test_motion_check_covers_the_whole_motion),
         cmocka_unit_test(test_motion_rates_bound_every_point),
+        cmocka_unit_test(test_node_valid_agrees_with_node_score),
         cmocka_unit_test(test_joint_weights),
         cmocka_unit_test(test_g1_by_hand),
         cmocka_unit_test(test_limit_term_by_hand),
