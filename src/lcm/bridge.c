@@ -869,10 +869,12 @@ static void take_scene(uwmp_bridge_t *b)
         return;
     uwmp_fault_t fault;
     bool ok = ev == UWMP_SCENE_GOOD;
+    const int64_t t0 = mono_ns(b);
     if (ok && b->planner.set_scene(b->planner.ctx, scene, &fault)) {
         ok = false;
         uwmp_bridge_fault_format(&fault, why, sizeof why);
     }
+    const int64_t taken_us = (mono_ns(b) - t0) / 1000;
     pthread_mutex_lock(&b->lock);
     b->scene_taking = false;
     if (ok) {
@@ -897,8 +899,8 @@ static void take_scene(uwmp_bridge_t *b)
     if (b->log && !ok)
         fprintf(b->log, "uwmpd: scene %ld rejected: %s\n", (long)id, why);
     else if (b->log)
-        fprintf(b->log, "uwmpd: scene %ld: %ld boxes, %ld cubes\n", (long)id, (long)b->active->num_boxes,
-                (long)b->active->num_cubes);
+        fprintf(b->log, "uwmpd: scene %ld: %ld boxes, %ld cubes, taken in %lld us\n", (long)id,
+                (long)b->active->num_boxes, (long)b->active->num_cubes, (long long)taken_us);
 }
 
 /* Answer one queued request: plan it, or say why not. */
