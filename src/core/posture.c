@@ -42,13 +42,18 @@ void uwmp_joint_weights(const uwmp_arm_t *arm, double weight[UWMP_MAX_JOINTS])
     }
 }
 
-/* D(j, k): a bound on the distance of link point k from joint j's axis,
- * in every posture: point k is the origin of frame f = point_frame[k]; joint
- * j turns frames j + 1 .. and its axis is z of frame j, so for j < f the
- * point lies at most |a_j| + sum_{i = j+1}^{f-1} |(a_i, d_i)| (+ the tool's
- * offset for the tool frame) from that axis (d_j runs along it); for j >= f
- * joint j does not move the point (0). */
-static void point_reaches(const uwmp_arm_t *arm, double reach_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS])
+/* Two bounds for link point k and joint j, in every posture: point k is
+ * the origin of frame f = point_frame[k]; joint j turns frames j + 1 ..
+ * and its axis is z of frame j; each DH step i moves the origin by
+ * (a_i, d_i), d_i along the axis before it. For j < f:
+ *   D(j, k), its distance from joint j's axis:
+ *       |a_j| + sum_{i = j+1}^{f-1} |(a_i, d_i)|
+ *   E(j, k), its distance from joint j's frame origin (on that axis):
+ *       |(a_j, d_j)| + sum_{i = j+1}^{f-1} |(a_i, d_i)|
+ * (+ the tool's offset for the tool frame); for j >= f joint j does not
+ * move the point (0). */
+static void point_reaches(const uwmp_arm_t *arm, double reach_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS],
+                          double span_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS])
 {
     const int n = arm->num_joints;
     const double tool = sqrt(arm->tool.t_mm[0] * arm->tool.t_mm[0] +
@@ -57,40 +62,19 @@ static void point_reaches(const uwmp_arm_t *arm, double reach_mm[UWMP_MAX_JOINTS
     for (int j = 0; j < UWMP_MAX_JOINTS; j++)
         for (int k = 0; k < UWMP_ARM_POINTS; k++) {
             const int f = arm->point_frame[k];
-            reach_mm[j][k] = 0.0;
+            reach_mm[j][k] = span_mm[j][k] = 0.0;
             if (j >= n || j >= f)
                 continue;
-            double r = fabs(arm->dh[j].a_mm);
-            for (int i = j + 1; i < f && i < n; i++)
+            double r = fabs(arm->dh[j].a_mm), e = hypot(arm->dh[j].a_mm, arm->dh[j].d_mm);
+            for (int i = j + 1; i < f && i < n; i++) {
                 r += hypot(arm->dh[i].a_mm, arm->dh[i].d_mm);
-            if (f == n + 1)
-                r += tool;
-            reach_mm[j][k] = r;
-        }
-}
-
-/* E(j, k): a bound on the distance of link point k from joint j's frame
- * origin (a point on its axis), in every posture: the DH steps from frame
- * j to frame f = point_frame[k] are each hypot(a_i, d_i) long (+ the
- * tool's offset for the tool frame); 0 where joint j does not move the
- * point (j >= f). */
-static void point_spans(const uwmp_arm_t *arm, double span_mm[UWMP_MAX_JOINTS][UWMP_ARM_POINTS])
-{
-    const int n = arm->num_joints;
-    const double tool = sqrt(arm->tool.t_mm[0] * arm->tool.t_mm[0] +
-                             arm->tool.t_mm[1] * arm->tool.t_mm[1] +
-                             arm->tool.t_mm[2] * arm->tool.t_mm[2]);
-    for (int j = 0; j < UWMP_MAX_JOINTS; j++)
-        for (int k = 0; k < UWMP_ARM_POINTS; k++) {
-            const int f = arm->point_frame[k];
-            span_mm[j][k] = 0.0;
-            if (j >= n || j >= f)
-                continue;
-            double e = 0.0;
-            for (int i = j; i < f && i < n; i++)
                 e += hypot(arm->dh[i].a_mm, arm->dh[i].d_mm);
-            if (f == n + 1)
+            }
+            if (f == n + 1) {
+                r += tool;
                 e += tool;
+            }
+            reach_mm[j][k] = r;
             span_mm[j][k] = e;
         }
 }
@@ -106,8 +90,7 @@ void uwmp_posture_init(uwmp_posture_ctx_t *ctx, const uwmp_arm_t *arm, const uwm
     memcpy(ctx->current_mps, scene->current_mps, sizeof ctx->current_mps);
     ctx->fluid_density = scene->fluid_density;
     uwmp_joint_weights(arm, ctx->weight);
-    point_reaches(arm, ctx->point_reach_mm);
-    point_spans(arm, ctx->point_span_mm);
+    point_reaches(arm, ctx->point_reach_mm, ctx->point_span_mm);
     ctx->drag_area_sum_m2 = 0.0;
     double broadside_n = 0.0, broadside_nm = 0.0, reach_mm = 0.0;
     const double v_ref = sqrt(scene->current_mps[0] * scene->current_mps[0] +
