@@ -93,6 +93,8 @@ _Static_assert(UWMP_CHAIN_MAX_SAMPLE_REFS >= (long)UWMP_MAX_THETA3_SAMPLES * 64,
                                                                                  "largest "
                                                                                  "theta3_samples");
 _Static_assert(UWMP_CHAIN_MAX_NODES <= INT32_MAX, "node indices are int32");
+_Static_assert(UWMP_CHAIN_MAX_OPTIONS >= (long)UWMP_MAX_THETA3_SAMPLES * UWMP_CHAIN_SOLUTIONS,
+               "a site's options are every node of its samples (next_in_site never cuts them)");
 _Static_assert((UWMP_CHAIN_HASH & (UWMP_CHAIN_HASH - 1)) == 0, "the site table is a power of two");
 _Static_assert(UWMP_CHAIN_JOINT_CACHE >= 1 &&
                    (UWMP_CHAIN_JOINT_CACHE & (UWMP_CHAIN_JOINT_CACHE - 1)) == 0,

@@ -448,6 +448,8 @@ static int32_t gather_options(uwmp_chain_t *c, int32_t site, const uwmp_chain_fr
             const double d = uwmp_posture_theta3(c->ctx, k) - from_q[r];
             theta3_term = c->ctx->weight[r] * d * d;
         }
+        /* never cut: a window holds at most theta3_samples (<= UWMP_MAX_THETA3_SAMPLES)
+         * samples of at most UWMP_CHAIN_SOLUTIONS nodes (chain.h) */
         for (int32_t j = 0; j < n && count < UWMP_CHAIN_MAX_OPTIONS; j++) {
             const int32_t id = first + j;
             const uwmp_chain_node_t *nd = &c->node[id];
