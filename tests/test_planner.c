@@ -158,6 +158,9 @@ static void test_strategies(void **state)
         if (st != UWMP_STATUS_OK)
             fail_msg("mode %d: %s: %s", m, uwmp_status_name(st), planner.traj.message);
         check_trajectory(&planner.traj);
+        /* every point after the start solved at least one theta3 sample, and the
+         * trajectory's count sums every search's (uwmp_plan_count, count_chain) */
+        assert_true(planner.traj.ik_calls >= planner.traj.num_waypoints - 1);
         for (int32_t i = 1; i < planner.traj.num_waypoints; i++) {
             const double g1 = uwmp_posture_g1(&planner.posture, planner.traj.waypoint[i].joints_rad,
                                               planner.traj.waypoint[i - 1].joints_rad);
