@@ -240,7 +240,7 @@ static double point_accel_mm(const double q0[7], const double q1[7], double t, i
     return sqrt(d2);
 }
 
-/* The motion's rates bound every link point (posture.c, motion_rates):
+/* The motion's rates bound every link point (uwmp_motion_rates):
  * random motions, one joint alone (where the bound on the acceleration,
  * dq^2 D, is reached: a circle about that axis) or all of them (up to
  * +-1 rad each): |d2p/dt2| <= A_k everywhere, and the single-joint cases

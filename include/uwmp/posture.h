@@ -50,7 +50,7 @@
  * posture, no link point k moves farther than h sum_j |dq_j| D(j, k),
  * D(j, k) a bound on its distance from joint j's axis, nor farther than
  * h |v_k| + h^2 A_k / 2, v_k its velocity in that posture and A_k a bound
- * on its acceleration (posture.c, motion_rates), and a link's segment no
+ * on its acceleration (uwmp_motion_rates), and a link's segment no
  * farther than the larger of its end points' moves, so one posture in the
  * middle of an interval with each capsule grown by that much covers the
  * whole interval's swept volume; intervals that
@@ -204,8 +204,8 @@ bool uwmp_posture_describe(uwmp_posture_ctx_t *ctx, const double q[], const uwmp
  * least"): what a waypoint reports as clearance_mm. */
 double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const double q[]);
 
-/* The rates of the motion q0 + t (q1 - q0), t in [0, 1] (posture.c,
- * motion_rates): dq, and for each link point k bounds S_k on its speed and
+/* The rates of the motion q0 + t (q1 - q0), t in [0, 1] (the
+ * derivation is in posture.c): dq, and for each link point k bounds S_k on its speed and
  * A_k on its acceleration, mm per unit t (squared), in every posture of it. */
 typedef struct {
     double dq_rad[UWMP_MAX_JOINTS];

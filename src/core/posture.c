@@ -353,9 +353,10 @@ double uwmp_posture_exact_clearance_mm(const uwmp_posture_ctx_t *ctx, const doub
  * and, differentiating (z_j turns at most sum_{i<j} |dq_i|; p - o_j
  * changes at most sum_{i<j} |dq_i| E(j, k) + sum_{i>=j} |dq_i| D(i, k)),
  *   A_k = sum_j |dq_j| (2 E(j, k) sum_{i<j} |dq_i| + sum_{i>=j} |dq_i| D(i, k)). */
-static void motion_rates(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
-                         uwmp_motion_rates_t *out)
+void uwmp_motion_rates(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
+                       uwmp_motion_rates_t *out)
 {
+    memset(out, 0, sizeof *out);
     const int n = ctx->arm->num_joints;
     double rate[UWMP_MAX_JOINTS] = {0};
     for (int j = 0; j < n; j++) {
@@ -404,13 +405,6 @@ double uwmp_motion_point_reach_mm(const uwmp_posture_ctx_t *ctx, const uwmp_moti
     const double taylor = half * point_speed_mm(ctx->arm, fk, rates, k) +
                           0.5 * half * half * rates->accel_mm[k];
     return taylor < lipschitz ? taylor : lipschitz;
-}
-
-void uwmp_motion_rates(const uwmp_posture_ctx_t *ctx, const double q0[], const double q1[],
-                       uwmp_motion_rates_t *out)
-{
-    memset(out, 0, sizeof *out);
-    motion_rates(ctx, q0, q1, out);
 }
 
 /* Is every configuration of q0 + t (q1 - q0), t in [0, 1], clear by the
